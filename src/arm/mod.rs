@@ -1,0 +1,210 @@
+//! The virtual arm: where the tip is and how fast it turns at any instant of a segment,
+//! as commanded and as actually moved (with repeatability error and settling).
+//!
+//! A pose is an axis `u = (cos phi cos psi, cos phi sin psi, sin phi)` in W and an angle
+//! theta about it: `R_WA = Rot(u, theta)`. Angular rates are those of A relative to W,
+//! expressed in A ("body" rates), in deg/s.
+
+use crate::frames::{Arm, Rot, Vec3, World};
+use crate::rng::{self, Source, Term};
+use crate::scenario::{ArmSpec, Motion, Pose, Segment, Settling};
+use nalgebra::{Unit, UnitQuaternion, Vector3};
+use rand_distr::{Distribution, StandardNormal};
+
+/// The rotation axis `u(phi, psi)` in W.
+pub fn axis(phi_deg: f64, psi_deg: f64) -> Vector3<f64> {
+    let (phi, psi) = (phi_deg.to_radians(), psi_deg.to_radians());
+    Vector3::new(phi.cos() * psi.cos(), phi.cos() * psi.sin(), phi.sin())
+}
+
+/// `R_WA` of a pose.
+pub fn pose_rotation(p: &Pose) -> Rot<World, Arm> {
+    let u = Unit::new_normalize(axis(p.phi_deg, p.psi_deg));
+    Rot::from_quat(UnitQuaternion::from_axis_angle(&u, p.theta_deg.to_radians()))
+}
+
+/// The tip's orientation and body rate at one instant.
+#[derive(Debug, Clone, Copy)]
+pub struct ArmState {
+    /// Orientation `R_WA`.
+    pub r_wa: Rot<World, Arm>,
+    /// Angular velocity of A relative to W, in A, deg/s.
+    pub omega_a_dps: Vec3<Arm>,
+}
+
+/// Angle (deg) and rate (deg/s) of a constant-rate rotation with raised-cosine spin-up
+/// and spin-down of `ramp_s` each, `tau_s` into a segment of `length_s`.
+fn rotation_profile(rate_dps: f64, ramp_s: f64, length_s: f64, tau_s: f64) -> (f64, f64) {
+    let r = ramp_s;
+    if r <= 0.0 {
+        return (rate_dps * tau_s, rate_dps);
+    }
+    let pi = std::f64::consts::PI;
+    // Angle covered during a ramp-up lasting t <= r.
+    let up = |t: f64| rate_dps / 2.0 * (t - r / pi * (pi * t / r).sin());
+    let up_rate = |t: f64| rate_dps / 2.0 * (1.0 - (pi * t / r).cos());
+    let total = rate_dps * (length_s - r);
+    if tau_s < r {
+        (up(tau_s), up_rate(tau_s))
+    } else if tau_s <= length_s - r {
+        (up(r) + rate_dps * (tau_s - r), rate_dps)
+    } else {
+        let rem = (length_s - tau_s).max(0.0);
+        (total - up(rem), up_rate(rem))
+    }
+}
+
+/// The commanded state `tau_s` seconds into a segment.
+pub fn commanded(seg: &Segment, tau_s: f64) -> ArmState {
+    match seg.motion {
+        Motion::Hold(p) => ArmState {
+            r_wa: pose_rotation(&p),
+            omega_a_dps: Vec3::zeros(),
+        },
+        Motion::Rotation {
+            start,
+            rate_dps,
+            ramp_s,
+        } => {
+            let length_s = seg.duration_ns as f64 * 1e-9;
+            let (angle, rate) = rotation_profile(rate_dps, ramp_s, length_s, tau_s);
+            let u = axis(start.phi_deg, start.psi_deg);
+            let p = Pose {
+                theta_deg: start.theta_deg + angle,
+                ..start
+            };
+            // A turns about u, fixed in W; u is invariant under Rot(u, .), so in A it is u too.
+            ArmState {
+                r_wa: pose_rotation(&p),
+                omega_a_dps: Vec3::from_raw(u * rate),
+            }
+        }
+        Motion::Slew { from, to } => {
+            let length_s = seg.duration_ns as f64 * 1e-9;
+            let x = (tau_s / length_s).clamp(0.0, 1.0);
+            // Minimum-jerk profile: s(x) = 10x^3 - 15x^4 + 6x^5.
+            let s = x * x * x * (10.0 - 15.0 * x + 6.0 * x * x);
+            let ds = 30.0 * x * x * (1.0 - x) * (1.0 - x) / length_s;
+            let r0 = pose_rotation(&from);
+            let r1 = pose_rotation(&to);
+            // Body-frame rotation vector from start to end: R1 = R0 Exp(w).
+            let w = (r0.q.inverse() * r1.q).scaled_axis();
+            let q = r0.q * UnitQuaternion::from_scaled_axis(w * s);
+            ArmState {
+                r_wa: Rot::from_quat(q),
+                omega_a_dps: Vec3::from_raw(w * ds).scale(180.0 / std::f64::consts::PI),
+            }
+        }
+    }
+}
+
+/// The per-segment draws of the arm's imperfections.
+#[derive(Debug, Clone, Copy)]
+pub struct Imperfection {
+    /// Pose repeatability error, body frame.
+    pub repeatability: UnitQuaternion<f64>,
+    /// Axis of the settling oscillation, body frame, unit.
+    pub settling_axis: Vector3<f64>,
+}
+
+/// Draws segment `index`'s imperfections from its own streams.
+pub fn imperfection(arm: &ArmSpec, seed: u64, index: usize) -> Imperfection {
+    let normal3 = |term: Term| {
+        let mut r = rng::stream(seed, Source::Arm, term, index as u64);
+        let v: [f64; 3] = std::array::from_fn(|_| StandardNormal.sample(&mut r));
+        Vector3::from(v)
+    };
+    let repeatability = if arm.repeatability_rad > 0.0 {
+        UnitQuaternion::from_scaled_axis(normal3(Term::Repeatability) * arm.repeatability_rad)
+    } else {
+        UnitQuaternion::identity()
+    };
+    let settling_axis = if arm.settling.is_some() {
+        normal3(Term::Settling).normalize()
+    } else {
+        Vector3::x()
+    };
+    Imperfection {
+        repeatability,
+        settling_axis,
+    }
+}
+
+/// The actual state: `R_act = R_cmd D`, `D = repeatability * Exp(a(t) e)` with the
+/// settling angle `a(t) = A exp(-t/tau) sin(2 pi f t)` after the segment starts.
+pub fn actual(cmd: &ArmState, imp: &Imperfection, settling: Option<&Settling>, tau_s: f64) -> ArmState {
+    let (angle, rate) = match settling {
+        Some(s) => {
+            let w = 2.0 * std::f64::consts::PI * s.frequency_hz;
+            let env = s.amplitude_rad * (-tau_s / s.decay_s).exp();
+            (
+                env * (w * tau_s).sin(),
+                env * (w * (w * tau_s).cos() - (w * tau_s).sin() / s.decay_s),
+            )
+        }
+        None => (0.0, 0.0),
+    };
+    let d = imp.repeatability * UnitQuaternion::from_scaled_axis(imp.settling_axis * angle);
+    // Body rate of R_cmd D: D^T w_cmd + a'(t) e (e is invariant under Exp(a e)).
+    let omega = d.inverse() * cmd.omega_a_dps.v + imp.settling_axis * rate.to_degrees();
+    ArmState {
+        r_wa: Rot::from_quat(cmd.r_wa.q * d),
+        omega_a_dps: Vec3::from_raw(omega),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rotation_profile_is_continuous_and_integrates_its_rate() {
+        let (rate, ramp, len) = (46.0, 1.0, 12.0);
+        let n = 120_000;
+        let dt = len / n as f64;
+        let mut integral = 0.0;
+        let mut prev = rotation_profile(rate, ramp, len, 0.0);
+        for i in 1..=n {
+            let cur = rotation_profile(rate, ramp, len, i as f64 * dt);
+            integral += 0.5 * (prev.1 + cur.1) * dt;
+            assert!((cur.0 - prev.0).abs() < rate * dt * 1.0001 + 1e-12, "jump at step {i}");
+            prev = cur;
+        }
+        assert!((integral - prev.0).abs() < 1e-6, "{integral} vs {}", prev.0);
+        assert!((prev.0 - rate * (len - ramp)).abs() < 1e-9);
+        assert_eq!(rotation_profile(rate, ramp, len, 6.0).1, rate);
+    }
+
+    #[test]
+    fn slew_ends_at_its_target_and_rate_integrates_to_it() {
+        let from = Pose { phi_deg: 10.0, psi_deg: 0.0, theta_deg: -40.0 };
+        let to = Pose { phi_deg: -30.0, psi_deg: 20.0, theta_deg: 70.0 };
+        let seg = Segment { motion: Motion::Slew { from, to }, duration_ns: 2_000_000_000, acquire_ns: [0, 2_000_000_000] };
+        let end = commanded(&seg, 2.0);
+        assert!(end.r_wa.q.angle_to(&pose_rotation(&to).q) < 1e-12);
+        // Integrate the body rate with small steps and compare with the end pose.
+        let n = 20_000;
+        let mut q = pose_rotation(&from).q;
+        for i in 0..n {
+            let t = (i as f64 + 0.5) * 2.0 / n as f64;
+            let w = commanded(&seg, t).omega_a_dps.v.map(f64::to_radians);
+            q *= UnitQuaternion::from_scaled_axis(w * (2.0 / n as f64));
+        }
+        assert!(q.angle_to(&pose_rotation(&to).q) < 1e-6);
+    }
+
+    #[test]
+    fn settling_rate_is_the_derivative_of_its_angle() {
+        let s = Settling { amplitude_rad: 0.01, frequency_hz: 5.0, decay_s: 0.2 };
+        let imp = Imperfection { repeatability: UnitQuaternion::identity(), settling_axis: Vector3::new(0.0, 0.6, 0.8) };
+        let cmd = ArmState { r_wa: Rot::identity(), omega_a_dps: Vec3::zeros() };
+        let h = 1e-6;
+        for t in [0.0, 0.05, 0.31] {
+            let a = actual(&cmd, &imp, Some(&s), t).r_wa.q;
+            let b = actual(&cmd, &imp, Some(&s), t + h).r_wa.q;
+            let numeric = (a.inverse() * b).scaled_axis() / h;
+            let analytic = actual(&cmd, &imp, Some(&s), t + h / 2.0).omega_a_dps.v.map(f64::to_radians);
+            assert!((numeric - analytic).norm() < 1e-6, "t = {t}");
+        }
+    }
+}

@@ -1,0 +1,103 @@
+//! `imubench generate`: scenario -> dataset.
+
+use super::{CmdResult, presets};
+use crate::dataset::{self, atomic};
+use crate::scenario::{self, Loaded};
+use clap::Args;
+use std::path::PathBuf;
+
+/// The default sample budget above which `--allow-large` is needed.
+pub const DEFAULT_MAX_SAMPLES: u64 = 50_000_000;
+
+/// Flags shared by the commands that simulate (`generate`, `run`).
+#[derive(Debug, Clone, Args)]
+pub struct SimArgs {
+    /// Scenario file, or the name of a preset (see `imubench scenarios`).
+    pub scenario: String,
+    /// Output directory [default: runs/<scenario name>/, replacing an earlier imubench output there].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Override the scenario's seed.
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u64>,
+    /// Override a field: dotted PATH (numbers index arrays), TOML VALUE, e.g. accelerometer.bits=8.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub sets: Vec<String>,
+    /// Switch every error term and arm imperfection off (quantization and range stay).
+    #[arg(long)]
+    pub ideal: bool,
+    /// Replace an existing output directory.
+    #[arg(long)]
+    pub force: bool,
+    /// Allow a scenario of more than --max-samples samples.
+    #[arg(long)]
+    pub allow_large: bool,
+    /// The sample budget that needs --allow-large.
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_MAX_SAMPLES)]
+    pub max_samples: u64,
+    /// Print nothing but errors.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Also write euroc/imu0/data.csv (EuRoC MAV layout, specific force in m/s^2, rad/s).
+    #[arg(long)]
+    pub euroc: bool,
+}
+
+/// `imubench generate` arguments.
+#[derive(Debug, Clone, Args)]
+pub struct GenerateArgs {
+    #[command(flatten)]
+    /// The simulation flags.
+    pub sim: SimArgs,
+}
+
+/// Loads the scenario with `--set`, `--seed` and `--ideal` applied, and checks its size.
+pub fn load(args: &SimArgs) -> anyhow::Result<Loaded> {
+    let (path, text) = presets::resolve(&args.scenario)?;
+    let mut sets = args.sets.clone();
+    if let Some(seed) = args.seed {
+        sets.push(format!("scenario.seed={seed}"));
+    }
+    let mut loaded = scenario::load_str(&text, &path, &sets)?;
+    if args.ideal {
+        loaded.scenario = loaded.scenario.ideal();
+    }
+    if args.euroc {
+        loaded.scenario.euroc = true;
+    }
+    let n = loaded.scenario.total_samples();
+    if n > args.max_samples && !args.allow_large {
+        anyhow::bail!(
+            "{}: the scenario produces {n} samples, more than {} (--max-samples); pass --allow-large to write it anyway",
+            path.display(),
+            args.max_samples
+        );
+    }
+    Ok(loaded)
+}
+
+/// The output directory and whether it is the default one.
+pub fn destination(args: &SimArgs, loaded: &Loaded) -> (PathBuf, bool) {
+    match &args.out {
+        Some(d) => (d.clone(), false),
+        None => (PathBuf::from("runs").join(&loaded.scenario.name), true),
+    }
+}
+
+/// `imubench generate`.
+pub fn run(args: &GenerateArgs) -> CmdResult {
+    let loaded = load(&args.sim)?;
+    if loaded.scenario.euroc {
+        return Err(anyhow::anyhow!("--euroc / output.euroc: not yet supported in this version").into());
+    }
+    let (dest, default_dir) = destination(&args.sim, &loaded);
+    atomic::check_destination(&dest, args.sim.force, default_dir)?;
+    let written = dataset::write_dataset(&loaded, &dest)?;
+    if !args.sim.quiet {
+        for (kind, (rows, segments)) in &written.rows {
+            println!("{}: {rows} rows over {segments} segments -> {}", kind.key(), dest.join(kind.file_name()).display());
+        }
+        println!("manifest -> {}", dest.join("manifest.json").display());
+    }
+    Ok(())
+}

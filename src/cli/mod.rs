@@ -1,0 +1,78 @@
+//! The command line: parse, dispatch, print the error chain, own the exit codes
+//! (0 success, 1 a check failed, 2 bad input or I/O error).
+
+pub mod generate;
+pub mod presets;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// How a command failed.
+#[derive(Debug)]
+pub enum Failure {
+    /// Bad input or an I/O error: exit 2.
+    Input(anyhow::Error),
+    /// Some check failed: exit 1 (the command printed which).
+    Checks,
+}
+
+impl<E: Into<anyhow::Error>> From<E> for Failure {
+    fn from(e: E) -> Self {
+        Failure::Input(e.into())
+    }
+}
+
+/// The result of a command.
+pub type CmdResult = Result<(), Failure>;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "imubench",
+    version,
+    about = "Simulate phone accelerometers and gyroscopes on a virtual robot arm (An, 2012) and check estimators against the injected errors",
+    long_about = "imubench moves a virtual phone through the robot-arm poses and rotations of An (2012), \
+injects known MEMS errors (misalignment, scale, non-orthogonality, bias, orientation-dependent bias, \
+drift, noise, quantization), and writes datasets with exact ground truth.\n\n\
+Start with:  imubench scenarios                      (list the presets)\n\
+             imubench generate thesis-iphone4-accel  (write runs/thesis-iphone4-accel/)\n\n\
+Exit codes: 0 success, 1 a check failed, 2 bad input or I/O error."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Simulate a scenario and write its dataset (manifest.json, accel.csv / gyro.csv).
+    Generate(generate::GenerateArgs),
+    /// List the preset scenarios, one line each.
+    Scenarios,
+}
+
+/// Runs the command line and returns the process exit code.
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    let result = match cli.command {
+        Command::Generate(args) => generate::run(&args),
+        Command::Scenarios => presets::list(),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Checks) => ExitCode::from(1),
+        Err(Failure::Input(e)) => {
+            eprintln!("error: {e}");
+            for cause in e.chain().skip(1) {
+                eprintln!("  caused by: {cause}");
+            }
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,110 @@
+//! Writes that never leave a half dataset looking complete: everything goes into a hidden
+//! sibling directory, which is renamed onto the destination only when complete.
+
+use std::path::{Path, PathBuf};
+
+/// Why a destination cannot be written.
+#[derive(Debug, thiserror::Error)]
+pub enum DestinationError {
+    /// It exists and replacing it was not allowed.
+    #[error("{0} already exists: pass --force to replace it")]
+    Exists(PathBuf),
+    /// It exists and is not a directory.
+    #[error("{0} exists and is not a directory")]
+    NotADirectory(PathBuf),
+    /// An I/O error.
+    #[error("{path}: {source}")]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> DestinationError + '_ {
+    move |source| DestinationError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// True if `dir` holds a manifest written by imubench.
+pub fn is_imubench_output(dir: &Path) -> bool {
+    std::fs::read_to_string(dir.join("manifest.json"))
+        .ok()
+        .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
+        .is_some_and(|v| v.get("imubench_version").is_some())
+}
+
+/// Checks that `dest` may be written: absent, or `force`, or (`replace_own`) a previous
+/// imubench output.
+pub fn check_destination(dest: &Path, force: bool, replace_own: bool) -> Result<(), DestinationError> {
+    match std::fs::metadata(dest) {
+        Err(_) => Ok(()),
+        Ok(m) if !m.is_dir() => Err(DestinationError::NotADirectory(dest.to_path_buf())),
+        Ok(_) if force || (replace_own && is_imubench_output(dest)) => Ok(()),
+        Ok(_) => Err(DestinationError::Exists(dest.to_path_buf())),
+    }
+}
+
+/// A directory being written; removed on drop unless committed.
+#[derive(Debug)]
+pub struct StagedDir {
+    tmp: PathBuf,
+    dest: PathBuf,
+    done: bool,
+}
+
+fn sibling(dest: &Path, tag: &str) -> PathBuf {
+    let name = dest.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
+    let parent = dest.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    parent.join(format!(".{name}.{tag}-{}", std::process::id()))
+}
+
+impl StagedDir {
+    /// Creates the hidden staging directory beside `dest` (and `dest`'s parents).
+    pub fn new(dest: &Path) -> Result<StagedDir, DestinationError> {
+        if let Some(parent) = dest.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent).map_err(io(parent))?;
+        }
+        let tmp = sibling(dest, "tmp");
+        if tmp.exists() {
+            std::fs::remove_dir_all(&tmp).map_err(io(&tmp))?;
+        }
+        std::fs::create_dir(&tmp).map_err(io(&tmp))?;
+        Ok(StagedDir {
+            tmp,
+            dest: dest.to_path_buf(),
+            done: false,
+        })
+    }
+
+    /// Where to write the files.
+    pub fn path(&self) -> &Path {
+        &self.tmp
+    }
+
+    /// Moves the complete directory onto the destination, replacing what was there.
+    pub fn commit(mut self) -> Result<(), DestinationError> {
+        let old = sibling(&self.dest, "old");
+        let had_old = self.dest.exists();
+        if had_old {
+            std::fs::rename(&self.dest, &old).map_err(io(&self.dest))?;
+        }
+        std::fs::rename(&self.tmp, &self.dest).map_err(io(&self.dest))?;
+        self.done = true;
+        if had_old {
+            std::fs::remove_dir_all(&old).map_err(io(&old))?;
+        }
+        Ok(())
+    }
+}
+
+impl Drop for StagedDir {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = std::fs::remove_dir_all(&self.tmp);
+        }
+    }
+}

@@ -1,0 +1,91 @@
+//! The dataset contract other tools read: `manifest.json`, `accel.csv` / `gyro.csv`
+//! (header, one row per sample, round-trip floats) and, on request, the EuRoC file.
+//! Writing goes through a staging directory renamed into place when complete.
+
+pub mod atomic;
+pub mod csv;
+pub mod manifest;
+
+use crate::generate;
+use crate::scenario::{Loaded, SensorKind};
+use crate::sensor::SensorTruth;
+use atomic::{DestinationError, StagedDir};
+use manifest::{FORMAT_VERSION, Manifest};
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::Path;
+
+/// What a written dataset holds.
+#[derive(Debug, Clone)]
+pub struct Written {
+    /// The manifest as written.
+    pub manifest: Manifest,
+    /// Sensor -> (rows, segments).
+    pub rows: BTreeMap<SensorKind, (u64, usize)>,
+}
+
+/// Builds the manifest of a scenario (before its files are counted).
+pub fn manifest_of(loaded: &Loaded) -> (Manifest, BTreeMap<SensorKind, SensorTruth>) {
+    let scn = &loaded.scenario;
+    let truths: BTreeMap<SensorKind, SensorTruth> =
+        scn.sensors().map(|s| (s.kind, SensorTruth::resolve(s, scn.seed))).collect();
+    let mut resolved = serde_json::to_value(&loaded.resolved).unwrap_or(serde_json::Value::Null);
+    if let Some(meta) = resolved.get_mut("scenario").and_then(|m| m.as_object_mut()) {
+        meta.insert("seed".into(), serde_json::Value::from(scn.seed));
+    }
+    let manifest = Manifest {
+        format_version: FORMAT_VERSION,
+        imubench_version: env!("CARGO_PKG_VERSION").to_string(),
+        scenario: resolved,
+        seed: scn.seed,
+        ideal: scn.ideal,
+        files: truths.keys().map(|k| (k.key().to_string(), k.file_name().to_string())).collect(),
+        samples: BTreeMap::new(),
+        truth: Some(truths.iter().map(|(k, t)| (k.key().to_string(), t.clone())).collect()),
+    };
+    (manifest, truths)
+}
+
+fn write_err(path: &Path) -> impl Fn(std::io::Error) -> DestinationError + '_ {
+    move |source| DestinationError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Simulates every sensor of a scenario into `dir` (which must exist and be empty):
+/// the CSV files first, the manifest last.
+pub fn write_into(loaded: &Loaded, dir: &Path) -> Result<Written, DestinationError> {
+    let scn = &loaded.scenario;
+    let (mut manifest, truths) = manifest_of(loaded);
+    let mut rows = BTreeMap::new();
+    for (kind, truth) in &truths {
+        let path = dir.join(kind.file_name());
+        let file = std::fs::File::create(&path).map_err(write_err(&path))?;
+        let mut w = std::io::BufWriter::with_capacity(1 << 20, file);
+        w.write_all(csv::HEADER.as_bytes()).and_then(|_| w.write_all(b"\n")).map_err(write_err(&path))?;
+        let mut line = Vec::with_capacity(256);
+        let n = generate::simulate(scn, *kind, truth, |row| {
+            line.clear();
+            csv::push_row(&mut line, row);
+            w.write_all(&line)
+        })
+        .map_err(write_err(&path))?;
+        w.flush().map_err(write_err(&path))?;
+        manifest.samples.insert(kind.key().to_string(), n);
+        rows.insert(*kind, (n, scn.arm.segments.len()));
+    }
+    let path = dir.join("manifest.json");
+    let mut text = serde_json::to_string_pretty(&manifest).expect("a manifest always serialises");
+    text.push('\n');
+    std::fs::write(&path, text).map_err(write_err(&path))?;
+    Ok(Written { manifest, rows })
+}
+
+/// Writes a whole dataset to `dest` atomically (staged, then renamed).
+pub fn write_dataset(loaded: &Loaded, dest: &Path) -> Result<Written, DestinationError> {
+    let staged = StagedDir::new(dest)?;
+    let written = write_into(loaded, staged.path())?;
+    staged.commit()?;
+    Ok(written)
+}

@@ -1,0 +1,45 @@
+//! The thesis' estimators (An 2012), as pure functions on slices.
+//!
+//! Frames and signs follow the crate conventions: W has Z down along gravity; a pose is
+//! `R_WA = Rot(u(phi, psi), theta)`; gravity seen in A is `g_A = R_WA^T e_z` (an ideal
+//! accelerometer reads (0, 0, +1) g at theta = 0); measurements follow
+//! `meas_S = R_SA true_A`; quaternions are `[w, x, y, z]`, Hamilton, unit, `w >= 0`.
+//! Angles carry their unit in their name (`_deg`, `_rad`).
+//!
+//! | function | thesis | notes |
+//! | --- | --- | --- |
+//! | [`horn()`] | Sec. 2.1.2 / 2.2.2, Eqs. 2.2 and 2.4 (Horn 1987) | returns `R_SA`; see below |
+//! | [`pooled_noise_std`] | Eq. 3.1 | pooled over segments, divides by `N` |
+//! | [`segment_mean`], [`segment_biases`] | Eq. 3.2 | `e-bar = a-bar - a` |
+//! | [`bias_summary`] | Tables 3.2, 3.4 | RMS before/after mean removal |
+//! | [`quantization_noise_std`] | Sec. 3.1.1, 3.2.1 | `LSB / sqrt(12)` |
+//! | [`pearson`], [`bias_axis_correlations`], [`bias_vs_truth_correlations`] | Figs. 3.3, 3.4 | |
+//! | [`tilt_from_gravity`], [`nearest_equivalent`] | Sec. 3.1.3, Fig. 3.5 | psi fixed |
+//! | [`residual_rotation`] | Fig. 3.6 | `R_est^T R_cmd` |
+//! | [`roll_pitch`] | Eq. 1.1 | as corrected by the SPEC |
+//!
+//! Where the printed thesis has slips, the SPEC's corrections are used:
+//! - Eq. 2.2 as printed fits the rotation taking measurements to truth (the inverse of
+//!   Eq. 2.1's `R^m`). [`horn()`] minimises `sum |meas_i - R truth_i|^2`, so its result
+//!   *is* `R_SA`; re-alignment applies the inverse, `realigned_A = R_SA^T meas_S`.
+//! - Eq. 1.1 as printed has `alpha = asin(a_y/g * cos beta)`; the correct form (for
+//!   `g_A = (-sin beta, sin alpha cos beta, cos alpha cos beta)`) divides:
+//!   `alpha = asin(a_y / cos beta)`, `beta = asin(-a_x)`, a in g.
+//! - Horn is run unweighted and uncentred: the inputs are directions, not point clouds.
+//! - The thesis remarks that the measured noise is within twice the quantization
+//!   noise; for the gyroscope that contradicts its own Table 3.3. Nothing here depends
+//!   on that remark.
+
+pub mod horn;
+pub mod stats;
+pub mod tilt;
+
+pub use horn::{DEGENERACY_THRESHOLD, Degeneracy, HornError, angle_between, horn};
+pub use stats::{
+    BiasSummary, bias_axis_correlations, bias_summary, bias_vs_truth_correlations, pearson,
+    pooled_noise_std, quantization_noise_std, segment_biases, segment_mean,
+};
+pub use tilt::{
+    MIN_TILT_RAD, Residual, RollPitch, Tilt, gravity_in_arm, nearest_equivalent, pose_rotation,
+    residual_rotation, roll_pitch, rotation_axis, tilt_from_gravity,
+};

@@ -1,0 +1,127 @@
+//! The simulation loop: arm -> truth -> sensor chain -> rows, one sensor at a time.
+//!
+//! Sample `k` of a sensor is taken at `t_k = round(k * 1e9 / rate_hz)` ns (computed from
+//! k, so the clock never drifts); it belongs to the segment whose `[start, end)` holds
+//! `t_k` and is `used` when `t_k - start` lies in the segment's acquisition window. Time
+//! stamp jitter perturbs the written stamp only, never which segment or window a sample
+//! is in.
+
+use crate::arm;
+use crate::rng::{self, Term};
+use crate::scenario::{Scenario, SensorKind};
+use crate::sensor::drift::DriftState;
+use crate::sensor::{SensorModel, SensorTruth};
+use crate::truth;
+use rand_distr::{Distribution, StandardNormal};
+
+/// One sample as the dataset writes it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Row {
+    /// Time stamp, ns from the start.
+    pub t_ns: i64,
+    /// Segment (pose or rotation) index.
+    pub segment: u64,
+    /// Commanded axis elevation, degrees.
+    pub phi_deg: f64,
+    /// Commanded axis azimuth, degrees.
+    pub psi_deg: f64,
+    /// Commanded rotation angle, degrees.
+    pub theta_deg: f64,
+    /// Commanded plateau rate, deg/s (0 for holds and slews).
+    pub rate_dps: f64,
+    /// Inside the acquisition window.
+    pub used: bool,
+    /// Ideal reading in A at the commanded motion.
+    pub true_a: [f64; 3],
+    /// Output in the sensor's unit.
+    pub meas: [f64; 3],
+    /// Integer counts.
+    pub raw: [i64; 3],
+}
+
+/// Time of sample `k` at `rate_hz`, ns.
+pub fn sample_time_ns(k: u64, rate_hz: f64) -> i64 {
+    (k as f64 * 1e9 / rate_hz).round() as i64
+}
+
+/// Simulates one sensor over the whole trajectory, handing each row to `sink` in time
+/// order. Returns the number of rows.
+pub fn simulate<E>(
+    scenario: &Scenario,
+    kind: SensorKind,
+    truth_params: &SensorTruth,
+    mut sink: impl FnMut(&Row) -> Result<(), E>,
+) -> Result<u64, E> {
+    let model = SensorModel::new(kind, truth_params);
+    let seed = scenario.seed;
+    let arm_spec = &scenario.arm;
+    let bounds = arm_spec.boundaries_ns();
+    let half_period_ns = (0.5e9 / model.rate_hz).floor() - 1.0;
+    let mut drift = DriftState::initial(
+        &model.drift,
+        &mut rng::stream(seed, model.source, Term::BiasInstabilityInit, 0),
+    );
+    let (has_rw, has_gm, has_noise) = (
+        model.drift.has_random_walk(),
+        model.drift.has_gauss_markov(),
+        model.has_noise(),
+    );
+    let mut scratch = Vec::new();
+    let mut k: u64 = 0;
+    for (i, seg) in arm_spec.segments.iter().enumerate() {
+        let (t0, t1) = (bounds[i], bounds[i + 1]);
+        let s = i as u64;
+        let mut noise_rng = rng::stream(seed, model.source, Term::WhiteNoise, s);
+        let mut rw_rng = rng::stream(seed, model.source, Term::RandomWalk, s);
+        let mut gm_rng = rng::stream(seed, model.source, Term::BiasInstability, s);
+        let mut jitter_rng = rng::stream(seed, model.source, Term::TimeJitter, s);
+        let imp = arm::imperfection(arm_spec, seed, i);
+        let (pose, rate_dps) = seg.pose_columns();
+        loop {
+            let t = sample_time_ns(k, model.rate_hz);
+            if t >= t1 {
+                break;
+            }
+            let tau_ns = t - t0;
+            let tau_s = tau_ns as f64 * 1e-9;
+            let cmd = arm::commanded(seg, tau_s);
+            let act = arm::actual(&cmd, &imp, arm_spec.settling.as_ref(), tau_s);
+            let mut y = model.deterministic(&truth::inputs(kind, &act), &mut scratch);
+            let b = drift.bias();
+            y.x += b[0];
+            y.y += b[1];
+            y.z += b[2];
+            if has_rw {
+                drift.step_random_walk(&model.drift, &mut rw_rng);
+            }
+            if has_gm {
+                drift.step_gauss_markov(&model.drift, &mut gm_rng);
+            }
+            if has_noise {
+                y += model.white_noise(&mut noise_rng);
+            }
+            let raw = [model.adc.count(y.x), model.adc.count(y.y), model.adc.count(y.z)];
+            let stamp = if model.time_jitter_ns > 0.0 {
+                let j: f64 = StandardNormal.sample(&mut jitter_rng);
+                t + (j * model.time_jitter_ns).round().clamp(-half_period_ns, half_period_ns) as i64
+            } else {
+                t
+            };
+            let row = Row {
+                t_ns: stamp,
+                segment: s,
+                phi_deg: pose.phi_deg,
+                psi_deg: pose.psi_deg,
+                theta_deg: pose.theta_deg,
+                rate_dps,
+                used: tau_ns >= seg.acquire_ns[0] && tau_ns < seg.acquire_ns[1],
+                true_a: truth::ideal_reading(kind, &cmd).to_array(),
+                meas: raw.map(|c| model.adc.value(c)),
+                raw,
+            };
+            sink(&row)?;
+            k += 1;
+        }
+    }
+    Ok(k)
+}

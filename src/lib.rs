@@ -1,0 +1,48 @@
+//! # imubench
+//!
+//! Simulates the MEMS accelerometers and gyroscopes of phones on a virtual robot arm and
+//! checks that calibration and orientation estimators recover the errors it injected: the
+//! software form of the robot-arm benchmark of the iPhone 4 and Nokia N97 (An, 2012).
+//!
+//! The modules follow the data: [`scenario`] (TOML -> validated scenario) -> [`arm`]
+//! (trajectory and imperfections) -> [`truth`] (ideal inputs in frame A) -> [`sensor`]
+//! (the error chain) -> [`generate`] (the sample loop) -> [`dataset`] (the files) ->
+//! [`estimate`] (the thesis' estimators).
+//!
+//! ## Conventions
+//! - **World frame W**: Z points down along gravity; X, Y horizontal.
+//! - **Arm-tip / phone frame A** (thesis Sec. 1): X out of the back of the phone, Y along
+//!   the short side (right), Z along the long side (down). At the home pose A = W.
+//! - **Sensor frame S**: the sensor's axes, related to A by the mounting rotation `R_SA`
+//!   (A -> S) and the axes' non-orthogonality `T`.
+//! - **Pose** (thesis Fig. 2.2): axis `u = (cos phi cos psi, cos phi sin psi, sin phi)` in W,
+//!   angle theta about it, `R_WA = Rot(u, theta)`; gravity in A is `g_A = R_WA^T e_z`, so
+//!   at theta = 0 an ideal accelerometer reads (0, 0, +1) g. `(phi, theta)` and
+//!   `(phi +- 180, -theta)` are the same pose.
+//! - **Accelerometer sign** (thesis Eq. 2.1): at rest it reads the gravity direction in its
+//!   own frame in g; with linear acceleration `a` it reads `g_A - a_A / g`. This is the
+//!   opposite of the specific-force convention of EuRoC, Kalibr and Android; exporters
+//!   convert (`f = -9.80665 * reading` m/s^2).
+//! - **Gyroscope**: the angular velocity of A relative to W, expressed in S, deg/s.
+//! - **Quaternions**: `[w, x, y, z]`, Hamilton, unit norm, `w >= 0`
+//!   ([`frames::quat_to_wxyz`] is the one conversion from nalgebra).
+//! - **Time**: integer nanoseconds; sample k at `round(k * 1e9 / rate_hz)`.
+//! - **Random numbers**: ChaCha8, one stream per (seed, sensor, error term, segment)
+//!   ([`rng`]). Same scenario + seed + version gives byte-identical output on the same
+//!   platform for any thread count; on another platform the maths library (sin, cos,
+//!   exp) may differ in the last bit.
+//!
+//! What the types do not guard: raw nalgebra values inside the kernels carry no frame,
+//! and units live in names (`_deg`, `_rad`, `_dps`, `_g`, `_ns`), not in types.
+#![deny(missing_docs)]
+
+pub mod arm;
+pub mod cli;
+pub mod dataset;
+pub mod estimate;
+pub mod frames;
+pub mod generate;
+pub mod rng;
+pub mod scenario;
+pub mod sensor;
+pub mod truth;

@@ -1,0 +1,5 @@
+//! The `imubench` binary: everything lives in the library; this only hands over.
+
+fn main() -> std::process::ExitCode {
+    imubench::cli::main()
+}

@@ -1,0 +1,324 @@
+//! The validated scenario: numbers in the units the simulator computes in (g or deg/s for
+//! sensor values, radians for angles, nanoseconds for time), every value checked.
+
+/// Which sensor a spec, stream or file belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum SensorKind {
+    /// Accelerometer: values in g.
+    Accelerometer,
+    /// Gyroscope: values in deg/s.
+    Gyroscope,
+}
+
+impl SensorKind {
+    /// Both kinds, accelerometer first.
+    pub const ALL: [SensorKind; 2] = [SensorKind::Accelerometer, SensorKind::Gyroscope];
+    /// The unit of every value of this sensor (`"g"` or `"deg/s"`).
+    pub fn unit(self) -> &'static str {
+        match self {
+            SensorKind::Accelerometer => "g",
+            SensorKind::Gyroscope => "deg/s",
+        }
+    }
+    /// The manifest / report key (`"accelerometer"` or `"gyroscope"`).
+    pub fn key(self) -> &'static str {
+        match self {
+            SensorKind::Accelerometer => "accelerometer",
+            SensorKind::Gyroscope => "gyroscope",
+        }
+    }
+    /// The dataset file name (`accel.csv` or `gyro.csv`).
+    pub fn file_name(self) -> &'static str {
+        match self {
+            SensorKind::Accelerometer => "accel.csv",
+            SensorKind::Gyroscope => "gyro.csv",
+        }
+    }
+}
+
+/// How the converter maps a value to an integer count.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Rounding {
+    /// Round to the nearest count (ties away from zero).
+    Nearest,
+    /// Drop the low bits as a two's-complement converter does: `floor(y / LSB)`.
+    Truncate,
+}
+
+impl Rounding {
+    /// The scenario / manifest spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            Rounding::Nearest => "nearest",
+            Rounding::Truncate => "truncate",
+        }
+    }
+}
+
+/// How the orientation-dependent bias field is given.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BiasFieldSource {
+    /// Explicit coefficients per axis, in the sensor's unit.
+    Coefficients([Vec<f64>; 3]),
+    /// A target RMS over the sphere per axis; coefficients drawn from the seed.
+    Rms([f64; 3]),
+}
+
+/// The orientation-dependent bias `f(g_S)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BiasFieldSpec {
+    /// Highest spherical-harmonic degree L (terms of degree 2..=L).
+    pub degree: usize,
+    /// Coefficients or target RMS.
+    pub source: BiasFieldSource,
+}
+
+/// One sensor's converter and error terms, in the sensor's unit (g or deg/s).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorSpec {
+    /// Accelerometer or gyroscope.
+    pub kind: SensorKind,
+    /// Full scale: the converter spans `[-range, range - LSB]`.
+    pub range: f64,
+    /// Converter resolution.
+    pub bits: u32,
+    /// Output data rate, Hz.
+    pub rate_hz: f64,
+    /// Rounding mode.
+    pub rounding: Rounding,
+    /// White-noise std per sample, per axis.
+    pub noise_std: [f64; 3],
+    /// Constant bias `b0`, per axis.
+    pub bias: [f64; 3],
+    /// Scale-factor errors `s` (dimensionless; `D = diag(1 + s)`).
+    pub scale: [f64; 3],
+    /// `R_SA` as a rotation vector, radians.
+    pub misalignment_rotvec_rad: [f64; 3],
+    /// Non-orthogonality angles `[a, b, c]`, radians.
+    pub nonorthogonality_rad: [f64; 3],
+    /// Orientation-dependent bias, if any.
+    pub bias_field: Option<BiasFieldSpec>,
+    /// g-sensitivity `G`, unit per g (zero for an accelerometer).
+    pub g_sensitivity: [[f64; 3]; 3],
+    /// Bias random walk K, unit per sqrt(s).
+    pub random_walk: [f64; 3],
+    /// Gauss-Markov stationary std, unit.
+    pub bias_instability_std: [f64; 3],
+    /// Gauss-Markov correlation time, seconds (meaningful where the std is non-zero).
+    pub bias_instability_tau_s: [f64; 3],
+    /// Std of the time-stamp jitter, nanoseconds.
+    pub time_jitter_ns: f64,
+}
+
+impl SensorSpec {
+    /// The quantization step `2 range / 2^bits`.
+    pub fn lsb(&self) -> f64 {
+        2.0 * self.range / 2f64.powi(self.bits as i32)
+    }
+
+    /// The nominal sample period in nanoseconds (not rounded).
+    pub fn period_ns(&self) -> f64 {
+        1e9 / self.rate_hz
+    }
+
+    /// The same converter with every error term off (the `--ideal` baseline).
+    pub fn ideal(&self) -> SensorSpec {
+        SensorSpec {
+            kind: self.kind,
+            range: self.range,
+            bits: self.bits,
+            rate_hz: self.rate_hz,
+            rounding: self.rounding,
+            noise_std: [0.0; 3],
+            bias: [0.0; 3],
+            scale: [0.0; 3],
+            misalignment_rotvec_rad: [0.0; 3],
+            nonorthogonality_rad: [0.0; 3],
+            bias_field: None,
+            g_sensitivity: [[0.0; 3]; 3],
+            random_walk: [0.0; 3],
+            bias_instability_std: [0.0; 3],
+            bias_instability_tau_s: [0.0; 3],
+            time_jitter_ns: 0.0,
+        }
+    }
+}
+
+/// A commanded pose: rotation axis `u(phi, psi)` in W and angle theta about it, degrees.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    /// Axis elevation, degrees.
+    pub phi_deg: f64,
+    /// Axis azimuth, degrees.
+    pub psi_deg: f64,
+    /// Rotation angle, degrees.
+    pub theta_deg: f64,
+}
+
+/// What the arm does during one segment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Motion {
+    /// Stay at a pose.
+    Hold(Pose),
+    /// Rotate about the fixed axis `u(phi, psi)` of `start`, beginning at `start`'s angle,
+    /// at `rate_dps` after a smooth spin-up of `ramp_s`, spinning down over the last `ramp_s`.
+    Rotation {
+        /// Axis and start angle.
+        start: Pose,
+        /// Plateau rate, deg/s.
+        rate_dps: f64,
+        /// Spin-up / spin-down time, seconds.
+        ramp_s: f64,
+    },
+    /// Move from one pose to another along the geodesic with a minimum-jerk profile.
+    Slew {
+        /// Start pose.
+        from: Pose,
+        /// End pose.
+        to: Pose,
+    },
+}
+
+/// One segment of the trajectory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Segment {
+    /// The motion.
+    pub motion: Motion,
+    /// Length, nanoseconds.
+    pub duration_ns: i64,
+    /// Acquisition window `[start, end)` relative to the segment start, nanoseconds.
+    pub acquire_ns: [i64; 2],
+}
+
+impl Segment {
+    /// The pose columns of the dataset: commanded pose and nominal rate.
+    pub fn pose_columns(&self) -> (Pose, f64) {
+        match self.motion {
+            Motion::Hold(p) => (p, 0.0),
+            Motion::Rotation {
+                start, rate_dps, ..
+            } => (start, rate_dps),
+            Motion::Slew { to, .. } => (to, 0.0),
+        }
+    }
+}
+
+/// The arm protocol a scenario uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Protocol {
+    /// The thesis' accelerometer protocol.
+    StaticGrid,
+    /// The thesis' gyroscope protocol.
+    RateGrid,
+    /// An explicit list of segments.
+    Segments,
+}
+
+impl Protocol {
+    /// The scenario spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            Protocol::StaticGrid => "static_grid",
+            Protocol::RateGrid => "rate_grid",
+            Protocol::Segments => "segments",
+        }
+    }
+}
+
+/// The damped residual oscillation after each move.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settling {
+    /// Initial amplitude, radians.
+    pub amplitude_rad: f64,
+    /// Frequency, Hz.
+    pub frequency_hz: f64,
+    /// Decay time constant, seconds.
+    pub decay_s: f64,
+}
+
+/// The virtual arm: its trajectory and imperfections.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArmSpec {
+    /// The protocol the segments came from.
+    pub protocol: Protocol,
+    /// The trajectory, back to back from t = 0.
+    pub segments: Vec<Segment>,
+    /// Pose repeatability, std per axis of the per-segment rotation error, radians.
+    pub repeatability_rad: f64,
+    /// Residual oscillation after each move, if any.
+    pub settling: Option<Settling>,
+}
+
+impl ArmSpec {
+    /// Segment start times, nanoseconds, with the end of the last as a final element.
+    pub fn boundaries_ns(&self) -> Vec<i64> {
+        let mut t = 0i64;
+        let mut out = Vec::with_capacity(self.segments.len() + 1);
+        out.push(0);
+        for s in &self.segments {
+            t += s.duration_ns;
+            out.push(t);
+        }
+        out
+    }
+
+    /// Total duration, nanoseconds.
+    pub fn duration_ns(&self) -> i64 {
+        self.segments.iter().map(|s| s.duration_ns).sum()
+    }
+}
+
+/// A validated scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Experiment name.
+    pub name: String,
+    /// One-line description.
+    pub description: String,
+    /// Seed of every random stream.
+    pub seed: u64,
+    /// Standard gravity, m/s^2 (for exporters).
+    pub gravity_mps2: f64,
+    /// The arm.
+    pub arm: ArmSpec,
+    /// The accelerometer, if simulated.
+    pub accelerometer: Option<SensorSpec>,
+    /// The gyroscope, if simulated.
+    pub gyroscope: Option<SensorSpec>,
+    /// Write the EuRoC file too.
+    pub euroc: bool,
+    /// Every error term and arm imperfection switched off (`--ideal`).
+    pub ideal: bool,
+}
+
+impl Scenario {
+    /// The simulated sensors, accelerometer first.
+    pub fn sensors(&self) -> impl Iterator<Item = &SensorSpec> {
+        self.accelerometer.iter().chain(self.gyroscope.iter())
+    }
+
+    /// The spec of one sensor kind, if simulated.
+    pub fn sensor(&self, kind: SensorKind) -> Option<&SensorSpec> {
+        match kind {
+            SensorKind::Accelerometer => self.accelerometer.as_ref(),
+            SensorKind::Gyroscope => self.gyroscope.as_ref(),
+        }
+    }
+
+    /// How many samples the scenario produces, all sensors together.
+    pub fn total_samples(&self) -> u64 {
+        let d = self.arm.duration_ns() as f64 * 1e-9;
+        self.sensors().map(|s| (d * s.rate_hz).ceil() as u64).sum()
+    }
+
+    /// The `--ideal` baseline: every error term and arm imperfection off; converters stay.
+    pub fn ideal(&self) -> Scenario {
+        let mut s = self.clone();
+        s.accelerometer = s.accelerometer.map(|a| a.ideal());
+        s.gyroscope = s.gyroscope.map(|g| g.ideal());
+        s.arm.repeatability_rad = 0.0;
+        s.arm.settling = None;
+        s.ideal = true;
+        s
+    }
+}

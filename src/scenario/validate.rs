@@ -1,0 +1,573 @@
+//! From the raw mirror to a validated [`Scenario`]: every number range-checked, units
+//! converted once, defaults chosen and written back into the raw scenario so that the
+//! manifest records what was actually simulated.
+
+use super::raw::*;
+use super::spec::*;
+
+/// A value that failed its check: the dotted field path and what is allowed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldError {
+    /// Dotted path, e.g. `accelerometer.bits` or `arm.segments.2.duration_s`.
+    pub field: String,
+    /// What is wrong and what is allowed.
+    pub message: String,
+}
+
+type Result<T> = std::result::Result<T, FieldError>;
+
+fn fail<T>(field: &str, message: impl Into<String>) -> Result<T> {
+    Err(FieldError {
+        field: field.to_string(),
+        message: message.into(),
+    })
+}
+
+fn finite(field: &str, v: f64) -> Result<f64> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        fail(field, format!("{v} is not a finite number"))
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<f64> {
+    finite(field, v)?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        fail(field, format!("{v} is out of range: must be > 0"))
+    }
+}
+
+fn non_negative(field: &str, v: f64) -> Result<f64> {
+    finite(field, v)?;
+    if v >= 0.0 {
+        Ok(v)
+    } else {
+        fail(field, format!("{v} is out of range: must be >= 0"))
+    }
+}
+
+fn within(field: &str, v: f64, lo: f64, hi: f64) -> Result<f64> {
+    finite(field, v)?;
+    if (lo..=hi).contains(&v) {
+        Ok(v)
+    } else {
+        fail(field, format!("{v} is out of range: allowed {lo}..={hi}"))
+    }
+}
+
+/// A per-axis value: one number or exactly three, each passing `check`.
+fn axes(field: &str, raw: &Option<RawAxes>, check: fn(&str, f64) -> Result<f64>) -> Result<[f64; 3]> {
+    let v = match raw {
+        None => return Ok([0.0; 3]),
+        Some(RawAxes::All(v)) => [*v; 3],
+        Some(RawAxes::PerAxis(list)) => {
+            if list.len() != 3 {
+                return fail(
+                    field,
+                    format!("has {} values: give one number or [x, y, z]", list.len()),
+                );
+            }
+            [list[0], list[1], list[2]]
+        }
+    };
+    for (i, x) in v.iter().enumerate() {
+        check(&format!("{field}.{i}"), *x)?;
+    }
+    Ok(v)
+}
+
+fn any_finite(field: &str, v: f64) -> Result<f64> {
+    finite(field, v)
+}
+
+fn grid(field: &str, raw: &Option<RawGrid>) -> Result<Vec<f64>> {
+    let values = match raw {
+        None => return fail(field, "is required by this protocol"),
+        Some(RawGrid::One(v)) => vec![*v],
+        Some(RawGrid::List(v)) => v.clone(),
+        Some(RawGrid::Range { from, to, count }) => {
+            finite(&format!("{field}.from"), *from)?;
+            finite(&format!("{field}.to"), *to)?;
+            if !(1..=100_000).contains(count) {
+                return fail(
+                    &format!("{field}.count"),
+                    format!("{count} is out of range: allowed 1..=100000"),
+                );
+            }
+            if *count == 1 {
+                if from != to {
+                    return fail(field, "count = 1 needs from == to");
+                }
+                vec![*from]
+            } else {
+                let n = *count as usize;
+                (0..n)
+                    .map(|i| from + (to - from) * i as f64 / (n - 1) as f64)
+                    .collect()
+            }
+        }
+    };
+    if values.is_empty() {
+        return fail(field, "is empty: give at least one value");
+    }
+    for (i, v) in values.iter().enumerate() {
+        finite(&format!("{field}.{i}"), *v)?;
+    }
+    Ok(values)
+}
+
+fn seconds_to_ns(s: f64) -> i64 {
+    (s * 1e9).round() as i64
+}
+
+/// `[start, end)` inside `[0, length]`, seconds.
+fn window(field: &str, raw: &[f64], length_s: f64) -> Result<[f64; 2]> {
+    if raw.len() != 2 {
+        return fail(field, format!("has {} values: give [start, end] in seconds", raw.len()));
+    }
+    let (a, b) = (raw[0], raw[1]);
+    finite(&format!("{field}.0"), a)?;
+    finite(&format!("{field}.1"), b)?;
+    if !(a >= 0.0 && a < b && b <= length_s) {
+        return fail(
+            field,
+            format!("[{a}, {b}] must satisfy 0 <= start < end <= {length_s} (the segment's length)"),
+        );
+    }
+    Ok([a, b])
+}
+
+fn pose(field: &str, phi: f64, psi: f64, theta: f64) -> Result<Pose> {
+    Ok(Pose {
+        phi_deg: within(&format!("{field}phi_deg"), phi, -90.0, 90.0)?,
+        psi_deg: within(&format!("{field}psi_deg"), psi, -360.0, 360.0)?,
+        theta_deg: within(&format!("{field}theta_deg"), theta, -360.0, 360.0)?,
+    })
+}
+
+fn unused(field: &str, present: bool, protocol: &str) -> Result<()> {
+    if present {
+        fail(field, format!("is not used by protocol \"{protocol}\": remove it"))
+    } else {
+        Ok(())
+    }
+}
+
+fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
+    let protocol = match raw.protocol.as_str() {
+        "static_grid" => Protocol::StaticGrid,
+        "rate_grid" => Protocol::RateGrid,
+        "segments" => Protocol::Segments,
+        other => {
+            return fail(
+                "arm.protocol",
+                format!("\"{other}\" is not a protocol: use \"static_grid\", \"rate_grid\" or \"segments\""),
+            );
+        }
+    };
+    let name = raw.protocol.clone();
+    let mut segments = Vec::new();
+    match protocol {
+        Protocol::StaticGrid => {
+            unused("arm.rates_dps", raw.rates_dps.is_some(), &name)?;
+            unused("arm.rotation_s", raw.rotation_s.is_some(), &name)?;
+            unused("arm.discard_s", raw.discard_s.is_some(), &name)?;
+            unused("arm.ramp_s", raw.ramp_s.is_some(), &name)?;
+            unused("arm.segments", raw.segments.is_some(), &name)?;
+            let phis = grid("arm.phi_deg", &raw.phi_deg)?;
+            raw.psi_deg.get_or_insert(RawGrid::One(0.0));
+            let psis = grid("arm.psi_deg", &raw.psi_deg)?;
+            let thetas = grid("arm.theta_deg", &raw.theta_deg)?;
+            let hold_s = positive("arm.hold_s", *raw.hold_s.get_or_insert(3.0))?;
+            let acquire = window("arm.acquire_s", raw.acquire_s.get_or_insert(vec![1.0, 2.0]), hold_s)?;
+            for (i, &phi) in phis.iter().enumerate() {
+                for &psi in &psis {
+                    for (j, &theta) in thetas.iter().enumerate() {
+                        let _ = (i, j);
+                        let p = pose("arm.", phi, psi, theta)?;
+                        segments.push(Segment {
+                            motion: Motion::Hold(p),
+                            duration_ns: seconds_to_ns(hold_s),
+                            acquire_ns: [seconds_to_ns(acquire[0]), seconds_to_ns(acquire[1])],
+                        });
+                    }
+                }
+            }
+        }
+        Protocol::RateGrid => {
+            unused("arm.theta_deg", raw.theta_deg.is_some(), &name)?;
+            unused("arm.hold_s", raw.hold_s.is_some(), &name)?;
+            unused("arm.acquire_s", raw.acquire_s.is_some(), &name)?;
+            unused("arm.segments", raw.segments.is_some(), &name)?;
+            let phis = grid("arm.phi_deg", &raw.phi_deg)?;
+            let psis = grid("arm.psi_deg", &raw.psi_deg)?;
+            let rates = grid("arm.rates_dps", &raw.rates_dps)?;
+            for (i, r) in rates.iter().enumerate() {
+                if !(*r > 0.0) {
+                    return fail(&format!("arm.rates_dps.{i}"), format!("{r} is out of range: must be > 0"));
+                }
+            }
+            let rotation_s = positive("arm.rotation_s", *raw.rotation_s.get_or_insert(12.0))?;
+            let discard_s = non_negative("arm.discard_s", *raw.discard_s.get_or_insert(3.0))?;
+            let ramp_s = non_negative("arm.ramp_s", *raw.ramp_s.get_or_insert(1.0))?;
+            if 2.0 * discard_s >= rotation_s {
+                return fail(
+                    "arm.discard_s",
+                    format!("{discard_s} s at each end leaves nothing of a {rotation_s} s rotation: need 2 discard_s < rotation_s"),
+                );
+            }
+            if 2.0 * ramp_s > rotation_s {
+                return fail("arm.ramp_s", format!("{ramp_s} s: need 2 ramp_s <= rotation_s ({rotation_s} s)"));
+            }
+            for &phi in &phis {
+                for &psi in &psis {
+                    for &rate in &rates {
+                        let start = pose("arm.", phi, psi, 0.0)?;
+                        segments.push(Segment {
+                            motion: Motion::Rotation { start, rate_dps: rate, ramp_s },
+                            duration_ns: seconds_to_ns(rotation_s),
+                            acquire_ns: [seconds_to_ns(discard_s), seconds_to_ns(rotation_s - discard_s)],
+                        });
+                    }
+                }
+            }
+        }
+        Protocol::Segments => {
+            for (key, present) in [
+                ("arm.phi_deg", raw.phi_deg.is_some()),
+                ("arm.psi_deg", raw.psi_deg.is_some()),
+                ("arm.theta_deg", raw.theta_deg.is_some()),
+                ("arm.hold_s", raw.hold_s.is_some()),
+                ("arm.acquire_s", raw.acquire_s.is_some()),
+                ("arm.rates_dps", raw.rates_dps.is_some()),
+                ("arm.rotation_s", raw.rotation_s.is_some()),
+                ("arm.discard_s", raw.discard_s.is_some()),
+                ("arm.ramp_s", raw.ramp_s.is_some()),
+            ] {
+                unused(key, present, &name)?;
+            }
+            let list = match raw.segments.as_mut() {
+                Some(l) if !l.is_empty() => l,
+                _ => return fail("arm.segments", "is required by protocol \"segments\" and must not be empty"),
+            };
+            for (i, s) in list.iter_mut().enumerate() {
+                segments.push(validate_segment(&format!("arm.segments.{i}."), s)?);
+            }
+        }
+    }
+    let repeatability_deg = non_negative("arm.repeatability_deg", *raw.repeatability_deg.get_or_insert(0.0))?;
+    if repeatability_deg > 10.0 {
+        return fail("arm.repeatability_deg", format!("{repeatability_deg} is out of range: allowed 0..=10"));
+    }
+    let settling = match &raw.settling {
+        None => None,
+        Some(s) => Some(Settling {
+            amplitude_rad: within("arm.settling.amplitude_deg", s.amplitude_deg, 0.0, 10.0)?.to_radians(),
+            frequency_hz: positive("arm.settling.frequency_hz", s.frequency_hz)?,
+            decay_s: positive("arm.settling.decay_s", s.decay_s)?,
+        }),
+    };
+    Ok(ArmSpec {
+        protocol,
+        segments,
+        repeatability_rad: repeatability_deg.to_radians(),
+        settling,
+    })
+}
+
+fn validate_segment(prefix: &str, s: &mut RawSegment) -> Result<Segment> {
+    let f = |k: &str| format!("{prefix}{k}");
+    let duration_s = positive(&f("duration_s"), s.duration_s)?;
+    let acquire = window(&f("acquire_s"), s.acquire_s.get_or_insert(vec![0.0, duration_s]), duration_s)?;
+    let require = |v: Option<f64>, k: &str| -> Result<f64> {
+        match v {
+            Some(x) => Ok(x),
+            None => fail(&f(k), format!("is required by a \"{}\" segment", s.kind)),
+        }
+    };
+    let here = |s: &RawSegment| -> Result<Pose> {
+        pose(
+            prefix,
+            require(s.phi_deg, "phi_deg")?,
+            s.psi_deg.unwrap_or(0.0),
+            require(s.theta_deg, "theta_deg")?,
+        )
+    };
+    let motion = match s.kind.as_str() {
+        "hold" => {
+            unused(&f("rate_dps"), s.rate_dps.is_some(), "hold")?;
+            unused(&f("ramp_s"), s.ramp_s.is_some(), "hold")?;
+            unused(&f("to"), s.to.is_some(), "hold")?;
+            Motion::Hold(here(s)?)
+        }
+        "rotation" => {
+            unused(&f("to"), s.to.is_some(), "rotation")?;
+            let start = pose(prefix, require(s.phi_deg, "phi_deg")?, s.psi_deg.unwrap_or(0.0), s.theta_deg.unwrap_or(0.0))?;
+            let rate_dps = finite(&f("rate_dps"), require(s.rate_dps, "rate_dps")?)?;
+            let ramp_s = non_negative(&f("ramp_s"), *s.ramp_s.get_or_insert(0.0))?;
+            if 2.0 * ramp_s > duration_s {
+                return fail(&f("ramp_s"), format!("{ramp_s} s: need 2 ramp_s <= duration_s ({duration_s} s)"));
+            }
+            Motion::Rotation { start, rate_dps, ramp_s }
+        }
+        "slew" => {
+            unused(&f("rate_dps"), s.rate_dps.is_some(), "slew")?;
+            unused(&f("ramp_s"), s.ramp_s.is_some(), "slew")?;
+            let from = here(s)?;
+            let to = match &s.to {
+                Some(t) => pose(&f("to."), t.phi_deg, t.psi_deg, t.theta_deg)?,
+                None => return fail(&f("to"), "is required by a \"slew\" segment: { phi_deg, psi_deg, theta_deg }"),
+            };
+            Motion::Slew { from, to }
+        }
+        other => {
+            return fail(&f("kind"), format!("\"{other}\" is not a segment kind: use \"hold\", \"rotation\" or \"slew\""));
+        }
+    };
+    Ok(Segment {
+        motion,
+        duration_ns: seconds_to_ns(duration_s),
+        acquire_ns: [seconds_to_ns(acquire[0]), seconds_to_ns(acquire[1])],
+    })
+}
+
+/// The parts common to both sensors, in the sensor's unit.
+struct CommonSensor<'a> {
+    prefix: &'static str,
+    kind: SensorKind,
+    range: f64,
+    bits: i64,
+    rate_hz: f64,
+    rounding: &'a mut Option<String>,
+    noise_std: (&'static str, &'a Option<RawAxes>, f64),
+    noise_density: (&'static str, &'a Option<RawAxes>, f64),
+    bias: (&'static str, &'a Option<RawAxes>, f64),
+    scale_ppm: &'a Option<RawAxes>,
+    misalignment_deg: &'a Option<RawAxes>,
+    nonorthogonality_deg: &'a Option<RawAxes>,
+    random_walk: (&'static str, &'a Option<RawAxes>, f64),
+    bias_instability: Option<(&'static str, &'a RawAxes, f64, &'a RawAxes)>,
+    bias_field: Option<(i64, &'static str, &'a Option<RawAxes>, &'static str, &'a Option<Vec<Vec<f64>>>, f64)>,
+    time_jitter_ns: &'a mut Option<f64>,
+}
+
+fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
+    let p = c.prefix;
+    let f = |k: &str| format!("{p}.{k}");
+    let range = positive(&f(range_key), c.range)?;
+    if !(2..=32).contains(&c.bits) {
+        return fail(&f("bits"), format!("{} is out of range: allowed 2..=32", c.bits));
+    }
+    let rate_hz = positive(&f("rate_hz"), c.rate_hz)?;
+    if rate_hz > 1e6 {
+        return fail(&f("rate_hz"), format!("{rate_hz} is out of range: allowed up to 1e6 Hz"));
+    }
+    let rounding = match c.rounding.get_or_insert_with(|| "nearest".into()).as_str() {
+        "nearest" => Rounding::Nearest,
+        "truncate" => Rounding::Truncate,
+        other => return fail(&f("rounding"), format!("\"{other}\": use \"nearest\" or \"truncate\"")),
+    };
+    let noise_std = match (c.noise_std.1, c.noise_density.1) {
+        (Some(_), Some(_)) => {
+            return fail(
+                &f(c.noise_density.0),
+                format!("give either {} or {}, not both", c.noise_std.0, c.noise_density.0),
+            );
+        }
+        (Some(_), None) => axes(&f(c.noise_std.0), c.noise_std.1, non_negative)?.map(|v| v * c.noise_std.2),
+        (None, Some(_)) => axes(&f(c.noise_density.0), c.noise_density.1, non_negative)?
+            .map(|v| v * c.noise_density.2 * rate_hz.sqrt()),
+        (None, None) => [0.0; 3],
+    };
+    let bias = axes(&f(c.bias.0), c.bias.1, any_finite)?.map(|v| v * c.bias.2);
+    for (i, b) in bias.iter().enumerate() {
+        if b.abs() >= range {
+            return fail(&format!("{}.{i}", f(c.bias.0)), "exceeds the full-scale range");
+        }
+    }
+    let scale = axes(&f("scale_ppm"), c.scale_ppm, |k, v| within(k, v, -500_000.0, 500_000.0))?.map(|v| v * 1e-6);
+    let mis = axes(&f("misalignment_deg"), c.misalignment_deg, any_finite)?;
+    if (mis[0] * mis[0] + mis[1] * mis[1] + mis[2] * mis[2]).sqrt() > 180.0 {
+        return fail(&f("misalignment_deg"), "is a rotation vector longer than 180 degrees");
+    }
+    let nonorth = axes(&f("nonorthogonality_deg"), c.nonorthogonality_deg, |k, v| within(k, v, -30.0, 30.0))?
+        .map(f64::to_radians);
+    let random_walk = axes(&f(c.random_walk.0), c.random_walk.1, non_negative)?.map(|v| v * c.random_walk.2);
+    let (bi_std, bi_tau) = match c.bias_instability {
+        None => ([0.0; 3], [0.0; 3]),
+        Some((std_key, std, unit, tau)) => {
+            let std = axes(&f(&format!("bias_instability.{std_key}")), &Some(std.clone()), non_negative)?.map(|v| v * unit);
+            let tau = axes(&f("bias_instability.correlation_time_s"), &Some(tau.clone()), positive)?;
+            (std, tau)
+        }
+    };
+    let bias_field = match c.bias_field {
+        None => None,
+        Some((degree, rms_key, rms, coef_key, coef, unit)) => {
+            if !(2..=8).contains(&degree) {
+                return fail(&f("bias_field.degree"), format!("{degree} is out of range: allowed 2..=8"));
+            }
+            let degree = degree as usize;
+            let n = (degree + 1) * (degree + 1) - 4;
+            let source = match (rms, coef) {
+                (Some(_), Some(_)) | (None, None) => {
+                    return fail(&f("bias_field"), format!("give exactly one of {rms_key} and {coef_key}"));
+                }
+                (Some(_), None) => {
+                    BiasFieldSource::Rms(axes(&f(&format!("bias_field.{rms_key}")), rms, non_negative)?.map(|v| v * unit))
+                }
+                (None, Some(rows)) => {
+                    let key = f(&format!("bias_field.{coef_key}"));
+                    if rows.len() != 3 {
+                        return fail(&key, format!("has {} rows: give one list per axis x, y, z", rows.len()));
+                    }
+                    let mut out: [Vec<f64>; 3] = Default::default();
+                    for (i, row) in rows.iter().enumerate() {
+                        if row.len() != n {
+                            return fail(
+                                &format!("{key}.{i}"),
+                                format!("has {} coefficients: degree {degree} needs (L+1)^2 - 4 = {n}", row.len()),
+                            );
+                        }
+                        for (j, v) in row.iter().enumerate() {
+                            finite(&format!("{key}.{i}.{j}"), *v)?;
+                        }
+                        out[i] = row.iter().map(|v| v * unit).collect();
+                    }
+                    BiasFieldSource::Coefficients(out)
+                }
+            };
+            Some(BiasFieldSpec { degree, source })
+        }
+    };
+    let period_ns = 1e9 / rate_hz;
+    let jitter = non_negative(&f("time_jitter_ns"), *c.time_jitter_ns.get_or_insert(0.0))?;
+    if jitter > period_ns / 10.0 {
+        return fail(
+            &f("time_jitter_ns"),
+            format!("{jitter} is out of range: allowed 0..={} (a tenth of the sample period)", period_ns / 10.0),
+        );
+    }
+    Ok(SensorSpec {
+        kind: c.kind,
+        range,
+        bits: c.bits as u32,
+        rate_hz,
+        rounding,
+        noise_std,
+        bias,
+        scale,
+        misalignment_rotvec_rad: mis.map(f64::to_radians),
+        nonorthogonality_rad: nonorth,
+        bias_field,
+        g_sensitivity: [[0.0; 3]; 3],
+        random_walk,
+        bias_instability_std: bi_std,
+        bias_instability_tau_s: bi_tau,
+        time_jitter_ns: jitter,
+    })
+}
+
+fn validate_accelerometer(a: &mut RawAccelerometer) -> Result<SensorSpec> {
+    let bf = a.bias_field.as_ref();
+    validate_sensor(
+        CommonSensor {
+            prefix: "accelerometer",
+            kind: SensorKind::Accelerometer,
+            range: a.range_g,
+            bits: a.bits,
+            rate_hz: a.rate_hz,
+            rounding: &mut a.rounding,
+            noise_std: ("noise_std_mg", &a.noise_std_mg, 1e-3),
+            noise_density: ("noise_density_ug_rthz", &a.noise_density_ug_rthz, 1e-6),
+            bias: ("bias_mg", &a.bias_mg, 1e-3),
+            scale_ppm: &a.scale_ppm,
+            misalignment_deg: &a.misalignment_deg,
+            nonorthogonality_deg: &a.nonorthogonality_deg,
+            random_walk: ("random_walk_ug_rths", &a.random_walk_ug_rths, 1e-6),
+            bias_instability: a
+                .bias_instability
+                .as_ref()
+                .map(|b| ("std_mg", &b.std_mg, 1e-3, &b.correlation_time_s)),
+            bias_field: bf.map(|b| (b.degree, "rms_mg", &b.rms_mg, "coefficients_mg", &b.coefficients_mg, 1e-3)),
+            time_jitter_ns: &mut a.time_jitter_ns,
+        },
+        "range_g",
+    )
+}
+
+fn validate_gyroscope(g: &mut RawGyroscope) -> Result<SensorSpec> {
+    let bf = g.bias_field.as_ref();
+    let mut spec = validate_sensor(
+        CommonSensor {
+            prefix: "gyroscope",
+            kind: SensorKind::Gyroscope,
+            range: g.range_dps,
+            bits: g.bits,
+            rate_hz: g.rate_hz,
+            rounding: &mut g.rounding,
+            noise_std: ("noise_std_dps", &g.noise_std_dps, 1.0),
+            noise_density: ("noise_density_mdps_rthz", &g.noise_density_mdps_rthz, 1e-3),
+            bias: ("bias_dps", &g.bias_dps, 1.0),
+            scale_ppm: &g.scale_ppm,
+            misalignment_deg: &g.misalignment_deg,
+            nonorthogonality_deg: &g.nonorthogonality_deg,
+            random_walk: ("random_walk_dps_rths", &g.random_walk_dps_rths, 1.0),
+            bias_instability: g
+                .bias_instability
+                .as_ref()
+                .map(|b| ("std_dps", &b.std_dps, 1.0, &b.correlation_time_s)),
+            bias_field: bf.map(|b| (b.degree, "rms_dps", &b.rms_dps, "coefficients_dps", &b.coefficients_dps, 1.0)),
+            time_jitter_ns: &mut g.time_jitter_ns,
+        },
+        "range_dps",
+    )?;
+    if let Some(rows) = &g.g_sensitivity_dps_per_g {
+        let key = "gyroscope.g_sensitivity_dps_per_g";
+        if rows.len() != 3 || rows.iter().any(|r| r.len() != 3) {
+            return fail(key, "must be a 3x3 matrix: [[xx, xy, xz], [yx, yy, yz], [zx, zy, zz]]");
+        }
+        for i in 0..3 {
+            for j in 0..3 {
+                spec.g_sensitivity[i][j] = finite(&format!("{key}.{i}.{j}"), rows[i][j])?;
+            }
+        }
+    }
+    Ok(spec)
+}
+
+/// Checks a raw scenario, fills in its defaults, and converts it.
+pub fn validate(raw: &mut RawScenario) -> Result<Scenario> {
+    let name = raw.scenario.name.clone();
+    if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || "._-".contains(c)) {
+        return fail(
+            "scenario.name",
+            format!("\"{name}\" is not allowed: use letters, digits, '.', '_' and '-' (it names a directory)"),
+        );
+    }
+    if raw.scenario.seed < 0 {
+        return fail("scenario.seed", format!("{} is out of range: must be >= 0", raw.scenario.seed));
+    }
+    let gravity_mps2 = within("scenario.gravity_mps2", *raw.scenario.gravity_mps2.get_or_insert(9.80665), 1.0, 100.0)?;
+    let arm = validate_arm(&mut raw.arm)?;
+    let accelerometer = raw.accelerometer.as_mut().map(validate_accelerometer).transpose()?;
+    let gyroscope = raw.gyroscope.as_mut().map(validate_gyroscope).transpose()?;
+    if accelerometer.is_none() && gyroscope.is_none() {
+        return fail("accelerometer", "no sensor: give [accelerometer], [gyroscope] or both");
+    }
+    let euroc = raw.output.as_ref().and_then(|o| o.euroc).unwrap_or(false);
+    Ok(Scenario {
+        name,
+        description: raw.scenario.description.clone().unwrap_or_default(),
+        seed: raw.scenario.seed as u64,
+        gravity_mps2,
+        arm,
+        accelerometer,
+        gyroscope,
+        euroc,
+        ideal: false,
+    })
+}
