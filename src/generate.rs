@@ -100,10 +100,16 @@ pub fn simulate<E>(
             if has_noise {
                 y += model.white_noise(&mut noise_rng);
             }
-            let raw = [model.adc.count(y.x), model.adc.count(y.y), model.adc.count(y.z)];
+            let raw = [
+                model.adc.count(y.x),
+                model.adc.count(y.y),
+                model.adc.count(y.z),
+            ];
             let stamp = if model.time_jitter_ns > 0.0 {
                 let j: f64 = StandardNormal.sample(&mut jitter_rng);
-                t + (j * model.time_jitter_ns).round().clamp(-half_period_ns, half_period_ns) as i64
+                t + (j * model.time_jitter_ns)
+                    .round()
+                    .clamp(-half_period_ns, half_period_ns) as i64
             } else {
                 t
             };

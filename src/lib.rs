@@ -35,6 +35,8 @@
 //! What the types do not guard: raw nalgebra values inside the kernels carry no frame,
 //! and units live in names (`_deg`, `_rad`, `_dps`, `_g`, `_ns`), not in types.
 #![deny(missing_docs)]
+// Index loops over the three axes read more clearly than iterator chains in numeric code.
+#![allow(clippy::needless_range_loop)]
 
 pub mod arm;
 pub mod cli;

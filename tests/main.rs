@@ -1,1 +1,10 @@
+//! One integration-test binary, a module per area.
+#![allow(clippy::needless_range_loop)]
 
+mod common;
+
+mod cli;
+mod conventions;
+mod determinism;
+mod error_model;
+mod independent_reader;

@@ -20,7 +20,10 @@ pub fn axis(phi_deg: f64, psi_deg: f64) -> Vector3<f64> {
 /// `R_WA` of a pose.
 pub fn pose_rotation(p: &Pose) -> Rot<World, Arm> {
     let u = Unit::new_normalize(axis(p.phi_deg, p.psi_deg));
-    Rot::from_quat(UnitQuaternion::from_axis_angle(&u, p.theta_deg.to_radians()))
+    Rot::from_quat(UnitQuaternion::from_axis_angle(
+        &u,
+        p.theta_deg.to_radians(),
+    ))
 }
 
 /// The tip's orientation and body rate at one instant.
@@ -132,7 +135,12 @@ pub fn imperfection(arm: &ArmSpec, seed: u64, index: usize) -> Imperfection {
 
 /// The actual state: `R_act = R_cmd D`, `D = repeatability * Exp(a(t) e)` with the
 /// settling angle `a(t) = A exp(-t/tau) sin(2 pi f t)` after the segment starts.
-pub fn actual(cmd: &ArmState, imp: &Imperfection, settling: Option<&Settling>, tau_s: f64) -> ArmState {
+pub fn actual(
+    cmd: &ArmState,
+    imp: &Imperfection,
+    settling: Option<&Settling>,
+    tau_s: f64,
+) -> ArmState {
     let (angle, rate) = match settling {
         Some(s) => {
             let w = 2.0 * std::f64::consts::PI * s.frequency_hz;
@@ -167,7 +175,10 @@ mod tests {
         for i in 1..=n {
             let cur = rotation_profile(rate, ramp, len, i as f64 * dt);
             integral += 0.5 * (prev.1 + cur.1) * dt;
-            assert!((cur.0 - prev.0).abs() < rate * dt * 1.0001 + 1e-12, "jump at step {i}");
+            assert!(
+                (cur.0 - prev.0).abs() < rate * dt * 1.0001 + 1e-12,
+                "jump at step {i}"
+            );
             prev = cur;
         }
         assert!((integral - prev.0).abs() < 1e-6, "{integral} vs {}", prev.0);
@@ -177,9 +188,21 @@ mod tests {
 
     #[test]
     fn slew_ends_at_its_target_and_rate_integrates_to_it() {
-        let from = Pose { phi_deg: 10.0, psi_deg: 0.0, theta_deg: -40.0 };
-        let to = Pose { phi_deg: -30.0, psi_deg: 20.0, theta_deg: 70.0 };
-        let seg = Segment { motion: Motion::Slew { from, to }, duration_ns: 2_000_000_000, acquire_ns: [0, 2_000_000_000] };
+        let from = Pose {
+            phi_deg: 10.0,
+            psi_deg: 0.0,
+            theta_deg: -40.0,
+        };
+        let to = Pose {
+            phi_deg: -30.0,
+            psi_deg: 20.0,
+            theta_deg: 70.0,
+        };
+        let seg = Segment {
+            motion: Motion::Slew { from, to },
+            duration_ns: 2_000_000_000,
+            acquire_ns: [0, 2_000_000_000],
+        };
         let end = commanded(&seg, 2.0);
         assert!(end.r_wa.q.angle_to(&pose_rotation(&to).q) < 1e-12);
         // Integrate the body rate with small steps and compare with the end pose.
@@ -195,15 +218,28 @@ mod tests {
 
     #[test]
     fn settling_rate_is_the_derivative_of_its_angle() {
-        let s = Settling { amplitude_rad: 0.01, frequency_hz: 5.0, decay_s: 0.2 };
-        let imp = Imperfection { repeatability: UnitQuaternion::identity(), settling_axis: Vector3::new(0.0, 0.6, 0.8) };
-        let cmd = ArmState { r_wa: Rot::identity(), omega_a_dps: Vec3::zeros() };
+        let s = Settling {
+            amplitude_rad: 0.01,
+            frequency_hz: 5.0,
+            decay_s: 0.2,
+        };
+        let imp = Imperfection {
+            repeatability: UnitQuaternion::identity(),
+            settling_axis: Vector3::new(0.0, 0.6, 0.8),
+        };
+        let cmd = ArmState {
+            r_wa: Rot::identity(),
+            omega_a_dps: Vec3::zeros(),
+        };
         let h = 1e-6;
         for t in [0.0, 0.05, 0.31] {
             let a = actual(&cmd, &imp, Some(&s), t).r_wa.q;
             let b = actual(&cmd, &imp, Some(&s), t + h).r_wa.q;
             let numeric = (a.inverse() * b).scaled_axis() / h;
-            let analytic = actual(&cmd, &imp, Some(&s), t + h / 2.0).omega_a_dps.v.map(f64::to_radians);
+            let analytic = actual(&cmd, &imp, Some(&s), t + h / 2.0)
+                .omega_a_dps
+                .v
+                .map(f64::to_radians);
             assert!((numeric - analytic).norm() < 1e-6, "t = {t}");
         }
     }

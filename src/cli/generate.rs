@@ -88,14 +88,20 @@ pub fn destination(args: &SimArgs, loaded: &Loaded) -> (PathBuf, bool) {
 pub fn run(args: &GenerateArgs) -> CmdResult {
     let loaded = load(&args.sim)?;
     if loaded.scenario.euroc {
-        return Err(anyhow::anyhow!("--euroc / output.euroc: not yet supported in this version").into());
+        return Err(
+            anyhow::anyhow!("--euroc / output.euroc: not yet supported in this version").into(),
+        );
     }
     let (dest, default_dir) = destination(&args.sim, &loaded);
     atomic::check_destination(&dest, args.sim.force, default_dir)?;
     let written = dataset::write_dataset(&loaded, &dest)?;
     if !args.sim.quiet {
         for (kind, (rows, segments)) in &written.rows {
-            println!("{}: {rows} rows over {segments} segments -> {}", kind.key(), dest.join(kind.file_name()).display());
+            println!(
+                "{}: {rows} rows over {segments} segments -> {}",
+                kind.key(),
+                dest.join(kind.file_name()).display()
+            );
         }
         println!("manifest -> {}", dest.join("manifest.json").display());
     }

@@ -6,9 +6,18 @@ use std::path::{Path, PathBuf};
 
 /// `(name, TOML text)` of every preset.
 pub const PRESETS: &[(&str, &str)] = &[
-    ("thesis-iphone4-accel", include_str!("../../scenarios/thesis-iphone4-accel.toml")),
-    ("thesis-n97-accel", include_str!("../../scenarios/thesis-n97-accel.toml")),
-    ("thesis-iphone4-gyro", include_str!("../../scenarios/thesis-iphone4-gyro.toml")),
+    (
+        "thesis-iphone4-accel",
+        include_str!("../../scenarios/thesis-iphone4-accel.toml"),
+    ),
+    (
+        "thesis-n97-accel",
+        include_str!("../../scenarios/thesis-n97-accel.toml"),
+    ),
+    (
+        "thesis-iphone4-gyro",
+        include_str!("../../scenarios/thesis-iphone4-gyro.toml"),
+    ),
     ("bmi270", include_str!("../../scenarios/bmi270.toml")),
     ("lsm6dso", include_str!("../../scenarios/lsm6dso.toml")),
     ("icm42688p", include_str!("../../scenarios/icm42688p.toml")),
@@ -20,14 +29,22 @@ pub fn resolve(arg: &str) -> anyhow::Result<(PathBuf, String)> {
     if path.exists() {
         let text = std::fs::read(path)
             .map_err(|e| anyhow::anyhow!("cannot read scenario file {}: {e}", path.display()))?;
-        let text = String::from_utf8(text)
-            .map_err(|e| anyhow::anyhow!("{}: not UTF-8 text (byte {})", path.display(), e.utf8_error().valid_up_to()))?;
+        let text = String::from_utf8(text).map_err(|e| {
+            anyhow::anyhow!(
+                "{}: not UTF-8 text (byte {})",
+                path.display(),
+                e.utf8_error().valid_up_to()
+            )
+        })?;
         return Ok((path.to_path_buf(), text));
     }
     let stem = arg.strip_suffix(".toml").unwrap_or(arg);
     let stem = stem.strip_prefix("scenarios/").unwrap_or(stem);
     if let Some((name, text)) = PRESETS.iter().find(|(n, _)| *n == stem) {
-        return Ok((PathBuf::from(format!("scenarios/{name}.toml")), text.to_string()));
+        return Ok((
+            PathBuf::from(format!("scenarios/{name}.toml")),
+            text.to_string(),
+        ));
     }
     anyhow::bail!(
         "cannot read scenario file {arg}: no such file, and no preset of that name (imubench scenarios lists them)"
@@ -38,7 +55,12 @@ pub fn resolve(arg: &str) -> anyhow::Result<(PathBuf, String)> {
 fn description(text: &str) -> String {
     toml::from_str::<toml::Table>(text)
         .ok()
-        .and_then(|t| t.get("scenario")?.get("description")?.as_str().map(str::to_string))
+        .and_then(|t| {
+            t.get("scenario")?
+                .get("description")?
+                .as_str()
+                .map(str::to_string)
+        })
         .unwrap_or_default()
 }
 

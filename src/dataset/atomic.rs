@@ -39,7 +39,11 @@ pub fn is_imubench_output(dir: &Path) -> bool {
 
 /// Checks that `dest` may be written: absent, or `force`, or (`replace_own`) a previous
 /// imubench output.
-pub fn check_destination(dest: &Path, force: bool, replace_own: bool) -> Result<(), DestinationError> {
+pub fn check_destination(
+    dest: &Path,
+    force: bool,
+    replace_own: bool,
+) -> Result<(), DestinationError> {
     match std::fs::metadata(dest) {
         Err(_) => Ok(()),
         Ok(m) if !m.is_dir() => Err(DestinationError::NotADirectory(dest.to_path_buf())),
@@ -57,8 +61,14 @@ pub struct StagedDir {
 }
 
 fn sibling(dest: &Path, tag: &str) -> PathBuf {
-    let name = dest.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
-    let parent = dest.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = dest
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    let parent = dest
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     parent.join(format!(".{name}.{tag}-{}", std::process::id()))
 }
 

@@ -27,8 +27,10 @@ pub struct Written {
 /// Builds the manifest of a scenario (before its files are counted).
 pub fn manifest_of(loaded: &Loaded) -> (Manifest, BTreeMap<SensorKind, SensorTruth>) {
     let scn = &loaded.scenario;
-    let truths: BTreeMap<SensorKind, SensorTruth> =
-        scn.sensors().map(|s| (s.kind, SensorTruth::resolve(s, scn.seed))).collect();
+    let truths: BTreeMap<SensorKind, SensorTruth> = scn
+        .sensors()
+        .map(|s| (s.kind, SensorTruth::resolve(s, scn.seed)))
+        .collect();
     let mut resolved = serde_json::to_value(&loaded.resolved).unwrap_or(serde_json::Value::Null);
     if let Some(meta) = resolved.get_mut("scenario").and_then(|m| m.as_object_mut()) {
         meta.insert("seed".into(), serde_json::Value::from(scn.seed));
@@ -39,9 +41,17 @@ pub fn manifest_of(loaded: &Loaded) -> (Manifest, BTreeMap<SensorKind, SensorTru
         scenario: resolved,
         seed: scn.seed,
         ideal: scn.ideal,
-        files: truths.keys().map(|k| (k.key().to_string(), k.file_name().to_string())).collect(),
+        files: truths
+            .keys()
+            .map(|k| (k.key().to_string(), k.file_name().to_string()))
+            .collect(),
         samples: BTreeMap::new(),
-        truth: Some(truths.iter().map(|(k, t)| (k.key().to_string(), t.clone())).collect()),
+        truth: Some(
+            truths
+                .iter()
+                .map(|(k, t)| (k.key().to_string(), t.clone()))
+                .collect(),
+        ),
     };
     (manifest, truths)
 }
@@ -63,7 +73,9 @@ pub fn write_into(loaded: &Loaded, dir: &Path) -> Result<Written, DestinationErr
         let path = dir.join(kind.file_name());
         let file = std::fs::File::create(&path).map_err(write_err(&path))?;
         let mut w = std::io::BufWriter::with_capacity(1 << 20, file);
-        w.write_all(csv::HEADER.as_bytes()).and_then(|_| w.write_all(b"\n")).map_err(write_err(&path))?;
+        w.write_all(csv::HEADER.as_bytes())
+            .and_then(|_| w.write_all(b"\n"))
+            .map_err(write_err(&path))?;
         let mut line = Vec::with_capacity(256);
         let n = generate::simulate(scn, *kind, truth, |row| {
             line.clear();

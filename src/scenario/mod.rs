@@ -82,28 +82,50 @@ pub fn load_str(text: &str, path: &Path, sets: &[String]) -> Result<Loaded, Scen
         // From the text itself, so that type errors carry their line and column.
         toml::from_str(text).map_err(|e| parse_err(e.to_string()))?
     } else {
-        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| parse_err(e.to_string()))?;
+        let table: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| parse_err(e.to_string()))?;
         let mut root = toml::Value::Table(table);
         for arg in sets {
             apply_set(&mut root, arg)?;
         }
-        let raw: RawScenario = root
-            .try_into()
-            .map_err(|e: toml::de::Error| parse_err(format!("after --set {}: {}", sets.join(" --set "), e.message())))?;
+        let raw: RawScenario = root.try_into().map_err(|e: toml::de::Error| {
+            parse_err(format!(
+                "after --set {}: {}",
+                sets.join(" --set "),
+                e.message()
+            ))
+        })?;
         raw
     };
-    let set_paths: Vec<String> = sets.iter().filter_map(|s| s.split_once('=').map(|(p, _)| p.trim().to_string())).collect();
+    let set_paths: Vec<String> = sets
+        .iter()
+        .filter_map(|s| s.split_once('=').map(|(p, _)| p.trim().to_string()))
+        .collect();
     let scenario = validate::validate(&mut raw).map_err(|e| {
-        let from_set = set_paths.iter().any(|p| e.field == *p || e.field.starts_with(&format!("{p}.")));
-        let line = if from_set { None } else { line_of(text, &e.field) };
+        let from_set = set_paths
+            .iter()
+            .any(|p| e.field == *p || e.field.starts_with(&format!("{p}.")));
+        let line = if from_set {
+            None
+        } else {
+            line_of(text, &e.field)
+        };
         ScenarioError::Invalid {
             path: path.to_path_buf(),
             line,
             field: e.field,
-            message: if from_set { format!("{} (value given by --set)", e.message) } else { e.message },
+            message: if from_set {
+                format!("{} (value given by --set)", e.message)
+            } else {
+                e.message
+            },
         }
     })?;
-    Ok(Loaded { scenario, resolved: raw })
+    Ok(Loaded {
+        scenario,
+        resolved: raw,
+    })
 }
 
 /// Applies one `PATH=VALUE` override to the TOML tree.
@@ -118,14 +140,19 @@ fn apply_set(root: &mut toml::Value, arg: &str) -> Result<(), ScenarioError> {
     let path = path.trim();
     let parts: Vec<&str> = path.split('.').collect();
     if parts.iter().any(|p| p.is_empty()) {
-        return Err(err(format!("\"{path}\" is not a dotted path like arm.segments.0.duration_s")));
+        return Err(err(format!(
+            "\"{path}\" is not a dotted path like arm.segments.0.duration_s"
+        )));
     }
     let doc: toml::Table = format!("v = {value}").parse().map_err(|_| {
         err(format!(
             "{value} is not a TOML value (numbers as 8 or 2.5, strings in quotes as \"x\", arrays as [1.0, 2.0])"
         ))
     })?;
-    let new_value = doc.get("v").cloned().ok_or_else(|| err("empty value".into()))?;
+    let new_value = doc
+        .get("v")
+        .cloned()
+        .ok_or_else(|| err("empty value".into()))?;
     let mut cur: &mut toml::Value = root;
     for (i, part) in parts.iter().enumerate() {
         let last = i + 1 == parts.len();
@@ -136,23 +163,33 @@ fn apply_set(root: &mut toml::Value, arg: &str) -> Result<(), ScenarioError> {
                     t.insert(part.to_string(), new_value);
                     return Ok(());
                 }
-                t.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                t.entry(part.to_string())
+                    .or_insert_with(|| toml::Value::Table(toml::Table::new()))
             }
             toml::Value::Array(a) => {
-                let idx: usize = part
-                    .parse()
-                    .map_err(|_| err(format!("{so_far}: {part} is not an index into the array at this place")))?;
+                let idx: usize = part.parse().map_err(|_| {
+                    err(format!(
+                        "{so_far}: {part} is not an index into the array at this place"
+                    ))
+                })?;
                 let len = a.len();
-                let slot = a
-                    .get_mut(idx)
-                    .ok_or_else(|| err(format!("{so_far}: index {idx} is past the end (the array has {len} elements)")))?;
+                let slot = a.get_mut(idx).ok_or_else(|| {
+                    err(format!(
+                        "{so_far}: index {idx} is past the end (the array has {len} elements)"
+                    ))
+                })?;
                 if last {
                     *slot = new_value;
                     return Ok(());
                 }
                 slot
             }
-            _ => return Err(err(format!("{}: is a value, not a table or array", parts[..i].join(".")))),
+            _ => {
+                return Err(err(format!(
+                    "{}: is a value, not a table or array",
+                    parts[..i].join(".")
+                )));
+            }
         };
     }
     unreachable!("the loop returns at the last path element")
@@ -162,11 +199,11 @@ fn apply_set(root: &mut toml::Value, arg: &str) -> Result<(), ScenarioError> {
 pub fn line_of(text: &str, field: &str) -> Option<usize> {
     use toml::de::{DeTable, DeValue};
     let doc = DeTable::parse(text).ok()?;
-    let mut parts = field.split('.').peekable();
+    let parts = field.split('.');
     let mut span = doc.span();
     let mut table: Option<&DeTable> = Some(doc.get_ref());
     let mut array: Option<&toml::de::DeArray> = None;
-    while let Some(part) = parts.next() {
+    for part in parts {
         let value = if let Some(t) = table {
             let (_, v) = t.iter().find(|(k, _)| k.get_ref().as_ref() == part)?;
             v

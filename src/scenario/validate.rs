@@ -59,7 +59,11 @@ fn within(field: &str, v: f64, lo: f64, hi: f64) -> Result<f64> {
 }
 
 /// A per-axis value: one number or exactly three, each passing `check`.
-fn axes(field: &str, raw: &Option<RawAxes>, check: fn(&str, f64) -> Result<f64>) -> Result<[f64; 3]> {
+fn axes(
+    field: &str,
+    raw: &Option<RawAxes>,
+    check: fn(&str, f64) -> Result<f64>,
+) -> Result<[f64; 3]> {
     let v = match raw {
         None => return Ok([0.0; 3]),
         Some(RawAxes::All(v)) => [*v; 3],
@@ -126,7 +130,10 @@ fn seconds_to_ns(s: f64) -> i64 {
 /// `[start, end)` inside `[0, length]`, seconds.
 fn window(field: &str, raw: &[f64], length_s: f64) -> Result<[f64; 2]> {
     if raw.len() != 2 {
-        return fail(field, format!("has {} values: give [start, end] in seconds", raw.len()));
+        return fail(
+            field,
+            format!("has {} values: give [start, end] in seconds", raw.len()),
+        );
     }
     let (a, b) = (raw[0], raw[1]);
     finite(&format!("{field}.0"), a)?;
@@ -134,7 +141,9 @@ fn window(field: &str, raw: &[f64], length_s: f64) -> Result<[f64; 2]> {
     if !(a >= 0.0 && a < b && b <= length_s) {
         return fail(
             field,
-            format!("[{a}, {b}] must satisfy 0 <= start < end <= {length_s} (the segment's length)"),
+            format!(
+                "[{a}, {b}] must satisfy 0 <= start < end <= {length_s} (the segment's length)"
+            ),
         );
     }
     Ok([a, b])
@@ -150,7 +159,10 @@ fn pose(field: &str, phi: f64, psi: f64, theta: f64) -> Result<Pose> {
 
 fn unused(field: &str, present: bool, protocol: &str) -> Result<()> {
     if present {
-        fail(field, format!("is not used by protocol \"{protocol}\": remove it"))
+        fail(
+            field,
+            format!("is not used by protocol \"{protocol}\": remove it"),
+        )
     } else {
         Ok(())
     }
@@ -164,7 +176,9 @@ fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
         other => {
             return fail(
                 "arm.protocol",
-                format!("\"{other}\" is not a protocol: use \"static_grid\", \"rate_grid\" or \"segments\""),
+                format!(
+                    "\"{other}\" is not a protocol: use \"static_grid\", \"rate_grid\" or \"segments\""
+                ),
             );
         }
     };
@@ -182,7 +196,11 @@ fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
             let psis = grid("arm.psi_deg", &raw.psi_deg)?;
             let thetas = grid("arm.theta_deg", &raw.theta_deg)?;
             let hold_s = positive("arm.hold_s", *raw.hold_s.get_or_insert(3.0))?;
-            let acquire = window("arm.acquire_s", raw.acquire_s.get_or_insert(vec![1.0, 2.0]), hold_s)?;
+            let acquire = window(
+                "arm.acquire_s",
+                raw.acquire_s.get_or_insert(vec![1.0, 2.0]),
+                hold_s,
+            )?;
             for (i, &phi) in phis.iter().enumerate() {
                 for &psi in &psis {
                     for (j, &theta) in thetas.iter().enumerate() {
@@ -206,8 +224,11 @@ fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
             let psis = grid("arm.psi_deg", &raw.psi_deg)?;
             let rates = grid("arm.rates_dps", &raw.rates_dps)?;
             for (i, r) in rates.iter().enumerate() {
-                if !(*r > 0.0) {
-                    return fail(&format!("arm.rates_dps.{i}"), format!("{r} is out of range: must be > 0"));
+                if r.is_nan() || *r <= 0.0 {
+                    return fail(
+                        &format!("arm.rates_dps.{i}"),
+                        format!("{r} is out of range: must be > 0"),
+                    );
                 }
             }
             let rotation_s = positive("arm.rotation_s", *raw.rotation_s.get_or_insert(12.0))?;
@@ -216,20 +237,32 @@ fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
             if 2.0 * discard_s >= rotation_s {
                 return fail(
                     "arm.discard_s",
-                    format!("{discard_s} s at each end leaves nothing of a {rotation_s} s rotation: need 2 discard_s < rotation_s"),
+                    format!(
+                        "{discard_s} s at each end leaves nothing of a {rotation_s} s rotation: need 2 discard_s < rotation_s"
+                    ),
                 );
             }
             if 2.0 * ramp_s > rotation_s {
-                return fail("arm.ramp_s", format!("{ramp_s} s: need 2 ramp_s <= rotation_s ({rotation_s} s)"));
+                return fail(
+                    "arm.ramp_s",
+                    format!("{ramp_s} s: need 2 ramp_s <= rotation_s ({rotation_s} s)"),
+                );
             }
             for &phi in &phis {
                 for &psi in &psis {
                     for &rate in &rates {
                         let start = pose("arm.", phi, psi, 0.0)?;
                         segments.push(Segment {
-                            motion: Motion::Rotation { start, rate_dps: rate, ramp_s },
+                            motion: Motion::Rotation {
+                                start,
+                                rate_dps: rate,
+                                ramp_s,
+                            },
                             duration_ns: seconds_to_ns(rotation_s),
-                            acquire_ns: [seconds_to_ns(discard_s), seconds_to_ns(rotation_s - discard_s)],
+                            acquire_ns: [
+                                seconds_to_ns(discard_s),
+                                seconds_to_ns(rotation_s - discard_s),
+                            ],
                         });
                     }
                 }
@@ -251,21 +284,33 @@ fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
             }
             let list = match raw.segments.as_mut() {
                 Some(l) if !l.is_empty() => l,
-                _ => return fail("arm.segments", "is required by protocol \"segments\" and must not be empty"),
+                _ => {
+                    return fail(
+                        "arm.segments",
+                        "is required by protocol \"segments\" and must not be empty",
+                    );
+                }
             };
             for (i, s) in list.iter_mut().enumerate() {
                 segments.push(validate_segment(&format!("arm.segments.{i}."), s)?);
             }
         }
     }
-    let repeatability_deg = non_negative("arm.repeatability_deg", *raw.repeatability_deg.get_or_insert(0.0))?;
+    let repeatability_deg = non_negative(
+        "arm.repeatability_deg",
+        *raw.repeatability_deg.get_or_insert(0.0),
+    )?;
     if repeatability_deg > 10.0 {
-        return fail("arm.repeatability_deg", format!("{repeatability_deg} is out of range: allowed 0..=10"));
+        return fail(
+            "arm.repeatability_deg",
+            format!("{repeatability_deg} is out of range: allowed 0..=10"),
+        );
     }
     let settling = match &raw.settling {
         None => None,
         Some(s) => Some(Settling {
-            amplitude_rad: within("arm.settling.amplitude_deg", s.amplitude_deg, 0.0, 10.0)?.to_radians(),
+            amplitude_rad: within("arm.settling.amplitude_deg", s.amplitude_deg, 0.0, 10.0)?
+                .to_radians(),
             frequency_hz: positive("arm.settling.frequency_hz", s.frequency_hz)?,
             decay_s: positive("arm.settling.decay_s", s.decay_s)?,
         }),
@@ -281,7 +326,11 @@ fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
 fn validate_segment(prefix: &str, s: &mut RawSegment) -> Result<Segment> {
     let f = |k: &str| format!("{prefix}{k}");
     let duration_s = positive(&f("duration_s"), s.duration_s)?;
-    let acquire = window(&f("acquire_s"), s.acquire_s.get_or_insert(vec![0.0, duration_s]), duration_s)?;
+    let acquire = window(
+        &f("acquire_s"),
+        s.acquire_s.get_or_insert(vec![0.0, duration_s]),
+        duration_s,
+    )?;
     let require = |v: Option<f64>, k: &str| -> Result<f64> {
         match v {
             Some(x) => Ok(x),
@@ -305,13 +354,25 @@ fn validate_segment(prefix: &str, s: &mut RawSegment) -> Result<Segment> {
         }
         "rotation" => {
             unused(&f("to"), s.to.is_some(), "rotation")?;
-            let start = pose(prefix, require(s.phi_deg, "phi_deg")?, s.psi_deg.unwrap_or(0.0), s.theta_deg.unwrap_or(0.0))?;
+            let start = pose(
+                prefix,
+                require(s.phi_deg, "phi_deg")?,
+                s.psi_deg.unwrap_or(0.0),
+                s.theta_deg.unwrap_or(0.0),
+            )?;
             let rate_dps = finite(&f("rate_dps"), require(s.rate_dps, "rate_dps")?)?;
             let ramp_s = non_negative(&f("ramp_s"), *s.ramp_s.get_or_insert(0.0))?;
             if 2.0 * ramp_s > duration_s {
-                return fail(&f("ramp_s"), format!("{ramp_s} s: need 2 ramp_s <= duration_s ({duration_s} s)"));
+                return fail(
+                    &f("ramp_s"),
+                    format!("{ramp_s} s: need 2 ramp_s <= duration_s ({duration_s} s)"),
+                );
             }
-            Motion::Rotation { start, rate_dps, ramp_s }
+            Motion::Rotation {
+                start,
+                rate_dps,
+                ramp_s,
+            }
         }
         "slew" => {
             unused(&f("rate_dps"), s.rate_dps.is_some(), "slew")?;
@@ -319,12 +380,22 @@ fn validate_segment(prefix: &str, s: &mut RawSegment) -> Result<Segment> {
             let from = here(s)?;
             let to = match &s.to {
                 Some(t) => pose(&f("to."), t.phi_deg, t.psi_deg, t.theta_deg)?,
-                None => return fail(&f("to"), "is required by a \"slew\" segment: { phi_deg, psi_deg, theta_deg }"),
+                None => {
+                    return fail(
+                        &f("to"),
+                        "is required by a \"slew\" segment: { phi_deg, psi_deg, theta_deg }",
+                    );
+                }
             };
             Motion::Slew { from, to }
         }
         other => {
-            return fail(&f("kind"), format!("\"{other}\" is not a segment kind: use \"hold\", \"rotation\" or \"slew\""));
+            return fail(
+                &f("kind"),
+                format!(
+                    "\"{other}\" is not a segment kind: use \"hold\", \"rotation\" or \"slew\""
+                ),
+            );
         }
     };
     Ok(Segment {
@@ -332,6 +403,14 @@ fn validate_segment(prefix: &str, s: &mut RawSegment) -> Result<Segment> {
         duration_ns: seconds_to_ns(duration_s),
         acquire_ns: [seconds_to_ns(acquire[0]), seconds_to_ns(acquire[1])],
     })
+}
+
+/// A bias field's keys: degree, (rms key, rms), (coefficients key, coefficients), unit.
+struct BiasFieldKeys<'a> {
+    degree: i64,
+    rms: (&'static str, &'a Option<RawAxes>),
+    coefficients: (&'static str, &'a Option<Vec<Vec<f64>>>),
+    unit: f64,
 }
 
 /// The parts common to both sensors, in the sensor's unit.
@@ -350,7 +429,7 @@ struct CommonSensor<'a> {
     nonorthogonality_deg: &'a Option<RawAxes>,
     random_walk: (&'static str, &'a Option<RawAxes>, f64),
     bias_instability: Option<(&'static str, &'a RawAxes, f64, &'a RawAxes)>,
-    bias_field: Option<(i64, &'static str, &'a Option<RawAxes>, &'static str, &'a Option<Vec<Vec<f64>>>, f64)>,
+    bias_field: Option<BiasFieldKeys<'a>>,
     time_jitter_ns: &'a mut Option<f64>,
 }
 
@@ -359,25 +438,41 @@ fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
     let f = |k: &str| format!("{p}.{k}");
     let range = positive(&f(range_key), c.range)?;
     if !(2..=32).contains(&c.bits) {
-        return fail(&f("bits"), format!("{} is out of range: allowed 2..=32", c.bits));
+        return fail(
+            &f("bits"),
+            format!("{} is out of range: allowed 2..=32", c.bits),
+        );
     }
     let rate_hz = positive(&f("rate_hz"), c.rate_hz)?;
     if rate_hz > 1e6 {
-        return fail(&f("rate_hz"), format!("{rate_hz} is out of range: allowed up to 1e6 Hz"));
+        return fail(
+            &f("rate_hz"),
+            format!("{rate_hz} is out of range: allowed up to 1e6 Hz"),
+        );
     }
     let rounding = match c.rounding.get_or_insert_with(|| "nearest".into()).as_str() {
         "nearest" => Rounding::Nearest,
         "truncate" => Rounding::Truncate,
-        other => return fail(&f("rounding"), format!("\"{other}\": use \"nearest\" or \"truncate\"")),
+        other => {
+            return fail(
+                &f("rounding"),
+                format!("\"{other}\": use \"nearest\" or \"truncate\""),
+            );
+        }
     };
     let noise_std = match (c.noise_std.1, c.noise_density.1) {
         (Some(_), Some(_)) => {
             return fail(
                 &f(c.noise_density.0),
-                format!("give either {} or {}, not both", c.noise_std.0, c.noise_density.0),
+                format!(
+                    "give either {} or {}, not both",
+                    c.noise_std.0, c.noise_density.0
+                ),
             );
         }
-        (Some(_), None) => axes(&f(c.noise_std.0), c.noise_std.1, non_negative)?.map(|v| v * c.noise_std.2),
+        (Some(_), None) => {
+            axes(&f(c.noise_std.0), c.noise_std.1, non_negative)?.map(|v| v * c.noise_std.2)
+        }
         (None, Some(_)) => axes(&f(c.noise_density.0), c.noise_density.1, non_negative)?
             .map(|v| v * c.noise_density.2 * rate_hz.sqrt()),
         (None, None) => [0.0; 3],
@@ -385,51 +480,92 @@ fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
     let bias = axes(&f(c.bias.0), c.bias.1, any_finite)?.map(|v| v * c.bias.2);
     for (i, b) in bias.iter().enumerate() {
         if b.abs() >= range {
-            return fail(&format!("{}.{i}", f(c.bias.0)), "exceeds the full-scale range");
+            return fail(
+                &format!("{}.{i}", f(c.bias.0)),
+                "exceeds the full-scale range",
+            );
         }
     }
-    let scale = axes(&f("scale_ppm"), c.scale_ppm, |k, v| within(k, v, -500_000.0, 500_000.0))?.map(|v| v * 1e-6);
+    let scale = axes(&f("scale_ppm"), c.scale_ppm, |k, v| {
+        within(k, v, -500_000.0, 500_000.0)
+    })?
+    .map(|v| v * 1e-6);
     let mis = axes(&f("misalignment_deg"), c.misalignment_deg, any_finite)?;
     if (mis[0] * mis[0] + mis[1] * mis[1] + mis[2] * mis[2]).sqrt() > 180.0 {
-        return fail(&f("misalignment_deg"), "is a rotation vector longer than 180 degrees");
+        return fail(
+            &f("misalignment_deg"),
+            "is a rotation vector longer than 180 degrees",
+        );
     }
-    let nonorth = axes(&f("nonorthogonality_deg"), c.nonorthogonality_deg, |k, v| within(k, v, -30.0, 30.0))?
-        .map(f64::to_radians);
-    let random_walk = axes(&f(c.random_walk.0), c.random_walk.1, non_negative)?.map(|v| v * c.random_walk.2);
+    let nonorth = axes(
+        &f("nonorthogonality_deg"),
+        c.nonorthogonality_deg,
+        |k, v| within(k, v, -30.0, 30.0),
+    )?
+    .map(f64::to_radians);
+    let random_walk =
+        axes(&f(c.random_walk.0), c.random_walk.1, non_negative)?.map(|v| v * c.random_walk.2);
     let (bi_std, bi_tau) = match c.bias_instability {
         None => ([0.0; 3], [0.0; 3]),
         Some((std_key, std, unit, tau)) => {
-            let std = axes(&f(&format!("bias_instability.{std_key}")), &Some(std.clone()), non_negative)?.map(|v| v * unit);
-            let tau = axes(&f("bias_instability.correlation_time_s"), &Some(tau.clone()), positive)?;
+            let std = axes(
+                &f(&format!("bias_instability.{std_key}")),
+                &Some(std.clone()),
+                non_negative,
+            )?
+            .map(|v| v * unit);
+            let tau = axes(
+                &f("bias_instability.correlation_time_s"),
+                &Some(tau.clone()),
+                positive,
+            )?;
             (std, tau)
         }
     };
     let bias_field = match c.bias_field {
         None => None,
-        Some((degree, rms_key, rms, coef_key, coef, unit)) => {
+        Some(BiasFieldKeys {
+            degree,
+            rms: (rms_key, rms),
+            coefficients: (coef_key, coef),
+            unit,
+        }) => {
             if !(2..=8).contains(&degree) {
-                return fail(&f("bias_field.degree"), format!("{degree} is out of range: allowed 2..=8"));
+                return fail(
+                    &f("bias_field.degree"),
+                    format!("{degree} is out of range: allowed 2..=8"),
+                );
             }
             let degree = degree as usize;
             let n = (degree + 1) * (degree + 1) - 4;
             let source = match (rms, coef) {
                 (Some(_), Some(_)) | (None, None) => {
-                    return fail(&f("bias_field"), format!("give exactly one of {rms_key} and {coef_key}"));
+                    return fail(
+                        &f("bias_field"),
+                        format!("give exactly one of {rms_key} and {coef_key}"),
+                    );
                 }
-                (Some(_), None) => {
-                    BiasFieldSource::Rms(axes(&f(&format!("bias_field.{rms_key}")), rms, non_negative)?.map(|v| v * unit))
-                }
+                (Some(_), None) => BiasFieldSource::Rms(
+                    axes(&f(&format!("bias_field.{rms_key}")), rms, non_negative)?
+                        .map(|v| v * unit),
+                ),
                 (None, Some(rows)) => {
                     let key = f(&format!("bias_field.{coef_key}"));
                     if rows.len() != 3 {
-                        return fail(&key, format!("has {} rows: give one list per axis x, y, z", rows.len()));
+                        return fail(
+                            &key,
+                            format!("has {} rows: give one list per axis x, y, z", rows.len()),
+                        );
                     }
                     let mut out: [Vec<f64>; 3] = Default::default();
                     for (i, row) in rows.iter().enumerate() {
                         if row.len() != n {
                             return fail(
                                 &format!("{key}.{i}"),
-                                format!("has {} coefficients: degree {degree} needs (L+1)^2 - 4 = {n}", row.len()),
+                                format!(
+                                    "has {} coefficients: degree {degree} needs (L+1)^2 - 4 = {n}",
+                                    row.len()
+                                ),
                             );
                         }
                         for (j, v) in row.iter().enumerate() {
@@ -448,7 +584,10 @@ fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
     if jitter > period_ns / 10.0 {
         return fail(
             &f("time_jitter_ns"),
-            format!("{jitter} is out of range: allowed 0..={} (a tenth of the sample period)", period_ns / 10.0),
+            format!(
+                "{jitter} is out of range: allowed 0..={} (a tenth of the sample period)",
+                period_ns / 10.0
+            ),
         );
     }
     Ok(SensorSpec {
@@ -492,7 +631,12 @@ fn validate_accelerometer(a: &mut RawAccelerometer) -> Result<SensorSpec> {
                 .bias_instability
                 .as_ref()
                 .map(|b| ("std_mg", &b.std_mg, 1e-3, &b.correlation_time_s)),
-            bias_field: bf.map(|b| (b.degree, "rms_mg", &b.rms_mg, "coefficients_mg", &b.coefficients_mg, 1e-3)),
+            bias_field: bf.map(|b| BiasFieldKeys {
+                degree: b.degree,
+                rms: ("rms_mg", &b.rms_mg),
+                coefficients: ("coefficients_mg", &b.coefficients_mg),
+                unit: 1e-3,
+            }),
             time_jitter_ns: &mut a.time_jitter_ns,
         },
         "range_g",
@@ -520,7 +664,12 @@ fn validate_gyroscope(g: &mut RawGyroscope) -> Result<SensorSpec> {
                 .bias_instability
                 .as_ref()
                 .map(|b| ("std_dps", &b.std_dps, 1.0, &b.correlation_time_s)),
-            bias_field: bf.map(|b| (b.degree, "rms_dps", &b.rms_dps, "coefficients_dps", &b.coefficients_dps, 1.0)),
+            bias_field: bf.map(|b| BiasFieldKeys {
+                degree: b.degree,
+                rms: ("rms_dps", &b.rms_dps),
+                coefficients: ("coefficients_dps", &b.coefficients_dps),
+                unit: 1.0,
+            }),
             time_jitter_ns: &mut g.time_jitter_ns,
         },
         "range_dps",
@@ -528,7 +677,10 @@ fn validate_gyroscope(g: &mut RawGyroscope) -> Result<SensorSpec> {
     if let Some(rows) = &g.g_sensitivity_dps_per_g {
         let key = "gyroscope.g_sensitivity_dps_per_g";
         if rows.len() != 3 || rows.iter().any(|r| r.len() != 3) {
-            return fail(key, "must be a 3x3 matrix: [[xx, xy, xz], [yx, yy, yz], [zx, zy, zz]]");
+            return fail(
+                key,
+                "must be a 3x3 matrix: [[xx, xy, xz], [yx, yy, yz], [zx, zy, zz]]",
+            );
         }
         for i in 0..3 {
             for j in 0..3 {
@@ -542,21 +694,42 @@ fn validate_gyroscope(g: &mut RawGyroscope) -> Result<SensorSpec> {
 /// Checks a raw scenario, fills in its defaults, and converts it.
 pub fn validate(raw: &mut RawScenario) -> Result<Scenario> {
     let name = raw.scenario.name.clone();
-    if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || "._-".contains(c)) {
+    if name.is_empty()
+        || !name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "._-".contains(c))
+    {
         return fail(
             "scenario.name",
-            format!("\"{name}\" is not allowed: use letters, digits, '.', '_' and '-' (it names a directory)"),
+            format!(
+                "\"{name}\" is not allowed: use letters, digits, '.', '_' and '-' (it names a directory)"
+            ),
         );
     }
     if raw.scenario.seed < 0 {
-        return fail("scenario.seed", format!("{} is out of range: must be >= 0", raw.scenario.seed));
+        return fail(
+            "scenario.seed",
+            format!("{} is out of range: must be >= 0", raw.scenario.seed),
+        );
     }
-    let gravity_mps2 = within("scenario.gravity_mps2", *raw.scenario.gravity_mps2.get_or_insert(9.80665), 1.0, 100.0)?;
+    let gravity_mps2 = within(
+        "scenario.gravity_mps2",
+        *raw.scenario.gravity_mps2.get_or_insert(9.80665),
+        1.0,
+        100.0,
+    )?;
     let arm = validate_arm(&mut raw.arm)?;
-    let accelerometer = raw.accelerometer.as_mut().map(validate_accelerometer).transpose()?;
+    let accelerometer = raw
+        .accelerometer
+        .as_mut()
+        .map(validate_accelerometer)
+        .transpose()?;
     let gyroscope = raw.gyroscope.as_mut().map(validate_gyroscope).transpose()?;
     if accelerometer.is_none() && gyroscope.is_none() {
-        return fail("accelerometer", "no sensor: give [accelerometer], [gyroscope] or both");
+        return fail(
+            "accelerometer",
+            "no sensor: give [accelerometer], [gyroscope] or both",
+        );
     }
     let euroc = raw.output.as_ref().and_then(|o| o.euroc).unwrap_or(false);
     Ok(Scenario {

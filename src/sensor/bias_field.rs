@@ -11,7 +11,11 @@
 
 /// Number of harmonics of degrees 2..=L.
 pub fn harmonic_count(degree: usize) -> usize {
-    if degree < 2 { 0 } else { (degree + 1) * (degree + 1) - 4 }
+    if degree < 2 {
+        0
+    } else {
+        (degree + 1) * (degree + 1) - 4
+    }
 }
 
 /// The unit-RMS real harmonics of degree 2..=L at the unit direction `dir`, in order.
@@ -41,7 +45,8 @@ pub fn harmonics(degree: usize, dir: [f64; 3], out: &mut Vec<f64>) {
             q[m + 1][m] = z * (2 * m + 1) as f64 * q[m][m];
         }
         for l in m + 2..=degree {
-            q[l][m] = ((2 * l - 1) as f64 * z * q[l - 1][m] - (l + m - 1) as f64 * q[l - 2][m]) / (l - m) as f64;
+            q[l][m] = ((2 * l - 1) as f64 * z * q[l - 1][m] - (l + m - 1) as f64 * q[l - 2][m])
+                / (l - m) as f64;
         }
     }
     for l in 2..=degree {
@@ -64,7 +69,12 @@ pub fn harmonics(degree: usize, dir: [f64; 3], out: &mut Vec<f64>) {
 }
 
 /// Evaluates the three-axis field with coefficients `coef[axis][i]` at `dir`.
-pub fn evaluate(degree: usize, coef: &[Vec<f64>; 3], dir: [f64; 3], scratch: &mut Vec<f64>) -> [f64; 3] {
+pub fn evaluate(
+    degree: usize,
+    coef: &[Vec<f64>; 3],
+    dir: [f64; 3],
+    scratch: &mut Vec<f64>,
+) -> [f64; 3] {
     harmonics(degree, dir, scratch);
     let mut out = [0.0; 3];
     for (axis, c) in coef.iter().enumerate() {
@@ -111,7 +121,11 @@ mod tests {
         for i in 0..n {
             for j in 0..n {
                 let expect = if i == j { 1.0 } else { 0.0 };
-                assert!((gram[i][j] - expect).abs() < 1e-3, "gram[{i}][{j}] = {}", gram[i][j]);
+                assert!(
+                    (gram[i][j] - expect).abs() < 1e-3,
+                    "gram[{i}][{j}] = {}",
+                    gram[i][j]
+                );
             }
         }
     }
@@ -124,7 +138,8 @@ mod tests {
         harmonics(2, d, &mut h);
         let y20 = 5f64.sqrt() * (3.0 * d[2] * d[2] - 1.0) / 2.0;
         assert!((h[2] - y20).abs() < 1e-14);
-        let y22 = 5f64.sqrt() * 2f64.sqrt() * (1.0f64 / 24.0).sqrt() * 3.0 * (d[0] * d[0] - d[1] * d[1]);
+        let y22 =
+            5f64.sqrt() * 2f64.sqrt() * (1.0f64 / 24.0).sqrt() * 3.0 * (d[0] * d[0] - d[1] * d[1]);
         assert!((h[4] - y22).abs() < 1e-14);
         // m = -2 is the sine term: proportional to 2 x y.
         let y2m2 = 5f64.sqrt() * 2f64.sqrt() * (1.0f64 / 24.0).sqrt() * 3.0 * (2.0 * d[0] * d[1]);

@@ -66,7 +66,8 @@ impl DriftState {
         for i in 0..3 {
             let w: f64 = StandardNormal.sample(rng);
             let a = p.gm_decay[i];
-            self.gauss_markov[i] = a * self.gauss_markov[i] + (1.0 - a * a).sqrt() * p.gm_std[i] * w;
+            self.gauss_markov[i] =
+                a * self.gauss_markov[i] + (1.0 - a * a).sqrt() * p.gm_std[i] * w;
         }
     }
 }

@@ -102,7 +102,8 @@ impl SensorTruth {
                         for axis in 0..3 {
                             // One stream per axis, so the draw of one axis does not depend on another's.
                             let mut r = rng::stream(seed, source, Term::BiasField, axis as u64);
-                            let c: Vec<f64> = (0..n).map(|_| StandardNormal.sample(&mut r)).collect();
+                            let c: Vec<f64> =
+                                (0..n).map(|_| StandardNormal.sample(&mut r)).collect();
                             let norm = c.iter().map(|v| v * v).sum::<f64>().sqrt();
                             out[axis] = c.iter().map(|v| v * rms[axis] / norm).collect();
                         }
@@ -115,7 +116,8 @@ impl SensorTruth {
                 }
             }
         };
-        let r_sa: Rot<Sensor, Arm> = Rot::from_rotation_vector(Vector3::from(spec.misalignment_rotvec_rad));
+        let r_sa: Rot<Sensor, Arm> =
+            Rot::from_rotation_vector(Vector3::from(spec.misalignment_rotvec_rad));
         let tau = std::array::from_fn(|i| {
             if spec.bias_instability_std[i] > 0.0 {
                 spec.bias_instability_tau_s[i]
@@ -203,8 +205,13 @@ pub struct SensorModel {
 impl SensorModel {
     /// Builds the chain from a resolved truth.
     pub fn new(kind: SensorKind, t: &SensorTruth) -> SensorModel {
-        let q = crate::frames::quat_from_wxyz(t.misalignment_quat).unwrap_or_else(nalgebra::UnitQuaternion::identity);
-        let d = Matrix3::from_diagonal(&Vector3::new(1.0 + t.scale[0], 1.0 + t.scale[1], 1.0 + t.scale[2]));
+        let q = crate::frames::quat_from_wxyz(t.misalignment_quat)
+            .unwrap_or_else(nalgebra::UnitQuaternion::identity);
+        let d = Matrix3::from_diagonal(&Vector3::new(
+            1.0 + t.scale[0],
+            1.0 + t.scale[1],
+            1.0 + t.scale[2],
+        ));
         let rounding = if t.rounding == "truncate" {
             crate::scenario::Rounding::Truncate
         } else {
@@ -224,7 +231,11 @@ impl SensorModel {
                 gm_std: t.bias_instability.std,
                 gm_decay: std::array::from_fn(|i| {
                     let tau = t.bias_instability.correlation_time_s[i];
-                    if tau > 0.0 { (-1.0 / (t.rate_hz * tau)).exp() } else { 0.0 }
+                    if tau > 0.0 {
+                        (-1.0 / (t.rate_hz * tau)).exp()
+                    } else {
+                        0.0
+                    }
                 }),
             },
             adc: Adc::new(t.range, t.bits, rounding),
@@ -260,7 +271,11 @@ impl SensorModel {
     /// Draws the white noise of one sample (three draws, x y z).
     pub fn white_noise<R: rand::Rng>(&self, rng: &mut R) -> Vector3<f64> {
         let n: [f64; 3] = std::array::from_fn(|_| StandardNormal.sample(rng));
-        Vector3::new(n[0] * self.noise_std[0], n[1] * self.noise_std[1], n[2] * self.noise_std[2])
+        Vector3::new(
+            n[0] * self.noise_std[0],
+            n[1] * self.noise_std[1],
+            n[2] * self.noise_std[2],
+        )
     }
 }
 

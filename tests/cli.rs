@@ -1,0 +1,310 @@
+//! The command line: sample counts of the presets, clear errors with exit code 2 and no
+//! output on bad input.
+
+use crate::common::*;
+use std::path::Path;
+
+fn count_used_per_segment(csv: &Path) -> Vec<usize> {
+    let text = std::fs::read_to_string(csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let seg = header.iter().position(|h| *h == "segment").unwrap();
+    let used = header.iter().position(|h| *h == "used").unwrap();
+    let mut counts = Vec::new();
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        let s: usize = f[seg].parse().unwrap();
+        if counts.len() <= s {
+            counts.resize(s + 1, 0);
+        }
+        counts[s] += (f[used] == "1") as usize;
+    }
+    counts
+}
+
+#[test]
+fn presets_write_the_thesis_pose_and_rotation_counts() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (preset, file, segments, used) in [
+        ("thesis-iphone4-accel", "accel.csv", 595, 56),
+        ("thesis-n97-accel", "accel.csv", 595, 10),
+        // 12 s rotations with 3 s discarded at each end: 6 s at 56 Hz.
+        ("thesis-iphone4-gyro", "gyro.csv", 196, 336),
+    ] {
+        let out = tmp.path().join(preset);
+        let (code, stdout, stderr) = imubench(
+            &[
+                "generate",
+                &preset_path(preset),
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            tmp.path(),
+        );
+        assert_eq!(code, 0, "{stderr}");
+        assert!(
+            stdout.contains(&format!("over {segments} segments")),
+            "{stdout}"
+        );
+        let counts = count_used_per_segment(&out.join(file));
+        assert_eq!(counts.len(), segments, "{preset}");
+        assert!(
+            counts.iter().all(|c| *c == used),
+            "{preset}: {:?}",
+            &counts[..5]
+        );
+        assert!(out.join("manifest.json").is_file());
+    }
+}
+
+#[test]
+fn generate_refuses_to_overwrite_without_force() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("d");
+    let args = [
+        "generate",
+        "thesis-n97-accel",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    assert_eq!(imubench(&args, tmp.path()).0, 0);
+    let (code, _, stderr) = imubench(&args, tmp.path());
+    assert_eq!(code, 2);
+    assert!(
+        stderr.contains("already exists") && stderr.contains("--force"),
+        "{stderr}"
+    );
+    let mut forced = args.to_vec();
+    forced.push("--force");
+    assert_eq!(imubench(&forced, tmp.path()).0, 0);
+    // The default directory runs/<name>/ is replaced without --force.
+    assert_eq!(
+        imubench(&["generate", "thesis-n97-accel", "--quiet"], tmp.path()).0,
+        0
+    );
+    assert_eq!(
+        imubench(&["generate", "thesis-n97-accel", "--quiet"], tmp.path()).0,
+        0
+    );
+    assert!(
+        tmp.path()
+            .join("runs/thesis-n97-accel/manifest.json")
+            .is_file()
+    );
+}
+
+/// Each bad scenario: (description, how to break the iPhone preset, texts the message must hold).
+const BAD_SCENARIOS: &[(&str, &str, &str, &[&str])] = &[
+    ("unknown key", "bits = 12", "bits = 12\nbitz = 3", &["bitz"]),
+    (
+        "bits = 0",
+        "bits = 12",
+        "bits = 0",
+        &["accelerometer.bits", "2..=32"],
+    ),
+    (
+        "negative range",
+        "range_g = 2.0",
+        "range_g = -2.0",
+        &["accelerometer.range_g", "> 0"],
+    ),
+    (
+        "NaN",
+        "rate_hz = 56.0",
+        "rate_hz = nan",
+        &["accelerometer.rate_hz", "finite"],
+    ),
+    (
+        "rate 0",
+        "rate_hz = 56.0",
+        "rate_hz = 0.0",
+        &["accelerometer.rate_hz", "> 0"],
+    ),
+    (
+        "window outside the hold",
+        "acquire_s = [1.0, 2.0]",
+        "acquire_s = [1.0, 3.5]",
+        &["arm.acquire_s", "<= 3"],
+    ),
+    (
+        "reversed window",
+        "acquire_s = [1.0, 2.0]",
+        "acquire_s = [2.0, 1.0]",
+        &["arm.acquire_s", "start < end"],
+    ),
+    (
+        "empty grid",
+        "theta_deg = { from = -170, to = 170, count = 35 }",
+        "theta_deg = []",
+        &["arm.theta_deg", "empty"],
+    ),
+    (
+        "wrong type",
+        "bits = 12",
+        "bits = \"twelve\"",
+        &["invalid type", "twelve"],
+    ),
+    (
+        "duplicate table",
+        "[accelerometer]",
+        "[accelerometer]\n[accelerometer]",
+        &["duplicate", "accelerometer"],
+    ),
+];
+
+#[test]
+fn bad_scenarios_give_one_clear_message_exit_2_and_no_output() {
+    let tmp = tempfile::tempdir().unwrap();
+    let good = preset("thesis-iphone4-accel");
+    for (what, from, to, needles) in BAD_SCENARIOS {
+        assert!(
+            good.contains(from),
+            "{what}: preset no longer contains {from}"
+        );
+        let bad = good.replacen(from, to, 1);
+        let path = tmp.path().join("bad.toml");
+        std::fs::write(&path, bad).unwrap();
+        let out = tmp.path().join("out");
+        let (code, stdout, stderr) = imubench(
+            &[
+                "generate",
+                path.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            tmp.path(),
+        );
+        assert_eq!(code, 2, "{what}: {stderr}");
+        assert!(stdout.is_empty(), "{what}: {stdout}");
+        assert!(
+            stderr.contains("bad.toml"),
+            "{what}: no file name in {stderr}"
+        );
+        for n in *needles {
+            assert!(stderr.contains(n), "{what}: {n:?} not in {stderr}");
+        }
+        // The message names the line of the broken key (the last line of the replacement).
+        let last = to.lines().last().unwrap();
+        let line = good
+            .replacen(from, to, 1)
+            .lines()
+            .rposition(|l| l == last)
+            .unwrap()
+            + 1;
+        assert!(
+            stderr.contains(&format!(":{line}:")) || stderr.contains(&format!("line {line}")),
+            "{what}: line {line} not named in {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{what}: {stderr}");
+        assert!(!out.exists(), "{what}: output written");
+        assert!(
+            std::fs::read_dir(tmp.path()).unwrap().all(|e| !e
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .starts_with(".out"))
+        );
+    }
+}
+
+#[test]
+fn bad_set_and_missing_file_give_exit_2() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let cases: &[(&[&str], &[&str])] = &[
+        (
+            &["--set", "accelerometer.bits=0"],
+            &["accelerometer.bits", "--set", "2..=32"],
+        ),
+        (&["--set", "accelerometer.bits"], &["PATH=VALUE"]),
+        (&["--set", "accelerometer.bitz=3"], &["bitz"]),
+        (&["--set", "scenario.name=x y"], &["not a TOML value"]),
+        (&["--set", "arm.acquire_s.5=1.0"], &["past the end"]),
+        (
+            &[
+                "--set",
+                "arm.acquire_s=[1.0,2.5]",
+                "--set",
+                "arm.hold_s=2.0",
+            ],
+            &["arm.acquire_s"],
+        ),
+    ];
+    for (extra, needles) in cases {
+        let mut args = vec![
+            "generate",
+            "thesis-iphone4-accel",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let (code, _, stderr) = imubench(&args, tmp.path());
+        assert_eq!(code, 2, "{extra:?}: {stderr}");
+        for n in *needles {
+            assert!(stderr.contains(n), "{extra:?}: {n:?} not in {stderr}");
+        }
+        assert!(!out.exists());
+    }
+    let (code, _, stderr) = imubench(
+        &[
+            "generate",
+            "no/such/file.toml",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 2);
+    assert!(stderr.contains("no/such/file.toml"), "{stderr}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn set_overrides_reach_the_dataset() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("o");
+    let (code, _, stderr) = imubench(
+        &[
+            "generate",
+            "thesis-n97-accel",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+            "--set",
+            "accelerometer.bits=10",
+            "--seed",
+            "5",
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 0, "{stderr}");
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(m["truth"]["accelerometer"]["bits"], 10);
+    assert_eq!(m["seed"], 5);
+    assert_eq!(m["truth"]["accelerometer"]["lsb"], 4.0 / 1024.0);
+}
+
+#[test]
+fn too_large_a_scenario_asks_for_allow_large() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("o");
+    let (code, _, stderr) = imubench(
+        &[
+            "generate",
+            "thesis-iphone4-accel",
+            "--out",
+            out.to_str().unwrap(),
+            "--max-samples",
+            "1000",
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 2);
+    assert!(
+        stderr.contains("99960 samples") && stderr.contains("--allow-large"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+}
