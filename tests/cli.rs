@@ -189,7 +189,9 @@ fn bad_scenarios_give_one_clear_message_exit_2_and_no_output() {
         let line = good
             .replacen(from, to, 1)
             .lines()
-            .rposition(|l| l == last)
+            .collect::<Vec<_>>()
+            .iter()
+            .rposition(|l| *l == last)
             .unwrap()
             + 1;
         assert!(
