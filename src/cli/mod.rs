@@ -1,6 +1,7 @@
 //! The command line: parse, dispatch, print the error chain, own the exit codes
 //! (0 success, 1 a check failed, 2 bad input or I/O error).
 
+pub mod analyze;
 pub mod generate;
 pub mod presets;
 
@@ -46,6 +47,12 @@ struct Cli {
 enum Command {
     /// Simulate a scenario and write its dataset (manifest.json, accel.csv / gyro.csv).
     Generate(generate::GenerateArgs),
+    /// Generate, benchmark and validate: the dataset and its reports in one directory.
+    Run(analyze::RunArgs),
+    /// Benchmark a dataset (synthetic or recorded); validate it where it has truth.
+    Analyze(analyze::AnalyzeArgs),
+    /// CI mode: simulate and validate scenarios, one line per check.
+    Validate(analyze::ValidateArgs),
     /// List the preset scenarios, one line each.
     Scenarios,
 }
@@ -62,6 +69,9 @@ pub fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Generate(args) => generate::run(&args),
+        Command::Run(args) => analyze::run(&args),
+        Command::Analyze(args) => analyze::analyze(&args),
+        Command::Validate(args) => analyze::validate(&args),
         Command::Scenarios => presets::list(),
     };
     match result {

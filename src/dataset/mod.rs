@@ -5,6 +5,7 @@
 pub mod atomic;
 pub mod csv;
 pub mod manifest;
+pub mod read;
 
 use crate::generate;
 use crate::scenario::{Loaded, SensorKind};

@@ -1,0 +1,170 @@
+//! `imubench analyze DIR`, `imubench run SCENARIO` and `imubench validate SCENARIO...`.
+
+use super::generate::{SimArgs, destination, load};
+use super::{CmdResult, Failure};
+use crate::dataset::{self, atomic, read};
+use crate::report::{self, Report, markdown};
+use crate::validate::DEFAULT_CONFIDENCE;
+use clap::Args;
+use std::path::{Path, PathBuf};
+
+/// `imubench analyze` arguments.
+#[derive(Debug, Clone, Args)]
+pub struct AnalyzeArgs {
+    /// A dataset directory (manifest.json and accel.csv / gyro.csv).
+    pub dir: PathBuf,
+    /// Confidence of the whole run's validation (Sidak-corrected per check).
+    #[arg(long, default_value_t = DEFAULT_CONFIDENCE)]
+    pub confidence: f64,
+    /// Print nothing but errors.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// `imubench run` arguments.
+#[derive(Debug, Clone, Args)]
+pub struct RunArgs {
+    #[command(flatten)]
+    /// The simulation flags.
+    pub sim: SimArgs,
+    /// Confidence of the whole run's validation (Sidak-corrected per check).
+    #[arg(long, default_value_t = DEFAULT_CONFIDENCE)]
+    pub confidence: f64,
+}
+
+/// `imubench validate` arguments.
+#[derive(Debug, Clone, Args)]
+pub struct ValidateArgs {
+    /// Scenario files or preset names.
+    #[arg(required = true)]
+    pub scenarios: Vec<String>,
+    /// Confidence of each scenario's validation (Sidak-corrected per check).
+    #[arg(long, default_value_t = DEFAULT_CONFIDENCE)]
+    pub confidence: f64,
+    /// Override a field of every scenario (as in `generate`).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub sets: Vec<String>,
+    /// Override the seed of every scenario.
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u64>,
+}
+
+fn check_confidence(c: f64) -> anyhow::Result<()> {
+    if !(c > 0.0 && c < 1.0) {
+        anyhow::bail!("--confidence {c}: must lie strictly between 0 and 1");
+    }
+    Ok(())
+}
+
+fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    let tmp = path.with_extension(format!("tmp-{}", std::process::id()));
+    std::fs::write(&tmp, bytes).map_err(|e| anyhow::anyhow!("{}: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    Ok(())
+}
+
+/// Benchmarks a dataset directory and (re)writes its report files.
+pub fn analyze_dir(dir: &Path, confidence: f64) -> anyhow::Result<Report> {
+    let ds = read::read_dataset(dir)?;
+    let report = report::build(&ds, confidence).map_err(anyhow::Error::msg)?;
+    write_atomic(&dir.join("report.json"), &report::to_json(&report))?;
+    write_atomic(
+        &dir.join("report.md"),
+        markdown::to_markdown(&report).as_bytes(),
+    )?;
+    Ok(report)
+}
+
+fn outcome(report: &Report) -> CmdResult {
+    match &report.validation {
+        Some(v) if !v.passed() => {
+            for c in v.checks.iter().filter(|c| !c.pass) {
+                eprintln!(
+                    "check failed: {}: estimate {:.6e}, truth {:.6e}, tolerance {:.3e}",
+                    c.check, c.estimate, c.truth, c.tolerance
+                );
+            }
+            Err(Failure::Checks)
+        }
+        _ => Ok(()),
+    }
+}
+
+/// `imubench analyze`.
+pub fn analyze(args: &AnalyzeArgs) -> CmdResult {
+    check_confidence(args.confidence)?;
+    let report = analyze_dir(&args.dir, args.confidence)?;
+    if !args.quiet {
+        print!("{}", markdown::to_markdown(&report));
+    }
+    outcome(&report)
+}
+
+/// `imubench run`.
+pub fn run(args: &RunArgs) -> CmdResult {
+    check_confidence(args.confidence)?;
+    let loaded = load(&args.sim)?;
+    if loaded.scenario.euroc {
+        return Err(
+            anyhow::anyhow!("--euroc / output.euroc: not yet supported in this version").into(),
+        );
+    }
+    let (dest, default_dir) = destination(&args.sim, &loaded);
+    atomic::check_destination(&dest, args.sim.force, default_dir)?;
+    // Dataset and reports are staged together, so the directory appears complete or not at all.
+    let staged = atomic::StagedDir::new(&dest)?;
+    dataset::write_into(&loaded, staged.path())?;
+    let report = analyze_dir(staged.path(), args.confidence)?;
+    staged.commit()?;
+    if !args.sim.quiet {
+        print!("{}", markdown::to_markdown(&report));
+        println!("\nwrote {}", dest.display());
+    }
+    outcome(&report)
+}
+
+/// `imubench validate`: one line per check, exit 0 if all pass.
+pub fn validate(args: &ValidateArgs) -> CmdResult {
+    check_confidence(args.confidence)?;
+    let mut failed = false;
+    for name in &args.scenarios {
+        let sim = SimArgs {
+            scenario: name.clone(),
+            out: None,
+            seed: args.seed,
+            sets: args.sets.clone(),
+            ideal: false,
+            force: true,
+            allow_large: false,
+            max_samples: super::generate::DEFAULT_MAX_SAMPLES,
+            quiet: true,
+            euroc: false,
+        };
+        let loaded = load(&sim)?;
+        let tmp = std::env::temp_dir().join(format!(
+            "imubench-validate-{}-{}",
+            std::process::id(),
+            loaded.scenario.name
+        ));
+        let _ = std::fs::remove_dir_all(&tmp);
+        dataset::write_dataset(&loaded, &tmp)?;
+        let result = read::read_dataset(&tmp)
+            .map_err(anyhow::Error::from)
+            .and_then(|ds| report::build(&ds, args.confidence).map_err(anyhow::Error::msg));
+        let _ = std::fs::remove_dir_all(&tmp);
+        let report = result?;
+        for c in report.validation.iter().flat_map(|v| v.checks.iter()) {
+            println!(
+                "{} {}: {} estimate {:.6e} truth {:.6e} tolerance {:.3e}",
+                if c.pass { "pass" } else { "FAIL" },
+                loaded.scenario.name,
+                c.check,
+                c.estimate,
+                c.truth,
+                c.tolerance
+            );
+            failed |= !c.pass;
+        }
+    }
+    if failed { Err(Failure::Checks) } else { Ok(()) }
+}

@@ -1,0 +1,300 @@
+//! Reading a dataset back (synthetic or recorded), streaming: each sensor file is reduced
+//! to per-segment statistics of its used rows while it is checked line by line.
+
+use super::csv::HEADER;
+use super::manifest::Manifest;
+use crate::scenario::SensorKind;
+use nalgebra::Vector3;
+use std::io::BufRead;
+use std::path::{Path, PathBuf};
+
+/// A malformed dataset: the file, the 1-based line where known, and what is wrong.
+#[derive(Debug, thiserror::Error)]
+#[error("{}{}: {message}", path.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
+pub struct DatasetError {
+    /// The file.
+    pub path: PathBuf,
+    /// 1-based line number, where the problem is on one line.
+    pub line: Option<u64>,
+    /// What is wrong.
+    pub message: String,
+}
+
+fn err(path: &Path, line: Option<u64>, message: impl Into<String>) -> DatasetError {
+    DatasetError {
+        path: path.to_path_buf(),
+        line,
+        message: message.into(),
+    }
+}
+
+/// One segment's used rows, reduced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SegmentStats {
+    /// Segment index as written.
+    pub segment: u64,
+    /// Commanded pose and rate (constant in the segment).
+    pub phi_deg: f64,
+    /// Commanded azimuth.
+    pub psi_deg: f64,
+    /// Commanded angle.
+    pub theta_deg: f64,
+    /// Commanded plateau rate.
+    pub rate_dps: f64,
+    /// Number of used rows.
+    pub count: u64,
+    /// Mean of `meas_*` over the used rows.
+    pub mean_meas: Vector3<f64>,
+    /// Sum of squared deviations of `meas_*` from their mean (Welford).
+    pub m2_meas: Vector3<f64>,
+    /// Mean of `true_*` over the used rows.
+    pub mean_true: Vector3<f64>,
+}
+
+/// One sensor's file, reduced to its segments (only those with used rows).
+#[derive(Debug, Clone)]
+pub struct SensorData {
+    /// Which sensor.
+    pub kind: SensorKind,
+    /// Rows in the file.
+    pub rows: u64,
+    /// Segments with at least one used row, in file order.
+    pub segments: Vec<SegmentStats>,
+}
+
+/// A dataset read back.
+#[derive(Debug, Clone)]
+pub struct Dataset {
+    /// Its directory.
+    pub dir: PathBuf,
+    /// The manifest.
+    pub manifest: Manifest,
+    /// The sensors present, accelerometer first.
+    pub sensors: Vec<SensorData>,
+}
+
+/// Reads and checks a dataset directory.
+pub fn read_dataset(dir: &Path) -> Result<Dataset, DatasetError> {
+    let mpath = dir.join("manifest.json");
+    let text = std::fs::read_to_string(&mpath)
+        .map_err(|e| err(&mpath, None, format!("cannot read: {e}")))?;
+    let manifest: Manifest = serde_json::from_str(&text).map_err(|e| {
+        err(
+            &mpath,
+            (e.line() > 0).then_some(e.line() as u64),
+            format!("not a valid manifest: {e}"),
+        )
+    })?;
+    if manifest.files.is_empty() {
+        return Err(err(&mpath, None, "`files` names no sensor file"));
+    }
+    let mut sensors = Vec::new();
+    for kind in SensorKind::ALL {
+        if let Some(name) = manifest.files.get(kind.key()) {
+            if name.contains('/') || name.contains("..") {
+                return Err(err(
+                    &mpath,
+                    None,
+                    format!(
+                        "files.{}: {name:?} must be a file name inside the dataset",
+                        kind.key()
+                    ),
+                ));
+            }
+            sensors.push(read_sensor(&dir.join(name), kind)?);
+        }
+    }
+    if let Some(unknown) = manifest
+        .files
+        .keys()
+        .find(|k| !SensorKind::ALL.iter().any(|s| s.key() == k.as_str()))
+    {
+        return Err(err(
+            &mpath,
+            None,
+            format!("files: unknown sensor {unknown:?} (use accelerometer or gyroscope)"),
+        ));
+    }
+    if let Some(truth) = &manifest.truth {
+        for k in truth.keys() {
+            if !manifest.files.contains_key(k) {
+                return Err(err(
+                    &mpath,
+                    None,
+                    format!("truth.{k}: no file for this sensor in `files`"),
+                ));
+            }
+        }
+    }
+    Ok(Dataset {
+        dir: dir.to_path_buf(),
+        manifest,
+        sensors,
+    })
+}
+
+/// Reads one sensor CSV, checking the contract on every line.
+pub fn read_sensor(path: &Path, kind: SensorKind) -> Result<SensorData, DatasetError> {
+    let file =
+        std::fs::File::open(path).map_err(|e| err(path, None, format!("cannot open: {e}")))?;
+    let mut reader = std::io::BufReader::with_capacity(1 << 20, file);
+    let mut line = String::new();
+    let mut lineno: u64 = 0;
+    let mut next_line = |line: &mut String, lineno: &mut u64| -> Result<bool, DatasetError> {
+        line.clear();
+        *lineno += 1;
+        let mut buf = Vec::new();
+        let n = reader
+            .read_until(b'\n', &mut buf)
+            .map_err(|e| err(path, Some(*lineno), format!("cannot read: {e}")))?;
+        if n == 0 {
+            return Ok(false);
+        }
+        let s =
+            std::str::from_utf8(&buf).map_err(|_| err(path, Some(*lineno), "not UTF-8 text"))?;
+        line.push_str(s.trim_end_matches(['\n', '\r']));
+        Ok(true)
+    };
+    if !next_line(&mut line, &mut lineno)? {
+        return Err(err(path, Some(1), "empty file: expected the header"));
+    }
+    if line != HEADER {
+        return Err(err(
+            path,
+            Some(1),
+            format!("wrong header: expected exactly\n  {HEADER}"),
+        ));
+    }
+    let names: Vec<&str> = HEADER.split(',').collect();
+    let mut segments: Vec<SegmentStats> = Vec::new();
+    let mut last_t: Option<i64> = None;
+    let mut last_seg: Option<(u64, [f64; 4])> = None;
+    let mut rows = 0u64;
+    while next_line(&mut line, &mut lineno)? {
+        if line.is_empty() {
+            return Err(err(path, Some(lineno), "empty line"));
+        }
+        let fields: Vec<&str> = line.split(',').collect();
+        if fields.len() != names.len() {
+            return Err(err(
+                path,
+                Some(lineno),
+                format!("{} fields, expected {}", fields.len(), names.len()),
+            ));
+        }
+        let int = |i: usize| -> Result<i64, DatasetError> {
+            fields[i].parse::<i64>().map_err(|_| {
+                err(
+                    path,
+                    Some(lineno),
+                    format!("column {}: {:?} is not an integer", names[i], fields[i]),
+                )
+            })
+        };
+        let num = |i: usize| -> Result<f64, DatasetError> {
+            let v = fields[i].parse::<f64>().map_err(|_| {
+                err(
+                    path,
+                    Some(lineno),
+                    format!("column {}: {:?} is not a number", names[i], fields[i]),
+                )
+            })?;
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(err(
+                    path,
+                    Some(lineno),
+                    format!("column {}: {v} is not finite", names[i]),
+                ))
+            }
+        };
+        let t = int(0)?;
+        if let Some(p) = last_t
+            && t <= p
+        {
+            return Err(err(
+                path,
+                Some(lineno),
+                format!("t_ns {t} does not increase (previous {p})"),
+            ));
+        }
+        last_t = Some(t);
+        let seg = int(1)?;
+        if seg < 0 {
+            return Err(err(
+                path,
+                Some(lineno),
+                format!("column segment: {seg} is negative"),
+            ));
+        }
+        let seg = seg as u64;
+        let pose = [num(2)?, num(3)?, num(4)?, num(5)?];
+        match last_seg {
+            Some((s, _)) if seg < s => {
+                return Err(err(
+                    path,
+                    Some(lineno),
+                    format!("segment {seg} after segment {s}: segments must not decrease"),
+                ));
+            }
+            Some((s, p)) if seg == s && p != pose => {
+                return Err(err(
+                    path,
+                    Some(lineno),
+                    format!("the pose columns change inside segment {seg}"),
+                ));
+            }
+            _ => {}
+        }
+        last_seg = Some((seg, pose));
+        let used = match fields[6] {
+            "1" => true,
+            "0" => false,
+            other => {
+                return Err(err(
+                    path,
+                    Some(lineno),
+                    format!("column used: {other:?} must be 0 or 1"),
+                ));
+            }
+        };
+        let tr = Vector3::new(num(7)?, num(8)?, num(9)?);
+        let me = Vector3::new(num(10)?, num(11)?, num(12)?);
+        for i in 13..16 {
+            int(i)?;
+        }
+        rows += 1;
+        if !used {
+            continue;
+        }
+        if segments.last().is_none_or(|s| s.segment != seg) {
+            segments.push(SegmentStats {
+                segment: seg,
+                phi_deg: pose[0],
+                psi_deg: pose[1],
+                theta_deg: pose[2],
+                rate_dps: pose[3],
+                count: 0,
+                mean_meas: Vector3::zeros(),
+                m2_meas: Vector3::zeros(),
+                mean_true: Vector3::zeros(),
+            });
+        }
+        let s = segments.last_mut().expect("pushed above");
+        s.count += 1;
+        let n = s.count as f64;
+        let delta = me - s.mean_meas;
+        s.mean_meas += delta / n;
+        s.m2_meas += delta.component_mul(&(me - s.mean_meas));
+        s.mean_true += (tr - s.mean_true) / n;
+    }
+    if rows == 0 {
+        return Err(err(path, Some(2), "no data rows after the header"));
+    }
+    Ok(SensorData {
+        kind,
+        rows,
+        segments,
+    })
+}

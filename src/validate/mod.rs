@@ -1,0 +1,370 @@
+//! Validation: each estimate against what the estimator should converge to given the
+//! injected truth, within a tolerance derived from the estimator's predicted error.
+//!
+//! The prediction starts from the manifest's `truth`: for every segment the expected
+//! converter output `E[Q(y + r + n)]` (exact quantized-Gaussian moments, so it holds for
+//! noise far below the LSB too), where `y` is the deterministic error chain at the
+//! segment's true input, `n` the white noise and `r` the per-segment random offset from
+//! the arm (repeatability, the settling residual at the window start) and from drift,
+//! averaged by 7-point Gauss-Hermite quadrature. From those:
+//!
+//! - **misalignment** (Horn): the rotation Horn converges to is Horn on the predicted
+//!   means (it absorbs whatever part of the bias, bias field and non-orthogonality looks
+//!   like a rotation on this grid); the estimate's small-angle error has covariance
+//!   `C = H^-1 (sum A_i^T S_i A_i) H^-1`, `A_i = -[v_i]x`, `H = sum A_i^T A_i`, `S_i` the
+//!   variance of segment i's mean per axis. Tolerance: `sqrt(chi2_3(p) lambda_max(C))`.
+//! - **noise_std** (Eq. 3.1): predicted `sqrt(sum (n_i - 1) Var_i / N)`; the sampling sd of
+//!   the pooled variance from the fourth moments; tolerance `z(p)` times the sd of the std.
+//! - **bias_rms.after_mean_removal**: predicted from the re-aligned predicted means plus
+//!   the noise of each mean; tolerance `z(p)` times its delta-method sd plus the effect of
+//!   Horn's own tolerance.
+//!
+//! Each check's confidence is corrected for the number of checks (Sidak): with `m` checks
+//! and run confidence `c`, each uses `p = c^(1/m)`, so a correct estimator passes a whole
+//! run with probability at least `c`.
+
+pub mod quantized;
+
+use crate::dataset::read::{Dataset, SensorData};
+use crate::estimate::benchmark::Benchmark;
+use crate::estimate::horn;
+use crate::frames::{Arm, Vec3, quat_from_wxyz, quat_to_wxyz};
+use crate::scenario::SensorKind;
+use crate::sensor::{Inputs, SensorModel, SensorTruth};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use quantized::{HERMITE7, moments};
+use serde::Serialize;
+
+/// Default confidence of a whole run.
+pub const DEFAULT_CONFIDENCE: f64 = 0.99;
+
+/// One validation entry.
+#[derive(Debug, Clone, Serialize)]
+pub struct Check {
+    /// Dotted name, e.g. `accelerometer.noise_std.x`.
+    pub check: String,
+    /// The estimate (for rotations: its angle from the converged rotation, degrees).
+    pub estimate: f64,
+    /// What a correct estimator converges to (for rotations: 0).
+    pub truth: f64,
+    /// Allowed |estimate - truth|.
+    pub tolerance: f64,
+    /// Whether |estimate - truth| <= tolerance.
+    pub pass: bool,
+    /// How the truth and tolerance were obtained.
+    pub note: String,
+}
+
+/// All checks of a run.
+#[derive(Debug, Clone, Serialize)]
+pub struct Validation {
+    /// Confidence of the whole run.
+    pub confidence: f64,
+    /// Confidence of each check (Sidak).
+    pub per_check_confidence: f64,
+    /// The checks.
+    pub checks: Vec<Check>,
+}
+
+impl Validation {
+    /// True if every check passed.
+    pub fn passed(&self) -> bool {
+        self.checks.iter().all(|c| c.pass)
+    }
+}
+
+fn normal_cdf(x: f64) -> f64 {
+    0.5 * libm::erfc(-x / std::f64::consts::SQRT_2)
+}
+
+fn bisect(f: impl Fn(f64) -> f64, target: f64, mut lo: f64, mut hi: f64) -> f64 {
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) < target { lo = mid } else { hi = mid }
+    }
+    0.5 * (lo + hi)
+}
+
+/// Two-sided normal quantile: `P(|Z| <= z) = p`.
+pub fn z_two_sided(p: f64) -> f64 {
+    bisect(|z| 2.0 * normal_cdf(z) - 1.0, p, 0.0, 40.0)
+}
+
+/// Quantile of the chi-square distribution with 3 degrees of freedom.
+pub fn chi2_3_quantile(p: f64) -> f64 {
+    let cdf = |x: f64| {
+        libm::erf((x / 2.0).sqrt()) - (2.0 * x / std::f64::consts::PI).sqrt() * (-x / 2.0).exp()
+    };
+    bisect(cdf, p, 0.0, 1e4)
+}
+
+/// The per-segment random offset of the arm, radians (std of a small rotation per axis):
+/// repeatability and the settling residual at the acquisition start.
+fn arm_std_rad(scenario: &serde_json::Value) -> f64 {
+    let arm = &scenario["arm"];
+    let rep = arm["repeatability_deg"]
+        .as_f64()
+        .unwrap_or(0.0)
+        .to_radians();
+    let settle = match arm.get("settling") {
+        Some(s) if s.is_object() => {
+            let a = s["amplitude_deg"].as_f64().unwrap_or(0.0).to_radians();
+            let tau = s["decay_s"].as_f64().unwrap_or(1.0);
+            let start = arm["acquire_s"][0]
+                .as_f64()
+                .or(arm["discard_s"].as_f64())
+                .unwrap_or(0.0);
+            a * (-start / tau).exp()
+        }
+        _ => 0.0,
+    };
+    (rep * rep + settle * settle / 2.0).sqrt()
+}
+
+/// A segment's predicted mean per axis and the variance of its observed mean, and the
+/// expected within-segment variance, its variance across offsets and fourth moment.
+struct Predicted {
+    mean: Vector3<f64>,
+    var_of_mean: Vector3<f64>,
+    var: Vector3<f64>,
+    var_of_var: Vector3<f64>,
+    m4: Vector3<f64>,
+}
+
+fn predict(
+    data: &SensorData,
+    truth: &SensorTruth,
+    kind: SensorKind,
+    arm_rad: f64,
+    duration_s: f64,
+) -> Vec<Predicted> {
+    let model = SensorModel::new(kind, truth);
+    let mut scratch = Vec::new();
+    let drift_var: [f64; 3] = std::array::from_fn(|j| {
+        truth.bias_instability.std[j].powi(2) + truth.random_walk[j].powi(2) * duration_s / 2.0
+    });
+    data.segments
+        .iter()
+        .map(|s| {
+            let x = s.mean_true;
+            let gravity = match kind {
+                SensorKind::Accelerometer => x.normalize(),
+                SensorKind::Gyroscope => {
+                    crate::estimate::tilt::gravity_in_arm(s.phi_deg, s.psi_deg, s.theta_deg)
+                }
+            };
+            let inp = Inputs {
+                x_a: Vec3::<Arm>::from_raw(x),
+                gravity_dir_a: Vec3::from_raw(gravity),
+                accel_a: Vec3::from_raw(gravity),
+            };
+            let y = model.deterministic(&inp, &mut scratch);
+            let n = s.count as f64;
+            let mut p = Predicted {
+                mean: Vector3::zeros(),
+                var_of_mean: Vector3::zeros(),
+                var: Vector3::zeros(),
+                var_of_var: Vector3::zeros(),
+                m4: Vector3::zeros(),
+            };
+            for j in 0..3 {
+                let r_std = (arm_rad.powi(2) * (x.norm_squared() - x[j] * x[j]).max(0.0)
+                    + drift_var[j])
+                    .sqrt();
+                let ms: Vec<(f64, quantized::Moments)> = HERMITE7
+                    .iter()
+                    .map(|(z, w)| {
+                        (
+                            *w,
+                            moments(&model.adc, y[j] + r_std * z, truth.noise_std[j]),
+                        )
+                    })
+                    .collect();
+                let mean = ms.iter().map(|(w, m)| w * m.mean).sum::<f64>();
+                let var = ms.iter().map(|(w, m)| w * m.var).sum::<f64>();
+                p.mean[j] = mean;
+                p.var[j] = var;
+                p.var_of_mean[j] = ms
+                    .iter()
+                    .map(|(w, m)| w * (m.mean - mean).powi(2))
+                    .sum::<f64>()
+                    + var / n;
+                p.var_of_var[j] = ms
+                    .iter()
+                    .map(|(w, m)| w * (m.var - var).powi(2))
+                    .sum::<f64>();
+                p.m4[j] = ms.iter().map(|(w, m)| w * m.m4).sum::<f64>();
+            }
+            p
+        })
+        .collect()
+}
+
+fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
+}
+
+const AXES: [&str; 3] = ["x", "y", "z"];
+
+/// Checks of one sensor (without their confidence applied yet: `z` and `chi2` given).
+fn sensor_checks(
+    kind: SensorKind,
+    data: &SensorData,
+    bench: &Benchmark,
+    truth: &SensorTruth,
+    scenario: &serde_json::Value,
+    z: f64,
+    chi2: f64,
+) -> Vec<Check> {
+    let key = kind.key();
+    let duration_s = data.rows as f64 / truth.rate_hz;
+    let pred = predict(data, truth, kind, arm_std_rad(scenario), duration_s);
+    let truths: Vec<Vector3<f64>> = data.segments.iter().map(|s| s.mean_true).collect();
+    let pred_means: Vec<Vector3<f64>> = pred.iter().map(|p| p.mean).collect();
+    let mut checks = Vec::new();
+    let injected = quat_from_wxyz(truth.misalignment_quat).unwrap_or_else(UnitQuaternion::identity);
+    let converged = horn::horn(&truths, &pred_means).ok();
+    let mut horn_tol_rad = 0.0;
+    if let (Some(r_conv), Some(est)) = (converged, bench.misalignment_quat.and_then(quat_from_wxyz))
+    {
+        let mut h = Matrix3::zeros();
+        let mut b = Matrix3::zeros();
+        for (t, p) in truths.iter().zip(&pred) {
+            let a = -skew(&(r_conv * t));
+            h += a.transpose() * a;
+            b += a.transpose() * Matrix3::from_diagonal(&p.var_of_mean) * a;
+        }
+        let h_inv = h.try_inverse().unwrap_or_else(Matrix3::zeros);
+        let cov = h_inv * b * h_inv;
+        let lambda_max = cov.symmetric_eigenvalues().max().max(0.0);
+        horn_tol_rad = (chi2 * lambda_max).sqrt();
+        let err_deg = horn::angle_between(&est, &r_conv).to_degrees();
+        checks.push(Check {
+            check: format!("{key}.misalignment"),
+            estimate: err_deg,
+            truth: 0.0,
+            tolerance: horn_tol_rad.to_degrees(),
+            pass: err_deg <= horn_tol_rad.to_degrees(),
+            note: format!(
+                "angle (deg) between Horn's estimate {:?} and the rotation it converges to {:?}; that rotation is {:.4} deg from the injected R_SA {:?} (Horn absorbs the rotation-like part of bias, bias field and non-orthogonality on this grid)",
+                quat_to_wxyz(&est),
+                quat_to_wxyz(&r_conv),
+                horn::angle_between(&r_conv, &injected).to_degrees(),
+                truth.misalignment_quat
+            ),
+        });
+    }
+    // Noise (Eq. 3.1).
+    let total: f64 = data.segments.iter().map(|s| s.count as f64).sum();
+    for j in 0..3 {
+        let mut v = 0.0;
+        let mut var_v = 0.0;
+        for (s, p) in data.segments.iter().zip(&pred) {
+            let n = s.count as f64;
+            v += (n - 1.0) * p.var[j];
+            var_v += (n - 1.0) * (p.m4[j] - p.var[j].powi(2)).max(0.0)
+                + (n - 1.0).powi(2) * p.var_of_var[j];
+        }
+        let (v, sd_v) = (v / total, var_v.sqrt() / total);
+        let want = v.sqrt();
+        let tol = if want > 0.0 {
+            z * sd_v / (2.0 * want)
+        } else {
+            0.0
+        };
+        let est = bench.noise_std[j];
+        checks.push(Check {
+            check: format!("{key}.noise_std.{}", AXES[j]),
+            estimate: est,
+            truth: want,
+            tolerance: tol,
+            pass: (est - want).abs() <= tol,
+            note: "Eq. 3.1 predicted from exact quantized-Gaussian moments per segment; tolerance z(p) * sampling sd".into(),
+        });
+    }
+    // Bias RMS after mean removal (Tables 3.2, 3.4).
+    if let Some(r_conv) = converged {
+        let inv = r_conv.inverse().to_rotation_matrix().into_inner();
+        let biases: Vec<Vector3<f64>> = pred_means
+            .iter()
+            .zip(&truths)
+            .map(|(m, t)| inv * m - t)
+            .collect();
+        let var_b: Vec<Vector3<f64>> = pred
+            .iter()
+            .map(|p| {
+                Vector3::from_fn(|j, _| {
+                    (0..3).map(|k| inv[(j, k)].powi(2) * p.var_of_mean[k]).sum()
+                })
+            })
+            .collect();
+        let nseg = biases.len() as f64;
+        for j in 0..3 {
+            let mean = biases.iter().map(|b| b[j]).sum::<f64>() / nseg;
+            let mut ms = 0.0;
+            let mut var_ms = 0.0;
+            for (b, vb) in biases.iter().zip(&var_b) {
+                let d = b[j] - mean;
+                ms += d * d + vb[j] * (1.0 - 1.0 / nseg);
+                var_ms += 4.0 * d * d * vb[j] + 2.0 * vb[j] * vb[j];
+            }
+            let want = (ms / nseg).sqrt();
+            let sd = var_ms.sqrt() / nseg / (2.0 * want.max(f64::MIN_POSITIVE));
+            // Horn's own error moves each re-aligned mean by up to tol * |t|.
+            let max_t = truths.iter().map(|t| t.norm()).fold(0.0, f64::max);
+            let tol = z * sd + horn_tol_rad * max_t;
+            let est = bench.bias_rms.after_mean_removal[j];
+            checks.push(Check {
+                check: format!("{key}.bias_rms.after_mean_removal.{}", AXES[j]),
+                estimate: est,
+                truth: want,
+                tolerance: tol,
+                pass: (est - want).abs() <= tol,
+                note: "predicted from the re-aligned predicted means plus the noise of each mean; tolerance z(p) * delta-method sd + Horn's tolerance * |true|".into(),
+            });
+        }
+    }
+    checks
+}
+
+/// Validates the benchmarks of a dataset against its manifest's truth; `None` for a
+/// recording (no truth).
+pub fn validate(
+    dataset: &Dataset,
+    benches: &[(SensorKind, Benchmark)],
+    confidence: f64,
+) -> Option<Validation> {
+    let truth = dataset.manifest.truth.as_ref()?;
+    // Count the checks first, so that each gets its Sidak-corrected confidence.
+    let per_sensor = |b: &Benchmark| 3 + if b.misalignment_quat.is_some() { 4 } else { 0 };
+    let m: usize = benches
+        .iter()
+        .filter(|(k, _)| truth.contains_key(k.key()))
+        .map(|(_, b)| per_sensor(b))
+        .sum();
+    let p = confidence.powf(1.0 / m.max(1) as f64);
+    let (z, chi2) = (z_two_sided(p), chi2_3_quantile(p));
+    let mut checks = Vec::new();
+    for (kind, bench) in benches {
+        let (Some(t), Some(data)) = (
+            truth.get(kind.key()),
+            dataset.sensors.iter().find(|s| s.kind == *kind),
+        ) else {
+            continue;
+        };
+        checks.extend(sensor_checks(
+            *kind,
+            data,
+            bench,
+            t,
+            &dataset.manifest.scenario,
+            z,
+            chi2,
+        ));
+    }
+    Some(Validation {
+        confidence,
+        per_check_confidence: p,
+        checks,
+    })
+}
