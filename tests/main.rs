@@ -8,3 +8,4 @@ mod conventions;
 mod determinism;
 mod error_model;
 mod independent_reader;
+mod thesis;

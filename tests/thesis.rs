@@ -1,0 +1,246 @@
+//! The thesis benchmark: validation size and power over many seeds, the published
+//! tables, and `analyze` on edited and malformed datasets.
+
+use crate::common::*;
+use imubench::dataset::{self, read};
+use imubench::frames::{quat_from_wxyz, quat_to_wxyz};
+use imubench::report;
+use nalgebra::{UnitQuaternion, Vector3};
+
+/// Generates a preset with `seed` into a temp dir and reads it back.
+fn dataset_for(preset_name: &str, seed: u64, dir: &std::path::Path) -> read::Dataset {
+    let loaded = load(&preset(preset_name), &[&format!("scenario.seed={seed}")]);
+    let out = dir.join(format!("{preset_name}-{seed}"));
+    dataset::write_dataset(&loaded, &out).unwrap();
+    read::read_dataset(&out).unwrap()
+}
+
+/// Size and power of the validation over `seeds`: how many runs pass with the written
+/// truth, and how many fail once the truth's misalignment is turned by 3 tolerances.
+fn size_and_power(preset_name: &str, seeds: std::ops::Range<u64>) -> (usize, usize, usize) {
+    let tmp = tempfile::tempdir().unwrap();
+    let (mut pass, mut perturbed_fail, mut n) = (0, 0, 0);
+    for seed in seeds {
+        let mut ds = dataset_for(preset_name, seed, tmp.path());
+        let rep = report::build(&ds, 0.99).unwrap();
+        let v = rep.validation.as_ref().unwrap();
+        pass += v.passed() as usize;
+        n += 1;
+        let mis = v
+            .checks
+            .iter()
+            .find(|c| c.check.ends_with(".misalignment"))
+            .unwrap();
+        // Turn the injected R_SA by 3 tolerances about an axis that changes with the seed.
+        let key = if preset_name.contains("gyro") {
+            "gyroscope"
+        } else {
+            "accelerometer"
+        };
+        let truth = ds.manifest.truth.as_mut().unwrap().get_mut(key).unwrap();
+        let axis = nalgebra::Unit::new_normalize(Vector3::new(1.0, (seed % 7) as f64 - 3.0, 2.0));
+        let turn = UnitQuaternion::from_axis_angle(&axis, (3.0 * mis.tolerance).to_radians());
+        truth.misalignment_quat =
+            quat_to_wxyz(&(turn * quat_from_wxyz(truth.misalignment_quat).unwrap()));
+        let bad = report::build(&ds, 0.99).unwrap();
+        let bad_mis = bad
+            .validation
+            .unwrap()
+            .checks
+            .into_iter()
+            .find(|c| c.check.ends_with(".misalignment"))
+            .unwrap();
+        perturbed_fail += (!bad_mis.pass) as usize;
+    }
+    (pass, perturbed_fail, n)
+}
+
+#[test]
+fn validation_passes_correct_estimators_and_fails_a_perturbed_truth() {
+    // Each run passes with probability >= 0.99 (Sidak over its 7 checks). Over 20 runs,
+    // 3 or more failures has probability 1e-3 if that holds; over 8 runs, 2 or more has
+    // probability 3e-3. A truth turned by 3 tolerances must fail the misalignment check.
+    for (preset_name, seeds, allowed) in [
+        ("thesis-n97-accel", 100..120, 2),
+        ("thesis-iphone4-gyro", 100..108, 1),
+    ] {
+        let (pass, fail, n) = size_and_power(preset_name, seeds);
+        assert!(pass >= n - allowed, "{preset_name}: {pass}/{n} passed");
+        assert!(
+            fail >= n - 1,
+            "{preset_name}: perturbed truth failed only {fail}/{n}"
+        );
+    }
+}
+
+#[test]
+#[ignore = "Monte-Carlo over 200 seeds per preset (about a minute); run with --ignored"]
+fn validation_size_and_power_over_200_seeds() {
+    for preset_name in [
+        "thesis-iphone4-accel",
+        "thesis-n97-accel",
+        "thesis-iphone4-gyro",
+    ] {
+        let (pass, fail, n) = size_and_power(preset_name, 1000..1200);
+        println!(
+            "{preset_name}: pass rate {}/{n}, perturbed-truth failure rate {}/{n}",
+            pass, fail
+        );
+        // Binomial(200, 0.01): more than 6 failures has probability < 0.5%.
+        assert!(n - pass <= 6, "{preset_name}: {pass}/{n}");
+        assert!(fail >= n - 2, "{preset_name}: {fail}/{n}");
+    }
+}
+
+#[test]
+fn analyze_fails_a_manifest_whose_misalignment_is_5_degrees_off() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("d");
+    let (code, _, stderr) = imubench(
+        &[
+            "generate",
+            "thesis-iphone4-accel",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 0, "{stderr}");
+    let (code, _, stderr) = imubench(&["analyze", out.to_str().unwrap(), "--quiet"], tmp.path());
+    assert_eq!(code, 0, "{stderr}");
+    let mpath = out.join("manifest.json");
+    let mut m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&mpath).unwrap()).unwrap();
+    let q: Vec<f64> = m["truth"]["accelerometer"]["misalignment_quat"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let turned = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 5f64.to_radians())
+        * quat_from_wxyz([q[0], q[1], q[2], q[3]]).unwrap();
+    m["truth"]["accelerometer"]["misalignment_quat"] = serde_json::json!(quat_to_wxyz(&turned));
+    std::fs::write(&mpath, serde_json::to_string_pretty(&m).unwrap()).unwrap();
+    let (code, _, stderr) = imubench(&["analyze", out.to_str().unwrap(), "--quiet"], tmp.path());
+    assert_eq!(code, 1, "{stderr}");
+    assert!(
+        stderr.contains("check failed: accelerometer.misalignment"),
+        "{stderr}"
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    assert_eq!(report["validation"]["checks"][0]["pass"], false);
+}
+
+#[test]
+fn malformed_datasets_exit_2_naming_file_and_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let good = tmp.path().join("good");
+    assert_eq!(
+        imubench(
+            &[
+                "generate",
+                "thesis-n97-accel",
+                "--quiet",
+                "--out",
+                good.to_str().unwrap()
+            ],
+            tmp.path()
+        )
+        .0,
+        0
+    );
+    let csv = std::fs::read_to_string(good.join("accel.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    // (what, new accel.csv, message parts)
+    let swap = |i: usize, f: &dyn Fn(&str) -> String| {
+        let mut l: Vec<String> = lines.iter().map(|s| s.to_string()).collect();
+        l[i] = f(&l[i]);
+        l.join("\n") + "\n"
+    };
+    let cases: Vec<(&str, String, Vec<&str>)> = vec![
+        (
+            "wrong header",
+            swap(0, &|h| h.replace("meas_x", "m_x")),
+            vec!["accel.csv:1:", "header"],
+        ),
+        (
+            "text in a number",
+            swap(5, &|r| r.replacen(",0,", ",zero,", 1)),
+            vec!["accel.csv:6:"],
+        ),
+        (
+            "time not increasing",
+            swap(7, &|r| {
+                let mut f: Vec<&str> = r.split(',').collect();
+                f[0] = "0";
+                f.join(",")
+            }),
+            vec!["accel.csv:8:", "does not increase"],
+        ),
+        (
+            "pose changes inside a segment",
+            swap(4, &|r| {
+                let mut f: Vec<String> = r.split(',').map(String::from).collect();
+                f[4] = "123.0".into();
+                f.join(",")
+            }),
+            vec!["accel.csv:5:", "pose"],
+        ),
+        (
+            "truncated row",
+            swap(9, &|r| r[..r.len() / 2].to_string()),
+            vec!["accel.csv:10:", "fields"],
+        ),
+    ];
+    for (what, text, needles) in cases {
+        let dir = tmp.path().join(what.replace(' ', "_"));
+        std::fs::create_dir(&dir).unwrap();
+        std::fs::copy(good.join("manifest.json"), dir.join("manifest.json")).unwrap();
+        std::fs::write(dir.join("accel.csv"), text).unwrap();
+        let (code, _, stderr) =
+            imubench(&["analyze", dir.to_str().unwrap(), "--quiet"], tmp.path());
+        assert_eq!(code, 2, "{what}: {stderr}");
+        for n in needles {
+            assert!(stderr.contains(n), "{what}: {n:?} not in {stderr}");
+        }
+        assert!(
+            !dir.join("report.json").exists(),
+            "{what}: a report was written"
+        );
+    }
+    // A manifest naming a missing file, and a missing manifest.
+    let dir = tmp.path().join("nofile");
+    std::fs::create_dir(&dir).unwrap();
+    std::fs::copy(good.join("manifest.json"), dir.join("manifest.json")).unwrap();
+    let (code, _, stderr) = imubench(&["analyze", dir.to_str().unwrap()], tmp.path());
+    assert_eq!(code, 2);
+    assert!(
+        stderr.contains("accel.csv") && stderr.contains("cannot open"),
+        "{stderr}"
+    );
+    std::fs::remove_file(dir.join("manifest.json")).unwrap();
+    let (code, _, stderr) = imubench(&["analyze", dir.to_str().unwrap()], tmp.path());
+    assert_eq!(code, 2);
+    assert!(stderr.contains("manifest.json"), "{stderr}");
+}
+
+#[test]
+fn a_single_static_hold_makes_horn_not_applicable_not_a_failure() {
+    let text = holds_scenario(&[(10.0, 0.0, 20.0)], 12, "noise_std_mg = 0.5");
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("one");
+    dataset::write_dataset(&load(&text, &[]), &out).unwrap();
+    let rep = report::build(&read::read_dataset(&out).unwrap(), 0.99).unwrap();
+    let acc = rep.accelerometer.unwrap();
+    assert!(acc.misalignment_quat.is_none());
+    assert!(
+        acc.misalignment_not_applicable
+            .unwrap()
+            .contains("not applicable")
+    );
+    let v = rep.validation.unwrap();
+    assert!(v.checks.iter().all(|c| !c.check.ends_with(".misalignment")));
+    assert!(v.passed(), "{:?}", v.checks);
+}
