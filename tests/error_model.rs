@@ -106,19 +106,6 @@ fn quantized_noise_departs_from_sheppard_when_sigma_is_far_below_the_lsb() {
     assert!(got < 0.8 * predicted, "{got} vs {predicted}");
 }
 
-/// Points spread evenly over the sphere (Fibonacci lattice).
-fn sphere_points(n: usize) -> Vec<[f64; 3]> {
-    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-    (0..n)
-        .map(|i| {
-            let z = 1.0 - (2 * i + 1) as f64 / n as f64;
-            let r = (1.0 - z * z).sqrt();
-            let a = golden * i as f64;
-            [r * a.cos(), r * a.sin(), z]
-        })
-        .collect()
-}
-
 #[test]
 fn bias_field_has_the_rms_asked_for_over_the_sphere() {
     let rms_mg = [18.0, 20.0, 9.0];
@@ -133,7 +120,7 @@ fn bias_field_has_the_rms_asked_for_over_the_sphere() {
     assert_eq!(truth.bias_field.degree, 4);
     assert_eq!(truth.bias_field.coefficients[0].len(), 21);
     let model = SensorModel::new(SensorKind::Accelerometer, &truth);
-    let pts = sphere_points(40_000);
+    let pts = imubench::sensor::bias_field::fibonacci_sphere(40_000);
     let mut ss = [0.0; 3];
     let mut scratch = Vec::new();
     for p in &pts {

@@ -1,6 +1,6 @@
 //! `imubench analyze DIR`, `imubench run SCENARIO` and `imubench validate SCENARIO...`.
 
-use super::generate::{SimArgs, destination, load};
+use super::generate::{SimArgs, load, prepare};
 use super::{CmdResult, Failure};
 use crate::dataset::{self, atomic, read};
 use crate::report::{self, Report, markdown};
@@ -103,14 +103,7 @@ pub fn analyze(args: &AnalyzeArgs) -> CmdResult {
 /// `imubench run`.
 pub fn run(args: &RunArgs) -> CmdResult {
     check_confidence(args.confidence)?;
-    let loaded = load(&args.sim)?;
-    if loaded.scenario.euroc {
-        return Err(
-            anyhow::anyhow!("--euroc / output.euroc: not yet supported in this version").into(),
-        );
-    }
-    let (dest, default_dir) = destination(&args.sim, &loaded);
-    atomic::check_destination(&dest, args.sim.force, default_dir)?;
+    let (loaded, dest) = prepare(&args.sim)?;
     // Dataset and reports are staged together, so the directory appears complete or not at all.
     let staged = atomic::StagedDir::new(&dest)?;
     dataset::write_into(&loaded, staged.path())?;

@@ -84,16 +84,20 @@ pub fn destination(args: &SimArgs, loaded: &Loaded) -> (PathBuf, bool) {
     }
 }
 
+/// Loads the scenario and checks that its output directory may be written.
+pub fn prepare(args: &SimArgs) -> anyhow::Result<(Loaded, PathBuf)> {
+    let loaded = load(args)?;
+    if loaded.scenario.euroc {
+        anyhow::bail!("--euroc / output.euroc: not yet supported in this version");
+    }
+    let (dest, default_dir) = destination(args, &loaded);
+    atomic::check_destination(&dest, args.force, default_dir)?;
+    Ok((loaded, dest))
+}
+
 /// `imubench generate`.
 pub fn run(args: &GenerateArgs) -> CmdResult {
-    let loaded = load(&args.sim)?;
-    if loaded.scenario.euroc {
-        return Err(
-            anyhow::anyhow!("--euroc / output.euroc: not yet supported in this version").into(),
-        );
-    }
-    let (dest, default_dir) = destination(&args.sim, &loaded);
-    atomic::check_destination(&dest, args.sim.force, default_dir)?;
+    let (loaded, dest) = prepare(&args.sim)?;
     let written = dataset::write_dataset(&loaded, &dest)?;
     if !args.sim.quiet {
         for (kind, (rows, segments)) in &written.rows {

@@ -13,7 +13,7 @@
 //! hence `1 - g0_z = cos^2 phi (1 - cos theta)` and, for `cos phi > 0`,
 //! `phi = atan2(g0_x, 1 - g0_z)`, `theta = atan2(g0_y / cos phi, 1 - (1 - g0_z) / cos^2 phi)`.
 
-use nalgebra::{Quaternion, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Unit, UnitQuaternion, Vector3};
 
 /// Tilt (angle between the normalised gravity and `+z_A`, radians) below which
 /// `(phi, theta)` is reported as not observable. Both unobservable families, `theta = 0`
@@ -36,27 +36,26 @@ pub struct Tilt {
     pub observable: bool,
 }
 
-/// The rotation axis `u(phi, psi) = (cos phi cos psi, cos phi sin psi, sin phi)` in W.
+/// The rotation axis `u(phi, psi) = (cos phi cos psi, cos phi sin psi, sin phi)` in W
+/// (the arm's one definition, [`crate::arm::axis`]).
 pub fn rotation_axis(phi_deg: f64, psi_deg: f64) -> Unit<Vector3<f64>> {
-    let (sp, cp) = phi_deg.to_radians().sin_cos();
-    let (ss, cs) = psi_deg.to_radians().sin_cos();
-    // Unit by construction up to round-off; renormalise to keep it exact.
-    Unit::new_normalize(Vector3::new(cp * cs, cp * ss, sp))
+    Unit::new_normalize(crate::arm::axis(phi_deg, psi_deg))
 }
 
 /// The arm-tip orientation `R_WA = Rot(u(phi, psi), theta)` (active, right-handed), as a
-/// unit quaternion with `w >= 0`.
+/// unit quaternion with `w >= 0` (the arm's one definition, [`crate::arm::pose_rotation`]).
 pub fn pose_rotation(phi_deg: f64, psi_deg: f64, theta_deg: f64) -> UnitQuaternion<f64> {
-    let u = rotation_axis(phi_deg, psi_deg);
-    let (s, c) = (0.5 * theta_deg.to_radians()).sin_cos();
-    let sign = if c < 0.0 { -1.0 } else { 1.0 };
-    // Quaternion::new is (w, i, j, k).
-    UnitQuaternion::new_unchecked(Quaternion::new(
-        sign * c,
-        sign * s * u.x,
-        sign * s * u.y,
-        sign * s * u.z,
-    ))
+    let pose = crate::scenario::Pose {
+        phi_deg,
+        psi_deg,
+        theta_deg,
+    };
+    let q = crate::arm::pose_rotation(&pose).q;
+    if q.w < 0.0 {
+        UnitQuaternion::new_unchecked(-q.into_inner())
+    } else {
+        q
+    }
 }
 
 /// The ideal gravity direction in A at a pose: `g_A = R_WA^T e_z` (in g).

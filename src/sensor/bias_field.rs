@@ -83,22 +83,23 @@ pub fn evaluate(
     out
 }
 
+/// `n` points spread nearly evenly over the unit sphere (Fibonacci lattice): a simple
+/// quadrature for averages over the sphere (RMS of a field, orthogonality checks).
+pub fn fibonacci_sphere(n: usize) -> Vec<[f64; 3]> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..n)
+        .map(|i| {
+            let z = 1.0 - (2 * i + 1) as f64 / n as f64;
+            let r = (1.0 - z * z).sqrt();
+            let a = golden * i as f64;
+            [r * a.cos(), r * a.sin(), z]
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// Fibonacci-sphere points: a near-uniform quadrature for sphere averages.
-    fn sphere_points(n: usize) -> Vec<[f64; 3]> {
-        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-        (0..n)
-            .map(|i| {
-                let z = 1.0 - (2 * i + 1) as f64 / n as f64;
-                let r = (1.0 - z * z).sqrt();
-                let a = golden * i as f64;
-                [r * a.cos(), r * a.sin(), z]
-            })
-            .collect()
-    }
 
     #[test]
     fn harmonics_are_orthonormal_in_the_rms_sense() {
@@ -107,7 +108,7 @@ mod tests {
         let degree = 4;
         let n = harmonic_count(degree);
         assert_eq!(n, 21);
-        let pts = sphere_points(20_000);
+        let pts = fibonacci_sphere(20_000);
         let mut gram = vec![vec![0.0; n]; n];
         let mut h = Vec::new();
         for p in &pts {
