@@ -244,3 +244,41 @@ fn a_single_static_hold_makes_horn_not_applicable_not_a_failure() {
     assert!(v.checks.iter().all(|c| !c.check.ends_with(".misalignment")));
     assert!(v.passed(), "{:?}", v.checks);
 }
+
+/// Published figures (An 2012), copied here so the tests do not need ../shared:
+/// Table 3.3 (deg/s) and Table 3.4 before / after mean removal (deg/s).
+const TABLE_3_3_IPHONE4: [f64; 3] = [0.3, 0.3, 0.4];
+const TABLE_3_4_BEFORE_IPHONE4: [f64; 3] = [0.15, 0.13, 0.17];
+const TABLE_3_4_AFTER_IPHONE4: [f64; 3] = [0.14, 0.12, 0.17];
+
+#[test]
+fn gyro_preset_reproduces_tables_3_3_and_3_4_and_the_realignment_ratio() {
+    let tmp = tempfile::tempdir().unwrap();
+    let ds = dataset_for("thesis-iphone4-gyro", 4200, tmp.path());
+    let rep = report::build(&ds, 0.99).unwrap();
+    let g = rep.gyroscope.as_ref().unwrap();
+    for j in 0..3 {
+        // Noise within 10%, bias RMS within 15% of the published entries (issue criteria).
+        assert!(
+            (g.noise_std[j] / TABLE_3_3_IPHONE4[j] - 1.0).abs() < 0.10,
+            "noise {j}: {}",
+            g.noise_std[j]
+        );
+        assert!(
+            (g.bias_rms.before_mean_removal[j] / TABLE_3_4_BEFORE_IPHONE4[j] - 1.0).abs() < 0.15
+        );
+        assert!((g.bias_rms.after_mean_removal[j] / TABLE_3_4_AFTER_IPHONE4[j] - 1.0).abs() < 0.15);
+    }
+    let ratio = g.realignment_ratio.unwrap();
+    assert!((7.0..=15.0).contains(&ratio), "ratio {ratio}");
+    assert!(rep.validation.unwrap().passed());
+    // Power: the same table with the scale errors off is far from the thesis.
+    let loaded = load(&preset("thesis-iphone4-gyro"), &["gyroscope.scale_ppm=0.0"]);
+    let out = tmp.path().join("noscale");
+    dataset::write_dataset(&loaded, &out).unwrap();
+    let off = report::build(&read::read_dataset(&out).unwrap(), 0.99)
+        .unwrap()
+        .gyroscope
+        .unwrap();
+    assert!((off.bias_rms.after_mean_removal[0] / TABLE_3_4_AFTER_IPHONE4[0] - 1.0).abs() > 0.15);
+}
