@@ -77,6 +77,9 @@ pub fn simulate<E>(
         let mut jitter_rng = rng::stream(seed, model.source, Term::TimeJitter, s);
         let imp = arm::imperfection(arm_spec, seed, i);
         let (pose, rate_dps) = seg.pose_columns();
+        // A hold's commanded state is the same at every instant: compute it once.
+        let hold = matches!(seg.motion, crate::scenario::Motion::Hold(_))
+            .then(|| arm::commanded(seg, 0.0));
         loop {
             let t = sample_time_ns(k, model.rate_hz);
             if t >= t1 {
@@ -84,7 +87,7 @@ pub fn simulate<E>(
             }
             let tau_ns = t - t0;
             let tau_s = tau_ns as f64 * 1e-9;
-            let cmd = arm::commanded(seg, tau_s);
+            let cmd = hold.unwrap_or_else(|| arm::commanded(seg, tau_s));
             let act = arm::actual(&cmd, &imp, arm_spec.settling.as_ref(), tau_s);
             let mut y = model.deterministic(&truth::inputs(kind, &act), &mut scratch);
             let b = drift.bias();

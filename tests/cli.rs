@@ -266,23 +266,13 @@ fn bad_set_and_missing_file_give_exit_2() {
 fn set_overrides_reach_the_dataset() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("o");
-    let (code, _, stderr) = imubench(
-        &[
-            "generate",
-            "thesis-n97-accel",
-            "--quiet",
-            "--out",
-            out.to_str().unwrap(),
-            "--set",
-            "accelerometer.bits=10",
-            "--seed",
-            "5",
-        ],
+    generate_cli(
+        "thesis-n97-accel",
+        &out,
+        &["--set", "accelerometer.bits=10", "--seed", "5"],
         tmp.path(),
     );
-    assert_eq!(code, 0, "{stderr}");
-    let m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let m = read_manifest(&out);
     assert_eq!(m["truth"]["accelerometer"]["bits"], 10);
     assert_eq!(m["seed"], 5);
     assert_eq!(m["truth"]["accelerometer"]["lsb"], 4.0 / 1024.0);

@@ -11,13 +11,10 @@ fn misalignment_is_recovered_from_the_files_alone() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("d");
     // Every error but the mount rotation and noise off, so the fit's only error is noise.
-    let (code, _, stderr) = imubench(
+    generate_cli(
+        "thesis-iphone4-accel",
+        &out,
         &[
-            "generate",
-            "thesis-iphone4-accel",
-            "--quiet",
-            "--out",
-            out.to_str().unwrap(),
             "--set",
             "accelerometer.bias_mg=0.0",
             "--set",
@@ -25,15 +22,8 @@ fn misalignment_is_recovered_from_the_files_alone() {
         ],
         tmp.path(),
     );
-    assert_eq!(code, 0, "{stderr}");
-    let manifest: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
-    let q: Vec<f64> = manifest["truth"]["accelerometer"]["misalignment_quat"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect();
+    let manifest = read_manifest(&out);
+    let q = wxyz(&manifest["truth"]["accelerometer"]["misalignment_quat"]);
     let truth = UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]));
 
     let mut rdr =

@@ -96,30 +96,14 @@ fn validation_size_and_power_over_200_seeds() {
 fn analyze_fails_a_manifest_whose_misalignment_is_5_degrees_off() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("d");
-    let (code, _, stderr) = imubench(
-        &[
-            "generate",
-            "thesis-iphone4-accel",
-            "--quiet",
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        tmp.path(),
-    );
-    assert_eq!(code, 0, "{stderr}");
+    generate_cli("thesis-iphone4-accel", &out, &[], tmp.path());
     let (code, _, stderr) = imubench(&["analyze", out.to_str().unwrap(), "--quiet"], tmp.path());
     assert_eq!(code, 0, "{stderr}");
     let mpath = out.join("manifest.json");
-    let mut m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&mpath).unwrap()).unwrap();
-    let q: Vec<f64> = m["truth"]["accelerometer"]["misalignment_quat"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect();
+    let mut m = read_manifest(&out);
+    let q = wxyz(&m["truth"]["accelerometer"]["misalignment_quat"]);
     let turned = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 5f64.to_radians())
-        * quat_from_wxyz([q[0], q[1], q[2], q[3]]).unwrap();
+        * quat_from_wxyz(q).unwrap();
     m["truth"]["accelerometer"]["misalignment_quat"] = serde_json::json!(quat_to_wxyz(&turned));
     std::fs::write(&mpath, serde_json::to_string_pretty(&m).unwrap()).unwrap();
     let (code, _, stderr) = imubench(&["analyze", out.to_str().unwrap(), "--quiet"], tmp.path());
@@ -137,20 +121,7 @@ fn analyze_fails_a_manifest_whose_misalignment_is_5_degrees_off() {
 fn malformed_datasets_exit_2_naming_file_and_line() {
     let tmp = tempfile::tempdir().unwrap();
     let good = tmp.path().join("good");
-    assert_eq!(
-        imubench(
-            &[
-                "generate",
-                "thesis-n97-accel",
-                "--quiet",
-                "--out",
-                good.to_str().unwrap()
-            ],
-            tmp.path()
-        )
-        .0,
-        0
-    );
+    generate_cli("thesis-n97-accel", &good, &[], tmp.path());
     let csv = std::fs::read_to_string(good.join("accel.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     // (what, new accel.csv, message parts)

@@ -17,6 +17,23 @@ fn row(out: &mut String, label: &str, v: [f64; 3], k: f64, digits: usize) {
     );
 }
 
+/// A simulated row (scaled by `k` into the table unit) and, for a thesis preset, the
+/// published row beside it.
+fn pair(
+    out: &mut String,
+    prefix: &str,
+    simulated: [f64; 3],
+    published: Option<[f64; 3]>,
+    device: Option<&str>,
+    k: f64,
+    digits: usize,
+) {
+    row(out, &format!("{prefix}simulated"), simulated, k, digits);
+    if let (Some(v), Some(d)) = (published, device) {
+        row(out, &format!("{prefix}thesis ({d})"), v, 1.0, digits);
+    }
+}
+
 fn sensor(out: &mut String, title: &str, b: &Benchmark, fig: Option<&ThesisFigures>) {
     let (unit, k, digits) = if b.unit == "g" {
         ("milli-g", 1e3, 2)
@@ -55,16 +72,17 @@ fn sensor(out: &mut String, title: &str, b: &Benchmark, fig: Option<&ThesisFigur
         out,
         "| | sigma_x | sigma_y | sigma_z |\n| --- | --- | --- | --- |"
     );
-    row(out, "simulated", b.noise_std, k, digits);
-    if let Some(f) = fig {
-        row(
-            out,
-            &format!("thesis ({})", f.device),
-            f.noise_std,
-            1.0,
-            digits,
-        );
-    }
+    let device = fig.map(|f| f.device);
+    let thesis = |v: fn(&ThesisFigures) -> [f64; 3]| fig.map(v);
+    pair(
+        out,
+        "",
+        b.noise_std,
+        thesis(|f| f.noise_std),
+        device,
+        k,
+        digits,
+    );
     if let Some(q) = b.expected_quantization_std {
         let _ = writeln!(
             out,
@@ -81,38 +99,24 @@ fn sensor(out: &mut String, title: &str, b: &Benchmark, fig: Option<&ThesisFigur
         out,
         "| | e_x,RMS | e_y,RMS | e_z,RMS |\n| --- | --- | --- | --- |"
     );
-    row(
+    pair(
         out,
-        "before bias average subtraction: simulated",
+        "before bias average subtraction: ",
         b.bias_rms.before_mean_removal,
+        thesis(|f| f.bias_rms_before_mean_removal),
+        device,
         k,
         digits,
     );
-    if let Some(f) = fig {
-        row(
-            out,
-            &format!("before bias average subtraction: thesis ({})", f.device),
-            f.bias_rms_before_mean_removal,
-            1.0,
-            digits,
-        );
-    }
-    row(
+    pair(
         out,
-        "after bias average subtraction: simulated",
+        "after bias average subtraction: ",
         b.bias_rms.after_mean_removal,
+        thesis(|f| f.bias_rms_after_mean_removal),
+        device,
         k,
         digits,
     );
-    if let Some(f) = fig {
-        row(
-            out,
-            &format!("after bias average subtraction: thesis ({})", f.device),
-            f.bias_rms_after_mean_removal,
-            1.0,
-            digits,
-        );
-    }
     row(
         out,
         "before re-alignment: simulated",

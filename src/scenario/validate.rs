@@ -4,6 +4,7 @@
 
 use super::raw::*;
 use super::spec::*;
+use crate::sensor::bias_field::MAX_DEGREE;
 
 /// A value that failed its check: the dotted field path and what is allowed.
 #[derive(Debug, Clone, PartialEq)]
@@ -201,10 +202,9 @@ fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
                 raw.acquire_s.get_or_insert(vec![1.0, 2.0]),
                 hold_s,
             )?;
-            for (i, &phi) in phis.iter().enumerate() {
+            for &phi in &phis {
                 for &psi in &psis {
-                    for (j, &theta) in thetas.iter().enumerate() {
-                        let _ = (i, j);
+                    for &theta in &thetas {
                         let p = pose("arm.", phi, psi, theta)?;
                         segments.push(Segment {
                             motion: Motion::Hold(p),
@@ -530,10 +530,10 @@ fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
             coefficients: (coef_key, coef),
             unit,
         }) => {
-            if !(2..=8).contains(&degree) {
+            if !(2..=MAX_DEGREE as i64).contains(&degree) {
                 return fail(
                     &f("bias_field.degree"),
-                    format!("{degree} is out of range: allowed 2..=8"),
+                    format!("{degree} is out of range: allowed 2..={MAX_DEGREE}"),
                 );
             }
             let degree = degree as usize;

@@ -9,6 +9,9 @@
 //! `Y_lm = sqrt((2l+1) (l-|m|)!/(l+|m|)!) * (sqrt 2 if m != 0) * P_l^|m|(cos theta) * trig`,
 //! so the RMS over the sphere of `sum c_i Y_i` is `sqrt(sum c_i^2)`.
 
+/// The highest degree the scenario accepts; sizes the stack buffers of [`harmonics`].
+pub const MAX_DEGREE: usize = 8;
+
 /// Number of harmonics of degrees 2..=L.
 pub fn harmonic_count(degree: usize) -> usize {
     if degree < 2 {
@@ -19,22 +22,27 @@ pub fn harmonic_count(degree: usize) -> usize {
 }
 
 /// The unit-RMS real harmonics of degree 2..=L at the unit direction `dir`, in order.
-/// `out` is cleared and filled with [`harmonic_count`] values.
+/// `out` is cleared and filled with [`harmonic_count`] values. Runs once per sample, so it
+/// works in fixed stack buffers (`degree <= MAX_DEGREE`, which validation enforces).
 pub fn harmonics(degree: usize, dir: [f64; 3], out: &mut Vec<f64>) {
     out.clear();
     if degree < 2 {
         return;
     }
+    assert!(
+        degree <= MAX_DEGREE,
+        "bias-field degree {degree} above {MAX_DEGREE}"
+    );
     let [x, y, z] = dir;
     // (x + i y)^m for m = 0..=L.
-    let mut re = vec![1.0; degree + 1];
-    let mut im = vec![0.0; degree + 1];
+    let mut re = [1.0; MAX_DEGREE + 1];
+    let mut im = [0.0; MAX_DEGREE + 1];
     for m in 1..=degree {
         re[m] = re[m - 1] * x - im[m - 1] * y;
         im[m] = re[m - 1] * y + im[m - 1] * x;
     }
     // q[l][m] = P_l^m(z) / sin^m(theta), by the standard three-term recurrence in l.
-    let mut q = vec![vec![0.0; degree + 1]; degree + 1];
+    let mut q = [[0.0; MAX_DEGREE + 1]; MAX_DEGREE + 1];
     let mut double_fact = 1.0; // (2m - 1)!!
     for m in 0..=degree {
         if m > 0 {

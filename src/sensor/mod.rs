@@ -188,6 +188,7 @@ pub struct SensorModel {
     field_degree: usize,
     field: [Vec<f64>; 3],
     g_sens: Matrix3<f64>,
+    has_g_sens: bool,
     /// The white-noise std per sample.
     pub noise_std: [f64; 3],
     /// The drift processes' parameters.
@@ -225,6 +226,7 @@ impl SensorModel {
             field_degree: t.bias_field.degree,
             field: t.bias_field.coefficients.clone(),
             g_sens: Matrix3::from_fn(|i, j| t.g_sensitivity[i][j]),
+            has_g_sens: t.g_sensitivity.iter().flatten().any(|v| *v != 0.0),
             noise_std: t.noise_std,
             drift: drift::DriftParams {
                 random_walk_step: t.random_walk.map(|k| k / t.rate_hz.sqrt()),
@@ -257,7 +259,7 @@ impl SensorModel {
             let f = bias_field::evaluate(self.field_degree, &self.field, g_s.to_array(), scratch);
             y += Vector3::from(f);
         }
-        if self.g_sens != Matrix3::zeros() {
+        if self.has_g_sens {
             y += self.g_sens * (self.r_sa * inp.accel_a).v;
         }
         y

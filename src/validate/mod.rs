@@ -206,16 +206,40 @@ fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
 
 const AXES: [&str; 3] = ["x", "y", "z"];
 
-/// Checks of one sensor (without their confidence applied yet: `z` and `chi2` given).
+/// A check before its confidence is known: its tolerance is
+/// `z(p) * normal_sd + sqrt(chi2_3(p)) * chi3_sd`, fixed once all checks of the run are
+/// counted (Sidak needs the count).
+struct Pending {
+    check: String,
+    estimate: f64,
+    truth: f64,
+    normal_sd: f64,
+    chi3_sd: f64,
+    note: String,
+}
+
+impl Pending {
+    fn finish(self, z: f64, sqrt_chi2: f64) -> Check {
+        let tolerance = z * self.normal_sd + sqrt_chi2 * self.chi3_sd;
+        Check {
+            pass: (self.estimate - self.truth).abs() <= tolerance,
+            check: self.check,
+            estimate: self.estimate,
+            truth: self.truth,
+            tolerance,
+            note: self.note,
+        }
+    }
+}
+
+/// The checks of one sensor, their confidence still to be applied.
 fn sensor_checks(
     kind: SensorKind,
     data: &SensorData,
     bench: &Benchmark,
     truth: &SensorTruth,
     scenario: &serde_json::Value,
-    z: f64,
-    chi2: f64,
-) -> Vec<Check> {
+) -> Vec<Pending> {
     let key = kind.key();
     let duration_s = data.rows as f64 / truth.rate_hz;
     let pred = predict(data, truth, kind, arm_std_rad(scenario), duration_s);
@@ -224,7 +248,8 @@ fn sensor_checks(
     let mut checks = Vec::new();
     let injected = quat_from_wxyz(truth.misalignment_quat).unwrap_or_else(UnitQuaternion::identity);
     let converged = horn::horn(&truths, &pred_means).ok();
-    let mut horn_tol_rad = 0.0;
+    // sqrt(lambda_max) of Horn's error covariance, radians; its chi2_3 bound is the tolerance.
+    let mut horn_sd_rad = 0.0;
     if let (Some(r_conv), Some(est)) = (converged, bench.misalignment_quat.and_then(quat_from_wxyz))
     {
         let mut h = Matrix3::zeros();
@@ -237,14 +262,13 @@ fn sensor_checks(
         let h_inv = h.try_inverse().unwrap_or_else(Matrix3::zeros);
         let cov = h_inv * b * h_inv;
         let lambda_max = cov.symmetric_eigenvalues().max().max(0.0);
-        horn_tol_rad = (chi2 * lambda_max).sqrt();
-        let err_deg = horn::angle_between(&est, &r_conv).to_degrees();
-        checks.push(Check {
+        horn_sd_rad = lambda_max.sqrt();
+        checks.push(Pending {
             check: format!("{key}.misalignment"),
-            estimate: err_deg,
+            estimate: horn::angle_between(&est, &r_conv).to_degrees(),
             truth: 0.0,
-            tolerance: horn_tol_rad.to_degrees(),
-            pass: err_deg <= horn_tol_rad.to_degrees(),
+            normal_sd: 0.0,
+            chi3_sd: horn_sd_rad.to_degrees(),
             note: format!(
                 "angle (deg) between Horn's estimate {:?} and the rotation it converges to {:?}; that rotation is {:.4} deg from the injected R_SA {:?} (Horn absorbs the rotation-like part of bias, bias field and non-orthogonality on this grid)",
                 quat_to_wxyz(&est),
@@ -267,18 +291,13 @@ fn sensor_checks(
         }
         let (v, sd_v) = (v / total, var_v.sqrt() / total);
         let want = v.sqrt();
-        let tol = if want > 0.0 {
-            z * sd_v / (2.0 * want)
-        } else {
-            0.0
-        };
-        let est = bench.noise_std[j];
-        checks.push(Check {
+        checks.push(Pending {
             check: format!("{key}.noise_std.{}", AXES[j]),
-            estimate: est,
+            estimate: bench.noise_std[j],
             truth: want,
-            tolerance: tol,
-            pass: (est - want).abs() <= tol,
+            // The delta method: sd(sqrt V) = sd(V) / (2 sqrt V).
+            normal_sd: if want > 0.0 { sd_v / (2.0 * want) } else { 0.0 },
+            chi3_sd: 0.0,
             note: "Eq. 3.1 predicted from exact quantized-Gaussian moments per segment; tolerance z(p) * sampling sd".into(),
         });
     }
@@ -299,6 +318,7 @@ fn sensor_checks(
             })
             .collect();
         let nseg = biases.len() as f64;
+        let max_t = truths.iter().map(|t| t.norm()).fold(0.0, f64::max);
         for j in 0..3 {
             let mean = biases.iter().map(|b| b[j]).sum::<f64>() / nseg;
             let mut ms = 0.0;
@@ -310,16 +330,13 @@ fn sensor_checks(
             }
             let want = (ms / nseg).sqrt();
             let sd = var_ms.sqrt() / nseg / (2.0 * want.max(f64::MIN_POSITIVE));
-            // Horn's own error moves each re-aligned mean by up to tol * |t|.
-            let max_t = truths.iter().map(|t| t.norm()).fold(0.0, f64::max);
-            let tol = z * sd + horn_tol_rad * max_t;
-            let est = bench.bias_rms.after_mean_removal[j];
-            checks.push(Check {
+            checks.push(Pending {
                 check: format!("{key}.bias_rms.after_mean_removal.{}", AXES[j]),
-                estimate: est,
+                estimate: bench.bias_rms.after_mean_removal[j],
                 truth: want,
-                tolerance: tol,
-                pass: (est - want).abs() <= tol,
+                normal_sd: sd,
+                // Horn's own error moves each re-aligned mean by up to its bound times |t|.
+                chi3_sd: horn_sd_rad * max_t,
                 note: "predicted from the re-aligned predicted means plus the noise of each mean; tolerance z(p) * delta-method sd + Horn's tolerance * |true|".into(),
             });
         }
@@ -335,16 +352,7 @@ pub fn validate(
     confidence: f64,
 ) -> Option<Validation> {
     let truth = dataset.manifest.truth.as_ref()?;
-    // Count the checks first, so that each gets its Sidak-corrected confidence.
-    let per_sensor = |b: &Benchmark| 3 + if b.misalignment_quat.is_some() { 4 } else { 0 };
-    let m: usize = benches
-        .iter()
-        .filter(|(k, _)| truth.contains_key(k.key()))
-        .map(|(_, b)| per_sensor(b))
-        .sum();
-    let p = confidence.powf(1.0 / m.max(1) as f64);
-    let (z, chi2) = (z_two_sided(p), chi2_3_quantile(p));
-    let mut checks = Vec::new();
+    let mut pending = Vec::new();
     for (kind, bench) in benches {
         let (Some(t), Some(data)) = (
             truth.get(kind.key()),
@@ -352,16 +360,21 @@ pub fn validate(
         ) else {
             continue;
         };
-        checks.extend(sensor_checks(
+        pending.extend(sensor_checks(
             *kind,
             data,
             bench,
             t,
             &dataset.manifest.scenario,
-            z,
-            chi2,
         ));
     }
+    // Sidak over the checks actually made.
+    let p = confidence.powf(1.0 / pending.len().max(1) as f64);
+    let (z, sqrt_chi2) = (z_two_sided(p), chi2_3_quantile(p).sqrt());
+    let checks = pending
+        .into_iter()
+        .map(|c| c.finish(z, sqrt_chi2))
+        .collect();
     Some(Validation {
         confidence,
         per_check_confidence: p,

@@ -89,3 +89,28 @@ pub fn imubench(args: &[&str], cwd: &Path) -> (i32, String, String) {
 pub fn preset_path(name: &str) -> String {
     format!("{}/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"))
 }
+
+/// Runs `imubench generate SCENARIO --quiet --out OUT EXTRA...` and asserts it succeeds.
+pub fn generate_cli(scenario: &str, out: &Path, extra: &[&str], cwd: &Path) {
+    let mut args = vec![
+        "generate",
+        scenario,
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let (code, _, stderr) = imubench(&args, cwd);
+    assert_eq!(code, 0, "generate {scenario} {extra:?}: {stderr}");
+}
+
+/// `DIR/manifest.json` as JSON.
+pub fn read_manifest(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap()
+}
+
+/// A JSON `[w, x, y, z]`.
+pub fn wxyz(v: &serde_json::Value) -> [f64; 4] {
+    let a = v.as_array().expect("an array of 4 numbers");
+    std::array::from_fn(|i| a[i].as_f64().unwrap())
+}
