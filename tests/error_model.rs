@@ -70,7 +70,7 @@ fn quantized_std(sigma_lsb: f64) -> (f64, f64) {
     let loaded = load(
         &preset("thesis-iphone4-accel"),
         &[
-            "accelerometer.bias_field.rms_mg=0.0",
+            "accelerometer.bias_field={ degree = 2, rms_mg = 0.0 }",
             "accelerometer.bias_mg=0.0",
             &format!("accelerometer.noise_std_mg={sigma_mg}"),
         ],
@@ -154,7 +154,7 @@ fn a_window_moved_into_the_settling_time_biases_the_pose_means() {
         "accelerometer.bits=32",
         "accelerometer.noise_std_mg=0.0",
         "accelerometer.bias_mg=0.0",
-        "accelerometer.bias_field.rms_mg=0.0",
+        "accelerometer.bias_field={ degree = 2, rms_mg = 0.0 }",
         "accelerometer.misalignment_deg=0.0",
         "arm.repeatability_deg=0.0",
     ];

@@ -18,7 +18,7 @@ fn misalignment_is_recovered_from_the_files_alone() {
             "--set",
             "accelerometer.bias_mg=0.0",
             "--set",
-            "accelerometer.bias_field.rms_mg=0.0",
+            "accelerometer.bias_field={ degree = 2, rms_mg = 0.0 }",
         ],
         tmp.path(),
     );

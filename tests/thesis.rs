@@ -253,3 +253,107 @@ fn gyro_preset_reproduces_tables_3_3_and_3_4_and_the_realignment_ratio() {
         .unwrap();
     assert!((off.bias_rms.after_mean_removal[0] / TABLE_3_4_AFTER_IPHONE4[0] - 1.0).abs() > 0.15);
 }
+
+/// The published accelerometer figures (An 2012), milli-g and degrees.
+struct Published {
+    table_3_1: [f64; 3],
+    table_3_2_before: [f64; 3],
+    table_3_2_after: [f64; 3],
+    elevation_error_deg: [f64; 2],
+    rotation_error_deg: [f64; 2],
+}
+
+const IPHONE4_ACCEL: Published = Published {
+    table_3_1: [0.4, 0.5, 0.3],
+    table_3_2_before: [22.5, 21.1, 9.7],
+    table_3_2_after: [18.8, 20.1, 9.5],
+    elevation_error_deg: [-1.8, 3.4],
+    rotation_error_deg: [-11.5, 8.7],
+};
+
+const N97_ACCEL: Published = Published {
+    table_3_1: [9.6, 10.5, 6.8],
+    table_3_2_before: [17.4, 25.9, 21.9],
+    table_3_2_after: [17.3, 20.2, 21.2],
+    elevation_error_deg: [-1.5, 5.2],
+    rotation_error_deg: [-14.9, 15.2],
+};
+
+fn within(got: f64, want: f64, rel: f64) -> bool {
+    (got / want - 1.0).abs() <= rel
+}
+
+/// Every published figure the issue names, for one accelerometer preset's benchmark.
+fn reproduces(b: &imubench::estimate::benchmark::Benchmark, p: &Published) -> Result<(), String> {
+    for j in 0..3 {
+        let (noise, before, after) = (
+            b.noise_std[j] * 1e3,
+            b.bias_rms.before_mean_removal[j] * 1e3,
+            b.bias_rms.after_mean_removal[j] * 1e3,
+        );
+        if !within(noise, p.table_3_1[j], 0.10) {
+            return Err(format!("Table 3.1 axis {j}: {noise} mg"));
+        }
+        if !within(before, p.table_3_2_before[j], 0.15)
+            || !within(after, p.table_3_2_after[j], 0.15)
+        {
+            return Err(format!("Table 3.2 axis {j}: {before} / {after} mg"));
+        }
+    }
+    let ratio = b.realignment_ratio.unwrap();
+    if ratio < 30.0 {
+        return Err(format!("re-alignment ratio {ratio}"));
+    }
+    let o = b.orientation.as_ref().unwrap();
+    let (e, r) = (
+        o.elevation_error_deg.unwrap(),
+        o.rotation_error_deg.unwrap(),
+    );
+    for (got, want) in [
+        (e.min, p.elevation_error_deg[0]),
+        (e.max, p.elevation_error_deg[1]),
+        (r.min, p.rotation_error_deg[0]),
+        (r.max, p.rotation_error_deg[1]),
+    ] {
+        if !within(got, want, 0.30) {
+            return Err(format!("Fig. 3.5 endpoint {got} deg vs {want} deg"));
+        }
+    }
+    if !(0.05..=0.2).contains(&b.max_abs_bias) {
+        return Err(format!("largest |bias| {} g", b.max_abs_bias));
+    }
+    Ok(())
+}
+
+#[test]
+fn accelerometer_presets_reproduce_tables_3_1_3_2_and_fig_3_5() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (name, seed, published) in [
+        ("thesis-iphone4-accel", 2012, &IPHONE4_ACCEL),
+        ("thesis-n97-accel", 97, &N97_ACCEL),
+    ] {
+        let rep = report::build(&dataset_for(name, seed, tmp.path()), 0.99).unwrap();
+        let a = rep.accelerometer.as_ref().unwrap();
+        reproduces(a, published).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(
+            rep.validation.as_ref().unwrap().passed(),
+            "{name}: validation failed"
+        );
+        if name == "thesis-iphone4-accel" {
+            // Fig. 3.4: the bias on Y correlates negatively with the bias on Z.
+            assert!(a.bias_axis_correlation[2].unwrap() < 0.0);
+        }
+    }
+    // Power: with the fitted bias field switched off, the same checks fail.
+    let loaded = load(
+        &preset("thesis-iphone4-accel"),
+        &[
+            "accelerometer.bias_field.degree=2",
+            "accelerometer.bias_field.coefficients_mg=[[0.0,0.0,0.0,0.0,0.0],[0.0,0.0,0.0,0.0,0.0],[0.0,0.0,0.0,0.0,0.0]]",
+        ],
+    );
+    let out = tmp.path().join("nofield");
+    dataset::write_dataset(&loaded, &out).unwrap();
+    let off = report::build(&read::read_dataset(&out).unwrap(), 0.99).unwrap();
+    assert!(reproduces(off.accelerometer.as_ref().unwrap(), &IPHONE4_ACCEL).is_err());
+}
