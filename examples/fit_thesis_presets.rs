@@ -16,6 +16,9 @@
 //! by a (1+1) evolution strategy with the 1/5 success rule, seeded, so the fit is
 //! reproducible. It prints the `bias_mg` and `bias_field` lines for the preset.
 
+// Index loops over the three axes read more clearly than iterator chains here.
+#![allow(clippy::needless_range_loop)]
+
 use imubench::dataset::read::{SegmentStats, SensorData};
 use imubench::estimate::benchmark::{Benchmark, benchmark};
 use imubench::frames::{Arm, Vec3};
