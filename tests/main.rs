@@ -3,6 +3,7 @@
 
 mod common;
 
+mod bad_inputs;
 mod cli;
 mod conventions;
 mod determinism;

@@ -78,11 +78,14 @@ pub fn read_dataset(dir: &Path) -> Result<Dataset, DatasetError> {
     let mpath = dir.join("manifest.json");
     let text = std::fs::read_to_string(&mpath)
         .map_err(|e| err(&mpath, None, format!("cannot read: {e}")))?;
-    let manifest: Manifest = serde_json::from_str(&text).map_err(|e| {
+    let de = &mut serde_json::Deserializer::from_str(&text);
+    let manifest: Manifest = serde_path_to_error::deserialize(de).map_err(|e| {
+        let line = e.inner().line();
+        let field = e.path().to_string();
         err(
             &mpath,
-            (e.line() > 0).then_some(e.line() as u64),
-            format!("not a valid manifest: {e}"),
+            (line > 0).then_some(line as u64),
+            format!("not a valid manifest: field `{field}`: {}", e.inner()),
         )
     })?;
     if manifest.files.is_empty() {

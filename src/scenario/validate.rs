@@ -124,6 +124,20 @@ fn grid(field: &str, raw: &Option<RawGrid>) -> Result<Vec<f64>> {
     Ok(values)
 }
 
+/// The most segments a scenario may have: beyond it the segment list alone would not fit
+/// in memory (and no arm protocol needs it).
+pub const MAX_SEGMENTS: usize = 1_000_000;
+
+fn check_segment_count(field: &str, n: usize) -> Result<()> {
+    if n > MAX_SEGMENTS {
+        return fail(
+            field,
+            format!("the grid has {n} poses or rotations: at most {MAX_SEGMENTS}"),
+        );
+    }
+    Ok(())
+}
+
 fn seconds_to_ns(s: f64) -> i64 {
     (s * 1e9).round() as i64
 }
@@ -202,6 +216,7 @@ fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
                 raw.acquire_s.get_or_insert(vec![1.0, 2.0]),
                 hold_s,
             )?;
+            check_segment_count("arm", phis.len() * psis.len() * thetas.len())?;
             for &phi in &phis {
                 for &psi in &psis {
                     for &theta in &thetas {
@@ -223,6 +238,7 @@ fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
             let phis = grid("arm.phi_deg", &raw.phi_deg)?;
             let psis = grid("arm.psi_deg", &raw.psi_deg)?;
             let rates = grid("arm.rates_dps", &raw.rates_dps)?;
+            check_segment_count("arm", phis.len() * psis.len() * rates.len())?;
             for (i, r) in rates.iter().enumerate() {
                 if r.is_nan() || *r <= 0.0 {
                     return fail(
