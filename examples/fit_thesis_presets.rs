@@ -99,6 +99,7 @@ fn evaluate_simulated(loaded: &scenario::Loaded, truth: &SensorTruth) -> Benchma
                 mean_meas: Vector3::zeros(),
                 m2_meas: Vector3::zeros(),
                 mean_true: Vector3::from(r.true_a),
+                true_span: Vector3::zeros(),
             });
         }
         let s = segments.last_mut().unwrap();
@@ -112,7 +113,7 @@ fn evaluate_simulated(loaded: &scenario::Loaded, truth: &SensorTruth) -> Benchma
         rows: 0,
         segments,
     };
-    benchmark(&data, "g", None).unwrap()
+    benchmark(&data, "g", None, 0).unwrap()
 }
 
 /// The benchmark of the noise-free per-pose means.
@@ -144,6 +145,7 @@ fn evaluate(loaded: &scenario::Loaded, truth: &SensorTruth) -> Benchmark {
                 mean_meas: model.deterministic(&inp, &mut scratch),
                 m2_meas: Vector3::zeros(),
                 mean_true: g.v,
+                true_span: Vector3::zeros(),
             }
         })
         .collect();
@@ -152,7 +154,7 @@ fn evaluate(loaded: &scenario::Loaded, truth: &SensorTruth) -> Benchmark {
         rows: 0,
         segments,
     };
-    benchmark(&data, "g", None).unwrap()
+    benchmark(&data, "g", None, 0).unwrap()
 }
 
 fn loss(b: &Benchmark, t: &Target, mean_noise_mg: [f64; 3]) -> f64 {

@@ -8,5 +8,7 @@ mod cli;
 mod conventions;
 mod determinism;
 mod error_model;
+mod golden;
 mod independent_reader;
+mod properties;
 mod thesis;

@@ -277,3 +277,42 @@ fn accelerometer_presets_reproduce_tables_3_1_3_2_and_fig_3_5() {
     let off = report::build(&read::read_dataset(&out).unwrap(), 0.99).unwrap();
     assert!(reproduces(off.accelerometer.as_ref().unwrap(), &IPHONE4_ACCEL).is_err());
 }
+
+#[test]
+fn segments_whose_true_input_varies_in_the_window_are_left_out() {
+    // golden-small: a hold, a rotation and a slew. The accelerometer sees gravity turn
+    // during the rotation and the slew; the gyroscope's rotation window includes its
+    // spin-up. Only the hold is benchmarked, so Horn is not applicable, and validation
+    // (noise only) still passes with the settling residual in its tolerance.
+    let tmp = tempfile::tempdir().unwrap();
+    let loaded = load(
+        &std::fs::read_to_string(format!(
+            "{}/scenarios/golden-small.toml",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap(),
+        &[],
+    );
+    let out = tmp.path().join("g");
+    dataset::write_dataset(&loaded, &out).unwrap();
+    let rep = report::build(&read::read_dataset(&out).unwrap(), 0.99).unwrap();
+    for b in [
+        rep.accelerometer.as_ref().unwrap(),
+        rep.gyroscope.as_ref().unwrap(),
+    ] {
+        assert_eq!((b.segments, b.segments_not_steady), (1, 2));
+        assert!(b.misalignment_quat.is_none());
+    }
+    let v = rep.validation.unwrap();
+    assert_eq!(v.checks.len(), 6);
+    assert!(v.passed(), "{:?}", v.checks);
+    // Power: without the filter the accelerometer's "noise" is the motion, hundreds of mg.
+    let ds = read::read_dataset(&out).unwrap();
+    let all = &ds.sensors[0];
+    let raw = imubench::estimate::benchmark::benchmark(all, "g", None, 0).unwrap();
+    assert!(
+        raw.noise_std.iter().any(|s| *s > 0.1),
+        "{:?}",
+        raw.noise_std
+    );
+}

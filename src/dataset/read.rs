@@ -49,6 +49,18 @@ pub struct SegmentStats {
     pub m2_meas: Vector3<f64>,
     /// Mean of `true_*` over the used rows.
     pub mean_true: Vector3<f64>,
+    /// Largest minus smallest `true_*` over the used rows, per axis: zero where the true
+    /// input is constant in the window (a hold; a rotation at its plateau rate).
+    pub true_span: Vector3<f64>,
+}
+
+impl SegmentStats {
+    /// True if the ideal reading is constant over the used rows (to 1e-9 of its size), the
+    /// condition under which the thesis' per-segment statistics (Eqs. 3.1, 3.2) measure
+    /// the sensor and not the motion.
+    pub fn is_steady(&self) -> bool {
+        self.true_span.amax() <= 1e-9 * (1.0 + self.mean_true.amax())
+    }
 }
 
 /// One sensor's file, reduced to its segments (only those with used rows).
@@ -60,6 +72,27 @@ pub struct SensorData {
     pub rows: u64,
     /// Segments with at least one used row, in file order.
     pub segments: Vec<SegmentStats>,
+}
+
+impl SensorData {
+    /// The same data restricted to its steady segments, and how many were left out.
+    pub fn steady(&self) -> (SensorData, usize) {
+        let segments: Vec<SegmentStats> = self
+            .segments
+            .iter()
+            .filter(|s| s.is_steady())
+            .cloned()
+            .collect();
+        let left_out = self.segments.len() - segments.len();
+        (
+            SensorData {
+                kind: self.kind,
+                rows: self.rows,
+                segments,
+            },
+            left_out,
+        )
+    }
 }
 
 /// A dataset read back.
@@ -173,6 +206,8 @@ pub fn read_sensor(path: &Path, kind: SensorKind) -> Result<SensorData, DatasetE
     let mut last_t: Option<i64> = None;
     let mut last_seg: Option<(u64, [f64; 4])> = None;
     let mut rows = 0u64;
+    // Smallest and largest true value of the current segment.
+    let mut true_range = (Vector3::zeros(), Vector3::zeros());
     while next_line(&mut line, &mut lineno)? {
         if line.is_empty() {
             return Err(err(path, Some(lineno), "empty line"));
@@ -282,9 +317,13 @@ pub fn read_sensor(path: &Path, kind: SensorKind) -> Result<SensorData, DatasetE
                 mean_meas: Vector3::zeros(),
                 m2_meas: Vector3::zeros(),
                 mean_true: Vector3::zeros(),
+                true_span: Vector3::zeros(),
             });
+            true_range = (tr, tr);
         }
         let s = segments.last_mut().expect("pushed above");
+        true_range = (true_range.0.inf(&tr), true_range.1.sup(&tr));
+        s.true_span = true_range.1 - true_range.0;
         s.count += 1;
         let n = s.count as f64;
         let delta = me - s.mean_meas;

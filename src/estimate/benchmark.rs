@@ -113,8 +113,12 @@ pub struct SegmentBias {
 pub struct Benchmark {
     /// The unit of every value.
     pub unit: String,
-    /// Segments with used rows.
+    /// Steady segments benchmarked (used rows, constant true input).
     pub segments: usize,
+    /// Segments left out because their true input varies inside the acquisition window
+    /// (slews, ramps, an accelerometer during a rotation): Eqs. 3.1 and 3.2 would measure
+    /// the motion there, not the sensor.
+    pub segments_not_steady: usize,
     /// Horn's estimate of `R_SA`, `[w, x, y, z]`; null when not applicable.
     pub misalignment_quat: Option<[f64; 4]>,
     /// Why Horn is not applicable, if it is not.
@@ -150,10 +154,19 @@ fn rms(values: impl Iterator<Item = f64>) -> f64 {
 
 /// Runs the benchmark on one sensor's segments. `lsb` is the converter step if known.
 /// `accelerometer` enables the orientation estimates (on static segments).
-pub fn benchmark(data: &SensorData, unit: &str, lsb: Option<f64>) -> Result<Benchmark, String> {
+/// The caller passes steady segments only ([`SensorData::steady`]); `segments_not_steady`
+/// is recorded in the result. Fails only when there is no segment to benchmark.
+pub fn benchmark(
+    data: &SensorData,
+    unit: &str,
+    lsb: Option<f64>,
+    segments_not_steady: usize,
+) -> Result<Benchmark, String> {
     let segs = &data.segments;
     if segs.is_empty() {
-        return Err("no used rows: nothing to benchmark".into());
+        return Err(format!(
+            "not applicable: no steady segment with used rows ({segments_not_steady} segments have a true input that varies inside their window)"
+        ));
     }
     let truths: Vec<Vector3<f64>> = segs.iter().map(|s| s.mean_true).collect();
     let means: Vec<Vector3<f64>> = segs.iter().map(|s| s.mean_meas).collect();
@@ -196,6 +209,7 @@ pub fn benchmark(data: &SensorData, unit: &str, lsb: Option<f64>) -> Result<Benc
     Ok(Benchmark {
         unit: unit.to_string(),
         segments: segs.len(),
+        segments_not_steady,
         misalignment_quat: r_sa.map(|q| quat_to_wxyz(&q)),
         misalignment_not_applicable: not_applicable,
         misalignment_angle_deg: r_sa.map(|q| q.angle().to_degrees()),

@@ -58,6 +58,13 @@ fn sensor(out: &mut String, title: &str, b: &Benchmark, fig: Option<&ThesisFigur
         }
         _ => {}
     }
+    if b.segments_not_steady > 0 {
+        let _ = writeln!(
+            out,
+            "{} steady segments benchmarked; {} left out because their true input varies inside the window.\n",
+            b.segments, b.segments_not_steady
+        );
+    }
     let table = if b.unit == "g" {
         ("3.1", "3.2")
     } else {
@@ -197,6 +204,9 @@ pub fn to_markdown(report: &Report) -> String {
             b,
             fig.as_ref().filter(|f| f.table_unit == "deg/s"),
         );
+    }
+    for why in &report.not_applicable {
+        let _ = writeln!(out, "Not applicable: {why}\n");
     }
     match &report.validation {
         Some(v) => {

@@ -27,6 +27,8 @@ pub struct Report {
     /// The gyroscope benchmark, if the dataset has one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gyroscope: Option<Benchmark>,
+    /// Sensors the benchmark could not be run on, and why.
+    pub not_applicable: Vec<String>,
     /// Validation against the truth (synthetic datasets); null for a recording.
     pub validation: Option<Validation>,
 }
@@ -45,20 +47,26 @@ pub fn build(dataset: &crate::dataset::read::Dataset, confidence: f64) -> Result
     let m = &dataset.manifest;
     let truth = m.truth.as_ref();
     let mut benches = Vec::new();
+    let mut not_applicable = Vec::new();
     for data in &dataset.sensors {
         let t = truth.and_then(|t| t.get(data.kind.key()));
         let unit = t
             .map(|t| t.unit.clone())
             .unwrap_or_else(|| data.kind.unit().to_string());
-        let b = crate::estimate::benchmark::benchmark(data, &unit, t.map(|t| t.lsb))
-            .map_err(|e| format!("{}: {e}", dataset.dir.join(data.kind.file_name()).display()))?;
-        benches.push((data.kind, b));
+        let (steady, left_out) = data.steady();
+        match crate::estimate::benchmark::benchmark(&steady, &unit, t.map(|t| t.lsb), left_out) {
+            Ok(b) => benches.push((steady, b)),
+            Err(why) => not_applicable.push(format!("{}: {why}", data.kind.key())),
+        }
     }
-    let validation = crate::validate::validate(dataset, &benches, confidence);
+    let validation = m
+        .truth
+        .as_ref()
+        .map(|t| crate::validate::validate(t, &m.scenario, &benches, confidence));
     let take = |k: SensorKind| {
         benches
             .iter()
-            .find(|(kind, _)| *kind == k)
+            .find(|(data, _)| data.kind == k)
             .map(|(_, b)| b.clone())
     };
     let meta = &m.scenario["scenario"];
@@ -70,6 +78,7 @@ pub fn build(dataset: &crate::dataset::read::Dataset, confidence: f64) -> Result
         seed: m.seed,
         accelerometer: take(SensorKind::Accelerometer),
         gyroscope: take(SensorKind::Gyroscope),
+        not_applicable,
         validation,
     })
 }

@@ -25,7 +25,7 @@
 
 pub mod quantized;
 
-use crate::dataset::read::{Dataset, SensorData};
+use crate::dataset::read::SensorData;
 use crate::estimate::benchmark::Benchmark;
 use crate::estimate::horn;
 use crate::frames::{Arm, Vec3, quat_from_wxyz, quat_to_wxyz};
@@ -34,6 +34,7 @@ use crate::sensor::{Inputs, SensorModel, SensorTruth};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use quantized::{HERMITE7, moments};
 use serde::Serialize;
+use std::collections::BTreeMap;
 
 /// Default confidence of a whole run.
 pub const DEFAULT_CONFIDENCE: f64 = 0.99;
@@ -98,32 +99,58 @@ pub fn chi2_3_quantile(p: f64) -> f64 {
     bisect(cdf, p, 0.0, 1e4)
 }
 
-/// The per-segment random offset of the arm, radians (std of a small rotation per axis):
-/// repeatability and the settling residual at the acquisition start.
-fn arm_std_rad(scenario: &serde_json::Value) -> f64 {
-    let arm = &scenario["arm"];
-    let rep = arm["repeatability_deg"]
-        .as_f64()
-        .unwrap_or(0.0)
-        .to_radians();
-    let settle = match arm.get("settling") {
-        Some(s) if s.is_object() => {
-            let a = s["amplitude_deg"].as_f64().unwrap_or(0.0).to_radians();
-            let tau = s["decay_s"].as_f64().unwrap_or(1.0);
-            let start = arm["acquire_s"][0]
+/// The arm's imperfections as the validation sees them (from the manifest's resolved
+/// scenario): repeatability, and the settling oscillation at each window's start.
+struct ArmErrors {
+    repeatability_rad: f64,
+    /// `(amplitude_rad, frequency_hz, decay_s)`.
+    settling: Option<(f64, f64, f64)>,
+    scenario: serde_json::Value,
+}
+
+impl ArmErrors {
+    fn of(scenario: &serde_json::Value) -> ArmErrors {
+        let arm = &scenario["arm"];
+        let settling = arm.get("settling").filter(|s| s.is_object()).map(|s| {
+            (
+                s["amplitude_deg"].as_f64().unwrap_or(0.0).to_radians(),
+                s["frequency_hz"].as_f64().unwrap_or(0.0),
+                s["decay_s"].as_f64().unwrap_or(1.0),
+            )
+        });
+        ArmErrors {
+            repeatability_rad: arm["repeatability_deg"]
                 .as_f64()
-                .or(arm["discard_s"].as_f64())
-                .unwrap_or(0.0);
-            a * (-start / tau).exp()
+                .unwrap_or(0.0)
+                .to_radians(),
+            settling,
+            scenario: scenario.clone(),
         }
-        _ => 0.0,
-    };
-    (rep * rep + settle * settle / 2.0).sqrt()
+    }
+
+    /// Amplitudes of the settling angle (rad) and rate (deg/s) at the start of segment
+    /// `index`'s window: bounds of what is left of the oscillation inside the window.
+    fn settling_at(&self, index: u64) -> (f64, f64) {
+        let Some((a, f, tau)) = self.settling else {
+            return (0.0, 0.0);
+        };
+        let arm = &self.scenario["arm"];
+        let start = arm["acquire_s"][0]
+            .as_f64()
+            .or(arm["discard_s"].as_f64())
+            .or(arm["segments"][index as usize]["acquire_s"][0].as_f64())
+            .unwrap_or(0.0);
+        let env = a * (-start / tau).exp();
+        let w = 2.0 * std::f64::consts::PI * f;
+        (env, (env * (w + 1.0 / tau)).to_degrees())
+    }
 }
 
 /// A segment's predicted mean per axis and the variance of its observed mean, and the
 /// expected within-segment variance, its variance across offsets and fourth moment.
 struct Predicted {
+    /// Bound on the variance the settling residual adds inside the window.
+    settling_var: Vector3<f64>,
     mean: Vector3<f64>,
     var_of_mean: Vector3<f64>,
     var: Vector3<f64>,
@@ -135,7 +162,7 @@ fn predict(
     data: &SensorData,
     truth: &SensorTruth,
     kind: SensorKind,
-    arm_rad: f64,
+    arm: &ArmErrors,
     duration_s: f64,
 ) -> Vec<Predicted> {
     let model = SensorModel::new(kind, truth);
@@ -166,11 +193,21 @@ fn predict(
                 var: Vector3::zeros(),
                 var_of_var: Vector3::zeros(),
                 m4: Vector3::zeros(),
+                settling_var: Vector3::zeros(),
             };
+            let (settle_rad, settle_dps) = arm.settling_at(s.segment);
             for j in 0..3 {
-                let r_std = (arm_rad.powi(2) * (x.norm_squared() - x[j] * x[j]).max(0.0)
-                    + drift_var[j])
-                    .sqrt();
+                // A small rotation error moves axis j by its angle times the perpendicular part.
+                let perp = (x.norm_squared() - x[j] * x[j]).max(0.0);
+                let rate = if kind == SensorKind::Gyroscope {
+                    settle_dps.powi(2) / 2.0
+                } else {
+                    0.0
+                };
+                p.settling_var[j] = settle_rad.powi(2) / 2.0 * perp + rate;
+                let r_std =
+                    (arm.repeatability_rad.powi(2) * perp + p.settling_var[j] + drift_var[j])
+                        .sqrt();
                 let ms: Vec<(f64, quantized::Moments)> = HERMITE7
                     .iter()
                     .map(|(z, w)| {
@@ -215,12 +252,14 @@ struct Pending {
     truth: f64,
     normal_sd: f64,
     chi3_sd: f64,
+    /// A fixed part of the tolerance (a bound, not a spread).
+    bound: f64,
     note: String,
 }
 
 impl Pending {
     fn finish(self, z: f64, sqrt_chi2: f64) -> Check {
-        let tolerance = z * self.normal_sd + sqrt_chi2 * self.chi3_sd;
+        let tolerance = z * self.normal_sd + sqrt_chi2 * self.chi3_sd + self.bound;
         Check {
             pass: (self.estimate - self.truth).abs() <= tolerance,
             check: self.check,
@@ -242,7 +281,7 @@ fn sensor_checks(
 ) -> Vec<Pending> {
     let key = kind.key();
     let duration_s = data.rows as f64 / truth.rate_hz;
-    let pred = predict(data, truth, kind, arm_std_rad(scenario), duration_s);
+    let pred = predict(data, truth, kind, &ArmErrors::of(scenario), duration_s);
     let truths: Vec<Vector3<f64>> = data.segments.iter().map(|s| s.mean_true).collect();
     let pred_means: Vec<Vector3<f64>> = pred.iter().map(|p| p.mean).collect();
     let mut checks = Vec::new();
@@ -269,6 +308,7 @@ fn sensor_checks(
             truth: 0.0,
             normal_sd: 0.0,
             chi3_sd: horn_sd_rad.to_degrees(),
+            bound: 0.0,
             note: format!(
                 "angle (deg) between Horn's estimate {:?} and the rotation it converges to {:?}; that rotation is {:.4} deg from the injected R_SA {:?} (Horn absorbs the rotation-like part of bias, bias field and non-orthogonality on this grid)",
                 quat_to_wxyz(&est),
@@ -278,19 +318,24 @@ fn sensor_checks(
             ),
         });
     }
-    // Noise (Eq. 3.1).
+    // Noise (Eq. 3.1). The settling residual adds between 0 and its bound of variance
+    // inside the window: the truth is the middle, the half-width a fixed part of the tolerance.
     let total: f64 = data.segments.iter().map(|s| s.count as f64).sum();
     for j in 0..3 {
-        let mut v = 0.0;
-        let mut var_v = 0.0;
+        let (mut v_lo, mut v_hi, mut var_v) = (0.0, 0.0, 0.0);
         for (s, p) in data.segments.iter().zip(&pred) {
             let n = s.count as f64;
-            v += (n - 1.0) * p.var[j];
+            v_lo += (n - 1.0) * p.var[j];
+            v_hi += (n - 1.0) * (p.var[j] + p.settling_var[j]);
             var_v += (n - 1.0) * (p.m4[j] - p.var[j].powi(2)).max(0.0)
                 + (n - 1.0).powi(2) * p.var_of_var[j];
         }
-        let (v, sd_v) = (v / total, var_v.sqrt() / total);
-        let want = v.sqrt();
+        let (lo, hi, sd_v) = (
+            (v_lo / total).sqrt(),
+            (v_hi / total).sqrt(),
+            var_v.sqrt() / total,
+        );
+        let want = 0.5 * (lo + hi);
         checks.push(Pending {
             check: format!("{key}.noise_std.{}", AXES[j]),
             estimate: bench.noise_std[j],
@@ -298,7 +343,8 @@ fn sensor_checks(
             // The delta method: sd(sqrt V) = sd(V) / (2 sqrt V).
             normal_sd: if want > 0.0 { sd_v / (2.0 * want) } else { 0.0 },
             chi3_sd: 0.0,
-            note: "Eq. 3.1 predicted from exact quantized-Gaussian moments per segment; tolerance z(p) * sampling sd".into(),
+            bound: 0.5 * (hi - lo),
+            note: "Eq. 3.1 predicted from exact quantized-Gaussian moments per segment (plus half the settling residual's bound); tolerance z(p) * sampling sd + half that bound".into(),
         });
     }
     // Bias RMS after mean removal (Tables 3.2, 3.4).
@@ -337,6 +383,7 @@ fn sensor_checks(
                 normal_sd: sd,
                 // Horn's own error moves each re-aligned mean by up to its bound times |t|.
                 chi3_sd: horn_sd_rad * max_t,
+                bound: 0.0,
                 note: "predicted from the re-aligned predicted means plus the noise of each mean; tolerance z(p) * delta-method sd + Horn's tolerance * |true|".into(),
             });
         }
@@ -344,29 +391,19 @@ fn sensor_checks(
     checks
 }
 
-/// Validates the benchmarks of a dataset against its manifest's truth; `None` for a
-/// recording (no truth).
+/// Validates each sensor's benchmark (with the steady segments it was computed on)
+/// against the manifest's truth.
 pub fn validate(
-    dataset: &Dataset,
-    benches: &[(SensorKind, Benchmark)],
+    truth: &BTreeMap<String, SensorTruth>,
+    scenario: &serde_json::Value,
+    benches: &[(SensorData, Benchmark)],
     confidence: f64,
-) -> Option<Validation> {
-    let truth = dataset.manifest.truth.as_ref()?;
+) -> Validation {
     let mut pending = Vec::new();
-    for (kind, bench) in benches {
-        let (Some(t), Some(data)) = (
-            truth.get(kind.key()),
-            dataset.sensors.iter().find(|s| s.kind == *kind),
-        ) else {
-            continue;
-        };
-        pending.extend(sensor_checks(
-            *kind,
-            data,
-            bench,
-            t,
-            &dataset.manifest.scenario,
-        ));
+    for (data, bench) in benches {
+        if let Some(t) = truth.get(data.kind.key()) {
+            pending.extend(sensor_checks(data.kind, data, bench, t, scenario));
+        }
     }
     // Sidak over the checks actually made.
     let p = confidence.powf(1.0 / pending.len().max(1) as f64);
@@ -375,9 +412,9 @@ pub fn validate(
         .into_iter()
         .map(|c| c.finish(z, sqrt_chi2))
         .collect();
-    Some(Validation {
+    Validation {
         confidence,
         per_check_confidence: p,
         checks,
-    })
+    }
 }
