@@ -10,5 +10,6 @@ mod determinism;
 mod error_model;
 mod golden;
 mod independent_reader;
+mod output_safety;
 mod properties;
 mod thesis;

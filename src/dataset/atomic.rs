@@ -72,12 +72,49 @@ fn sibling(dest: &Path, tag: &str) -> PathBuf {
     parent.join(format!(".{name}.{tag}-{}", std::process::id()))
 }
 
+/// Removes staging directories of `dest` left by writers that were killed: those whose
+/// process no longer exists (looked up in /proc; where there is no /proc, nothing is
+/// removed). Failure to remove one is not an error: it never looks like a dataset.
+fn remove_stale_siblings(dest: &Path) {
+    let (Some(name), Some(parent)) = (dest.file_name(), dest.parent()) else {
+        return;
+    };
+    let parent = if parent.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        parent
+    };
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let prefix = format!(".{}.", name.to_string_lossy());
+    let Ok(entries) = std::fs::read_dir(parent) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let file = entry.file_name().to_string_lossy().into_owned();
+        let Some(rest) = file.strip_prefix(&prefix) else {
+            continue;
+        };
+        let pid = rest
+            .strip_prefix("tmp-")
+            .or_else(|| rest.strip_prefix("old-"));
+        if let Some(pid) = pid.and_then(|p| p.parse::<u32>().ok())
+            && pid != std::process::id()
+            && !Path::new(&format!("/proc/{pid}")).exists()
+        {
+            let _ = std::fs::remove_dir_all(entry.path());
+        }
+    }
+}
+
 impl StagedDir {
     /// Creates the hidden staging directory beside `dest` (and `dest`'s parents).
     pub fn new(dest: &Path) -> Result<StagedDir, DestinationError> {
         if let Some(parent) = dest.parent().filter(|p| !p.as_os_str().is_empty()) {
             std::fs::create_dir_all(parent).map_err(io(parent))?;
         }
+        remove_stale_siblings(dest);
         let tmp = sibling(dest, "tmp");
         if tmp.exists() {
             std::fs::remove_dir_all(&tmp).map_err(io(&tmp))?;
