@@ -43,6 +43,7 @@ pub mod cli;
 pub mod dataset;
 pub mod estimate;
 pub mod frames;
+pub mod fuzzing;
 pub mod generate;
 pub mod report;
 pub mod rng;

@@ -8,6 +8,7 @@ mod cli;
 mod conventions;
 mod determinism;
 mod error_model;
+mod fuzz_regressions;
 mod golden;
 mod independent_reader;
 mod output_safety;

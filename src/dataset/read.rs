@@ -173,7 +173,15 @@ pub fn read_dataset(dir: &Path) -> Result<Dataset, DatasetError> {
 pub fn read_sensor(path: &Path, kind: SensorKind) -> Result<SensorData, DatasetError> {
     let file =
         std::fs::File::open(path).map_err(|e| err(path, None, format!("cannot open: {e}")))?;
-    let mut reader = std::io::BufReader::with_capacity(1 << 20, file);
+    read_sensor_from(std::io::BufReader::with_capacity(1 << 20, file), path, kind)
+}
+
+/// As [`read_sensor`], from any buffered reader; `path` names the data in messages.
+pub fn read_sensor_from(
+    mut reader: impl BufRead,
+    path: &Path,
+    kind: SensorKind,
+) -> Result<SensorData, DatasetError> {
     let mut line = String::new();
     let mut lineno: u64 = 0;
     let mut next_line = |line: &mut String, lineno: &mut u64| -> Result<bool, DatasetError> {
