@@ -7,5 +7,6 @@ mod cli;
 mod conventions;
 mod determinism;
 mod error_model;
+mod figures;
 mod independent_reader;
 mod thesis;

@@ -3,7 +3,7 @@
 use super::generate::{SimArgs, load, prepare};
 use super::{CmdResult, Failure};
 use crate::dataset::{self, atomic, read};
-use crate::report::{self, Report, markdown};
+use crate::report::{self, Report, figures, html, markdown};
 use crate::validate::DEFAULT_CONFIDENCE;
 use clap::Args;
 use std::path::{Path, PathBuf};
@@ -63,7 +63,19 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Benchmarks a dataset directory and (re)writes its report files.
+/// Writes `dir/figures/` as a whole: staged beside it, then renamed over the old one.
+fn write_figures(dir: &Path, figs: &[figures::Figure]) -> anyhow::Result<()> {
+    let staged = atomic::StagedDir::new(&dir.join("figures"))?;
+    for f in figs {
+        let path = staged.path().join(format!("{}.svg", f.name));
+        std::fs::write(&path, &f.svg).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    }
+    staged.commit()?;
+    Ok(())
+}
+
+/// Benchmarks a dataset directory and (re)writes its report files: `report.json`,
+/// `report.md`, `figures/*.svg` and `report.html` (never the dataset's own files).
 pub fn analyze_dir(dir: &Path, confidence: f64) -> anyhow::Result<Report> {
     let ds = read::read_dataset(dir)?;
     let report = report::build(&ds, confidence).map_err(anyhow::Error::msg)?;
@@ -71,6 +83,12 @@ pub fn analyze_dir(dir: &Path, confidence: f64) -> anyhow::Result<Report> {
     write_atomic(
         &dir.join("report.md"),
         markdown::to_markdown(&report).as_bytes(),
+    )?;
+    let figs = figures::figures(&report, ds.manifest.truth.as_ref());
+    write_figures(dir, &figs)?;
+    write_atomic(
+        &dir.join("report.html"),
+        html::to_html(&report, &figs).as_bytes(),
     )?;
     Ok(report)
 }
@@ -106,7 +124,13 @@ pub fn run(args: &RunArgs) -> CmdResult {
     let (loaded, dest) = prepare(&args.sim)?;
     // Dataset and reports are staged together, so the directory appears complete or not at all.
     let staged = atomic::StagedDir::new(&dest)?;
-    dataset::write_into(&loaded, staged.path())?;
+    let bar = super::progress::rows(loaded.scenario.total_samples(), args.sim.quiet);
+    dataset::write_into_with_progress(
+        &loaded,
+        staged.path(),
+        &mut super::progress::rows_callback(&bar),
+    )?;
+    bar.finish_and_clear();
     let report = analyze_dir(staged.path(), args.confidence)?;
     staged.commit()?;
     if !args.sim.quiet {

@@ -98,7 +98,13 @@ pub fn prepare(args: &SimArgs) -> anyhow::Result<(Loaded, PathBuf)> {
 /// `imubench generate`.
 pub fn run(args: &GenerateArgs) -> CmdResult {
     let (loaded, dest) = prepare(&args.sim)?;
-    let written = dataset::write_dataset(&loaded, &dest)?;
+    let bar = super::progress::rows(loaded.scenario.total_samples(), args.sim.quiet);
+    let written = dataset::write_dataset_with_progress(
+        &loaded,
+        &dest,
+        &mut super::progress::rows_callback(&bar),
+    )?;
+    bar.finish_and_clear();
     if !args.sim.quiet {
         for (kind, (rows, segments)) in &written.rows {
             println!(

@@ -4,6 +4,7 @@
 pub mod analyze;
 pub mod generate;
 pub mod presets;
+pub mod progress;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

@@ -64,10 +64,24 @@ fn write_err(path: &Path) -> impl Fn(std::io::Error) -> DestinationError + '_ {
     }
 }
 
+/// How often [`write_into_with_progress`] reports: every this many rows.
+pub const PROGRESS_EVERY: u64 = 1 << 14;
+
 /// Simulates every sensor of a scenario into `dir` (which must exist and be empty):
 /// the CSV files first, the manifest last.
 pub fn write_into(loaded: &Loaded, dir: &Path) -> Result<Written, DestinationError> {
+    write_into_with_progress(loaded, dir, &mut |_, _| {})
+}
+
+/// [`write_into`], calling `progress(sensor, rows written so far over all sensors)` every
+/// [`PROGRESS_EVERY`] rows and after each sensor. The bytes written do not depend on it.
+pub fn write_into_with_progress(
+    loaded: &Loaded,
+    dir: &Path,
+    progress: &mut dyn FnMut(SensorKind, u64),
+) -> Result<Written, DestinationError> {
     let scn = &loaded.scenario;
+    let mut done: u64 = 0;
     let (mut manifest, truths) = manifest_of(loaded);
     let mut rows = BTreeMap::new();
     for (kind, truth) in &truths {
@@ -81,9 +95,14 @@ pub fn write_into(loaded: &Loaded, dir: &Path) -> Result<Written, DestinationErr
         let n = generate::simulate(scn, *kind, truth, |row| {
             line.clear();
             csv::push_row(&mut line, row);
+            done += 1;
+            if done.is_multiple_of(PROGRESS_EVERY) {
+                progress(*kind, done);
+            }
             w.write_all(&line)
         })
         .map_err(write_err(&path))?;
+        progress(*kind, done);
         w.flush().map_err(write_err(&path))?;
         manifest.samples.insert(kind.key().to_string(), n);
         rows.insert(*kind, (n, scn.arm.segments.len()));
@@ -97,8 +116,17 @@ pub fn write_into(loaded: &Loaded, dir: &Path) -> Result<Written, DestinationErr
 
 /// Writes a whole dataset to `dest` atomically (staged, then renamed).
 pub fn write_dataset(loaded: &Loaded, dest: &Path) -> Result<Written, DestinationError> {
+    write_dataset_with_progress(loaded, dest, &mut |_, _| {})
+}
+
+/// [`write_dataset`] with a progress callback as in [`write_into_with_progress`].
+pub fn write_dataset_with_progress(
+    loaded: &Loaded,
+    dest: &Path,
+    progress: &mut dyn FnMut(SensorKind, u64),
+) -> Result<Written, DestinationError> {
     let staged = StagedDir::new(dest)?;
-    let written = write_into(loaded, staged.path())?;
+    let written = write_into_with_progress(loaded, staged.path(), progress)?;
     staged.commit()?;
     Ok(written)
 }

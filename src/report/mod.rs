@@ -1,6 +1,10 @@
-//! Reports: `report.json` (stable keys, full precision, values in the manifest's unit) and
-//! `report.md` (tables laid out like the thesis' Tables 3.1-3.4). Writers return bytes.
+//! Reports: `report.json` (stable keys, full precision, values in the manifest's unit),
+//! `report.md` (tables laid out like the thesis' Tables 3.1-3.4), the thesis' figures as
+//! SVG ([`figures`]) and one self-contained `report.html` ([`html`]). Writers return bytes
+//! or text; the caller writes the files.
 
+pub mod figures;
+pub mod html;
 pub mod markdown;
 pub mod thesis;
 

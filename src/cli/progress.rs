@@ -1,0 +1,33 @@
+//! Progress bars on stderr for long commands: drawn only when stderr is a terminal and
+//! `--quiet` is not given, so scripts, pipes and the test suite never see them.
+
+use crate::scenario::SensorKind;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressFinish, ProgressStyle};
+use std::io::IsTerminal;
+
+/// A bar over `total` sample rows; hidden when `quiet` or stderr is not a terminal.
+pub fn rows(total: u64, quiet: bool) -> ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    // Cleared also when dropped on an error path, so the error message stands alone.
+    let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr())
+        .with_finish(ProgressFinish::AndClear);
+    let style = ProgressStyle::with_template(
+        "{msg:>13} [{wide_bar}] {human_pos}/{human_len} rows, eta {eta}",
+    )
+    .map(|s| s.progress_chars("=> "))
+    .unwrap_or_else(|_| ProgressStyle::default_bar());
+    bar.set_style(style);
+    bar.set_message("simulating");
+    bar
+}
+
+/// The callback the dataset writer takes, updating `bar`.
+pub fn rows_callback(bar: &ProgressBar) -> impl FnMut(SensorKind, u64) + '_ {
+    move |kind, done| {
+        bar.set_message(kind.key());
+        // The scenario's count is an upper estimate; never show more than it.
+        bar.set_position(done.min(bar.length().unwrap_or(done)));
+    }
+}

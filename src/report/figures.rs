@@ -1,0 +1,1243 @@
+//! The thesis' figures (An, 2012, Figs. 3.1-3.7) for one dataset, as SVG documents drawn
+//! with plotters' SVG backend: no system libraries and no font files (the SVG names the
+//! generic `sans-serif` family and the viewer picks the font).
+//!
+//! Everything here is pure: each function returns SVG text and the caller writes it
+//! (`figures/<name>.svg` beside `report.json`). A set with nothing to plot gives no figure
+//! rather than an empty one; a drawing error gives an SVG that says so, never a panic.
+//!
+//! Units: the accelerometer bias in milli-g (accelerations in g), the gyroscope bias and
+//! rates in deg/s, angles in degrees. Every colour map of a figure shares one colour scale
+//! across its panels (one colour bar), except where the panels show different quantities
+//! (Figs. 3.5 and 3.6), which have one colour bar each.
+
+use super::Report;
+use crate::estimate::benchmark::{Benchmark, MIN_ABS_THETA_DEG, PoseOrientation, SegmentBias};
+use crate::frames::{Vec3, quat_from_wxyz};
+use crate::scenario::SensorKind;
+use crate::sensor::{Inputs, SensorModel, SensorTruth};
+use nalgebra::Vector3;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::collections::BTreeMap;
+
+/// One figure of the report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    /// File stem: the figure is written as `figures/<name>.svg`.
+    pub name: String,
+    /// The title drawn at its top (scenario, sensor, what it shows).
+    pub title: String,
+    /// What it shows and how to read it (for the HTML page).
+    pub caption: String,
+    /// The SVG document.
+    pub svg: String,
+}
+
+type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+type Res = Result<(), Box<dyn std::error::Error>>;
+
+const FONT: &str = "sans-serif";
+const AXES: [&str; 3] = ["X", "Y", "Z"];
+/// Width of every figure, pixels (fits a 1400-pixel window beside the page margins).
+const WIDTH: u32 = 1320;
+const TITLE_SIZE: u32 = 26;
+const CAPTION_SIZE: u32 = 21;
+const LABEL_SIZE: u32 = 18;
+const DESC_SIZE: u32 = 19;
+const BAR_COLOUR: RGBColor = RGBColor(70, 110, 170);
+const POINT_COLOUR: RGBColor = RGBColor(40, 90, 160);
+const MARK_COLOUR: RGBColor = RGBColor(200, 40, 40);
+const MISSING: RGBColor = RGBColor(225, 225, 225);
+
+/// Every figure for a report: the accelerometer's and the gyroscope's, in page order.
+/// `truth` is the manifest's `truth` (sensor key -> injected parameters), if any: with it
+/// the accelerometer also gets the injected-versus-recovered bias figure.
+pub fn figures(report: &Report, truth: Option<&BTreeMap<String, SensorTruth>>) -> Vec<Figure> {
+    let mut out = Vec::new();
+    let name = report.scenario.as_str();
+    let truth_of = |k: SensorKind| truth.and_then(|t| t.get(k.key()));
+    if let Some(b) = &report.accelerometer {
+        let k = SensorKind::Accelerometer;
+        out.extend(bias_histograms(name, k, b));
+        out.extend(bias_maps(name, k, b));
+        out.extend(bias_vs_true(name, k, b));
+        out.extend(bias_axis_pairs(name, k, b));
+        out.extend(orientation_error(name, b));
+        out.extend(residual_rotation(name, b));
+        if let Some(t) = truth_of(k) {
+            out.extend(injected_vs_recovered(name, b, t));
+        }
+    }
+    if let Some(b) = &report.gyroscope {
+        let k = SensorKind::Gyroscope;
+        out.extend(bias_histograms(name, k, b));
+        out.extend(bias_vs_true(name, k, b));
+        out.extend(bias_maps(name, k, b));
+        out.extend(bias_axis_pairs(name, k, b));
+    }
+    out
+}
+
+/// How a sensor's values are shown.
+struct Units {
+    /// `accelerometer` / `gyroscope`.
+    sensor: &'static str,
+    /// Unit of the bias as plotted.
+    bias: String,
+    /// Factor from the dataset unit to `bias`.
+    k: f64,
+    /// Unit of the true input (acceleration or rate) as plotted.
+    input: String,
+    /// Decimals for bias values in titles.
+    digits: usize,
+}
+
+fn units(kind: SensorKind, b: &Benchmark) -> Units {
+    let (bias, k, digits) = if b.unit == "g" {
+        ("milli-g".to_string(), 1e3, 2)
+    } else {
+        (b.unit.clone(), 1.0, 3)
+    };
+    Units {
+        sensor: kind.key(),
+        bias,
+        k,
+        input: b.unit.clone(),
+        digits,
+    }
+}
+
+/// `[lo, hi]` of the plotted values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Span {
+    lo: f64,
+    hi: f64,
+}
+
+impl Span {
+    /// The finite values' range, `None` if there is none.
+    fn of(values: impl IntoIterator<Item = f64>) -> Option<Span> {
+        values
+            .into_iter()
+            .filter(|v| v.is_finite())
+            .fold(None, |s: Option<Span>, v| {
+                Some(match s {
+                    None => Span { lo: v, hi: v },
+                    Some(s) => Span {
+                        lo: s.lo.min(v),
+                        hi: s.hi.max(v),
+                    },
+                })
+            })
+    }
+
+    /// `[-m, m]` with `m` the largest |value| (1 if every value is 0).
+    fn symmetric(values: impl IntoIterator<Item = f64>) -> Span {
+        let m = values
+            .into_iter()
+            .filter(|v| v.is_finite())
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        let m = if m > 0.0 { m } else { 1.0 };
+        Span { lo: -m, hi: m }
+    }
+
+    /// Widened by `frac` of its width on each side; a single value gets a unit-ish width.
+    fn padded(self, frac: f64) -> Span {
+        let w = self.hi - self.lo;
+        if w > 1e-12 * self.lo.abs().max(self.hi.abs()).max(1e-300) {
+            Span {
+                lo: self.lo - frac * w,
+                hi: self.hi + frac * w,
+            }
+        } else {
+            let d = (self.lo.abs() * 0.1).max(1e-3);
+            Span {
+                lo: self.lo - d,
+                hi: self.hi + d,
+            }
+        }
+    }
+
+    /// Where `v` lies in the span, clamped to `[0, 1]`, and whether it was outside.
+    fn unit(self, v: f64) -> (f64, bool) {
+        let w = self.hi - self.lo;
+        if w <= 0.0 {
+            return (0.5, false);
+        }
+        let t = (v - self.lo) / w;
+        (t.clamp(0.0, 1.0), !(-1e-9..=1.0 + 1e-9).contains(&t))
+    }
+}
+
+/// The colour maps: a blue-white-red one for signed values centred on 0, and a
+/// viridis-like one for magnitudes.
+#[derive(Debug, Clone, Copy)]
+enum Cmap {
+    Diverging,
+    Sequential,
+}
+
+impl Cmap {
+    fn colour(self, t: f64) -> RGBColor {
+        const DIV: [(u8, u8, u8); 7] = [
+            (33, 102, 172),
+            (103, 169, 207),
+            (209, 229, 240),
+            (247, 247, 247),
+            (253, 219, 199),
+            (239, 138, 98),
+            (178, 24, 43),
+        ];
+        const SEQ: [(u8, u8, u8); 6] = [
+            (68, 1, 84),
+            (65, 68, 135),
+            (42, 120, 142),
+            (34, 168, 132),
+            (122, 209, 81),
+            (253, 231, 37),
+        ];
+        let stops: &[(u8, u8, u8)] = match self {
+            Cmap::Diverging => &DIV,
+            Cmap::Sequential => &SEQ,
+        };
+        let t = if t.is_finite() {
+            t.clamp(0.0, 1.0)
+        } else {
+            0.5
+        };
+        let x = t * (stops.len() - 1) as f64;
+        let i = (x.floor() as usize).min(stops.len() - 2);
+        let f = x - i as f64;
+        let lerp = |a: u8, b: u8| (a as f64 + (b as f64 - a as f64) * f).round() as u8;
+        let (a, b) = (stops[i], stops[i + 1]);
+        RGBColor(lerp(a.0, b.0), lerp(a.1, b.1), lerp(a.2, b.2))
+    }
+}
+
+/// Draws a whole figure: white page, title on top, then `draw` on the rest.
+fn render(size: (u32, u32), title: &str, draw: impl FnOnce(&Area<'_>) -> Res) -> String {
+    let mut svg = String::new();
+    let outcome = (|| -> Res {
+        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+        root.fill(&WHITE)?;
+        let body = root.titled(title, (FONT, TITLE_SIZE).into_font().style(FontStyle::Bold))?;
+        draw(&body.margin(4, 4, 8, 8))?;
+        root.present()?;
+        Ok(())
+    })();
+    match outcome {
+        Ok(()) => svg,
+        Err(e) => error_svg(size, title, &e.to_string()),
+    }
+}
+
+fn xml_escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '&' => out.push_str("&amp;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// A figure that could not be drawn says so.
+fn error_svg((w, h): (u32, u32), title: &str, message: &str) -> String {
+    format!(
+        "<svg width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" xmlns=\"http://www.w3.org/2000/svg\">\n\
+         <text x=\"20\" y=\"40\" font-family=\"sans-serif\" font-size=\"20\">{}</text>\n\
+         <text x=\"20\" y=\"80\" font-family=\"sans-serif\" font-size=\"16\">this figure could not be drawn: {}</text>\n</svg>\n",
+        xml_escape(title),
+        xml_escape(message)
+    )
+}
+
+fn figure(name: String, title: String, caption: String, svg: String) -> Figure {
+    Figure {
+        name,
+        title,
+        caption,
+        svg,
+    }
+}
+
+fn biases(b: &Benchmark, axis: usize, k: f64) -> Vec<f64> {
+    b.per_segment.iter().map(|s| s.bias[axis] * k).collect()
+}
+
+fn mean(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        0.0
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
+}
+
+fn rms(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        0.0
+    } else {
+        (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
+    }
+}
+
+/// Decimals for tick labels over `span`: about one significant step in five.
+fn decimals(span: Span) -> usize {
+    let w = (span.hi - span.lo).abs();
+    if w > 0.0 && w.is_finite() {
+        (-(w / 5.0).log10()).ceil().clamp(0.0, 6.0) as usize
+    } else {
+        2
+    }
+}
+
+/// A tick label with `d` decimals, never "-0".
+fn tick(v: f64, d: usize) -> String {
+    let s = format!("{v:.d$}");
+    match s.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
+        _ => s,
+    }
+}
+
+fn fmt_corr(r: Option<f64>) -> String {
+    r.map(|r| format!("r = {}", tick(r, 2)))
+        .unwrap_or_else(|| "r n/a".to_string())
+}
+
+fn thesis_fig(kind: SensorKind, accel: &str, gyro: &str) -> String {
+    match kind {
+        SensorKind::Accelerometer if !accel.is_empty() => format!(" (cf. thesis Fig. {accel})"),
+        SensorKind::Gyroscope if !gyro.is_empty() => format!(" (cf. thesis Fig. {gyro})"),
+        _ => String::new(),
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Panels
+
+/// Counts of `values` in `bins` equal bins over `span` (the last bin holds `span.hi`).
+fn histogram(values: &[f64], span: Span, bins: usize) -> Vec<u32> {
+    let mut counts = vec![0u32; bins.max(1)];
+    let w = (span.hi - span.lo) / counts.len() as f64;
+    for v in values.iter().filter(|v| v.is_finite()) {
+        let i = if w > 0.0 {
+            (((v - span.lo) / w).floor().max(0.0) as usize).min(counts.len() - 1)
+        } else {
+            0
+        };
+        counts[i] += 1;
+    }
+    counts
+}
+
+fn histogram_panel(
+    area: &Area<'_>,
+    title: &str,
+    values: &[f64],
+    span: Span,
+    bins: usize,
+    xlabel: &str,
+) -> Res {
+    let counts = histogram(values, span, bins);
+    let top = counts.iter().copied().max().unwrap_or(0).max(1) as f64 * 1.12;
+    let d = decimals(span);
+    let xfmt = |v: &f64| tick(*v, d);
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FONT, CAPTION_SIZE))
+        .margin(10)
+        .x_label_area_size(56)
+        .y_label_area_size(64)
+        .build_cartesian_2d(span.lo..span.hi, 0.0..top)?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .light_line_style(WHITE)
+        .x_labels(6)
+        .y_labels(6)
+        .x_label_formatter(&xfmt)
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .x_desc(xlabel)
+        .y_desc("segments")
+        .label_style((FONT, LABEL_SIZE))
+        .axis_desc_style((FONT, DESC_SIZE))
+        .draw()?;
+    let w = (span.hi - span.lo) / counts.len() as f64;
+    let bar = |i: usize, c: u32| {
+        [
+            (span.lo + i as f64 * w, 0.0),
+            (span.lo + (i + 1) as f64 * w, c as f64),
+        ]
+    };
+    let nonzero = || counts.iter().enumerate().filter(|(_, c)| **c > 0);
+    chart.draw_series(
+        nonzero().map(|(i, c)| Rectangle::new(bar(i, *c), BAR_COLOUR.mix(0.85).filled())),
+    )?;
+    chart.draw_series(nonzero().map(|(i, c)| Rectangle::new(bar(i, *c), WHITE.stroke_width(1))))?;
+    let m = mean(values);
+    chart.draw_series(std::iter::once(PathElement::new(
+        vec![(m, 0.0), (m, top)],
+        MARK_COLOUR.stroke_width(2),
+    )))?;
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn scatter_panel(
+    area: &Area<'_>,
+    title: &str,
+    points: &[(f64, f64)],
+    xspan: Span,
+    yspan: Span,
+    xlabel: &str,
+    ylabel: &str,
+    line: &[(f64, f64)],
+) -> Res {
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FONT, CAPTION_SIZE))
+        .margin(10)
+        .x_label_area_size(56)
+        .y_label_area_size(72)
+        .build_cartesian_2d(xspan.lo..xspan.hi, yspan.lo..yspan.hi)?;
+    let (dx, dy) = (decimals(xspan), decimals(yspan));
+    let xfmt = |v: &f64| tick(*v, dx);
+    let yfmt = |v: &f64| tick(*v, dy);
+    chart
+        .configure_mesh()
+        .light_line_style(RGBColor(238, 238, 238))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .x_labels(6)
+        .y_labels(7)
+        .x_label_formatter(&xfmt)
+        .y_label_formatter(&yfmt)
+        .x_desc(xlabel)
+        .y_desc(ylabel)
+        .label_style((FONT, LABEL_SIZE))
+        .axis_desc_style((FONT, DESC_SIZE))
+        .draw()?;
+    if yspan.lo < 0.0 && yspan.hi > 0.0 {
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(xspan.lo, 0.0), (xspan.hi, 0.0)],
+            BLACK.mix(0.5).stroke_width(1),
+        )))?;
+    }
+    chart.draw_series(
+        points
+            .iter()
+            .map(|p| Circle::new(*p, 3, POINT_COLOUR.mix(0.55).filled())),
+    )?;
+    if line.len() > 1 {
+        chart.draw_series(std::iter::once(PathElement::new(
+            line.to_vec(),
+            MARK_COLOUR.stroke_width(2),
+        )))?;
+        chart.draw_series(
+            line.iter()
+                .map(|p| Circle::new(*p, 5, MARK_COLOUR.filled())),
+        )?;
+    }
+    Ok(())
+}
+
+/// One value at a grid point.
+#[derive(Debug, Clone, Copy)]
+struct Cell {
+    x: f64,
+    y: f64,
+    v: f64,
+}
+
+/// Distinct sorted values.
+fn distinct(values: impl Iterator<Item = f64>) -> Vec<f64> {
+    let mut v: Vec<f64> = values.filter(|v| v.is_finite()).collect();
+    v.sort_by(f64::total_cmp);
+    v.dedup();
+    v
+}
+
+/// Cell edges around sorted centres: half-way between neighbours, half a step beyond the
+/// ends (5 units around a lone centre).
+fn edges(c: &[f64]) -> Vec<f64> {
+    match c.len() {
+        0 => vec![-5.0, 5.0],
+        1 => vec![c[0] - 5.0, c[0] + 5.0],
+        n => {
+            let mut e = Vec::with_capacity(n + 1);
+            e.push(c[0] - 0.5 * (c[1] - c[0]));
+            e.extend(c.windows(2).map(|w| 0.5 * (w[0] + w[1])));
+            e.push(c[n - 1] + 0.5 * (c[n - 1] - c[n - 2]));
+            e
+        }
+    }
+}
+
+/// Cells averaged per grid point.
+struct Grid {
+    /// Cell edges across (one more than the distinct x values).
+    xe: Vec<f64>,
+    /// Cell edges up.
+    ye: Vec<f64>,
+    /// `(ix, iy, mean value)` of every grid point that has a value.
+    values: Vec<(usize, usize, f64)>,
+}
+
+fn grid(cells: &[Cell]) -> Grid {
+    let xs = distinct(cells.iter().map(|c| c.x));
+    let ys = distinct(cells.iter().map(|c| c.y));
+    let mut acc: BTreeMap<(usize, usize), (f64, usize)> = BTreeMap::new();
+    for c in cells.iter().filter(|c| c.v.is_finite()) {
+        let (Ok(ix), Ok(iy)) = (
+            xs.binary_search_by(|v| v.total_cmp(&c.x)),
+            ys.binary_search_by(|v| v.total_cmp(&c.y)),
+        ) else {
+            continue;
+        };
+        let e = acc.entry((ix, iy)).or_insert((0.0, 0));
+        e.0 += c.v;
+        e.1 += 1;
+    }
+    Grid {
+        xe: edges(&xs),
+        ye: edges(&ys),
+        values: acc
+            .into_iter()
+            .map(|((ix, iy), (s, n))| (ix, iy, s / n as f64))
+            .collect(),
+    }
+}
+
+/// Ticks every `step` inside `[lo, hi]` (at most 9 of them).
+fn nice_step(lo: f64, hi: f64) -> f64 {
+    let w = (hi - lo).abs();
+    [10.0, 15.0, 30.0, 45.0, 60.0, 90.0, 180.0]
+        .into_iter()
+        .find(|s| w / s <= 8.0)
+        .unwrap_or(w / 8.0)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn map_panel(
+    area: &Area<'_>,
+    title: &str,
+    cells: &[Cell],
+    xlabel: &str,
+    ylabel: &str,
+    cmap: Cmap,
+    span: Span,
+) -> Res {
+    let Grid { xe, ye, values } = grid(cells);
+    let (x0, x1) = (xe[0], xe[xe.len() - 1]);
+    let (y0, y1) = (ye[0], ye[ye.len() - 1]);
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FONT, CAPTION_SIZE))
+        .margin(10)
+        .x_label_area_size(56)
+        .y_label_area_size(64)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    let (xs, ys) = (nice_step(x0, x1), nice_step(y0, y1));
+    let xfmt = |v: &f64| format!("{v:.0}");
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_labels(((x1 - x0) / xs).round() as usize + 1)
+        .y_labels(((y1 - y0) / ys).round() as usize + 1)
+        .x_label_formatter(&xfmt)
+        .y_label_formatter(&xfmt)
+        .x_desc(xlabel)
+        .y_desc(ylabel)
+        .label_style((FONT, LABEL_SIZE))
+        .axis_desc_style((FONT, DESC_SIZE))
+        .draw()?;
+    chart.draw_series(std::iter::once(Rectangle::new(
+        [(x0, y0), (x1, y1)],
+        MISSING.filled(),
+    )))?;
+    let rect = |ix: usize, iy: usize| [(xe[ix], ye[iy]), (xe[ix + 1], ye[iy + 1])];
+    chart.draw_series(
+        values
+            .iter()
+            .map(|&(ix, iy, v)| Rectangle::new(rect(ix, iy), cmap.colour(span.unit(v).0).filled())),
+    )?;
+    // Values beyond the colour scale (clamped to its end colours) carry a dot.
+    chart.draw_series(
+        values
+            .iter()
+            .filter(|(_, _, v)| span.unit(*v).1)
+            .map(|&(ix, iy, _)| {
+                let c = (0.5 * (xe[ix] + xe[ix + 1]), 0.5 * (ye[iy] + ye[iy + 1]));
+                Circle::new(c, 2, BLACK.filled())
+            }),
+    )?;
+    Ok(())
+}
+
+/// A vertical colour bar with its scale on the left; `top`/`bottom` pixels are left free so
+/// it lines up with the plotting areas of the maps beside it.
+fn colour_bar(area: &Area<'_>, cmap: Cmap, span: Span, label: &str, top: u32, bottom: u32) -> Res {
+    let mut chart = ChartBuilder::on(area)
+        .margin_top(top)
+        .margin_bottom(bottom)
+        .margin_left(24)
+        .margin_right(18)
+        .y_label_area_size(76)
+        .build_cartesian_2d(0.0..1.0, span.lo..span.hi)?;
+    let d = decimals(span);
+    let yfmt = |v: &f64| tick(*v, d);
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_labels(7)
+        .y_label_formatter(&yfmt)
+        .y_desc(label)
+        .label_style((FONT, LABEL_SIZE))
+        .axis_desc_style((FONT, DESC_SIZE))
+        .draw()?;
+    let n = 120;
+    let h = (span.hi - span.lo) / n as f64;
+    chart.draw_series((0..n).map(|i| {
+        let v0 = span.lo + i as f64 * h;
+        let t = (i as f64 + 0.5) / n as f64;
+        Rectangle::new([(0.0, v0), (1.0, v0 + h * 1.02)], cmap.colour(t).filled())
+    }))?;
+    chart.draw_series(std::iter::once(Rectangle::new(
+        [(0.0, span.lo), (1.0, span.hi)],
+        BLACK.stroke_width(1),
+    )))?;
+    Ok(())
+}
+
+/// Width of a colour-bar column, pixels.
+const BAR_WIDTH: u32 = 150;
+/// Pixels above a map's plotting area (its caption) and below it (its axis labels).
+const MAP_TOP: u32 = 44;
+const MAP_BOTTOM: u32 = 66;
+
+/// `rows x cols` maps sharing one colour scale, and the colour bar on the right.
+fn maps_with_bar(
+    area: &Area<'_>,
+    (rows, cols): (usize, usize),
+    panels: &[(String, Vec<Cell>)],
+    (xlabel, ylabel): (&str, &str),
+    cmap: Cmap,
+    span: Span,
+    bar_label: &str,
+) -> Res {
+    let w = area.dim_in_pixel().0;
+    let (maps, bar) = area.split_horizontally(w.saturating_sub(BAR_WIDTH));
+    for (a, (title, cells)) in maps.split_evenly((rows, cols)).iter().zip(panels) {
+        map_panel(a, title, cells, xlabel, ylabel, cmap, span)?;
+    }
+    colour_bar(&bar, cmap, span, bar_label, MAP_TOP, MAP_BOTTOM)
+}
+
+// ---------------------------------------------------------------------------------------
+// Figures
+
+/// Histograms of the bias per axis (thesis Fig. 3.1 for the accelerometer, Fig. 3.7 for the
+/// gyroscope), one bin range across the three axes; the red line is the mean.
+pub fn bias_histograms(scenario: &str, kind: SensorKind, b: &Benchmark) -> Option<Figure> {
+    if b.per_segment.is_empty() {
+        return None;
+    }
+    let u = units(kind, b);
+    let values: Vec<Vec<f64>> = (0..3).map(|i| biases(b, i, u.k)).collect();
+    let span = Span::of(values.iter().flatten().copied())?.padded(0.02);
+    let n = b.per_segment.len();
+    let bins = ((n as f64).sqrt().ceil() as usize).clamp(5, 40);
+    let title = format!(
+        "{scenario}: {} bias per segment, histogram per axis{}",
+        u.sensor,
+        thesis_fig(kind, "3.1", "3.7")
+    );
+    let svg = render((WIDTH, 480), &title, |body| {
+        for (i, a) in body.split_evenly((1, 3)).iter().enumerate() {
+            let t = format!(
+                "{} axis: mean {:.d$}, RMS {:.d$} {}",
+                AXES[i],
+                mean(&values[i]),
+                rms(&values[i]),
+                u.bias,
+                d = u.digits
+            );
+            histogram_panel(
+                a,
+                &t,
+                &values[i],
+                span,
+                bins,
+                &format!("{} bias, {}", AXES[i], u.bias),
+            )?;
+        }
+        Ok(())
+    });
+    let caption = format!(
+        "Bias of each of the {n} segments after re-alignment (Eq. 3.2), per axis, in {}; {bins} bins over one range for the three axes; the red line marks the mean (the average bias).",
+        u.bias
+    );
+    Some(figure(
+        format!("{}-bias-histograms", u.sensor),
+        title,
+        caption,
+        svg,
+    ))
+}
+
+/// The grid coordinate drawn across: theta where it varies (static grid), else psi.
+fn across(segs: &[SegmentBias]) -> (&'static str, fn(&SegmentBias) -> f64) {
+    let varies = |f: fn(&SegmentBias) -> f64| distinct(segs.iter().map(f)).len() > 1;
+    if varies(|s| s.theta_deg) || !varies(|s| s.psi_deg) {
+        ("rotation θ, deg", |s| s.theta_deg)
+    } else {
+        ("azimuth ψ, deg", |s| s.psi_deg)
+    }
+}
+
+/// The bias per axis over the pose grid, one colour map per axis and one colour scale
+/// across the axes (thesis Fig. 3.2). On a rate grid (gyroscope) one row per rate, over
+/// the rotation axes' elevation and azimuth.
+pub fn bias_maps(scenario: &str, kind: SensorKind, b: &Benchmark) -> Option<Figure> {
+    let segs = &b.per_segment;
+    if segs.is_empty() {
+        return None;
+    }
+    let u = units(kind, b);
+    let rates = distinct(segs.iter().map(|s| s.rate_dps));
+    let (xlabel, xof) = across(segs);
+    let span = Span::symmetric(segs.iter().flat_map(|s| s.bias.map(|v| v * u.k)));
+    let mut panels = Vec::new();
+    for &rate in &rates {
+        for i in 0..3 {
+            let cells: Vec<Cell> = segs
+                .iter()
+                .filter(|s| s.rate_dps == rate)
+                .map(|s| Cell {
+                    x: xof(s),
+                    y: s.phi_deg,
+                    v: s.bias[i] * u.k,
+                })
+                .collect();
+            let title = if rates.len() > 1 || rate != 0.0 {
+                format!("{} axis, {rate} deg/s", AXES[i])
+            } else {
+                format!("{} axis", AXES[i])
+            };
+            panels.push((title, cells));
+        }
+    }
+    let rows = rates.len();
+    let rate_grid = rates.iter().any(|r| *r != 0.0);
+    let title = if rate_grid {
+        format!(
+            "{scenario}: {} bias over the rotation axes (φ, ψ), per rate and axis",
+            u.sensor
+        )
+    } else {
+        format!(
+            "{scenario}: {} bias over the pose grid, per axis{}",
+            u.sensor,
+            thesis_fig(kind, "3.2", "")
+        )
+    };
+    let height = 70 + rows as u32 * 300;
+    let svg = render((WIDTH, height), &title, |body| {
+        maps_with_bar(
+            body,
+            (rows, 3),
+            &panels,
+            (xlabel, "elevation φ, deg"),
+            Cmap::Diverging,
+            span,
+            &format!("bias, {}", u.bias),
+        )
+    });
+    let caption = format!(
+        "Bias after re-alignment per {} and axis, in {}, one colour scale for all panels (±{:.d$}); grey: no data.",
+        if rate_grid {
+            "rotation axis (elevation φ, azimuth ψ), rate"
+        } else {
+            "pose (elevation φ, rotation θ)"
+        },
+        u.bias,
+        span.hi,
+        d = u.digits
+    );
+    Some(figure(
+        format!("{}-bias-map", u.sensor),
+        title,
+        caption,
+        svg,
+    ))
+}
+
+/// Bias against the true input of the same axis: acceleration (thesis Fig. 3.3) or rate.
+/// For a gyroscope whose segments are all static there is nothing to plot against.
+pub fn bias_vs_true(scenario: &str, kind: SensorKind, b: &Benchmark) -> Option<Figure> {
+    let segs = &b.per_segment;
+    if segs.is_empty() {
+        return None;
+    }
+    let u = units(kind, b);
+    let gyro = kind == SensorKind::Gyroscope;
+    if gyro && segs.iter().all(|s| s.rate_dps == 0.0) {
+        return None;
+    }
+    let xspan = Span::symmetric(segs.iter().flat_map(|s| s.mean_true)).padded(0.04);
+    let yspan = Span::symmetric(segs.iter().flat_map(|s| s.bias.map(|v| v * u.k))).padded(0.06);
+    let (what, fig) = if gyro {
+        ("rate", "")
+    } else {
+        ("acceleration", "3.3")
+    };
+    let title = format!(
+        "{scenario}: {} bias vs true {what} on the same axis{}",
+        u.sensor,
+        thesis_fig(kind, fig, "")
+    );
+    let svg = render((WIDTH, 480), &title, |body| {
+        for (i, a) in body.split_evenly((1, 3)).iter().enumerate() {
+            let pts: Vec<(f64, f64)> = segs
+                .iter()
+                .map(|s| (s.mean_true[i], s.bias[i] * u.k))
+                .collect();
+            scatter_panel(
+                a,
+                &format!(
+                    "{} axis ({})",
+                    AXES[i],
+                    fmt_corr(b.bias_vs_true_correlation[i])
+                ),
+                &pts,
+                xspan,
+                yspan,
+                &format!("true {} {what}, {}", AXES[i], u.input),
+                &format!("{} bias, {}", AXES[i], u.bias),
+                &[],
+            )?;
+        }
+        Ok(())
+    });
+    let caption = format!(
+        "Each point a segment: its bias after re-alignment (in {}) against the true {what} on the same axis (in {}); r is the Pearson correlation.",
+        u.bias, u.input
+    );
+    Some(figure(
+        format!("{}-bias-vs-{what}", u.sensor),
+        title,
+        caption,
+        svg,
+    ))
+}
+
+/// Bias of one axis against another's: XY, XZ, YZ (thesis Fig. 3.4), one scale for all.
+pub fn bias_axis_pairs(scenario: &str, kind: SensorKind, b: &Benchmark) -> Option<Figure> {
+    let segs = &b.per_segment;
+    if segs.is_empty() {
+        return None;
+    }
+    let u = units(kind, b);
+    let span = Span::symmetric(segs.iter().flat_map(|s| s.bias.map(|v| v * u.k))).padded(0.06);
+    let title = format!(
+        "{scenario}: {} bias of one axis vs another{}",
+        u.sensor,
+        thesis_fig(kind, "3.4", "")
+    );
+    let pairs = [(0usize, 1usize), (0, 2), (1, 2)];
+    let svg = render((WIDTH, 480), &title, |body| {
+        for (p, a) in body.split_evenly((1, 3)).iter().enumerate() {
+            let (i, j) = pairs[p];
+            let pts: Vec<(f64, f64)> = segs
+                .iter()
+                .map(|s| (s.bias[i] * u.k, s.bias[j] * u.k))
+                .collect();
+            scatter_panel(
+                a,
+                &format!(
+                    "{} vs {} ({})",
+                    AXES[j],
+                    AXES[i],
+                    fmt_corr(b.bias_axis_correlation[p])
+                ),
+                &pts,
+                span,
+                span,
+                &format!("{} bias, {}", AXES[i], u.bias),
+                &format!("{} bias, {}", AXES[j], u.bias),
+                &[],
+            )?;
+        }
+        Ok(())
+    });
+    let caption = format!(
+        "Each point a segment: the bias after re-alignment on one axis against another's, in {}; r is the Pearson correlation.",
+        u.bias
+    );
+    Some(figure(
+        format!("{}-bias-axis-pairs", u.sensor),
+        title,
+        caption,
+        svg,
+    ))
+}
+
+fn pose_cells(poses: &[PoseOrientation], f: fn(&PoseOrientation) -> f64) -> Vec<Cell> {
+    poses
+        .iter()
+        .map(|p| Cell {
+            x: p.theta_deg,
+            y: p.phi_deg,
+            v: f(p),
+        })
+        .collect()
+}
+
+/// The values of the poses with `|theta| >= MIN_ABS_THETA_DEG` (all poses if none is).
+fn observable(poses: &[PoseOrientation], f: fn(&PoseOrientation) -> f64) -> Vec<f64> {
+    let v: Vec<f64> = poses
+        .iter()
+        .filter(|p| p.theta_deg.abs() >= MIN_ABS_THETA_DEG)
+        .map(f)
+        .collect();
+    if v.is_empty() {
+        poses.iter().map(f).collect()
+    } else {
+        v
+    }
+}
+
+/// Two maps side by side, each with its own colour bar.
+fn two_maps(body: &Area<'_>, maps: [(&str, Vec<Cell>, Cmap, Span, &str); 2]) -> Res {
+    let w = body.dim_in_pixel().0;
+    let (left, right) = body.split_horizontally(w / 2);
+    for (a, (title, cells, cmap, span, label)) in [left, right].iter().zip(maps) {
+        maps_with_bar(
+            a,
+            (1, 1),
+            &[(title.to_string(), cells)],
+            ("rotation θ, deg", "elevation φ, deg"),
+            cmap,
+            span,
+            label,
+        )?;
+    }
+    Ok(())
+}
+
+/// How to read the colour scales of Figs. 3.5 and 3.6.
+fn clamp_note(o: &crate::estimate::benchmark::Orientation, segments: usize) -> String {
+    let missing = segments.saturating_sub(o.per_pose.len());
+    let grey = if missing > 0 {
+        format!(
+            " Grey: {missing} poses without an estimate (gravity leaves the pose unobservable)."
+        )
+    } else {
+        String::new()
+    };
+    format!(
+        "Colour scales span the poses with |θ| ≥ {MIN_ABS_THETA_DEG}° (where φ is observable; the thesis' ranges are over these); values beyond are drawn in the end colour and marked with a black dot.{grey}"
+    )
+}
+
+/// The orientation estimation error in elevation and rotation over the grid (thesis
+/// Fig. 3.5).
+pub fn orientation_error(scenario: &str, b: &Benchmark) -> Option<Figure> {
+    let o = b.orientation.as_ref()?;
+    if o.per_pose.is_empty() {
+        return None;
+    }
+    let phi = Span::symmetric(observable(&o.per_pose, |p| p.phi_error_deg));
+    let theta = Span::symmetric(observable(&o.per_pose, |p| p.theta_error_deg));
+    let title = format!(
+        "{scenario}: accelerometer orientation estimation error (cf. thesis Fig. 3.5), ψ = {} deg",
+        o.psi_deg
+    );
+    let svg = render((WIDTH, 560), &title, |body| {
+        two_maps(
+            body,
+            [
+                (
+                    "error in elevation φ",
+                    pose_cells(&o.per_pose, |p| p.phi_error_deg),
+                    Cmap::Diverging,
+                    phi,
+                    "φ error, deg",
+                ),
+                (
+                    "error in rotation θ",
+                    pose_cells(&o.per_pose, |p| p.theta_error_deg),
+                    Cmap::Diverging,
+                    theta,
+                    "θ error, deg",
+                ),
+            ],
+        )
+    });
+    let range = |r: Option<crate::estimate::benchmark::Range>| {
+        r.map(|r| format!("{:.2} .. {:.2}", r.min, r.max))
+            .unwrap_or_else(|| "n/a".into())
+    };
+    let caption = format!(
+        "Estimated minus commanded elevation φ and rotation θ, degrees, from each pose's re-aligned mean reading. Over |θ| ≥ 30°: φ error {} deg, θ error {} deg. {}",
+        range(o.elevation_error_deg),
+        range(o.rotation_error_deg),
+        clamp_note(o, b.segments)
+    );
+    Some(figure(
+        "accelerometer-orientation-error".into(),
+        title,
+        caption,
+        svg,
+    ))
+}
+
+/// The residual rotation after rotating back by the inverse of the estimated one: its
+/// axis elevation and its angle over the grid (thesis Fig. 3.6).
+pub fn residual_rotation(scenario: &str, b: &Benchmark) -> Option<Figure> {
+    let o = b.orientation.as_ref()?;
+    if o.per_pose.is_empty() {
+        return None;
+    }
+    let angle = Span::of(observable(&o.per_pose, |p| p.residual_angle_deg))
+        .map(|s| Span {
+            lo: 0.0,
+            hi: if s.hi > 0.0 { s.hi } else { 1.0 },
+        })
+        .unwrap_or(Span { lo: 0.0, hi: 1.0 });
+    let title = format!(
+        "{scenario}: accelerometer residual rotation after rotating back (cf. thesis Fig. 3.6)"
+    );
+    let svg = render((WIDTH, 560), &title, |body| {
+        two_maps(
+            body,
+            [
+                (
+                    "residual axis elevation",
+                    pose_cells(&o.per_pose, |p| p.residual_elevation_deg),
+                    Cmap::Diverging,
+                    Span {
+                        lo: -90.0,
+                        hi: 90.0,
+                    },
+                    "elevation, deg",
+                ),
+                (
+                    "residual rotation angle",
+                    pose_cells(&o.per_pose, |p| p.residual_angle_deg),
+                    Cmap::Sequential,
+                    angle,
+                    "angle, deg",
+                ),
+            ],
+        )
+    });
+    let caption = format!(
+        "The commanded pose rotated back by the inverse of the estimated one leaves a residual rotation: the elevation of its axis and its angle, degrees. {}",
+        clamp_note(o, b.segments)
+    );
+    Some(figure(
+        "accelerometer-residual-rotation".into(),
+        title,
+        caption,
+        svg,
+    ))
+}
+
+/// The error the simulator injected at each pose beside the bias the benchmark recovered
+/// (synthetic static accelerometer datasets). Injected: the deterministic error chain at
+/// the pose's gravity direction `g_A` (constant bias, bias field at `g_S = R_SA g_A`,
+/// scale, non-orthogonality, g-sensitivity) rotated back into A by the true `R_SA`:
+/// `R_SA^T y(g_A) - g_A`. Recovered: Eq. 3.2 after re-alignment by Horn's estimate.
+pub fn injected_vs_recovered(scenario: &str, b: &Benchmark, truth: &SensorTruth) -> Option<Figure> {
+    let segs = &b.per_segment;
+    if segs.is_empty() || b.unit != "g" || segs.iter().any(|s| s.rate_dps != 0.0) {
+        return None;
+    }
+    let injected = injected_errors(segs, truth);
+    let u = units(SensorKind::Accelerometer, b);
+    let recovered: Vec<[f64; 3]> = segs.iter().map(|s| s.bias.map(|v| v * u.k)).collect();
+    let injected: Vec<[f64; 3]> = injected.iter().map(|v| v.map(|x| x * u.k)).collect();
+    let span = Span::symmetric(injected.iter().chain(&recovered).flatten().copied());
+    let (xlabel, xof) = across(segs);
+    let mut panels = Vec::new();
+    for (row, what) in [(&injected, "injected"), (&recovered, "recovered")] {
+        for i in 0..3 {
+            let cells = segs
+                .iter()
+                .zip(row.iter())
+                .map(|(s, v)| Cell {
+                    x: xof(s),
+                    y: s.phi_deg,
+                    v: v[i],
+                })
+                .collect();
+            panels.push((format!("{what}, {} axis", AXES[i]), cells));
+        }
+    }
+    let diff_rms: Vec<f64> = (0..3)
+        .map(|i| {
+            let d: Vec<f64> = injected
+                .iter()
+                .zip(&recovered)
+                .map(|(a, r)| r[i] - a[i])
+                .collect();
+            rms(&d)
+        })
+        .collect();
+    let title = format!("{scenario}: accelerometer injected error vs recovered bias, per pose");
+    let svg = render((WIDTH, 70 + 2 * 300), &title, |body| {
+        maps_with_bar(
+            body,
+            (2, 3),
+            &panels,
+            (xlabel, "elevation φ, deg"),
+            Cmap::Diverging,
+            span,
+            &format!("bias, {}", u.bias),
+        )
+    });
+    let caption = format!(
+        "Top: the error the simulator injected at each commanded pose (constant bias, bias field at the gravity direction, scale and non-orthogonality), rotated into the arm frame by the true misalignment, in {b}. Bottom: the bias the benchmark recovered (Eq. 3.2, re-aligned by Horn's estimate). One colour scale (±{:.2}). RMS of recovered minus injected: X {:.2}, Y {:.2}, Z {:.2} {b}: noise, quantization, arm repeatability and the part of the bias that Horn's rotation absorbs.",
+        span.hi,
+        diff_rms[0],
+        diff_rms[1],
+        diff_rms[2],
+        b = u.bias
+    );
+    Some(figure(
+        "accelerometer-injected-vs-recovered".into(),
+        title,
+        caption,
+        svg,
+    ))
+}
+
+/// `R_SA^T y(g_A) - g_A` per segment, in the truth's unit (`y` the deterministic chain).
+fn injected_errors(segs: &[SegmentBias], truth: &SensorTruth) -> Vec<[f64; 3]> {
+    let model = SensorModel::new(SensorKind::Accelerometer, truth);
+    let r_sa =
+        quat_from_wxyz(truth.misalignment_quat).unwrap_or_else(nalgebra::UnitQuaternion::identity);
+    let mut scratch = Vec::new();
+    segs.iter()
+        .map(|s| {
+            let g = Vector3::from(s.mean_true);
+            let n = g.norm();
+            let dir = if n > 0.0 { g / n } else { g };
+            let v = |x: Vector3<f64>| Vec3::new(x.x, x.y, x.z);
+            let inputs = Inputs {
+                x_a: v(g),
+                gravity_dir_a: v(dir),
+                accel_a: v(g),
+            };
+            let y = model.deterministic(&inputs, &mut scratch);
+            (r_sa.inverse() * y - g).into()
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spans_and_histograms_handle_edge_cases() {
+        assert_eq!(Span::of(std::iter::empty()), None);
+        let s = Span::of([2.0, 2.0]).unwrap().padded(0.1);
+        assert!(s.lo < 2.0 && s.hi > 2.0);
+        assert_eq!(Span::symmetric([0.0]), Span { lo: -1.0, hi: 1.0 });
+        let h = histogram(&[0.0, 0.5, 1.0, 1.0], Span { lo: 0.0, hi: 1.0 }, 2);
+        assert_eq!(h, vec![1, 3]);
+        assert_eq!(histogram(&[], Span { lo: 0.0, hi: 1.0 }, 0), vec![0]);
+        assert_eq!(edges(&[0.0, 10.0, 20.0]), vec![-5.0, 5.0, 15.0, 25.0]);
+        assert_eq!(Span { lo: -1.0, hi: 1.0 }.unit(3.0), (1.0, true));
+    }
+
+    fn empty_benchmark(unit: &str) -> Benchmark {
+        Benchmark {
+            unit: unit.into(),
+            segments: 0,
+            misalignment_quat: None,
+            misalignment_not_applicable: None,
+            misalignment_angle_deg: None,
+            noise_std: [0.0; 3],
+            expected_quantization_std: None,
+            bias_rms: crate::estimate::benchmark::BiasRms {
+                before_mean_removal: [0.0; 3],
+                after_mean_removal: [0.0; 3],
+                before_realignment: [0.0; 3],
+            },
+            bias_mean: [0.0; 3],
+            realignment_ratio: None,
+            max_abs_bias: 0.0,
+            bias_axis_correlation: [None; 3],
+            bias_vs_true_correlation: [None; 3],
+            orientation: Some(crate::estimate::benchmark::Orientation {
+                psi_deg: 0.0,
+                poses_in_ranges: 0,
+                elevation_error_deg: None,
+                rotation_error_deg: None,
+                per_pose: Vec::new(),
+            }),
+            per_segment: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn empty_sets_give_no_figures_and_no_panic() {
+        let report = Report {
+            report_version: 1,
+            imubench_version: "0".into(),
+            scenario: "empty".into(),
+            description: String::new(),
+            seed: 0,
+            accelerometer: Some(empty_benchmark("g")),
+            gyroscope: Some(empty_benchmark("deg/s")),
+            validation: None,
+        };
+        assert!(figures(&report, None).is_empty());
+    }
+
+    #[test]
+    fn one_segment_draws_well_formed_figures() {
+        let mut b = empty_benchmark("g");
+        b.segments = 1;
+        b.per_segment.push(SegmentBias {
+            segment: 0,
+            phi_deg: 0.0,
+            psi_deg: 0.0,
+            theta_deg: 0.0,
+            rate_dps: 0.0,
+            count: 10,
+            mean_true: [0.0, 0.0, 1.0],
+            mean_meas: [0.0, 0.0, 1.0],
+            bias: [0.0; 3],
+        });
+        for f in [
+            bias_histograms("one", SensorKind::Accelerometer, &b),
+            bias_maps("one", SensorKind::Accelerometer, &b),
+            bias_vs_true("one", SensorKind::Accelerometer, &b),
+            bias_axis_pairs("one", SensorKind::Accelerometer, &b),
+        ] {
+            let f = f.expect("a figure");
+            assert!(f.svg.starts_with("<svg"), "{}", f.name);
+            assert!(f.svg.contains("one: accelerometer"), "{}", f.name);
+            assert!(!f.svg.contains("could not be drawn"), "{}", f.name);
+        }
+    }
+
+    #[test]
+    fn colour_maps_run_from_end_to_end() {
+        assert_eq!(Cmap::Diverging.colour(0.0), RGBColor(33, 102, 172));
+        assert_eq!(Cmap::Diverging.colour(0.5), RGBColor(247, 247, 247));
+        assert_eq!(Cmap::Diverging.colour(1.0), RGBColor(178, 24, 43));
+        assert_eq!(
+            Cmap::Sequential.colour(f64::NAN),
+            Cmap::Sequential.colour(0.5)
+        );
+    }
+}

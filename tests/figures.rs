@@ -1,0 +1,259 @@
+//! The figures (SVG) and the self-contained `report.html` that `run` and `analyze` write:
+//! every file parses as XML and holds what it should (no browser in CI).
+
+use crate::common::*;
+use std::path::Path;
+
+/// The SVG files of `dir/figures/`, by file name, sorted.
+fn svgs(dir: &Path) -> Vec<(String, String)> {
+    let mut v: Vec<(String, String)> = std::fs::read_dir(dir.join("figures"))
+        .expect("figures/ written")
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "svg"))
+        .map(|p| {
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read_to_string(&p).unwrap(),
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+/// All text of an XML document, joined by spaces.
+fn all_text(doc: &roxmltree::Document) -> String {
+    doc.descendants()
+        .filter(|n| n.is_text())
+        .filter_map(|n| n.text())
+        .map(str::trim)
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// Checks one SVG: parses, is an `<svg>` in the SVG namespace, its title names the
+/// scenario and the sensor, its panels name their axes, and it holds data marks.
+fn check_svg(name: &str, text: &str, scenario: &str, sensor: &str) {
+    let doc = roxmltree::Document::parse(text)
+        .unwrap_or_else(|e| panic!("{name} is not well-formed XML: {e}"));
+    let root = doc.root_element();
+    assert_eq!(root.tag_name().name(), "svg", "{name}");
+    assert_eq!(
+        root.tag_name().namespace(),
+        Some("http://www.w3.org/2000/svg"),
+        "{name}"
+    );
+    let words = all_text(&doc);
+    assert!(
+        words.contains(&format!("{scenario}: {sensor}")),
+        "{name}: title does not name {scenario} and {sensor}: {words}"
+    );
+    assert!(
+        words.contains("deg") || words.contains("milli-g"),
+        "{name}: no unit in the labels: {words}"
+    );
+    assert!(
+        !words.contains("could not be drawn"),
+        "{name}: drawing failed: {words}"
+    );
+    let marks = doc
+        .descendants()
+        .filter(|n| matches!(n.tag_name().name(), "rect" | "circle"))
+        .count();
+    assert!(marks > 40, "{name}: only {marks} data elements");
+}
+
+/// Checks `dir/report.html`: well-formed, self-contained, one inline `<svg>` per figure
+/// file, the validation table with one row per check.
+fn check_html(dir: &Path, figures: usize, scenario: &str) {
+    let html = std::fs::read_to_string(dir.join("report.html")).expect("report.html written");
+    let doc = roxmltree::Document::parse_with_options(
+        &html,
+        roxmltree::ParsingOptions {
+            allow_dtd: true,
+            ..Default::default()
+        },
+    )
+    .unwrap_or_else(|e| panic!("report.html is not well-formed: {e}"));
+    let svg_elements = doc
+        .descendants()
+        .filter(|n| n.tag_name().name() == "svg")
+        .count();
+    assert_eq!(svg_elements, figures, "one inline <svg> per figure");
+    assert_eq!(html.matches("<svg").count(), figures);
+    let lower = html.to_lowercase();
+    for banned in [
+        "<script", "<link", "<img", "<iframe", "<object", "url(", "@import",
+    ] {
+        assert!(!lower.contains(banned), "report.html contains {banned}");
+    }
+    let without_ns = lower.replace("http://www.w3.org/2000/svg", "");
+    assert!(
+        !without_ns.contains("http://") && !without_ns.contains("https://"),
+        "report.html refers to a URL"
+    );
+    assert!(!without_ns.contains("src="), "report.html loads a source");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
+    let checks = report["validation"]["checks"].as_array().unwrap().len();
+    let table = doc
+        .descendants()
+        .find(|n| n.tag_name().name() == "table" && n.attribute("class") == Some("validation"))
+        .expect("the validation table");
+    let rows = table
+        .descendants()
+        .filter(|n| n.tag_name().name() == "tr")
+        .count();
+    assert_eq!(rows, checks + 1, "header and one row per check");
+    let verdicts = table
+        .descendants()
+        .filter(|n| matches!(n.attribute("class"), Some("pass" | "fail")))
+        .count();
+    assert_eq!(verdicts, checks);
+    let text = all_text(&doc);
+    assert!(text.contains(&format!("imubench report: {scenario}")));
+    assert!(text.contains("Table 3."), "no thesis table heading");
+}
+
+/// `imubench run PRESET --out DIR` (not quiet: the progress bar must not reach a
+/// non-terminal stderr), then the figure and page checks. Returns the figure file names.
+fn run_and_check(
+    preset: &str,
+    sensor: &str,
+    min_figures: usize,
+    thesis_device: &str,
+) -> Vec<String> {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let (code, _, stderr) = imubench(
+        &["run", &preset_path(preset), "--out", out.to_str().unwrap()],
+        tmp.path(),
+    );
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        !stderr.contains("rows") && !stderr.contains('\r'),
+        "a progress bar on a non-terminal stderr: {stderr:?}"
+    );
+    let figs = svgs(&out);
+    assert!(
+        figs.len() >= min_figures,
+        "{preset}: {} figures, expected at least {min_figures}",
+        figs.len()
+    );
+    for (name, text) in &figs {
+        check_svg(name, text, preset, sensor);
+    }
+    check_html(&out, figs.len(), preset);
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(
+        html.contains(&format!("thesis ({thesis_device})")),
+        "{preset}: no thesis values beside the simulated ones"
+    );
+    figs.into_iter().map(|(n, _)| n).collect()
+}
+
+#[test]
+fn run_iphone4_accel_writes_figures_and_a_self_contained_page() {
+    let names = run_and_check("thesis-iphone4-accel", "accelerometer", 6, "iPhone 4");
+    for expected in [
+        "accelerometer-bias-histograms.svg",
+        "accelerometer-bias-map.svg",
+        "accelerometer-bias-vs-acceleration.svg",
+        "accelerometer-bias-axis-pairs.svg",
+        "accelerometer-orientation-error.svg",
+        "accelerometer-residual-rotation.svg",
+        "accelerometer-injected-vs-recovered.svg",
+    ] {
+        assert!(
+            names.iter().any(|n| n == expected),
+            "{expected} missing: {names:?}"
+        );
+    }
+}
+
+#[test]
+fn run_n97_accel_writes_figures_and_a_self_contained_page() {
+    run_and_check("thesis-n97-accel", "accelerometer", 6, "N97");
+}
+
+#[test]
+fn run_iphone4_gyro_writes_figures_and_a_self_contained_page() {
+    let names = run_and_check("thesis-iphone4-gyro", "gyroscope", 3, "iPhone 4");
+    for expected in [
+        "gyroscope-bias-histograms.svg",
+        "gyroscope-bias-vs-rate.svg",
+        "gyroscope-bias-map.svg",
+    ] {
+        assert!(
+            names.iter().any(|n| n == expected),
+            "{expected} missing: {names:?}"
+        );
+    }
+}
+
+#[test]
+fn analyze_rewrites_only_its_report_files_and_replaces_figures_whole() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let (code, _, stderr) = imubench(
+        &[
+            "run",
+            &preset_path("thesis-n97-accel"),
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 0, "{stderr}");
+    let read = |name: &str| std::fs::read(out.join(name)).unwrap();
+    let before: Vec<(&str, Vec<u8>)> = ["accel.csv", "manifest.json", "report.json", "report.md"]
+        .into_iter()
+        .map(|n| (n, read(n)))
+        .collect();
+    let figures_before = svgs(&out);
+    std::fs::write(out.join("figures/stale.svg"), "<svg/>").unwrap();
+    std::fs::remove_file(out.join("report.html")).unwrap();
+    let (code, _, stderr) = imubench(&["analyze", out.to_str().unwrap(), "--quiet"], tmp.path());
+    assert_eq!(code, 0, "{stderr}");
+    for (name, bytes) in &before {
+        assert_eq!(&read(name), bytes, "{name} changed");
+    }
+    assert_eq!(
+        svgs(&out),
+        figures_before,
+        "figures not rewritten identically"
+    );
+    assert!(out.join("report.html").exists());
+    let leftovers: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.') || n.contains("tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "staging left behind: {leftovers:?}");
+}
+
+#[test]
+fn ideal_run_draws_degenerate_sets_without_failing() {
+    // With every error term off the biases are (nearly) constant: flat ranges, one bin.
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let (code, _, stderr) = imubench(
+        &[
+            "run",
+            &preset_path("thesis-n97-accel"),
+            "--ideal",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        tmp.path(),
+    );
+    assert!(code == 0 || code == 1, "{stderr}");
+    let figs = svgs(&out);
+    assert!(figs.len() >= 6);
+    for (name, text) in &figs {
+        check_svg(name, text, "thesis-n97-accel", "accelerometer");
+    }
+    check_html(&out, figs.len(), "thesis-n97-accel");
+}
