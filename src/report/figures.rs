@@ -512,6 +512,12 @@ fn grid(cells: &[Cell]) -> Grid {
     }
 }
 
+/// True if some grid point of the cells' grid has no value (drawn grey).
+fn has_gaps(cells: &[Cell]) -> bool {
+    let g = grid(cells);
+    g.values.len() < (g.xe.len() - 1) * (g.ye.len() - 1)
+}
+
 /// Ticks every `step` inside `[lo, hi]` (at most 9 of them).
 fn nice_step(lo: f64, hi: f64) -> f64 {
     let w = (hi - lo).abs();
@@ -758,7 +764,7 @@ pub fn bias_maps(scenario: &str, kind: SensorKind, b: &Benchmark) -> Option<Figu
         )
     });
     let caption = format!(
-        "Bias after re-alignment per {} and axis, in {}, one colour scale for all panels (±{:.d$}); grey: no data.",
+        "Bias after re-alignment per {} and axis, in {}, one colour scale for all panels (±{:.d$}){}.",
         if rate_grid {
             "rotation axis (elevation φ, azimuth ψ), rate"
         } else {
@@ -766,6 +772,11 @@ pub fn bias_maps(scenario: &str, kind: SensorKind, b: &Benchmark) -> Option<Figu
         },
         u.bias,
         span.hi,
+        if panels.iter().any(|(_, c)| has_gaps(c)) {
+            "; grey: no segment there"
+        } else {
+            ""
+        },
         d = u.digits
     );
     Some(figure(
@@ -1155,6 +1166,22 @@ mod tests {
         assert_eq!(histogram(&[], Span { lo: 0.0, hi: 1.0 }, 0), vec![0]);
         assert_eq!(edges(&[0.0, 10.0, 20.0]), vec![-5.0, 5.0, 15.0, 25.0]);
         assert_eq!(Span { lo: -1.0, hi: 1.0 }.unit(3.0), (1.0, true));
+        let c = |x: f64, y: f64| Cell { x, y, v: 1.0 };
+        assert!(has_gaps(&[c(0.0, 0.0), c(1.0, 1.0)]));
+        assert!(!has_gaps(&[
+            c(0.0, 0.0),
+            c(1.0, 1.0),
+            c(0.0, 1.0),
+            c(1.0, 0.0)
+        ]));
+        assert_eq!(tick(-0.0001, 2), "0.00");
+        assert_eq!(
+            decimals(Span {
+                lo: -75.0,
+                hi: 75.0
+            }),
+            0
+        );
     }
 
     fn empty_benchmark(unit: &str) -> Benchmark {
