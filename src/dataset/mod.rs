@@ -92,9 +92,10 @@ pub fn write_into_with_progress(
             .and_then(|_| w.write_all(b"\n"))
             .map_err(write_err(&path))?;
         let mut line = Vec::with_capacity(256);
+        let mut formatter = csv::RowWriter::default();
         let n = generate::simulate(scn, *kind, truth, |row| {
             line.clear();
-            csv::push_row(&mut line, row);
+            formatter.push(&mut line, row);
             done += 1;
             if done.is_multiple_of(PROGRESS_EVERY) {
                 progress(*kind, done);
