@@ -80,6 +80,16 @@ pub fn simulate<E>(
         // A hold's commanded state is the same at every instant: compute it once.
         let hold = matches!(seg.motion, crate::scenario::Motion::Hold(_))
             .then(|| arm::commanded(seg, 0.0));
+        // In a hold without settling nothing deterministic changes inside the segment:
+        // the chain's output and the truth are the same bits at every sample.
+        let fixed = match (hold, &arm_spec.settling) {
+            (Some(cmd), None) => {
+                let act = arm::actual(&cmd, &imp, None, 0.0);
+                let y = model.deterministic(&truth::inputs(kind, &act), &mut scratch);
+                Some((y, truth::ideal_reading(kind, &cmd).to_array()))
+            }
+            _ => None,
+        };
         loop {
             let t = sample_time_ns(k, model.rate_hz);
             if t >= t1 {
@@ -87,9 +97,15 @@ pub fn simulate<E>(
             }
             let tau_ns = t - t0;
             let tau_s = tau_ns as f64 * 1e-9;
-            let cmd = hold.unwrap_or_else(|| arm::commanded(seg, tau_s));
-            let act = arm::actual(&cmd, &imp, arm_spec.settling.as_ref(), tau_s);
-            let mut y = model.deterministic(&truth::inputs(kind, &act), &mut scratch);
+            let (mut y, true_a) = match fixed {
+                Some(f) => f,
+                None => {
+                    let cmd = hold.unwrap_or_else(|| arm::commanded(seg, tau_s));
+                    let act = arm::actual(&cmd, &imp, arm_spec.settling.as_ref(), tau_s);
+                    let y = model.deterministic(&truth::inputs(kind, &act), &mut scratch);
+                    (y, truth::ideal_reading(kind, &cmd).to_array())
+                }
+            };
             let b = drift.bias();
             y.x += b[0];
             y.y += b[1];
@@ -124,7 +140,7 @@ pub fn simulate<E>(
                 theta_deg: pose.theta_deg,
                 rate_dps,
                 used: tau_ns >= seg.acquire_ns[0] && tau_ns < seg.acquire_ns[1],
-                true_a: truth::ideal_reading(kind, &cmd).to_array(),
+                true_a,
                 meas: raw.map(|c| model.adc.value(c)),
                 raw,
             };

@@ -103,3 +103,16 @@ fn switching_one_term_off_leaves_the_other_terms_contributions_unchanged() {
     assert!(max_noise > 1e-3, "the noise is really there");
     assert!(max_diff < 1e-8, "contributions differ by {max_diff} g");
 }
+
+#[test]
+fn a_hold_without_settling_gives_the_bytes_of_the_per_sample_path() {
+    // The generator computes a settling-free hold once per segment; a settling of zero
+    // amplitude takes the per-sample path. Both must give the same rows.
+    let extra = "noise_std_mg = 2.0\nbias_mg = 3.0\nmisalignment_deg = [1.0, 2.0, 3.0]\nbias_field = { degree = 3, rms_mg = 10.0 }";
+    let poses = [(10.0, 0.0, 30.0), (-20.0, 5.0, 100.0)];
+    let text = holds_scenario(&poses, 16, extra);
+    let (fixed, _) = simulate(&load(&text, &[]), SensorKind::Accelerometer);
+    let with_zero = text.replace("protocol = \"segments\"", "protocol = \"segments\"\nsettling = { amplitude_deg = 0.0, frequency_hz = 1.0, decay_s = 1.0 }");
+    let (per_sample, _) = simulate(&load(&with_zero, &[]), SensorKind::Accelerometer);
+    assert_eq!(fixed, per_sample);
+}

@@ -280,10 +280,11 @@ fn accelerometer_presets_reproduce_tables_3_1_3_2_and_fig_3_5() {
 
 #[test]
 fn segments_whose_true_input_varies_in_the_window_are_left_out() {
-    // golden-small: a hold, a rotation and a slew. The accelerometer sees gravity turn
-    // during the rotation and the slew; the gyroscope's rotation window includes its
-    // spin-up. Only the hold is benchmarked, so Horn is not applicable, and validation
-    // (noise only) still passes with the settling residual in its tolerance.
+    // golden-small: a hold, two rotations (windows after their spin-up), a slew and a
+    // hold. The accelerometer sees gravity turn during the rotations and the slew, so only
+    // its two holds are benchmarked; the gyroscope keeps both holds and both rotations and
+    // leaves out the slew. Validation still passes with the settling residual in its
+    // tolerance.
     let tmp = tempfile::tempdir().unwrap();
     let loaded = load(
         &std::fs::read_to_string(format!(

@@ -124,27 +124,48 @@ pub fn horn(
     if truth_a.is_empty() {
         return Err(HornError::Empty);
     }
-    if let Some(index) = truth_a
-        .iter()
-        .zip(meas_s)
-        .position(|(t, m)| !t.iter().chain(m.iter()).all(|v| v.is_finite()))
-    {
-        return Err(HornError::NonFinite { index });
+    // Horn's M = sum truth_i meas_i^T (his r_l r_r^T), in one pass of plain sums (the hot
+    // loop: 9 multiply-adds per pair). A non-finite sum means a non-finite input or an
+    // overflow; a sum with no normal element means all zero or an underflow. Those rare
+    // cases take the careful path: find the bad input, or rescale each set first.
+    let mut acc = [0.0f64; 9];
+    for (t, s) in truth_a.iter().zip(meas_s) {
+        for i in 0..3 {
+            for j in 0..3 {
+                acc[3 * i + j] += t[i] * s[j];
+            }
+        }
     }
-
-    let scale_t = max_abs(truth_a);
-    let scale_m = max_abs(meas_s);
-    if scale_t == 0.0 || scale_m == 0.0 {
-        return Err(HornError::Degenerate(Degeneracy::Parallel {
-            singular_value_ratio: 0.0,
-        }));
+    let mut m = Matrix3::new(
+        acc[0], acc[1], acc[2], acc[3], acc[4], acc[5], acc[6], acc[7], acc[8],
+    );
+    let m_max = m.amax();
+    // (amax skips NaN, so finiteness is checked on every element.)
+    if !(m.iter().all(|v| v.is_finite()) && m_max >= 1e-280) {
+        if let Some(index) = truth_a
+            .iter()
+            .zip(meas_s)
+            .position(|(t, m)| !t.iter().chain(m.iter()).all(|v| v.is_finite()))
+        {
+            return Err(HornError::NonFinite { index });
+        }
+        let scale_t = max_abs(truth_a);
+        let scale_m = max_abs(meas_s);
+        if scale_t == 0.0 || scale_m == 0.0 {
+            return Err(HornError::Degenerate(Degeneracy::Parallel {
+                singular_value_ratio: 0.0,
+            }));
+        }
+        m = truth_a
+            .iter()
+            .zip(meas_s)
+            .map(|(t, s)| (t / scale_t) * (s / scale_m).transpose())
+            .sum();
+    } else {
+        // The rotation does not depend on M's scale; a unit scale keeps the
+        // decompositions' thresholds meaningful.
+        m /= m_max;
     }
-    // Horn's M = sum truth_i meas_i^T (his r_l r_r^T), on rescaled inputs.
-    let m: Matrix3<f64> = truth_a
-        .iter()
-        .zip(meas_s)
-        .map(|(t, s)| (t / scale_t) * (s / scale_m).transpose())
-        .sum();
 
     let sigma = m
         .try_svd(false, false, f64::EPSILON, MAX_ITERATIONS)
