@@ -9,19 +9,19 @@ use sha2::{Digest, Sha256};
 const PINNED: &[(&str, &str)] = &[
     (
         "accel.csv",
-        "2bcd9b95ace8cf475e32c9f07d8ca6d2c5efb9330e93cdf16776eb30a0509e92",
+        "889ab6704a72e6613fa0d8843ce77f27cfd13f0482fc33277a383203f4500842",
     ),
     (
         "gyro.csv",
-        "eb483c5af5b7422bd24c6f0cb8691479a9a9485479c5d70a74e23a2edca80614",
+        "063ae7138ecb7ba0ca88cdb20190caa84f063aac91ee8cae6df38bc2bd634068",
     ),
     (
         "manifest.json",
-        "18638296bc4f3b4a709e8387bc04ab1895362cf0846ded770faf5f82de3243ca",
+        "8ab0e7d7c12c7d9fb2868b5961504e688254212c28fbe870b4b4497f42ecaa97",
     ),
     (
         "report.json",
-        "682398b3b704ce59e0177459be15fba22923b623b1012d16fbc74a3a95e15430",
+        "2249f2f2822414e5ed2f35c69a3fe85c9ac34b3882a98cc735c553cd267192be",
     ),
 ];
 

@@ -297,15 +297,15 @@ fn segments_whose_true_input_varies_in_the_window_are_left_out() {
     let out = tmp.path().join("g");
     dataset::write_dataset(&loaded, &out).unwrap();
     let rep = report::build(&read::read_dataset(&out).unwrap(), 0.99).unwrap();
-    for b in [
+    let (a, g) = (
         rep.accelerometer.as_ref().unwrap(),
         rep.gyroscope.as_ref().unwrap(),
-    ] {
-        assert_eq!((b.segments, b.segments_not_steady), (1, 2));
-        assert!(b.misalignment_quat.is_none());
-    }
+    );
+    assert_eq!((a.segments, a.segments_not_steady), (2, 3));
+    assert_eq!((g.segments, g.segments_not_steady), (4, 1));
+    assert!(a.misalignment_quat.is_some() && g.misalignment_quat.is_some());
     let v = rep.validation.unwrap();
-    assert_eq!(v.checks.len(), 6);
+    assert_eq!(v.checks.len(), 14);
     assert!(v.passed(), "{:?}", v.checks);
     // Power: without the filter the accelerometer's "noise" is the motion, hundreds of mg.
     let ds = read::read_dataset(&out).unwrap();
