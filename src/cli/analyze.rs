@@ -128,7 +128,7 @@ pub fn run(args: &RunArgs) -> CmdResult {
     dataset::write_into_with_progress(
         &loaded,
         staged.path(),
-        &mut super::progress::rows_callback(&bar),
+        &super::progress::rows_callback(&bar),
     )?;
     bar.finish_and_clear();
     let report = analyze_dir(staged.path(), args.confidence)?;

@@ -102,7 +102,7 @@ pub fn run(args: &GenerateArgs) -> CmdResult {
     let written = dataset::write_dataset_with_progress(
         &loaded,
         &dest,
-        &mut super::progress::rows_callback(&bar),
+        &super::progress::rows_callback(&bar),
     )?;
     bar.finish_and_clear();
     if !args.sim.quiet {

@@ -24,7 +24,7 @@ pub fn rows(total: u64, quiet: bool) -> ProgressBar {
 }
 
 /// The callback the dataset writer takes, updating `bar`.
-pub fn rows_callback(bar: &ProgressBar) -> impl FnMut(SensorKind, u64) + '_ {
+pub fn rows_callback(bar: &ProgressBar) -> impl Fn(SensorKind, u64) + Sync + '_ {
     move |kind, done| {
         bar.set_message(kind.key());
         // The scenario's count is an upper estimate; never show more than it.

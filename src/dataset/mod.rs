@@ -12,9 +12,11 @@ use crate::scenario::{Loaded, SensorKind};
 use crate::sensor::SensorTruth;
 use atomic::{DestinationError, StagedDir};
 use manifest::{FORMAT_VERSION, Manifest};
+use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// What a written dataset holds.
 #[derive(Debug, Clone)]
@@ -70,43 +72,77 @@ pub const PROGRESS_EVERY: u64 = 1 << 14;
 /// Simulates every sensor of a scenario into `dir` (which must exist and be empty):
 /// the CSV files first, the manifest last.
 pub fn write_into(loaded: &Loaded, dir: &Path) -> Result<Written, DestinationError> {
-    write_into_with_progress(loaded, dir, &mut |_, _| {})
+    write_into_with_progress(loaded, dir, &|_, _| {})
+}
+
+/// Writes one sensor's CSV file; returns its rows. `done` counts rows over all sensors.
+fn write_sensor(
+    loaded: &Loaded,
+    kind: SensorKind,
+    truth: &SensorTruth,
+    path: &Path,
+    done: &AtomicU64,
+    progress: &(dyn Fn(SensorKind, u64) + Sync),
+) -> Result<u64, DestinationError> {
+    let file = std::fs::File::create(path).map_err(write_err(path))?;
+    let mut w = std::io::BufWriter::with_capacity(1 << 20, file);
+    w.write_all(csv::HEADER.as_bytes())
+        .and_then(|_| w.write_all(b"\n"))
+        .map_err(write_err(path))?;
+    let mut line = Vec::with_capacity(256);
+    let mut formatter = csv::RowWriter::default();
+    let mut mine: u64 = 0;
+    let n = generate::simulate(&loaded.scenario, kind, truth, |row| {
+        line.clear();
+        formatter.push(&mut line, row);
+        mine += 1;
+        if mine.is_multiple_of(PROGRESS_EVERY) {
+            progress(
+                kind,
+                done.fetch_add(PROGRESS_EVERY, Ordering::Relaxed) + PROGRESS_EVERY,
+            );
+        }
+        w.write_all(&line)
+    })
+    .map_err(write_err(path))?;
+    progress(
+        kind,
+        done.fetch_add(mine % PROGRESS_EVERY, Ordering::Relaxed) + mine % PROGRESS_EVERY,
+    );
+    w.flush().map_err(write_err(path))?;
+    Ok(n)
 }
 
 /// [`write_into`], calling `progress(sensor, rows written so far over all sensors)` every
-/// [`PROGRESS_EVERY`] rows and after each sensor. The bytes written do not depend on it.
+/// [`PROGRESS_EVERY`] rows and after each sensor. The sensors' files are written in
+/// parallel (each from its own streams, so the bytes do not depend on the threads).
 pub fn write_into_with_progress(
     loaded: &Loaded,
     dir: &Path,
-    progress: &mut dyn FnMut(SensorKind, u64),
+    progress: &(dyn Fn(SensorKind, u64) + Sync),
 ) -> Result<Written, DestinationError> {
     let scn = &loaded.scenario;
-    let mut done: u64 = 0;
+    let done = AtomicU64::new(0);
     let (mut manifest, truths) = manifest_of(loaded);
-    let mut rows = BTreeMap::new();
-    for (kind, truth) in &truths {
-        let path = dir.join(kind.file_name());
-        let file = std::fs::File::create(&path).map_err(write_err(&path))?;
-        let mut w = std::io::BufWriter::with_capacity(1 << 20, file);
-        w.write_all(csv::HEADER.as_bytes())
-            .and_then(|_| w.write_all(b"\n"))
-            .map_err(write_err(&path))?;
-        let mut line = Vec::with_capacity(256);
-        let mut formatter = csv::RowWriter::default();
-        let n = generate::simulate(scn, *kind, truth, |row| {
-            line.clear();
-            formatter.push(&mut line, row);
-            done += 1;
-            if done.is_multiple_of(PROGRESS_EVERY) {
-                progress(*kind, done);
-            }
-            w.write_all(&line)
+    let counts: Vec<Result<(SensorKind, u64), DestinationError>> = truths
+        .par_iter()
+        .map(|(kind, truth)| {
+            let n = write_sensor(
+                loaded,
+                *kind,
+                truth,
+                &dir.join(kind.file_name()),
+                &done,
+                progress,
+            )?;
+            Ok((*kind, n))
         })
-        .map_err(write_err(&path))?;
-        progress(*kind, done);
-        w.flush().map_err(write_err(&path))?;
+        .collect();
+    let mut rows = BTreeMap::new();
+    for c in counts {
+        let (kind, n) = c?;
         manifest.samples.insert(kind.key().to_string(), n);
-        rows.insert(*kind, (n, scn.arm.segments.len()));
+        rows.insert(kind, (n, scn.arm.segments.len()));
     }
     let path = dir.join("manifest.json");
     let mut text = serde_json::to_string_pretty(&manifest).expect("a manifest always serialises");
@@ -117,14 +153,14 @@ pub fn write_into_with_progress(
 
 /// Writes a whole dataset to `dest` atomically (staged, then renamed).
 pub fn write_dataset(loaded: &Loaded, dest: &Path) -> Result<Written, DestinationError> {
-    write_dataset_with_progress(loaded, dest, &mut |_, _| {})
+    write_dataset_with_progress(loaded, dest, &|_, _| {})
 }
 
 /// [`write_dataset`] with a progress callback as in [`write_into_with_progress`].
 pub fn write_dataset_with_progress(
     loaded: &Loaded,
     dest: &Path,
-    progress: &mut dyn FnMut(SensorKind, u64),
+    progress: &(dyn Fn(SensorKind, u64) + Sync),
 ) -> Result<Written, DestinationError> {
     let staged = StagedDir::new(dest)?;
     let written = write_into_with_progress(loaded, staged.path(), progress)?;
