@@ -21,27 +21,30 @@ fn read_all(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
 
 #[test]
 fn same_seed_gives_byte_identical_files_for_any_thread_count() {
-    let tmp = tempfile::tempdir().unwrap();
-    let mut outputs = Vec::new();
-    for (i, threads) in ["1", "2", "2"].iter().enumerate() {
-        let out = tmp.path().join(format!("o{i}"));
-        let status = std::process::Command::new(env!("CARGO_BIN_EXE_imubench"))
-            .args([
-                "generate",
-                &preset_path("thesis-n97-accel"),
-                "--quiet",
-                "--out",
-            ])
-            .arg(&out)
-            .env("RAYON_NUM_THREADS", threads)
-            .status()
-            .unwrap();
-        assert!(status.success());
-        outputs.push(read_all(&out));
+    // One sensor (N97) and two sensors written in parallel (golden-small).
+    let golden = format!("{}/scenarios/golden-small.toml", env!("CARGO_MANIFEST_DIR"));
+    for (scenario, files) in [(preset_path("thesis-n97-accel"), 2), (golden, 3)] {
+        let tmp = tempfile::tempdir().unwrap();
+        let mut outputs = Vec::new();
+        for (i, threads) in ["1", "2", "2"].iter().enumerate() {
+            let out = tmp.path().join(format!("o{i}"));
+            let status = std::process::Command::new(env!("CARGO_BIN_EXE_imubench"))
+                .args(["generate", &scenario, "--quiet", "--out"])
+                .arg(&out)
+                .env("RAYON_NUM_THREADS", threads)
+                .status()
+                .unwrap();
+            assert!(status.success());
+            outputs.push(read_all(&out));
+        }
+        assert_eq!(
+            outputs[0].len(),
+            files,
+            "{scenario}: the manifest and the sensor files"
+        );
+        assert_eq!(outputs[0], outputs[1], "{scenario}");
+        assert_eq!(outputs[1], outputs[2], "{scenario}");
     }
-    assert_eq!(outputs[0].len(), 2, "manifest.json and accel.csv");
-    assert_eq!(outputs[0], outputs[1]);
-    assert_eq!(outputs[1], outputs[2]);
 }
 
 #[test]
