@@ -7,7 +7,8 @@
 //! The modules follow the data: [`scenario`] (TOML -> validated scenario) -> [`arm`]
 //! (trajectory and imperfections) -> [`truth`] (ideal inputs in frame A) -> [`sensor`]
 //! (the error chain) -> [`generate`] (the sample loop) -> [`dataset`] (the files) ->
-//! [`estimate`] (the thesis' estimators).
+//! [`estimate`] (the thesis' estimators) -> [`validate`] (imubench's estimates against the
+//! truth) and [`score`] (anyone's estimates against the truth, same tolerances).
 //!
 //! ## Conventions
 //! - **World frame W**: Z points down along gravity; X, Y horizontal.
@@ -48,6 +49,7 @@ pub mod generate;
 pub mod report;
 pub mod rng;
 pub mod scenario;
+pub mod score;
 pub mod sensor;
 pub mod truth;
 pub mod validate;

@@ -5,6 +5,7 @@ pub mod analyze;
 pub mod generate;
 pub mod presets;
 pub mod progress;
+pub mod score;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -54,6 +55,8 @@ enum Command {
     Analyze(analyze::AnalyzeArgs),
     /// CI mode: simulate and validate scenarios, one line per check.
     Validate(analyze::ValidateArgs),
+    /// Score an external estimate file against a dataset's truth (same tolerances as validate).
+    Score(score::ScoreArgs),
     /// List the preset scenarios, one line each.
     Scenarios,
 }
@@ -73,6 +76,7 @@ pub fn main() -> ExitCode {
         Command::Run(args) => analyze::run(&args),
         Command::Analyze(args) => analyze::analyze(&args),
         Command::Validate(args) => analyze::validate(&args),
+        Command::Score(args) => score::run(&args),
         Command::Scenarios => presets::list(),
     };
     match result {

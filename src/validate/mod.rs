@@ -148,14 +148,35 @@ impl ArmErrors {
 
 /// A segment's predicted mean per axis and the variance of its observed mean, and the
 /// expected within-segment variance, its variance across offsets and fourth moment.
-struct Predicted {
+pub(crate) struct Predicted {
     /// Bound on the variance the settling residual adds inside the window.
-    settling_var: Vector3<f64>,
-    mean: Vector3<f64>,
-    var_of_mean: Vector3<f64>,
-    var: Vector3<f64>,
-    var_of_var: Vector3<f64>,
-    m4: Vector3<f64>,
+    pub(crate) settling_var: Vector3<f64>,
+    pub(crate) mean: Vector3<f64>,
+    pub(crate) var_of_mean: Vector3<f64>,
+    pub(crate) var: Vector3<f64>,
+    pub(crate) var_of_var: Vector3<f64>,
+    pub(crate) m4: Vector3<f64>,
+    /// Variance of the per-segment rotation of the arm (repeatability plus the settling
+    /// bound's half), rad^2 per axis of A: for consumers that need the full covariance
+    /// `rot_var (|x|^2 I - x x^T)` of a rotated input rather than its per-axis part.
+    pub(crate) rot_var: f64,
+    /// Variance of the drift per segment, per sensor axis.
+    pub(crate) drift_var: Vector3<f64>,
+    /// Variance of the per-segment input offset `r` per sensor axis, as the quadrature
+    /// above used it.
+    pub(crate) r_var: Vector3<f64>,
+}
+
+/// Which component of the true input [`predict`] takes as "axis j" when it spreads a
+/// small rotation of the input (repeatability, settling) over the sensor's axes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum PerpFrame {
+    /// Component j of the input in A: what `validate` has always used (and what
+    /// `report.json` pins). For sensor axis j the right one is [`PerpFrame::Sensor`];
+    /// the two differ when `R_SA` is large (the thesis accelerometer presets).
+    Arm,
+    /// Component j of `R_SA x_A`, the input along sensor axis j.
+    Sensor,
 }
 
 fn predict(
@@ -164,8 +185,10 @@ fn predict(
     kind: SensorKind,
     arm: &ArmErrors,
     duration_s: f64,
+    frame: PerpFrame,
 ) -> Vec<Predicted> {
     let model = SensorModel::new(kind, truth);
+    let r_sa = quat_from_wxyz(truth.misalignment_quat).unwrap_or_else(UnitQuaternion::identity);
     let mut scratch = Vec::new();
     let drift_var: [f64; 3] = std::array::from_fn(|j| {
         truth.bias_instability.std[j].powi(2) + truth.random_walk[j].powi(2) * duration_s / 2.0
@@ -194,11 +217,19 @@ fn predict(
                 var_of_var: Vector3::zeros(),
                 m4: Vector3::zeros(),
                 settling_var: Vector3::zeros(),
+                rot_var: 0.0,
+                drift_var: Vector3::from(drift_var),
+                r_var: Vector3::zeros(),
             };
             let (settle_rad, settle_dps) = arm.settling_at(s.segment);
+            p.rot_var = arm.repeatability_rad.powi(2) + settle_rad.powi(2) / 2.0;
             for j in 0..3 {
                 // A small rotation error moves axis j by its angle times the perpendicular part.
-                let perp = (x.norm_squared() - x[j] * x[j]).max(0.0);
+                let xj = match frame {
+                    PerpFrame::Arm => x[j],
+                    PerpFrame::Sensor => (r_sa * x)[j],
+                };
+                let perp = (x.norm_squared() - xj * xj).max(0.0);
                 let rate = if kind == SensorKind::Gyroscope {
                     settle_dps.powi(2) / 2.0
                 } else {
@@ -208,6 +239,7 @@ fn predict(
                 let r_std =
                     (arm.repeatability_rad.powi(2) * perp + p.settling_var[j] + drift_var[j])
                         .sqrt();
+                p.r_var[j] = r_std * r_std;
                 let ms: Vec<(f64, quantized::Moments)> = HERMITE7
                     .iter()
                     .map(|(z, w)| {
@@ -237,28 +269,28 @@ fn predict(
         .collect()
 }
 
-fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
+pub(crate) fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }
 
-const AXES: [&str; 3] = ["x", "y", "z"];
+pub(crate) const AXES: [&str; 3] = ["x", "y", "z"];
 
 /// A check before its confidence is known: its tolerance is
-/// `z(p) * normal_sd + sqrt(chi2_3(p)) * chi3_sd`, fixed once all checks of the run are
+/// `z(p) * normal_sd + sqrt(chi2_3(p)) * chi3_sd + bound`, fixed once all checks of the run are
 /// counted (Sidak needs the count).
-struct Pending {
-    check: String,
-    estimate: f64,
-    truth: f64,
-    normal_sd: f64,
-    chi3_sd: f64,
+pub(crate) struct Pending {
+    pub(crate) check: String,
+    pub(crate) estimate: f64,
+    pub(crate) truth: f64,
+    pub(crate) normal_sd: f64,
+    pub(crate) chi3_sd: f64,
     /// A fixed part of the tolerance (a bound, not a spread).
-    bound: f64,
-    note: String,
+    pub(crate) bound: f64,
+    pub(crate) note: String,
 }
 
 impl Pending {
-    fn finish(self, z: f64, sqrt_chi2: f64) -> Check {
+    pub(crate) fn finish(self, z: f64, sqrt_chi2: f64) -> Check {
         let tolerance = z * self.normal_sd + sqrt_chi2 * self.chi3_sd + self.bound;
         Check {
             pass: (self.estimate - self.truth).abs() <= tolerance,
@@ -271,88 +303,162 @@ impl Pending {
     }
 }
 
-/// The checks of one sensor, their confidence still to be applied.
-fn sensor_checks(
-    kind: SensorKind,
-    data: &SensorData,
-    bench: &Benchmark,
-    truth: &SensorTruth,
-    scenario: &serde_json::Value,
-) -> Vec<Pending> {
-    let key = kind.key();
-    let duration_s = data.rows as f64 / truth.rate_hz;
-    let pred = predict(data, truth, kind, &ArmErrors::of(scenario), duration_s);
-    let truths: Vec<Vector3<f64>> = data.segments.iter().map(|s| s.mean_true).collect();
-    let pred_means: Vec<Vector3<f64>> = pred.iter().map(|p| p.mean).collect();
-    let mut checks = Vec::new();
-    let injected = quat_from_wxyz(truth.misalignment_quat).unwrap_or_else(UnitQuaternion::identity);
-    let converged = horn::horn(&truths, &pred_means).ok();
-    // sqrt(lambda_max) of Horn's error covariance, radians; its chi2_3 bound is the tolerance.
-    let mut horn_sd_rad = 0.0;
-    if let (Some(r_conv), Some(est)) = (converged, bench.misalignment_quat.and_then(quat_from_wxyz))
-    {
-        let mut h = Matrix3::zeros();
-        let mut b = Matrix3::zeros();
-        for (t, p) in truths.iter().zip(&pred) {
-            let a = -skew(&(r_conv * t));
-            h += a.transpose() * a;
-            b += a.transpose() * Matrix3::from_diagonal(&p.var_of_mean) * a;
+/// Sidak over `m` checks at run confidence `c`: `(p, z(p), sqrt(chi2_3(p)))` with
+/// `p = c^(1/m)`.
+pub(crate) fn sidak(confidence: f64, m: usize) -> (f64, f64, f64) {
+    let p = confidence.powf(1.0 / m.max(1) as f64);
+    (p, z_two_sided(p), chi2_3_quantile(p).sqrt())
+}
+
+/// What a correct estimator converges to on one sensor's (steady) segments, given the
+/// manifest's truth, and the spread of what it sees: the shared ground of every check,
+/// whoever made the estimate (imubench's own [`validate`] and [`crate::score`]).
+pub(crate) struct Prediction {
+    pub(crate) key: &'static str,
+    pub(crate) pred: Vec<Predicted>,
+    pub(crate) truths: Vec<Vector3<f64>>,
+    pub(crate) pred_means: Vec<Vector3<f64>>,
+    pub(crate) injected: UnitQuaternion<f64>,
+    /// The rotation Horn converges to (Horn on the predicted means), if determined.
+    pub(crate) converged: Option<UnitQuaternion<f64>>,
+    /// Horn's small-angle error covariance (left perturbation in S), radians^2.
+    pub(crate) horn_cov: Matrix3<f64>,
+    /// `sqrt(lambda_max(horn_cov))`, radians.
+    pub(crate) horn_sd_rad: f64,
+    pub(crate) truth_quat: [f64; 4],
+    /// Used samples per segment.
+    pub(crate) counts: Vec<f64>,
+}
+
+impl Prediction {
+    pub(crate) fn new(
+        kind: SensorKind,
+        data: &SensorData,
+        truth: &SensorTruth,
+        scenario: &serde_json::Value,
+    ) -> Prediction {
+        Prediction::with_frame(kind, data, truth, scenario, PerpFrame::Arm)
+    }
+
+    pub(crate) fn with_frame(
+        kind: SensorKind,
+        data: &SensorData,
+        truth: &SensorTruth,
+        scenario: &serde_json::Value,
+        frame: PerpFrame,
+    ) -> Prediction {
+        let duration_s = data.rows as f64 / truth.rate_hz;
+        let pred = predict(
+            data,
+            truth,
+            kind,
+            &ArmErrors::of(scenario),
+            duration_s,
+            frame,
+        );
+        let truths: Vec<Vector3<f64>> = data.segments.iter().map(|s| s.mean_true).collect();
+        let pred_means: Vec<Vector3<f64>> = pred.iter().map(|p| p.mean).collect();
+        let injected =
+            quat_from_wxyz(truth.misalignment_quat).unwrap_or_else(UnitQuaternion::identity);
+        let converged = horn::horn(&truths, &pred_means).ok();
+        let mut horn_cov = Matrix3::zeros();
+        let mut horn_sd_rad = 0.0;
+        if let Some(r_conv) = converged {
+            let mut h = Matrix3::zeros();
+            let mut b = Matrix3::zeros();
+            for (t, p) in truths.iter().zip(&pred) {
+                let a = -skew(&(r_conv * t));
+                h += a.transpose() * a;
+                b += a.transpose() * Matrix3::from_diagonal(&p.var_of_mean) * a;
+            }
+            let h_inv = h.try_inverse().unwrap_or_else(Matrix3::zeros);
+            horn_cov = h_inv * b * h_inv;
+            let lambda_max = horn_cov.symmetric_eigenvalues().max().max(0.0);
+            horn_sd_rad = lambda_max.sqrt();
         }
-        let h_inv = h.try_inverse().unwrap_or_else(Matrix3::zeros);
-        let cov = h_inv * b * h_inv;
-        let lambda_max = cov.symmetric_eigenvalues().max().max(0.0);
-        horn_sd_rad = lambda_max.sqrt();
-        checks.push(Pending {
-            check: format!("{key}.misalignment"),
-            estimate: horn::angle_between(&est, &r_conv).to_degrees(),
+        Prediction {
+            key: kind.key(),
+            pred,
+            truths,
+            pred_means,
+            injected,
+            converged,
+            horn_cov,
+            horn_sd_rad,
+            truth_quat: truth.misalignment_quat,
+            counts: data.segments.iter().map(|s| s.count as f64).collect(),
+        }
+    }
+
+    /// A Horn-type misalignment estimate against the rotation Horn converges to; `None`
+    /// when that rotation is not determined.
+    pub(crate) fn horn_misalignment(&self, est: &UnitQuaternion<f64>) -> Option<Pending> {
+        let r_conv = self.converged?;
+        Some(Pending {
+            check: format!("{}.misalignment", self.key),
+            estimate: horn::angle_between(est, &r_conv).to_degrees(),
             truth: 0.0,
             normal_sd: 0.0,
-            chi3_sd: horn_sd_rad.to_degrees(),
+            chi3_sd: self.horn_sd_rad.to_degrees(),
             bound: 0.0,
             note: format!(
                 "angle (deg) between Horn's estimate {:?} and the rotation it converges to {:?}; that rotation is {:.4} deg from the injected R_SA {:?} (Horn absorbs the rotation-like part of bias, bias field and non-orthogonality on this grid)",
-                quat_to_wxyz(&est),
+                quat_to_wxyz(est),
                 quat_to_wxyz(&r_conv),
-                horn::angle_between(&r_conv, &injected).to_degrees(),
-                truth.misalignment_quat
+                horn::angle_between(&r_conv, &self.injected).to_degrees(),
+                self.truth_quat
             ),
-        });
+        })
     }
-    // Noise (Eq. 3.1). The settling residual adds between 0 and its bound of variance
-    // inside the window: the truth is the middle, the half-width a fixed part of the tolerance.
-    let total: f64 = data.segments.iter().map(|s| s.count as f64).sum();
-    for j in 0..3 {
-        let (mut v_lo, mut v_hi, mut var_v) = (0.0, 0.0, 0.0);
-        for (s, p) in data.segments.iter().zip(&pred) {
-            let n = s.count as f64;
-            v_lo += (n - 1.0) * p.var[j];
-            v_hi += (n - 1.0) * (p.var[j] + p.settling_var[j]);
-            var_v += (n - 1.0) * (p.m4[j] - p.var[j].powi(2)).max(0.0)
-                + (n - 1.0).powi(2) * p.var_of_var[j];
+
+    /// Noise (Eq. 3.1) per axis. The settling residual adds between 0 and its bound of
+    /// variance inside the window: the truth is the middle, the half-width a fixed part of
+    /// the tolerance.
+    pub(crate) fn noise_std(&self, est: [f64; 3], note: &str) -> Vec<Pending> {
+        let total: f64 = self.counts.iter().sum();
+        let mut checks = Vec::new();
+        for j in 0..3 {
+            let (mut v_lo, mut v_hi, mut var_v) = (0.0, 0.0, 0.0);
+            for (n, p) in self.counts.iter().zip(&self.pred) {
+                let n = *n;
+                v_lo += (n - 1.0) * p.var[j];
+                v_hi += (n - 1.0) * (p.var[j] + p.settling_var[j]);
+                var_v += (n - 1.0) * (p.m4[j] - p.var[j].powi(2)).max(0.0)
+                    + (n - 1.0).powi(2) * p.var_of_var[j];
+            }
+            let (lo, hi, sd_v) = (
+                (v_lo / total).sqrt(),
+                (v_hi / total).sqrt(),
+                var_v.sqrt() / total,
+            );
+            let want = 0.5 * (lo + hi);
+            checks.push(Pending {
+                check: format!("{}.noise_std.{}", self.key, AXES[j]),
+                estimate: est[j],
+                truth: want,
+                // The delta method: sd(sqrt V) = sd(V) / (2 sqrt V).
+                normal_sd: if want > 0.0 { sd_v / (2.0 * want) } else { 0.0 },
+                chi3_sd: 0.0,
+                bound: 0.5 * (hi - lo),
+                note: note.to_string(),
+            });
         }
-        let (lo, hi, sd_v) = (
-            (v_lo / total).sqrt(),
-            (v_hi / total).sqrt(),
-            var_v.sqrt() / total,
-        );
-        let want = 0.5 * (lo + hi);
-        checks.push(Pending {
-            check: format!("{key}.noise_std.{}", AXES[j]),
-            estimate: bench.noise_std[j],
-            truth: want,
-            // The delta method: sd(sqrt V) = sd(V) / (2 sqrt V).
-            normal_sd: if want > 0.0 { sd_v / (2.0 * want) } else { 0.0 },
-            chi3_sd: 0.0,
-            bound: 0.5 * (hi - lo),
-            note: "Eq. 3.1 predicted from exact quantized-Gaussian moments per segment (plus half the settling residual's bound); tolerance z(p) * sampling sd + half that bound".into(),
-        });
+        checks
     }
-    // Bias RMS after mean removal (Tables 3.2, 3.4).
-    if let Some(r_conv) = converged {
+
+    /// Bias RMS after mean removal (Tables 3.2, 3.4) per axis; `horn_sd_rad` is the
+    /// spread of the re-aligning rotation (0 when the estimator has none).
+    fn bias_rms_after_mean_removal(&self, est: [f64; 3], horn_sd_rad: f64) -> Vec<Pending> {
+        let mut checks = Vec::new();
+        let Some(r_conv) = self.converged else {
+            return checks;
+        };
+        let (pred, truths) = (&self.pred, &self.truths);
         let inv = r_conv.inverse().to_rotation_matrix().into_inner();
-        let biases: Vec<Vector3<f64>> = pred_means
+        let biases: Vec<Vector3<f64>> = self
+            .pred_means
             .iter()
-            .zip(&truths)
+            .zip(truths)
             .map(|(m, t)| inv * m - t)
             .collect();
         let var_b: Vec<Vector3<f64>> = pred
@@ -377,8 +483,8 @@ fn sensor_checks(
             let want = (ms / nseg).sqrt();
             let sd = var_ms.sqrt() / nseg / (2.0 * want.max(f64::MIN_POSITIVE));
             checks.push(Pending {
-                check: format!("{key}.bias_rms.after_mean_removal.{}", AXES[j]),
-                estimate: bench.bias_rms.after_mean_removal[j],
+                check: format!("{}.bias_rms.after_mean_removal.{}", self.key, AXES[j]),
+                estimate: est[j],
                 truth: want,
                 normal_sd: sd,
                 // Horn's own error moves each re-aligned mean by up to its bound times |t|.
@@ -387,7 +493,36 @@ fn sensor_checks(
                 note: "predicted from the re-aligned predicted means plus the noise of each mean; tolerance z(p) * delta-method sd + Horn's tolerance * |true|".into(),
             });
         }
+        checks
     }
+}
+
+/// The note of imubench's own Eq. 3.1 check.
+pub(crate) const NOISE_NOTE: &str = "Eq. 3.1 predicted from exact quantized-Gaussian moments per segment (plus half the settling residual's bound); tolerance z(p) * sampling sd + half that bound";
+
+/// The checks of one sensor's benchmark, their confidence still to be applied.
+fn sensor_checks(
+    kind: SensorKind,
+    data: &SensorData,
+    bench: &Benchmark,
+    truth: &SensorTruth,
+    scenario: &serde_json::Value,
+) -> Vec<Pending> {
+    let prediction = Prediction::new(kind, data, truth, scenario);
+    let mut checks = Vec::new();
+    let est = bench.misalignment_quat.and_then(quat_from_wxyz);
+    if let Some(est) = &est {
+        checks.extend(prediction.horn_misalignment(est));
+    }
+    checks.extend(prediction.noise_std(bench.noise_std, NOISE_NOTE));
+    // Without a rotation estimate the bias RMS carries no rotation spread.
+    let horn_sd = if est.is_some() && prediction.converged.is_some() {
+        prediction.horn_sd_rad
+    } else {
+        0.0
+    };
+    checks
+        .extend(prediction.bias_rms_after_mean_removal(bench.bias_rms.after_mean_removal, horn_sd));
     checks
 }
 
@@ -406,8 +541,7 @@ pub fn validate(
         }
     }
     // Sidak over the checks actually made.
-    let p = confidence.powf(1.0 / pending.len().max(1) as f64);
-    let (z, sqrt_chi2) = (z_two_sided(p), chi2_3_quantile(p).sqrt());
+    let (p, z, sqrt_chi2) = sidak(confidence, pending.len());
     let checks = pending
         .into_iter()
         .map(|c| c.finish(z, sqrt_chi2))

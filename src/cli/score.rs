@@ -1,0 +1,88 @@
+//! `imubench score DATASET ESTIMATE.json`: an external estimate against the dataset's truth.
+
+use super::{CmdResult, Failure};
+use crate::dataset::read;
+use crate::score::{self, Status};
+use crate::validate::DEFAULT_CONFIDENCE;
+use clap::{Args, ValueEnum};
+use std::path::PathBuf;
+
+/// Output format of `imubench score`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    /// One line per check.
+    Text,
+    /// The checks as JSON.
+    Json,
+    /// JUnit XML (alone on stdout), one test case per check.
+    Junit,
+}
+
+/// `imubench score` arguments.
+#[derive(Debug, Clone, Args)]
+pub struct ScoreArgs {
+    /// A dataset directory with truth (manifest.json and accel.csv / gyro.csv).
+    pub dataset: PathBuf,
+    /// The estimate file (JSON; see docs/score.md).
+    pub estimate: PathBuf,
+    /// Confidence of the whole run (Sidak-corrected per check made).
+    #[arg(long, default_value_t = DEFAULT_CONFIDENCE)]
+    pub confidence: f64,
+    /// Output format on stdout.
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+}
+
+/// `imubench score`: exit 0 when no check fails, 1 when one does, 2 on bad input.
+pub fn run(args: &ScoreArgs) -> CmdResult {
+    if !(args.confidence > 0.0 && args.confidence < 1.0) {
+        return Err(Failure::Input(anyhow::anyhow!(
+            "--confidence {}: must lie strictly between 0 and 1",
+            args.confidence
+        )));
+    }
+    let text = std::fs::read_to_string(&args.estimate)
+        .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", args.estimate.display()))?;
+    let estimate = score::parse_estimate(&text)
+        .map_err(|e| anyhow::anyhow!("{}: not a valid estimate: {e}", args.estimate.display()))?;
+    let ds = read::read_dataset(&args.dataset)?;
+    let card = score::score(&ds, &estimate, args.confidence)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", args.dataset.display()))?;
+    let out = match args.format {
+        Format::Text => card.to_text(),
+        Format::Json => card.to_json(),
+        Format::Junit => card.to_junit(&format!(
+            "imubench score {}",
+            args.dataset
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_else(|| args.dataset.display().to_string())
+        )),
+    };
+    print!("{out}");
+    let (pass, fail, skip) = (
+        card.count(Status::Pass),
+        card.count(Status::Fail),
+        card.count(Status::Skipped),
+    );
+    eprintln!(
+        "score: {} checks made: {pass} passed, {fail} failed; {skip} skipped (run confidence {}, per check {:.6})",
+        pass + fail,
+        card.confidence,
+        card.per_check_confidence
+    );
+    if pass + fail == 0 {
+        eprintln!("score: warning: no check was made (the estimate holds none of the quantities)");
+    }
+    if !estimate.other_keys.is_empty() {
+        eprintln!(
+            "score: top-level keys not used: {}",
+            estimate.other_keys.join(", ")
+        );
+    }
+    if card.passed() {
+        Ok(())
+    } else {
+        Err(Failure::Checks)
+    }
+}

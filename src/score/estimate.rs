@@ -1,0 +1,327 @@
+//! The estimate file (`docs/score.md`, `docs/estimate.schema.json`): per sensor, any subset
+//! of the manifest's `truth` quantities, with the same names, units and frames, plus
+//! per-pose orientation estimates. Unknown keys inside a sensor are errors (typo
+//! protection); unknown top-level keys (`format_version`, `source`, ...) are allowed.
+
+use crate::estimate::benchmark::Benchmark;
+use crate::report::Report;
+use crate::sensor::bias_field::{MAX_DEGREE, harmonic_count};
+use crate::sensor::{BiasFieldTruth, BiasInstabilityTruth};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeSet;
+
+/// How a misalignment estimate was obtained, which decides what it is compared with.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MisalignmentKind {
+    /// A rotation fitted alone to the segment means (Horn, SVD / Kabsch, Wahba): judged
+    /// against the rotation such a fit converges to on this dataset.
+    #[default]
+    Horn,
+    /// The rotation part of a full affine calibration `meas = D T R_SA true + b0`: judged
+    /// against what that least-squares fit converges to (the injected `R_SA` when the
+    /// error chain is affine).
+    FullCalibration,
+}
+
+/// One pose's orientation estimate: `(phi, theta)` in degrees, with psi as commanded.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OrientationEstimate {
+    /// The `segment` column of the pose in `accel.csv`.
+    pub segment: u64,
+    /// Estimated elevation of the rotation axis, degrees.
+    pub phi_deg: f64,
+    /// Estimated rotation angle, degrees.
+    pub theta_deg: f64,
+}
+
+/// One sensor's estimates; every key optional (absent or null: not estimated).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorEstimate {
+    /// `"g"` or `"deg/s"`; when given, must equal the manifest's unit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unit: Option<String>,
+    /// `R_SA` (A -> S), `[w, x, y, z]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub misalignment_quat: Option<[f64; 4]>,
+    /// How `misalignment_quat` was obtained (default `horn`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub misalignment_kind: Option<MisalignmentKind>,
+    /// Scale-factor errors `s` per axis (dimensionless).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scale: Option<[f64; 3]>,
+    /// Non-orthogonality `[a, b, c]`, radians.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nonorthogonality_rad: Option<[f64; 3]>,
+    /// Constant bias `b0` per axis, in `unit`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bias: Option<[f64; 3]>,
+    /// White-noise std per sample, per axis, as Eq. 3.1 measures it (see docs/score.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise_std: Option<[f64; 3]>,
+    /// Random walk K per axis, `unit` per sqrt(s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub random_walk: Option<[f64; 3]>,
+    /// Gauss-Markov bias instability.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bias_instability: Option<BiasInstabilityTruth>,
+    /// Orientation-dependent bias.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bias_field: Option<BiasFieldTruth>,
+    /// g-sensitivity, `unit` per g.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub g_sensitivity: Option<[[f64; 3]; 3]>,
+    /// Per-pose orientation from gravity (accelerometer on static poses).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orientation: Option<Vec<OrientationEstimate>>,
+}
+
+/// An estimate file.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Estimate {
+    /// Accelerometer estimates.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub accelerometer: Option<SensorEstimate>,
+    /// Gyroscope estimates.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gyroscope: Option<SensorEstimate>,
+    /// Top-level keys other than the sensors (allowed, not used), as read by
+    /// [`parse_estimate`].
+    #[serde(skip)]
+    pub other_keys: Vec<String>,
+}
+
+/// A malformed estimate: the field (a path such as `accelerometer.scale[1]`) and what is
+/// wrong.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("field `{field}`: {message}")]
+pub struct EstimateError {
+    /// Path of the offending field (`.` when the whole file is wrong).
+    pub field: String,
+    /// What is wrong, with line and column where known.
+    pub message: String,
+}
+
+fn invalid(field: impl Into<String>, message: impl Into<String>) -> EstimateError {
+    EstimateError {
+        field: field.into(),
+        message: message.into(),
+    }
+}
+
+/// Parses and checks an estimate file's text.
+///
+/// # Errors
+/// A wrong shape or type (the path of the field and the line), or a value that cannot be
+/// an estimate of its quantity (a zero quaternion, a negative std, a bias field whose
+/// coefficient count does not match its degree, a pose listed twice).
+pub fn parse_estimate(text: &str) -> Result<Estimate, EstimateError> {
+    let de = &mut serde_json::Deserializer::from_str(text);
+    let value: serde_json::Value = serde_path_to_error::deserialize(de)
+        .map_err(|e| invalid(".", format!("not JSON: {}", e.inner())))?;
+    objects_where_objects_belong(&value)?;
+    let de = &mut serde_json::Deserializer::from_str(text);
+    let mut est: Estimate = serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        invalid(
+            if path.is_empty() { ".".into() } else { path },
+            e.inner().to_string(),
+        )
+    })?;
+    if let serde_json::Value::Object(map) = &value {
+        est.other_keys = map
+            .keys()
+            .filter(|k| *k != "accelerometer" && *k != "gyroscope")
+            .cloned()
+            .collect();
+    }
+    est.check()?;
+    Ok(est)
+}
+
+/// serde would read a JSON array as a struct's fields in order; the format has objects
+/// only, so an array where an object belongs is an error, not a positional record.
+fn objects_where_objects_belong(v: &serde_json::Value) -> Result<(), EstimateError> {
+    let need_object = |v: &serde_json::Value, field: String| {
+        if v.is_object() || v.is_null() {
+            Ok(())
+        } else {
+            Err(invalid(field, format!("expected an object, found {v}")))
+        }
+    };
+    if !v.is_object() {
+        return Err(invalid(
+            ".",
+            "the estimate must be a JSON object with `accelerometer` and/or `gyroscope`",
+        ));
+    }
+    for key in ["accelerometer", "gyroscope"] {
+        let Some(s) = v.get(key) else { continue };
+        need_object(s, key.into())?;
+        for sub in ["bias_instability", "bias_field"] {
+            if let Some(x) = s.get(sub) {
+                need_object(x, format!("{key}.{sub}"))?;
+            }
+        }
+        if let Some(serde_json::Value::Array(poses)) = s.get("orientation") {
+            for (i, p) in poses.iter().enumerate() {
+                if !p.is_object() {
+                    return Err(invalid(
+                        format!("{key}.orientation[{i}]"),
+                        format!("expected an object {{segment, phi_deg, theta_deg}}, found {p}"),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+impl Estimate {
+    /// The sensors present, with their key.
+    pub fn sensors(&self) -> impl Iterator<Item = (&'static str, &SensorEstimate)> {
+        [
+            ("accelerometer", self.accelerometer.as_ref()),
+            ("gyroscope", self.gyroscope.as_ref()),
+        ]
+        .into_iter()
+        .filter_map(|(k, s)| s.map(|s| (k, s)))
+    }
+
+    /// Checks every value (see [`parse_estimate`]).
+    ///
+    /// # Errors
+    /// The first value that cannot be an estimate of its quantity.
+    pub fn check(&self) -> Result<(), EstimateError> {
+        for (key, s) in self.sensors() {
+            s.check(key)?;
+        }
+        Ok(())
+    }
+
+    /// imubench's own thesis estimates from a report, in this format: Horn's
+    /// misalignment, the Eq. 3.1 noise and the per-pose orientation.
+    pub fn from_report(report: &Report) -> Estimate {
+        Estimate {
+            accelerometer: report
+                .accelerometer
+                .as_ref()
+                .map(SensorEstimate::from_benchmark),
+            gyroscope: report
+                .gyroscope
+                .as_ref()
+                .map(SensorEstimate::from_benchmark),
+            other_keys: Vec::new(),
+        }
+    }
+
+    /// The file's text (pretty JSON, with `format_version` 1 and `source`).
+    pub fn to_json(&self, source: &str) -> String {
+        let mut v = serde_json::to_value(self).unwrap_or(serde_json::Value::Null);
+        if let Some(map) = v.as_object_mut() {
+            map.insert("format_version".into(), 1.into());
+            map.insert("source".into(), source.into());
+        }
+        let mut s = serde_json::to_string_pretty(&v).unwrap_or_default();
+        s.push('\n');
+        s
+    }
+}
+
+fn check_nonnegative(field: String, v: &[f64]) -> Result<(), EstimateError> {
+    match v.iter().position(|x| *x < 0.0) {
+        Some(i) => Err(invalid(
+            format!("{field}[{i}]"),
+            format!("{} is negative", v[i]),
+        )),
+        None => Ok(()),
+    }
+}
+
+impl SensorEstimate {
+    /// imubench's own thesis estimates of one sensor.
+    pub fn from_benchmark(b: &Benchmark) -> SensorEstimate {
+        SensorEstimate {
+            unit: Some(b.unit.clone()),
+            misalignment_quat: b.misalignment_quat,
+            misalignment_kind: b.misalignment_quat.map(|_| MisalignmentKind::Horn),
+            noise_std: Some(b.noise_std),
+            orientation: b.orientation.as_ref().map(|o| {
+                o.per_pose
+                    .iter()
+                    .map(|p| OrientationEstimate {
+                        segment: p.segment,
+                        phi_deg: p.phi_deg + p.phi_error_deg,
+                        theta_deg: p.theta_deg + p.theta_error_deg,
+                    })
+                    .collect()
+            }),
+            ..SensorEstimate::default()
+        }
+    }
+
+    /// Checks the values of the sensor `key`.
+    ///
+    /// # Errors
+    /// See [`parse_estimate`].
+    pub fn check(&self, key: &str) -> Result<(), EstimateError> {
+        if let Some(q) = self.misalignment_quat {
+            let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if (n - 1.0).abs() > 1e-3 {
+                return Err(invalid(
+                    format!("{key}.misalignment_quat"),
+                    format!("norm {n}: must be a unit quaternion [w, x, y, z] (to 1e-3)"),
+                ));
+            }
+        } else if self.misalignment_kind.is_some() {
+            return Err(invalid(
+                format!("{key}.misalignment_kind"),
+                "given without misalignment_quat",
+            ));
+        }
+        if let Some(v) = &self.noise_std {
+            check_nonnegative(format!("{key}.noise_std"), v)?;
+        }
+        if let Some(v) = &self.random_walk {
+            check_nonnegative(format!("{key}.random_walk"), v)?;
+        }
+        if let Some(b) = &self.bias_instability {
+            check_nonnegative(format!("{key}.bias_instability.std"), &b.std)?;
+            check_nonnegative(
+                format!("{key}.bias_instability.correlation_time_s"),
+                &b.correlation_time_s,
+            )?;
+        }
+        if let Some(f) = &self.bias_field {
+            if f.degree > MAX_DEGREE || f.degree == 1 {
+                return Err(invalid(
+                    format!("{key}.bias_field.degree"),
+                    format!("{}: must be 0 (no field) or 2..={MAX_DEGREE}", f.degree),
+                ));
+            }
+            let want = harmonic_count(f.degree);
+            for (i, c) in f.coefficients.iter().enumerate() {
+                if c.len() != want {
+                    return Err(invalid(
+                        format!("{key}.bias_field.coefficients[{i}]"),
+                        format!("{} coefficients, degree {} needs {want}", c.len(), f.degree),
+                    ));
+                }
+            }
+        }
+        if let Some(poses) = &self.orientation {
+            let mut seen = BTreeSet::new();
+            for (i, p) in poses.iter().enumerate() {
+                if !seen.insert(p.segment) {
+                    return Err(invalid(
+                        format!("{key}.orientation[{i}].segment"),
+                        format!("segment {} is listed twice", p.segment),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}

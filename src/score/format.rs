@@ -1,0 +1,117 @@
+//! The three outputs of `imubench score`: text (one line per check), JSON and JUnit XML.
+
+use super::{Scorecard, Status};
+
+fn xml_escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            // XML 1.0 has no other control characters.
+            c if (c as u32) < 0x20 && !matches!(c, '\t' | '\n' | '\r') => out.push(' '),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+impl Scorecard {
+    /// One line per check: `pass|FAIL NAME: estimate E truth T tolerance D` or
+    /// `skip NAME: reason`.
+    pub fn to_text(&self) -> String {
+        let mut s = String::new();
+        for c in &self.checks {
+            match (c.status, c.estimate, c.truth, c.tolerance) {
+                (Status::Skipped, ..) => s.push_str(&format!("skip {}: {}\n", c.check, c.note)),
+                (status, Some(e), Some(t), Some(tol)) => s.push_str(&format!(
+                    "{} {}: estimate {e:.6e} truth {t:.6e} tolerance {tol:.3e}\n",
+                    if status == Status::Pass {
+                        "pass"
+                    } else {
+                        "FAIL"
+                    },
+                    c.check
+                )),
+                _ => s.push_str(&format!("skip {}: {}\n", c.check, c.note)),
+            }
+        }
+        s
+    }
+
+    /// `{confidence, per_check_confidence, passed, checks: [{check, status, estimate,
+    /// truth, tolerance, note}]}`, pretty-printed.
+    pub fn to_json(&self) -> String {
+        let mut v = serde_json::to_value(self).unwrap_or(serde_json::Value::Null);
+        if let Some(map) = v.as_object_mut() {
+            map.insert("passed".into(), self.passed().into());
+        }
+        let mut s = serde_json::to_string_pretty(&v).unwrap_or_default();
+        s.push('\n');
+        s
+    }
+
+    /// JUnit XML: one `<testsuite>` named `suite`, one `<testcase>` per check (classname
+    /// the sensor), `<failure>` for a failed check, `<skipped/>` for a skipped one.
+    pub fn to_junit(&self, suite: &str) -> String {
+        let (fail, skip) = (self.count(Status::Fail), self.count(Status::Skipped));
+        let n = self.checks.len();
+        let mut s = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+        s.push_str(&format!(
+            "<testsuites name=\"imubench score\" tests=\"{n}\" failures=\"{fail}\" errors=\"0\" skipped=\"{skip}\">\n"
+        ));
+        s.push_str(&format!(
+            "  <testsuite name=\"{}\" tests=\"{n}\" failures=\"{fail}\" errors=\"0\" skipped=\"{skip}\">\n",
+            xml_escape(suite)
+        ));
+        s.push_str(&format!(
+            "    <properties>\n      <property name=\"confidence\" value=\"{}\"/>\n      <property name=\"per_check_confidence\" value=\"{}\"/>\n    </properties>\n",
+            self.confidence, self.per_check_confidence
+        ));
+        for c in &self.checks {
+            let class = c.check.split('.').next().unwrap_or("");
+            s.push_str(&format!(
+                "    <testcase classname=\"imubench.{}\" name=\"{}\"",
+                xml_escape(class),
+                xml_escape(&c.check)
+            ));
+            let detail = match (c.estimate, c.truth, c.tolerance) {
+                (Some(e), Some(t), Some(tol)) => format!(
+                    "estimate {e:e}, truth {t:e}, |difference| {:e}, tolerance {tol:e}",
+                    (e - t).abs()
+                ),
+                _ => String::new(),
+            };
+            match c.status {
+                Status::Pass => s.push_str(&format!(
+                    ">\n      <system-out>{}</system-out>\n    </testcase>\n",
+                    xml_escape(&format!("{detail}\n{}", c.note))
+                )),
+                Status::Fail => s.push_str(&format!(
+                    ">\n      <failure message=\"{}\" type=\"tolerance\">{}</failure>\n    </testcase>\n",
+                    xml_escape(&detail),
+                    xml_escape(&c.note)
+                )),
+                Status::Skipped => s.push_str(&format!(
+                    ">\n      <skipped message=\"{}\"/>\n    </testcase>\n",
+                    xml_escape(&c.note)
+                )),
+            }
+        }
+        s.push_str("  </testsuite>\n</testsuites>\n");
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn escapes_markup_and_control_characters() {
+        assert_eq!(xml_escape("a<b>&\"'\u{1}"), "a&lt;b&gt;&amp;&quot;&apos; ");
+    }
+}
