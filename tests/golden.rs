@@ -21,7 +21,7 @@ const PINNED: &[(&str, &str)] = &[
     ),
     (
         "report.json",
-        "2249f2f2822414e5ed2f35c69a3fe85c9ac34b3882a98cc735c553cd267192be",
+        "90e2c754a2b03b4bdcece8fcd50d7a7bbdb42b6f05152a36e742a7843577afdb",
     ),
 ];
 

@@ -68,7 +68,7 @@ use crate::estimate::{horn, tilt};
 use crate::frames::{quat_from_wxyz, quat_to_wxyz};
 use crate::scenario::SensorKind;
 use crate::sensor::SensorTruth;
-use crate::validate::{AXES, Pending, PerpFrame, Prediction, sidak, skew};
+use crate::validate::{AXES, Pending, Prediction, sidak, skew};
 use nalgebra::{Matrix3, Matrix4, Rotation3, SMatrix, UnitQuaternion, Vector3, Vector4};
 use serde::Serialize;
 
@@ -378,13 +378,7 @@ fn sensor_items(
             name("orientation"),
             "not applicable: orientation from gravity is an accelerometer estimate",
         )),
-        Some(poses) => {
-            // The per-pose covariance needs the arm's rotation spread along the sensor's
-            // axes (see PerpFrame): a prediction of its own.
-            let pred_s =
-                Prediction::with_frame(data.kind, data, truth, scenario, PerpFrame::Sensor);
-            items.extend(orientation_items(data, &pred_s, poses)?)
-        }
+        Some(poses) => items.extend(orientation_items(data, &pred, poses)?),
     }
     Ok(items)
 }

@@ -167,25 +167,12 @@ pub(crate) struct Predicted {
     pub(crate) r_var: Vector3<f64>,
 }
 
-/// Which component of the true input [`predict`] takes as "axis j" when it spreads a
-/// small rotation of the input (repeatability, settling) over the sensor's axes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum PerpFrame {
-    /// Component j of the input in A: what `validate` has always used (and what
-    /// `report.json` pins). For sensor axis j the right one is [`PerpFrame::Sensor`];
-    /// the two differ when `R_SA` is large (the thesis accelerometer presets).
-    Arm,
-    /// Component j of `R_SA x_A`, the input along sensor axis j.
-    Sensor,
-}
-
 fn predict(
     data: &SensorData,
     truth: &SensorTruth,
     kind: SensorKind,
     arm: &ArmErrors,
     duration_s: f64,
-    frame: PerpFrame,
 ) -> Vec<Predicted> {
     let model = SensorModel::new(kind, truth);
     let r_sa = quat_from_wxyz(truth.misalignment_quat).unwrap_or_else(UnitQuaternion::identity);
@@ -224,11 +211,10 @@ fn predict(
             let (settle_rad, settle_dps) = arm.settling_at(s.segment);
             p.rot_var = arm.repeatability_rad.powi(2) + settle_rad.powi(2) / 2.0;
             for j in 0..3 {
-                // A small rotation error moves axis j by its angle times the perpendicular part.
-                let xj = match frame {
-                    PerpFrame::Arm => x[j],
-                    PerpFrame::Sensor => (r_sa * x)[j],
-                };
+                // A small rotation of the input moves sensor axis j by its angle times the
+                // input's part perpendicular to that axis: the component along axis j is
+                // that of R_SA x_A, not of x_A (they differ for a large mount rotation).
+                let xj = (r_sa * x)[j];
                 let perp = (x.norm_squared() - xj * xj).max(0.0);
                 let rate = if kind == SensorKind::Gyroscope {
                     settle_dps.powi(2) / 2.0
@@ -337,25 +323,8 @@ impl Prediction {
         truth: &SensorTruth,
         scenario: &serde_json::Value,
     ) -> Prediction {
-        Prediction::with_frame(kind, data, truth, scenario, PerpFrame::Arm)
-    }
-
-    pub(crate) fn with_frame(
-        kind: SensorKind,
-        data: &SensorData,
-        truth: &SensorTruth,
-        scenario: &serde_json::Value,
-        frame: PerpFrame,
-    ) -> Prediction {
         let duration_s = data.rows as f64 / truth.rate_hz;
-        let pred = predict(
-            data,
-            truth,
-            kind,
-            &ArmErrors::of(scenario),
-            duration_s,
-            frame,
-        );
+        let pred = predict(data, truth, kind, &ArmErrors::of(scenario), duration_s);
         let truths: Vec<Vector3<f64>> = data.segments.iter().map(|s| s.mean_true).collect();
         let pred_means: Vec<Vector3<f64>> = pred.iter().map(|p| p.mean).collect();
         let injected =
