@@ -21,7 +21,8 @@ fn hold(seconds: f64, sensors: &str) -> Loaded {
     ))
 }
 
-const ACCEL_WHITE: &str = "[accelerometer]\nrange_g = 4.0\nbits = 16\nrate_hz = 200.0\nnoise_density_ug_rthz = 100.0\n";
+const ACCEL_WHITE: &str =
+    "[accelerometer]\nrange_g = 4.0\nbits = 16\nrate_hz = 200.0\nnoise_density_ug_rthz = 100.0\n";
 const ACCEL_ALL: &str = "[accelerometer]\nrange_g = 4.0\nbits = 16\nrate_hz = 200.0\nnoise_density_ug_rthz = 100.0\nbias_mg = [5.0, -3.0, 1.0]\nscale_ppm = [1000.0, -500.0, 200.0]\nmisalignment_deg = [1.0, -2.0, 0.5]\nnonorthogonality_deg = [0.1, 0.2, -0.1]\nbias_field = { degree = 3, rms_mg = 10.0 }\nrandom_walk_ug_rths = 20.0\nbias_instability = { std_mg = 0.1, correlation_time_s = 100.0 }\n";
 const GYRO_ALL: &str = "[gyroscope]\nrange_dps = 2000.0\nbits = 16\nrate_hz = 200.0\nnoise_density_mdps_rthz = 5.0\nbias_dps = [0.1, -0.2, 0.05]\nscale_ppm = 1000.0\nmisalignment_deg = [0.5, 0.5, -0.5]\nnonorthogonality_deg = [0.1, 0.1, 0.1]\nbias_field = { degree = 2, rms_dps = 0.02 }\ng_sensitivity_dps_per_g = [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.01]]\nrandom_walk_dps_rths = 0.001\nbias_instability = { std_dps = 0.01, correlation_time_s = 100.0 }\n";
 
@@ -69,7 +70,10 @@ fn horn(c: &mut Criterion) {
         let meas: Vec<Vector3<f64>> = truth
             .iter()
             .map(|t| {
-                let e: [f64; 3] = std::array::from_fn(|_| { let z: f64 = StandardNormal.sample(&mut rng); 1e-3 * z });
+                let e: [f64; 3] = std::array::from_fn(|_| {
+                    let z: f64 = StandardNormal.sample(&mut rng);
+                    1e-3 * z
+                });
                 r * t + Vector3::from(e)
             })
             .collect();
@@ -108,7 +112,11 @@ fn csv_rows(c: &mut Criterion) {
 fn thesis_runs(c: &mut Criterion) {
     let mut g = c.benchmark_group("run");
     g.sample_size(10);
-    for name in ["thesis-iphone4-accel", "thesis-n97-accel", "thesis-iphone4-gyro"] {
+    for name in [
+        "thesis-iphone4-accel",
+        "thesis-n97-accel",
+        "thesis-iphone4-gyro",
+    ] {
         let path = format!("{}/../scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
         let loaded = scenario::load(Path::new(&path), &[]).unwrap();
         g.bench_function(name, |b| {
