@@ -132,4 +132,23 @@ fn thesis_runs(c: &mut Criterion) {
 }
 
 criterion_group!(benches, error_chain, horn, csv_rows, thesis_runs);
-criterion_main!(benches);
+criterion_main!(benches, allan_benches);
+
+fn allan(c: &mut Criterion) {
+    let mut g = c.benchmark_group("allan_octave");
+    g.sample_size(10);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+    for n in [100_000usize, 1_000_000, 10_000_000] {
+        let y: Vec<f64> = (0..n).map(|_| StandardNormal.sample(&mut rng)).collect();
+        let factors = imubench::estimate::allan::octave_factors(n);
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
+            b.iter(|| {
+                imubench::estimate::allan::overlapping_adev(black_box(&y), 200.0, &factors, 0.95)
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(allan_benches, allan);

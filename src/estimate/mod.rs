@@ -30,6 +30,7 @@
 //!   noise; for the gyroscope that contradicts its own Table 3.3. Nothing here depends
 //!   on that remark.
 
+pub mod allan;
 pub mod benchmark;
 pub mod horn;
 pub mod stats;

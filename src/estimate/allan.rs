@@ -1,0 +1,257 @@
+//! Overlapping Allan deviation of rate samples (IEEE Std 952 / 1293 practice), computed
+//! in O(N) per averaging time from cumulative sums, with chi-square confidence bounds.
+//!
+//! For samples `y_i` at `rate_hz` and averaging factor `m` (tau = m / rate_hz), with
+//! `X_k = sum_{i<k} (y_i - mean)`:
+//!
+//! ```text
+//! AVAR(tau) = sum_{j=0}^{N-2m} (X_{j+2m} - 2 X_{j+m} + X_j)^2 / (2 m^2 (N - 2m + 1))
+//! ```
+//!
+//! (the mean is removed first: it does not change the result and keeps the sums small).
+//! Bounds use the equivalent degrees of freedom for white noise of the overlapping
+//! estimator (Howe, Allan and Barnes 1981 / Greenhall):
+//! `edf = (3 (N - 1) / (2 m) - 2 (N - 2) / N) * 4 m^2 / (4 m^2 + 5)`, and the
+//! chi-square quantiles by the Wilson-Hilferty approximation.
+
+/// One point of an Allan deviation curve.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct AllanPoint {
+    /// Averaging time, seconds.
+    pub tau_s: f64,
+    /// Averaging factor m (samples per average).
+    pub m: usize,
+    /// Overlapping Allan deviation, in the samples' unit.
+    pub adev: f64,
+    /// Lower bound of the confidence interval.
+    pub adev_lo: f64,
+    /// Upper bound of the confidence interval.
+    pub adev_hi: f64,
+    /// Equivalent degrees of freedom used for the bounds.
+    pub edf: f64,
+}
+
+/// Averaging factors 1, 2, 4, ... up to the largest with at least `min_terms` terms.
+pub fn octave_factors(n: usize) -> Vec<usize> {
+    let mut out = Vec::new();
+    let mut m = 1usize;
+    while n > 2 * m && (n - 2 * m + 1) >= 2 {
+        out.push(m);
+        m *= 2;
+    }
+    out
+}
+
+/// Standard normal quantile (inverse CDF) by bisection on erfc: accurate to 1e-12.
+fn normal_quantile(p: f64) -> f64 {
+    let cdf = |x: f64| 0.5 * libm::erfc(-x / std::f64::consts::SQRT_2);
+    let (mut lo, mut hi) = (-40.0, 40.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if cdf(mid) < p { lo = mid } else { hi = mid }
+    }
+    0.5 * (lo + hi)
+}
+
+/// Chi-square quantile with `k` degrees of freedom (Wilson-Hilferty).
+fn chi2_quantile(p: f64, k: f64) -> f64 {
+    let z = normal_quantile(p);
+    let a = 2.0 / (9.0 * k);
+    (k * (1.0 - a + z * a.sqrt()).powi(3)).max(f64::MIN_POSITIVE)
+}
+
+/// The overlapping Allan deviation of `y` at the averaging factors `factors`, with
+/// two-sided `confidence` bounds (e.g. 0.95). Factors with fewer than one difference
+/// (`2m >= N`) are left out. Returns nothing for fewer than 3 samples.
+pub fn overlapping_adev(
+    y: &[f64],
+    rate_hz: f64,
+    factors: &[usize],
+    confidence: f64,
+) -> Vec<AllanPoint> {
+    let n = y.len();
+    if n < 3 {
+        return Vec::new();
+    }
+    let mean = y.iter().sum::<f64>() / n as f64;
+    let mut x = Vec::with_capacity(n + 1);
+    x.push(0.0);
+    let mut acc = 0.0;
+    for v in y {
+        acc += v - mean;
+        x.push(acc);
+    }
+    let (p_lo, p_hi) = ((1.0 + confidence) / 2.0, (1.0 - confidence) / 2.0);
+    factors
+        .iter()
+        .filter(|&&m| m >= 1 && 2 * m < n)
+        .map(|&m| {
+            let terms = n - 2 * m + 1;
+            let mut sum = 0.0;
+            for j in 0..terms {
+                let d = x[j + 2 * m] - 2.0 * x[j + m] + x[j];
+                sum += d * d;
+            }
+            let mf = m as f64;
+            let adev = (sum / (2.0 * mf * mf * terms as f64)).sqrt();
+            let nf = n as f64;
+            let edf = ((3.0 * (nf - 1.0) / (2.0 * mf) - 2.0 * (nf - 2.0) / nf) * 4.0 * mf * mf
+                / (4.0 * mf * mf + 5.0))
+                .max(1.0);
+            AllanPoint {
+                tau_s: mf / rate_hz,
+                m,
+                adev,
+                adev_lo: adev * (edf / chi2_quantile(p_lo, edf)).sqrt(),
+                adev_hi: adev * (edf / chi2_quantile(p_hi, edf)).sqrt(),
+                edf,
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, StandardNormal};
+
+    /// The definition, term by term (O(N m)), to check the cumulative-sum form against.
+    fn direct(y: &[f64], m: usize) -> f64 {
+        let n = y.len();
+        let avg = |j: usize| y[j..j + m].iter().sum::<f64>() / m as f64;
+        let terms = n - 2 * m + 1;
+        let s: f64 = (0..terms).map(|j| (avg(j + m) - avg(j)).powi(2)).sum();
+        (s / (2.0 * terms as f64)).sqrt()
+    }
+
+    #[test]
+    fn cumulative_sums_equal_the_definition() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let y: Vec<f64> = (0..1000)
+            .map(|i| {
+                let z: f64 = StandardNormal.sample(&mut rng);
+                5.0 + z + 1e-3 * i as f64
+            })
+            .collect();
+        let pts = overlapping_adev(&y, 100.0, &[1, 2, 3, 7, 50, 333], 0.95);
+        assert_eq!(pts.len(), 6);
+        for p in pts {
+            let d = direct(&y, p.m);
+            assert!(
+                (p.adev / d - 1.0).abs() < 1e-9,
+                "m {}: {} vs {d}",
+                p.m,
+                p.adev
+            );
+            assert!((p.tau_s - p.m as f64 / 100.0).abs() < 1e-15);
+            assert!(p.adev_lo < p.adev && p.adev < p.adev_hi);
+        }
+    }
+
+    #[test]
+    fn white_noise_follows_sigma_over_sqrt_tau_within_its_bands() {
+        // White rate noise of std sigma per sample at rate f: ADEV(tau) = sigma / sqrt(tau f).
+        // Bands at 1 - 1e-3 per tau (Sidak over about 16 taus leaves a 1.6% false-alarm rate).
+        let (sigma, rate) = (0.02, 200.0);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let y: Vec<f64> = (0..200_000)
+            .map(|_| {
+                let z: f64 = StandardNormal.sample(&mut rng);
+                sigma * z
+            })
+            .collect();
+        let pts = overlapping_adev(&y, rate, &octave_factors(y.len()), 1.0 - 1e-3);
+        assert!(pts.len() >= 15);
+        for p in &pts {
+            let want = sigma / (p.tau_s * rate).sqrt();
+            assert!(
+                p.adev_lo <= want && want <= p.adev_hi,
+                "tau {}: {} [{}, {}] vs {want}",
+                p.tau_s,
+                p.adev,
+                p.adev_lo,
+                p.adev_hi
+            );
+        }
+        // Power: a truth twice the noise is outside the band at the short taus.
+        assert!(
+            pts[..5]
+                .iter()
+                .all(|p| 2.0 * sigma / (p.tau_s * rate).sqrt() > p.adev_hi)
+        );
+    }
+
+    #[test]
+    fn random_walk_rises_with_slope_one_half() {
+        // Rate random walk K: ADEV(tau) = K sqrt(tau / 3); increments K / sqrt(rate) per sample.
+        // At m <= 1000 of N = 400000 the curve rests on >= 400 non-overlapping averages;
+        // for random walk the overlapping estimator keeps roughly a third of those as
+        // degrees of freedom, a relative sd near 1/sqrt(2 * 130) = 6%: 10% is about 1.6 sd
+        // per point, for this one seeded draw (a statistical check, not a pinned value).
+        let (k, rate) = (0.01f64, 100.0f64);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut b = 0.0;
+        let y: Vec<f64> = (0..400_000)
+            .map(|_| {
+                let z: f64 = StandardNormal.sample(&mut rng);
+                b += k / rate.sqrt() * z;
+                b
+            })
+            .collect();
+        let pts = overlapping_adev(&y, rate, &[100, 300, 1000], 0.95);
+        for p in &pts {
+            let want = k * (p.tau_s / 3.0).sqrt();
+            assert!(
+                (p.adev / want - 1.0).abs() < 0.1,
+                "tau {}: {} vs {want}",
+                p.tau_s,
+                p.adev
+            );
+            // Power: 1.5 K is rejected.
+            assert!((p.adev / (1.5 * want) - 1.0).abs() > 0.1);
+        }
+    }
+
+    #[test]
+    fn equals_allantools_oadev() {
+        // allantools 2024.06 `oadev(y, rate=50.0, data_type="freq", taus=m/50)` on this
+        // deterministic sequence (computed once with allantools, values pasted here).
+        let y: Vec<f64> = (0..5000)
+            .map(|i| (i as f64 * 0.1).sin() + (i % 7) as f64 * 0.01 + 1e-4 * i as f64)
+            .collect();
+        let want = [
+            0.05292062101121494,
+            0.10135483055942432,
+            0.19779663707754414,
+            0.3789821393559069,
+            0.6432199495876024,
+            0.6250023274312013,
+            0.0046560486504411925,
+            0.009298738138990618,
+            0.018576213665606786,
+            0.0370515899901656,
+            0.073502946026904,
+            0.1451398343876499,
+        ];
+        let factors: Vec<usize> = (0..12).map(|k| 1 << k).collect();
+        let got = overlapping_adev(&y, 50.0, &factors, 0.95);
+        assert_eq!(got.len(), 12);
+        for (p, w) in got.iter().zip(want) {
+            assert!(
+                (p.adev / w - 1.0).abs() < 1e-9,
+                "m {}: {} vs {w}",
+                p.m,
+                p.adev
+            );
+        }
+    }
+
+    #[test]
+    fn short_and_constant_inputs() {
+        assert!(overlapping_adev(&[1.0, 2.0], 1.0, &[1], 0.95).is_empty());
+        let p = overlapping_adev(&[3.0; 10], 1.0, &[1, 2], 0.95);
+        assert!(p.iter().all(|p| p.adev == 0.0));
+        assert_eq!(octave_factors(9), vec![1, 2, 4]);
+    }
+}
