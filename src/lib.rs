@@ -7,7 +7,8 @@
 //! The modules follow the data: [`scenario`] (TOML -> validated scenario) -> [`arm`]
 //! (trajectory and imperfections) -> [`truth`] (ideal inputs in frame A) -> [`sensor`]
 //! (the error chain) -> [`generate`] (the sample loop) -> [`dataset`] (the files) ->
-//! [`estimate`] (the thesis' estimators).
+//! [`estimate`] (the thesis' estimators) -> [`report`] and [`validate`]; [`sweep`] runs
+//! the what-if sweeps over all of it.
 //!
 //! ## Conventions
 //! - **World frame W**: Z points down along gravity; X, Y horizontal.
@@ -49,5 +50,6 @@ pub mod report;
 pub mod rng;
 pub mod scenario;
 pub mod sensor;
+pub mod sweep;
 pub mod truth;
 pub mod validate;

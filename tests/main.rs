@@ -14,4 +14,5 @@ mod golden;
 mod independent_reader;
 mod output_safety;
 mod properties;
+mod sweep;
 mod thesis;

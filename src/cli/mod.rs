@@ -5,6 +5,7 @@ pub mod analyze;
 pub mod generate;
 pub mod presets;
 pub mod progress;
+pub mod sweep;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -54,6 +55,10 @@ enum Command {
     Analyze(analyze::AnalyzeArgs),
     /// CI mode: simulate and validate scenarios, one line per check.
     Validate(analyze::ValidateArgs),
+    /// What-if sweep: settings (--vary) x Monte-Carlo trials, in parallel; trials.csv, summary, plots.
+    Sweep(sweep::SweepArgs),
+    /// Join the outputs of `sweep --shard K/N` runs into the files of the whole sweep.
+    Merge(sweep::MergeArgs),
     /// List the preset scenarios, one line each.
     Scenarios,
 }
@@ -73,6 +78,8 @@ pub fn main() -> ExitCode {
         Command::Run(args) => analyze::run(&args),
         Command::Analyze(args) => analyze::analyze(&args),
         Command::Validate(args) => analyze::validate(&args),
+        Command::Sweep(args) => sweep::run(&args),
+        Command::Merge(args) => sweep::merge(&args),
         Command::Scenarios => presets::list(),
     };
     match result {

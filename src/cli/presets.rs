@@ -21,6 +21,18 @@ pub const PRESETS: &[(&str, &str)] = &[
     ("bmi270", include_str!("../../scenarios/bmi270.toml")),
     ("lsm6dso", include_str!("../../scenarios/lsm6dso.toml")),
     ("icm42688p", include_str!("../../scenarios/icm42688p.toml")),
+    (
+        "whatif-bits",
+        include_str!("../../scenarios/whatif-bits.toml"),
+    ),
+    (
+        "whatif-bias",
+        include_str!("../../scenarios/whatif-bias.toml"),
+    ),
+    (
+        "whatif-gyro-drift",
+        include_str!("../../scenarios/whatif-gyro-drift.toml"),
+    ),
 ];
 
 /// A scenario argument resolved: an existing file, else a preset name.

@@ -31,3 +31,21 @@ pub fn rows_callback(bar: &ProgressBar) -> impl FnMut(SensorKind, u64) + '_ {
         bar.set_position(done.min(bar.length().unwrap_or(done)));
     }
 }
+
+/// A bar over `total` sweep units (setting x trial); hidden when `quiet` or stderr is not
+/// a terminal.
+pub fn trials(total: u64, quiet: bool) -> ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr())
+        .with_finish(ProgressFinish::AndClear);
+    let style = ProgressStyle::with_template(
+        "{msg:>8} [{wide_bar}] {human_pos}/{human_len} trials, eta {eta}",
+    )
+    .map(|s| s.progress_chars("=> "))
+    .unwrap_or_else(|_| ProgressStyle::default_bar());
+    bar.set_style(style);
+    bar.set_message("sweeping");
+    bar
+}

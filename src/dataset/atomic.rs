@@ -58,6 +58,8 @@ pub struct StagedDir {
     tmp: PathBuf,
     dest: PathBuf,
     done: bool,
+    /// Kept when dropped uncommitted (a resumable staging directory).
+    keep: bool,
 }
 
 fn sibling(dest: &Path, tag: &str) -> PathBuf {
@@ -70,6 +72,19 @@ fn sibling(dest: &Path, tag: &str) -> PathBuf {
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     parent.join(format!(".{name}.{tag}-{}", std::process::id()))
+}
+
+/// Where [`StagedDir::resumable`] stages `dest`: `.<name>.partial` beside it.
+pub fn resumable_path(dest: &Path) -> PathBuf {
+    let name = dest
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    let parent = dest
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    parent.join(format!(".{name}.partial"))
 }
 
 /// Removes staging directories of `dest` left by writers that were killed: those whose
@@ -124,7 +139,39 @@ impl StagedDir {
             tmp,
             dest: dest.to_path_buf(),
             done: false,
+            keep: false,
         })
+    }
+
+    /// A staging directory with a fixed name, `.<name>.partial` beside `dest`, for writers
+    /// that can resume (`imubench sweep`): it is created if absent and reused if present
+    /// (the second value says which), it survives a failure or a kill (it is not removed
+    /// on drop nor by the stale-directory clean-up, which only touches `tmp-`/`old-`
+    /// siblings), and [`StagedDir::commit`] renames it onto `dest` as for [`StagedDir::new`].
+    /// The writer decides whether what it finds inside is still valid.
+    pub fn resumable(dest: &Path) -> Result<(StagedDir, bool), DestinationError> {
+        if let Some(parent) = dest.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent).map_err(io(parent))?;
+        }
+        remove_stale_siblings(dest);
+        let tmp = resumable_path(dest);
+        let existed = match std::fs::metadata(&tmp) {
+            Ok(m) if m.is_dir() => true,
+            Ok(_) => return Err(DestinationError::NotADirectory(tmp)),
+            Err(_) => {
+                std::fs::create_dir(&tmp).map_err(io(&tmp))?;
+                false
+            }
+        };
+        Ok((
+            StagedDir {
+                tmp,
+                dest: dest.to_path_buf(),
+                done: false,
+                keep: true,
+            },
+            existed,
+        ))
     }
 
     /// Where to write the files.
@@ -150,7 +197,7 @@ impl StagedDir {
 
 impl Drop for StagedDir {
     fn drop(&mut self) {
-        if !self.done {
+        if !self.done && !self.keep {
             let _ = std::fs::remove_dir_all(&self.tmp);
         }
     }

@@ -115,6 +115,38 @@ pub fn write_into_with_progress(
     Ok(Written { manifest, rows })
 }
 
+/// Simulates every sensor of a scenario in memory and reduces each to what
+/// [`read::read_dataset`] would make of the files [`write_into`] writes: the same
+/// manifest (with `samples` filled in) and the same per-segment statistics, bit for bit
+/// (the files hold round-trip floats and both paths use [`read::SegmentAccumulator`]),
+/// without touching the disk. `dir` of the result is empty. Used by `imubench sweep`.
+pub fn simulate_in_memory(loaded: &Loaded) -> read::Dataset {
+    let scn = &loaded.scenario;
+    let (mut manifest, truths) = manifest_of(loaded);
+    let mut sensors = Vec::new();
+    for (kind, truth) in &truths {
+        let mut acc = read::SegmentAccumulator::default();
+        let n = generate::simulate::<std::convert::Infallible>(scn, *kind, truth, |row| {
+            acc.push(
+                row.segment,
+                [row.phi_deg, row.psi_deg, row.theta_deg, row.rate_dps],
+                row.used,
+                row.true_a.into(),
+                row.meas.into(),
+            );
+            Ok(())
+        })
+        .unwrap_or_else(|never| match never {});
+        manifest.samples.insert(kind.key().to_string(), n);
+        sensors.push(acc.finish(*kind));
+    }
+    read::Dataset {
+        dir: std::path::PathBuf::new(),
+        manifest,
+        sensors,
+    }
+}
+
 /// Writes a whole dataset to `dest` atomically (staged, then renamed).
 pub fn write_dataset(loaded: &Loaded, dest: &Path) -> Result<Written, DestinationError> {
     write_dataset_with_progress(loaded, dest, &mut |_, _| {})

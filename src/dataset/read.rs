@@ -210,12 +210,9 @@ pub fn read_sensor_from(
         ));
     }
     let names: Vec<&str> = HEADER.split(',').collect();
-    let mut segments: Vec<SegmentStats> = Vec::new();
+    let mut acc = SegmentAccumulator::default();
     let mut last_t: Option<i64> = None;
     let mut last_seg: Option<(u64, [f64; 4])> = None;
-    let mut rows = 0u64;
-    // Smallest and largest true value of the current segment.
-    let mut true_range = (Vector3::zeros(), Vector3::zeros());
     while next_line(&mut line, &mut lineno)? {
         if line.is_empty() {
             return Err(err(path, Some(lineno), "empty line"));
@@ -310,13 +307,44 @@ pub fn read_sensor_from(
         for i in 13..16 {
             int(i)?;
         }
-        rows += 1;
+        acc.push(seg, pose, used, tr, me);
+    }
+    if acc.rows() == 0 {
+        return Err(err(path, Some(2), "no data rows after the header"));
+    }
+    Ok(acc.finish(kind))
+}
+
+/// Reduces a sensor's rows, in file order, to the per-segment statistics of their used
+/// rows (Welford's streaming mean and sum of squared deviations). The one reduction
+/// behind both [`read_sensor_from`] and in-memory simulation
+/// ([`super::simulate_in_memory`]), so both give the same bits for the same rows.
+#[derive(Debug, Clone, Default)]
+pub struct SegmentAccumulator {
+    segments: Vec<SegmentStats>,
+    rows: u64,
+    /// Smallest and largest true value of the current segment.
+    true_range: (Vector3<f64>, Vector3<f64>),
+}
+
+impl SegmentAccumulator {
+    /// Adds one row: its segment, pose columns `[phi, psi, theta, rate]`, `used` flag,
+    /// `true_*` and `meas_*`. Rows must come in file order (segments non-decreasing).
+    pub fn push(
+        &mut self,
+        segment: u64,
+        pose: [f64; 4],
+        used: bool,
+        tr: Vector3<f64>,
+        me: Vector3<f64>,
+    ) {
+        self.rows += 1;
         if !used {
-            continue;
+            return;
         }
-        if segments.last().is_none_or(|s| s.segment != seg) {
-            segments.push(SegmentStats {
-                segment: seg,
+        if self.segments.last().is_none_or(|s| s.segment != segment) {
+            self.segments.push(SegmentStats {
+                segment,
                 phi_deg: pose[0],
                 psi_deg: pose[1],
                 theta_deg: pose[2],
@@ -327,11 +355,13 @@ pub fn read_sensor_from(
                 mean_true: Vector3::zeros(),
                 true_span: Vector3::zeros(),
             });
-            true_range = (tr, tr);
+            self.true_range = (tr, tr);
         }
-        let s = segments.last_mut().expect("pushed above");
-        true_range = (true_range.0.inf(&tr), true_range.1.sup(&tr));
-        s.true_span = true_range.1 - true_range.0;
+        let Some(s) = self.segments.last_mut() else {
+            return;
+        };
+        self.true_range = (self.true_range.0.inf(&tr), self.true_range.1.sup(&tr));
+        s.true_span = self.true_range.1 - self.true_range.0;
         s.count += 1;
         let n = s.count as f64;
         let delta = me - s.mean_meas;
@@ -339,12 +369,18 @@ pub fn read_sensor_from(
         s.m2_meas += delta.component_mul(&(me - s.mean_meas));
         s.mean_true += (tr - s.mean_true) / n;
     }
-    if rows == 0 {
-        return Err(err(path, Some(2), "no data rows after the header"));
+
+    /// Rows seen so far (used or not).
+    pub fn rows(&self) -> u64 {
+        self.rows
     }
-    Ok(SensorData {
-        kind,
-        rows,
-        segments,
-    })
+
+    /// The reduced sensor data.
+    pub fn finish(self, kind: SensorKind) -> SensorData {
+        SensorData {
+            kind,
+            rows: self.rows,
+            segments: self.segments,
+        }
+    }
 }

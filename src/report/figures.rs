@@ -1270,3 +1270,126 @@ mod tests {
         );
     }
 }
+
+/// One line of a sweep plot ([`sweep_plot`]): its legend label (empty for a single line)
+/// and, per x value, `[x, mean, p5, p95]` (NaN where there is no value).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepSeries {
+    /// Legend label.
+    pub label: String,
+    /// `[x, mean, p5, p95]` per point, in x order.
+    pub points: Vec<[f64; 4]>,
+}
+
+const SERIES_COLOURS: [RGBColor; 6] = [
+    RGBColor(40, 90, 160),
+    RGBColor(200, 40, 40),
+    RGBColor(40, 140, 70),
+    RGBColor(150, 80, 170),
+    RGBColor(220, 130, 20),
+    RGBColor(90, 90, 90),
+];
+
+/// A sweep plot: each series' mean as a line with markers over its p5-p95 band, against
+/// the first varied key. `ticks` labels x positions 0, 1, ... when the varied values are
+/// not numbers. Returns the SVG text (an SVG saying what went wrong if it cannot be drawn).
+pub fn sweep_plot(
+    title: &str,
+    caption: &str,
+    xlabel: &str,
+    ylabel: &str,
+    ticks: Option<&[String]>,
+    series: &[SweepSeries],
+) -> String {
+    let pts = || series.iter().flat_map(|s| s.points.iter());
+    let xspan = Span::of(pts().map(|p| p[0]))
+        .unwrap_or(Span { lo: 0.0, hi: 1.0 })
+        .padded(0.04);
+    let yspan = Span::of(pts().flat_map(|p| [p[1], p[2], p[3]]))
+        .unwrap_or(Span { lo: 0.0, hi: 1.0 })
+        .padded(0.06);
+    let legend = series.len() > 1 || series.iter().any(|s| !s.label.is_empty());
+    render((960, 600), title, |area| {
+        let mut chart = ChartBuilder::on(area)
+            .caption(caption, (FONT, CAPTION_SIZE))
+            .margin(12)
+            .x_label_area_size(56)
+            .y_label_area_size(96)
+            .build_cartesian_2d(xspan.lo..xspan.hi, yspan.lo..yspan.hi)?;
+        let (dx, dy) = (decimals(xspan), decimals(yspan).max(1));
+        let xfmt = |v: &f64| match ticks {
+            Some(t) => {
+                let i = v.round();
+                if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < t.len() {
+                    t[i as usize].clone()
+                } else {
+                    String::new()
+                }
+            }
+            None => tick(*v, dx),
+        };
+        let yfmt = |v: &f64| tick(*v, dy);
+        let n_x = series.first().map_or(2, |s| s.points.len()).clamp(2, 12);
+        chart
+            .configure_mesh()
+            .light_line_style(RGBColor(238, 238, 238))
+            .bold_line_style(RGBColor(215, 215, 215))
+            .x_labels(if ticks.is_some() { n_x } else { 10 })
+            .y_labels(8)
+            .x_label_formatter(&xfmt)
+            .y_label_formatter(&yfmt)
+            .x_desc(xlabel)
+            .y_desc(ylabel)
+            .label_style((FONT, LABEL_SIZE))
+            .axis_desc_style((FONT, DESC_SIZE))
+            .draw()?;
+        for (k, s) in series.iter().enumerate() {
+            let colour = SERIES_COLOURS[k % SERIES_COLOURS.len()];
+            let band: Vec<&[f64; 4]> = s
+                .points
+                .iter()
+                .filter(|p| p[0].is_finite() && p[2].is_finite() && p[3].is_finite())
+                .collect();
+            if band.len() > 1 {
+                let mut poly: Vec<(f64, f64)> = band.iter().map(|p| (p[0], p[3])).collect();
+                poly.extend(band.iter().rev().map(|p| (p[0], p[2])));
+                chart.draw_series(std::iter::once(Polygon::new(
+                    poly,
+                    colour.mix(0.15).filled(),
+                )))?;
+            } else if let Some(p) = band.first() {
+                chart.draw_series(std::iter::once(PathElement::new(
+                    vec![(p[0], p[2]), (p[0], p[3])],
+                    colour.mix(0.4).stroke_width(6),
+                )))?;
+            }
+            let line: Vec<(f64, f64)> = s
+                .points
+                .iter()
+                .filter(|p| p[0].is_finite() && p[1].is_finite())
+                .map(|p| (p[0], p[1]))
+                .collect();
+            let drawn = chart.draw_series(std::iter::once(PathElement::new(
+                line.clone(),
+                colour.stroke_width(2),
+            )))?;
+            if legend {
+                let label = if s.label.is_empty() { "mean" } else { &s.label };
+                drawn.label(label).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+            }
+            chart.draw_series(line.iter().map(|p| Circle::new(*p, 4, colour.filled())))?;
+        }
+        if legend {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(RGBColor(200, 200, 200))
+                .label_font((FONT, LABEL_SIZE))
+                .position(SeriesLabelPosition::UpperRight)
+                .draw()?;
+        }
+        Ok(())
+    })
+}

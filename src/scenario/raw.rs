@@ -22,6 +22,47 @@ pub struct RawScenario {
     /// `[output]`: what to write besides the dataset.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub output: Option<RawOutput>,
+    /// `[sweep]`: the what-if sweep `imubench sweep` runs on this scenario. Type-checked
+    /// with the rest of the file, ignored by `generate`, `run` and `validate`, and never
+    /// written to a manifest (it does not change what a dataset holds).
+    #[serde(default, skip_serializing)]
+    pub sweep: Option<RawSweep>,
+}
+
+/// `[sweep]` (see `crate::sweep`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSweep {
+    /// The varied keys, in order (the first is the x axis of the plots).
+    #[serde(default)]
+    pub vary: Option<Vec<RawVary>>,
+    /// Monte-Carlo trials per setting.
+    #[serde(default)]
+    pub trials: Option<i64>,
+    /// Metric names (default: every applicable default metric).
+    #[serde(default)]
+    pub metrics: Option<Vec<String>>,
+}
+
+/// One `[[sweep.vary]]` entry (or `vary = [{ path = ..., values = ... }]`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawVary {
+    /// Dotted path as `--set` takes it, e.g. `accelerometer.bits`.
+    pub path: String,
+    /// The values: a TOML array (`[8, 10, 12]`), or a string in the `--vary` syntax
+    /// (`"8:16:1"`, `"0.1,0.2,0.4"`).
+    pub values: RawVaryValues,
+}
+
+/// The values of a varied key.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub enum RawVaryValues {
+    /// A string in the `--vary` syntax.
+    Text(String),
+    /// A list of TOML values.
+    List(Vec<toml::Value>),
 }
 
 /// `[scenario]`.

@@ -1,0 +1,177 @@
+//! `imubench sweep SCENARIO --vary PATH=V1,V2,...` and `imubench merge DIR... --out DIR`.
+
+use super::{CmdResult, presets};
+use crate::sweep::{self, Plan, Request};
+use crate::validate::DEFAULT_CONFIDENCE;
+use clap::Args;
+use std::path::PathBuf;
+
+/// `imubench sweep` arguments.
+#[derive(Debug, Clone, Args)]
+pub struct SweepArgs {
+    /// Scenario file, or the name of a preset (see `imubench scenarios`).
+    pub scenario: String,
+    /// A varied key and its values: PATH=V1,V2,... or PATH=START:STOP:STEP (repeatable; replaces the file's [sweep] vary).
+    #[arg(long = "vary", value_name = "PATH=VALUES")]
+    pub vary: Vec<String>,
+    /// Monte-Carlo trials per setting [default: the file's [sweep] trials, else 10].
+    #[arg(long, value_name = "N")]
+    pub trials: Option<u64>,
+    /// A metric to record (repeatable): misalignment, bias_rms, bias_rms_mean_removed, noise_std, tilt, validation [default: all that apply but bias_rms_mean_removed].
+    #[arg(long = "metric", value_name = "NAME")]
+    pub metrics: Vec<String>,
+    /// Output directory [default: runs/sweep-<scenario name>/, replacing an earlier sweep there].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Run only the K-th of N slices by trial index (trial t is in shard t mod N + 1); join them with `imubench merge`.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Override the scenario's seed (trial 0's seed; the others derive from it).
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u64>,
+    /// Override a field of every setting: dotted PATH, TOML VALUE (as in `generate`).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub sets: Vec<String>,
+    /// Confidence of each trial's validation (Sidak-corrected per check).
+    #[arg(long, default_value_t = DEFAULT_CONFIDENCE)]
+    pub confidence: f64,
+    /// Replace an existing output directory.
+    #[arg(long)]
+    pub force: bool,
+    /// Print nothing but errors.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// `imubench merge` arguments.
+#[derive(Debug, Clone, Args)]
+pub struct MergeArgs {
+    /// Shard output directories (each written by `imubench sweep --shard K/N`).
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// Where to write the merged sweep.
+    #[arg(long, value_name = "DIR", required = true)]
+    pub out: PathBuf,
+    /// Replace an existing output directory.
+    #[arg(long)]
+    pub force: bool,
+    /// Print nothing but errors.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+fn print_summary(config: &sweep::SweepConfig, rows: &[sweep::TrialRow]) {
+    let s = sweep::output::summarise(config, rows);
+    let mut head: Vec<String> = config.axes.iter().map(|a| a.path.clone()).collect();
+    head.extend(config.columns.iter().cloned());
+    println!("mean over {} trials per setting:", config.trials);
+    println!("{}", head.join("\t"));
+    for st in &s.settings {
+        // Values in axis order (the map is keyed by path).
+        let mut f: Vec<String> = config
+            .axes
+            .iter()
+            .map(|a| {
+                st.values
+                    .get(&a.path)
+                    .map(|v| v.to_string())
+                    .unwrap_or_default()
+            })
+            .collect();
+        f.extend(st.metrics.iter().map(|m| {
+            m.mean
+                .map(|v| format!("{v:.4}"))
+                .unwrap_or_else(|| "-".into())
+        }));
+        println!("{}", f.join("\t"));
+    }
+}
+
+/// `imubench sweep`.
+pub fn run(args: &SweepArgs) -> CmdResult {
+    if !(args.confidence > 0.0 && args.confidence < 1.0) {
+        return Err(anyhow::anyhow!(
+            "--confidence {}: must lie strictly between 0 and 1",
+            args.confidence
+        )
+        .into());
+    }
+    let (path, text) = presets::resolve(&args.scenario)?;
+    let mut sets = args.sets.clone();
+    if let Some(seed) = args.seed {
+        sets.push(format!("scenario.seed={seed}"));
+    }
+    let req = Request {
+        sets,
+        vary: args
+            .vary
+            .iter()
+            .map(|v| sweep::parse_vary(v))
+            .collect::<Result<_, _>>()?,
+        trials: args.trials,
+        metrics: args.metrics.clone(),
+        shard: args.shard.as_deref().map(sweep::parse_shard).transpose()?,
+        confidence: args.confidence,
+    };
+    let plan = Plan::new(&text, &path, &req)?;
+    let (dest, default_dir) = match &args.out {
+        Some(d) => (d.clone(), false),
+        None => (
+            PathBuf::from("runs").join(format!("sweep-{}", plan.config.name)),
+            true,
+        ),
+    };
+    sweep::check_destination(&dest, args.force, default_dir)?;
+    let total = plan.units().len() as u64;
+    let bar = super::progress::trials(total, args.quiet);
+    let outcome = sweep::run(&plan, &dest, &|done, _| bar.set_position(done))?;
+    bar.finish_and_clear();
+    if !args.quiet {
+        if outcome.discarded_partial {
+            eprintln!("note: discarded the partial output of a different sweep");
+        }
+        if outcome.resumed > 0 {
+            println!(
+                "resumed: {} units already done, {} computed now",
+                outcome.resumed, outcome.computed
+            );
+        }
+        match plan.config.shard {
+            Some(sh) => println!(
+                "shard {}/{}: {} of {} settings x {} trials -> {} (join the shards with imubench merge)",
+                sh.index,
+                sh.count,
+                outcome.rows.len(),
+                plan.settings.len(),
+                plan.config.trials,
+                dest.display()
+            ),
+            None => {
+                print_summary(&plan.config, &outcome.rows);
+                println!(
+                    "\n{} settings x {} trials -> {}",
+                    plan.settings.len(),
+                    plan.config.trials,
+                    dest.display()
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `imubench merge`.
+pub fn merge(args: &MergeArgs) -> CmdResult {
+    sweep::check_destination(&args.out, args.force, false)?;
+    let (config, rows) = sweep::merge(&args.dirs, &args.out)?;
+    if !args.quiet {
+        print_summary(&config, &rows);
+        println!(
+            "\nmerged {} shard directories ({} rows) -> {}",
+            args.dirs.len(),
+            rows.len(),
+            args.out.display()
+        );
+    }
+    Ok(())
+}
