@@ -257,6 +257,23 @@ pub fn read_config(dir: &Path) -> Result<SweepConfig, SweepError> {
             c.sweep_version
         )));
     }
+    let units = c
+        .axes
+        .iter()
+        .try_fold(1u64, |acc, a| acc.checked_mul(a.values.len() as u64))
+        .and_then(|n| n.checked_mul(c.trials));
+    if c.axes.is_empty()
+        || c.axes.iter().any(|a| a.values.is_empty())
+        || c.trials == 0
+        || units.is_none_or(|n| n > super::MAX_UNITS)
+        || c.shard
+            .is_some_and(|s| s.count == 0 || s.index == 0 || s.index > s.count)
+    {
+        return Err(input(format!(
+            "{}: not a valid sweep description (varied keys, trials or shard out of range)",
+            path.display()
+        )));
+    }
     Ok(c)
 }
 
