@@ -8,7 +8,8 @@
 //! (trajectory and imperfections) -> [`truth`] (ideal inputs in frame A) -> [`sensor`]
 //! (the error chain) -> [`generate`] (the sample loop) -> [`dataset`] (the files) ->
 //! [`estimate`] (the thesis' estimators) -> [`validate`] (imubench's estimates against the
-//! truth) and [`score`] (anyone's estimates against the truth, same tolerances).
+//! truth) and [`score`] (anyone's estimates against the truth, same tolerances) ->
+//! [`report`]; [`sweep`] runs the what-if sweeps over all of it.
 //!
 //! ## Conventions
 //! - **World frame W**: Z points down along gravity; X, Y horizontal.
@@ -51,5 +52,6 @@ pub mod rng;
 pub mod scenario;
 pub mod score;
 pub mod sensor;
+pub mod sweep;
 pub mod truth;
 pub mod validate;

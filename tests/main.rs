@@ -15,4 +15,5 @@ mod independent_reader;
 mod output_safety;
 mod properties;
 mod score;
+mod sweep;
 mod thesis;

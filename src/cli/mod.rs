@@ -6,6 +6,7 @@ pub mod generate;
 pub mod presets;
 pub mod progress;
 pub mod score;
+pub mod sweep;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -57,6 +58,10 @@ enum Command {
     Validate(analyze::ValidateArgs),
     /// Score an external estimate file against a dataset's truth (same tolerances as validate).
     Score(score::ScoreArgs),
+    /// What-if sweep: settings (--vary) x Monte-Carlo trials, in parallel; trials.csv, summary, plots.
+    Sweep(sweep::SweepArgs),
+    /// Join the outputs of `sweep --shard K/N` runs into the files of the whole sweep.
+    Merge(sweep::MergeArgs),
     /// List the preset scenarios, one line each.
     Scenarios,
 }
@@ -77,6 +82,8 @@ pub fn main() -> ExitCode {
         Command::Analyze(args) => analyze::analyze(&args),
         Command::Validate(args) => analyze::validate(&args),
         Command::Score(args) => score::run(&args),
+        Command::Sweep(args) => sweep::run(&args),
+        Command::Merge(args) => sweep::merge(&args),
         Command::Scenarios => presets::list(),
     };
     match result {
