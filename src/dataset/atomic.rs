@@ -62,7 +62,8 @@ pub struct StagedDir {
     keep: bool,
 }
 
-fn sibling(dest: &Path, tag: &str) -> PathBuf {
+/// `.<name>.<suffix>` beside `dest`.
+fn beside(dest: &Path, suffix: &str) -> PathBuf {
     let name = dest
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -71,20 +72,17 @@ fn sibling(dest: &Path, tag: &str) -> PathBuf {
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    parent.join(format!(".{name}.{tag}-{}", std::process::id()))
+    parent.join(format!(".{name}.{suffix}"))
+}
+
+/// A staging name of this process: `.<name>.<tag>-<pid>`.
+fn sibling(dest: &Path, tag: &str) -> PathBuf {
+    beside(dest, &format!("{tag}-{}", std::process::id()))
 }
 
 /// Where [`StagedDir::resumable`] stages `dest`: `.<name>.partial` beside it.
 pub fn resumable_path(dest: &Path) -> PathBuf {
-    let name = dest
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
-    let parent = dest
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    parent.join(format!(".{name}.partial"))
+    beside(dest, "partial")
 }
 
 /// Removes staging directories of `dest` left by writers that were killed: those whose

@@ -232,29 +232,14 @@ fn render(size: (u32, u32), title: &str, draw: impl FnOnce(&Area<'_>) -> Res) ->
     }
 }
 
-fn xml_escape(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '&' => out.push_str("&amp;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&apos;"),
-            c => out.push(c),
-        }
-    }
-    out
-}
-
 /// A figure that could not be drawn says so.
 fn error_svg((w, h): (u32, u32), title: &str, message: &str) -> String {
     format!(
         "<svg width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" xmlns=\"http://www.w3.org/2000/svg\">\n\
          <text x=\"20\" y=\"40\" font-family=\"sans-serif\" font-size=\"20\">{}</text>\n\
          <text x=\"20\" y=\"80\" font-family=\"sans-serif\" font-size=\"16\">this figure could not be drawn: {}</text>\n</svg>\n",
-        xml_escape(title),
-        xml_escape(message)
+        super::html::escape(title),
+        super::html::escape(message)
     )
 }
 

@@ -9,7 +9,7 @@ use super::thesis::{self, ThesisFigures};
 use crate::estimate::benchmark::Benchmark;
 use std::fmt::Write;
 
-/// Text escaped for HTML element content and attribute values.
+/// Text escaped for HTML and SVG (XML) element content and attribute values.
 pub fn escape(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
     for c in s.chars() {
