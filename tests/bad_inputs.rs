@@ -344,6 +344,16 @@ fn scenario_files_that_are_not_text_or_not_there() {
     let (code, stdout, stderr) = run_generate(&tmp.path().join("missing.toml"), &out, tmp.path());
     assert_clean_failure("missing scenario", code, &stdout, &stderr, &out);
     assert!(stderr.contains("missing.toml"), "{stderr}");
+    // A directory is not a scenario file; one named like a preset does not shadow it.
+    let dir = tmp.path().join("somedir");
+    std::fs::create_dir(&dir).unwrap();
+    let (code, stdout, stderr) = run_generate(&dir, &out, tmp.path());
+    assert_clean_failure("a directory", code, &stdout, &stderr, &out);
+    assert!(stderr.contains("is a directory"), "{stderr}");
+    std::fs::create_dir(tmp.path().join("thesis-n97-accel")).unwrap();
+    let (code, _, stderr) = run_generate(Path::new("thesis-n97-accel"), &out, tmp.path());
+    assert_eq!(code, 0, "{stderr}");
+    std::fs::remove_dir_all(&out).unwrap();
     // Absurd sizes: a 100000 x 100000 grid is refused before anything is built.
     let big = preset("thesis-iphone4-accel")
         .replace("count = 17", "count = 100000")

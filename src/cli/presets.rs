@@ -38,7 +38,8 @@ pub const PRESETS: &[(&str, &str)] = &[
 /// A scenario argument resolved: an existing file, else a preset name.
 pub fn resolve(arg: &str) -> anyhow::Result<(PathBuf, String)> {
     let path = Path::new(arg);
-    if path.exists() {
+    // A file wins over a preset of the same name; a directory never is a scenario.
+    if path.is_file() {
         let text = std::fs::read(path)
             .map_err(|e| anyhow::anyhow!("cannot read scenario file {}: {e}", path.display()))?;
         let text = String::from_utf8(text).map_err(|e| {
@@ -57,6 +58,11 @@ pub fn resolve(arg: &str) -> anyhow::Result<(PathBuf, String)> {
             PathBuf::from(format!("scenarios/{name}.toml")),
             text.to_string(),
         ));
+    }
+    if path.is_dir() {
+        anyhow::bail!(
+            "{arg} is a directory, not a scenario file (imubench scenarios lists the presets)"
+        );
     }
     anyhow::bail!(
         "cannot read scenario file {arg}: no such file, and no preset of that name (imubench scenarios lists them)"
