@@ -184,3 +184,55 @@ fn too_large_a_scenario_asks_for_allow_large() {
     );
     assert!(!out.exists());
 }
+
+#[test]
+fn euroc_export_pairs_the_sensors_in_si_units_with_the_specific_force_sign() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("e");
+    let golden = format!("{}/scenarios/golden-small.toml", env!("CARGO_MANIFEST_DIR"));
+    generate_cli(&golden, &out, &["--euroc"], tmp.path());
+    let text = std::fs::read_to_string(out.join("euroc/imu0/data.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]"
+    );
+    let accel = std::fs::read_to_string(out.join("accel.csv")).unwrap();
+    let gyro = std::fs::read_to_string(out.join("gyro.csv")).unwrap();
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), accel.lines().count() - 1);
+    for (k, (e, (a, g))) in rows
+        .iter()
+        .zip(accel.lines().skip(1).zip(gyro.lines().skip(1)))
+        .enumerate()
+    {
+        let e: Vec<f64> = e.split(',').map(|v| v.parse().unwrap()).collect();
+        let a: Vec<f64> = a.split(',').map(|v| v.parse().unwrap()).collect();
+        let g: Vec<f64> = g.split(',').map(|v| v.parse().unwrap()).collect();
+        assert_eq!(e[0], a[0], "row {k}: the accelerometer's stamp");
+        for i in 0..3 {
+            assert!((e[1 + i] - g[10 + i].to_radians()).abs() < 1e-12, "row {k}");
+            // Specific force: at rest the accelerometer reads +1 g down (gravity direction),
+            // EuRoC wants -9.80665 m/s^2 along it.
+            assert!((e[4 + i] + 9.80665 * a[10 + i]).abs() < 1e-12, "row {k}");
+        }
+    }
+    // A scenario with one sensor cannot be exported: exit 2 before anything is written.
+    let out2 = tmp.path().join("e2");
+    let (code, _, stderr) = imubench(
+        &[
+            "generate",
+            "thesis-n97-accel",
+            "--euroc",
+            "--out",
+            out2.to_str().unwrap(),
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 2);
+    assert!(
+        stderr.contains("EuRoC") && stderr.contains("gyroscope"),
+        "{stderr}"
+    );
+    assert!(!out2.exists());
+}

@@ -87,8 +87,10 @@ pub fn destination(args: &SimArgs, loaded: &Loaded) -> (PathBuf, bool) {
 /// Loads the scenario and checks that its output directory may be written.
 pub fn prepare(args: &SimArgs) -> anyhow::Result<(Loaded, PathBuf)> {
     let loaded = load(args)?;
-    if loaded.scenario.euroc {
-        anyhow::bail!("--euroc / output.euroc: not yet supported in this version");
+    if loaded.scenario.euroc
+        && let Some(why) = loaded.scenario.euroc_problem()
+    {
+        anyhow::bail!("{}: --euroc / output.euroc: {why}", args.scenario);
     }
     let (dest, default_dir) = destination(args, &loaded);
     atomic::check_destination(&dest, args.force, default_dir)?;

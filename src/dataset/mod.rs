@@ -4,6 +4,7 @@
 
 pub mod atomic;
 pub mod csv;
+pub mod euroc;
 pub mod manifest;
 pub mod read;
 
@@ -143,6 +144,9 @@ pub fn write_into_with_progress(
         let (kind, n) = c?;
         manifest.samples.insert(kind.key().to_string(), n);
         rows.insert(kind, (n, scn.arm.segments.len()));
+    }
+    if scn.euroc {
+        euroc::write(dir, scn.gravity_mps2)?;
     }
     let path = dir.join("manifest.json");
     let mut text = serde_json::to_string_pretty(&manifest).expect("a manifest always serialises");

@@ -311,6 +311,19 @@ impl Scenario {
         self.sensors().map(|s| (d * s.rate_hz).ceil() as u64).sum()
     }
 
+    /// Why the EuRoC file cannot be written for this scenario, if it cannot: it pairs the
+    /// accelerometer and gyroscope sample by sample.
+    pub fn euroc_problem(&self) -> Option<String> {
+        match (&self.accelerometer, &self.gyroscope) {
+            (Some(a), Some(g)) if a.rate_hz == g.rate_hz => None,
+            (Some(a), Some(g)) => Some(format!(
+                "the EuRoC file pairs samples: the accelerometer ({} Hz) and gyroscope ({} Hz) need one rate_hz",
+                a.rate_hz, g.rate_hz
+            )),
+            _ => Some("the EuRoC file needs both an [accelerometer] and a [gyroscope]".into()),
+        }
+    }
+
     /// The `--ideal` baseline: every error term and arm imperfection off; converters stay.
     pub fn ideal(&self) -> Scenario {
         let mut s = self.clone();
