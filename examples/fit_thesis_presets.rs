@@ -112,6 +112,7 @@ fn evaluate_simulated(loaded: &scenario::Loaded, truth: &SensorTruth) -> Benchma
         kind: SensorKind::Accelerometer,
         rows: 0,
         segments,
+        longest_static: None,
     };
     benchmark(&data, "g", None, 0).unwrap()
 }
@@ -153,6 +154,7 @@ fn evaluate(loaded: &scenario::Loaded, truth: &SensorTruth) -> Benchmark {
         kind: SensorKind::Accelerometer,
         rows: 0,
         segments,
+        longest_static: None,
     };
     benchmark(&data, "g", None, 0).unwrap()
 }

@@ -3,6 +3,7 @@
 
 mod common;
 
+mod allan;
 mod bad_inputs;
 mod cli;
 mod conventions;

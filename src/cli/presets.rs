@@ -33,6 +33,7 @@ pub const PRESETS: &[(&str, &str)] = &[
         "whatif-gyro-drift",
         include_str!("../../scenarios/whatif-gyro-drift.toml"),
     ),
+    ("static-6h", include_str!("../../scenarios/static-6h.toml")),
 ];
 
 /// A scenario argument resolved: an existing file, else a preset name.

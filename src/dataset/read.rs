@@ -28,6 +28,9 @@ fn err(path: &Path, line: Option<u64>, message: impl Into<String>) -> DatasetErr
     }
 }
 
+/// The shortest steady stretch, seconds, whose samples are kept for the Allan deviation.
+pub const ALLAN_MIN_S: f64 = 600.0;
+
 /// One segment's used rows, reduced.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SegmentStats {
@@ -72,6 +75,9 @@ pub struct SensorData {
     pub rows: u64,
     /// Segments with at least one used row, in file order.
     pub segments: Vec<SegmentStats>,
+    /// The samples of the longest steady segment of at least ten minutes, where the
+    /// reader was asked to keep one (for the Allan deviation).
+    pub longest_static: Option<LongRecord>,
 }
 
 impl SensorData {
@@ -85,10 +91,12 @@ impl SensorData {
             .collect();
         let left_out = self.segments.len() - segments.len();
         (
+            // The long record is for the Allan deviation, taken from the full data.
             SensorData {
                 kind: self.kind,
                 rows: self.rows,
                 segments,
+                longest_static: None,
             },
             left_out,
         )
@@ -137,7 +145,19 @@ pub fn read_dataset(dir: &Path) -> Result<Dataset, DatasetError> {
                     ),
                 ));
             }
-            sensors.push(read_sensor(&dir.join(name), kind)?);
+            // Ten minutes of one steady segment make an Allan record (where the rate is known).
+            let rate = manifest
+                .truth
+                .as_ref()
+                .and_then(|t| t.get(kind.key()))
+                .map(|t| t.rate_hz)
+                .or_else(|| manifest.scenario[kind.key()]["rate_hz"].as_f64());
+            let keep = rate.map(|r| (ALLAN_MIN_S * r).ceil() as u64);
+            let path = dir.join(name);
+            let file = std::fs::File::open(&path)
+                .map_err(|e| err(&path, None, format!("cannot open: {e}")))?;
+            let reader = std::io::BufReader::with_capacity(1 << 20, file);
+            sensors.push(read_sensor_keeping(reader, &path, kind, keep)?);
         }
     }
     if let Some(unknown) = manifest
@@ -178,9 +198,20 @@ pub fn read_sensor(path: &Path, kind: SensorKind) -> Result<SensorData, DatasetE
 
 /// As [`read_sensor`], from any buffered reader; `path` names the data in messages.
 pub fn read_sensor_from(
+    reader: impl BufRead,
+    path: &Path,
+    kind: SensorKind,
+) -> Result<SensorData, DatasetError> {
+    read_sensor_keeping(reader, path, kind, None)
+}
+
+/// As [`read_sensor_from`], also keeping the samples of the longest steady segment of at
+/// least `keep_min_rows` used rows ([`SensorData::longest_static`]).
+pub fn read_sensor_keeping(
     mut reader: impl BufRead,
     path: &Path,
     kind: SensorKind,
+    keep_min_rows: Option<u64>,
 ) -> Result<SensorData, DatasetError> {
     let mut line = String::new();
     let mut lineno: u64 = 0;
@@ -210,7 +241,10 @@ pub fn read_sensor_from(
         ));
     }
     let names: Vec<&str> = HEADER.split(',').collect();
-    let mut acc = SegmentAccumulator::default();
+    let mut acc = match keep_min_rows {
+        Some(n) => SegmentAccumulator::keeping_longest(n),
+        None => SegmentAccumulator::default(),
+    };
     let mut last_t: Option<i64> = None;
     let mut last_seg: Option<(u64, [f64; 4])> = None;
     while next_line(&mut line, &mut lineno)? {
@@ -323,11 +357,56 @@ pub fn read_sensor_from(
 pub struct SegmentAccumulator {
     segments: Vec<SegmentStats>,
     rows: u64,
+    /// Keep the used samples of the longest steady segment of at least this many used
+    /// rows (for the Allan deviation); `None`: keep nothing.
+    keep_min_rows: Option<u64>,
+    current: Vec<[f64; 3]>,
+    longest: Option<LongRecord>,
     /// Smallest and largest true value of the current segment.
     true_range: (Vector3<f64>, Vector3<f64>),
 }
 
+/// The used samples of one long steady segment, in order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LongRecord {
+    /// Segment index.
+    pub segment: u64,
+    /// `meas_*` of its used rows.
+    pub samples: Vec<[f64; 3]>,
+}
+
 impl SegmentAccumulator {
+    /// An accumulator that also keeps the used samples of the longest steady segment with
+    /// at least `min_rows` used rows. Memory: that segment's samples (24 bytes a row) plus
+    /// the current segment's.
+    pub fn keeping_longest(min_rows: u64) -> Self {
+        SegmentAccumulator {
+            keep_min_rows: Some(min_rows),
+            ..Default::default()
+        }
+    }
+
+    /// Ends the current segment: keeps its samples if it is the longest steady one so far.
+    fn close_segment(&mut self) {
+        let Some(min) = self.keep_min_rows else {
+            return;
+        };
+        let samples = std::mem::take(&mut self.current);
+        let Some(last) = self.segments.last() else {
+            return;
+        };
+        let longer = self
+            .longest
+            .as_ref()
+            .is_none_or(|l| samples.len() > l.samples.len());
+        if last.is_steady() && samples.len() as u64 >= min && longer {
+            self.longest = Some(LongRecord {
+                segment: last.segment,
+                samples,
+            });
+        }
+    }
+
     /// Adds one row: its segment, pose columns `[phi, psi, theta, rate]`, `used` flag,
     /// `true_*` and `meas_*`. Rows must come in file order (segments non-decreasing).
     pub fn push(
@@ -343,6 +422,7 @@ impl SegmentAccumulator {
             return;
         }
         if self.segments.last().is_none_or(|s| s.segment != segment) {
+            self.close_segment();
             self.segments.push(SegmentStats {
                 segment,
                 phi_deg: pose[0],
@@ -368,6 +448,9 @@ impl SegmentAccumulator {
         s.mean_meas += delta / n;
         s.m2_meas += delta.component_mul(&(me - s.mean_meas));
         s.mean_true += (tr - s.mean_true) / n;
+        if self.keep_min_rows.is_some() {
+            self.current.push([me.x, me.y, me.z]);
+        }
     }
 
     /// Rows seen so far (used or not).
@@ -376,11 +459,13 @@ impl SegmentAccumulator {
     }
 
     /// The reduced sensor data.
-    pub fn finish(self, kind: SensorKind) -> SensorData {
+    pub fn finish(mut self, kind: SensorKind) -> SensorData {
+        self.close_segment();
         SensorData {
             kind,
             rows: self.rows,
             segments: self.segments,
+            longest_static: self.longest,
         }
     }
 }

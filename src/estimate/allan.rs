@@ -255,3 +255,153 @@ mod tests {
         assert_eq!(octave_factors(9), vec![1, 2, 4]);
     }
 }
+
+/// One axis' Allan curve and the noise terms read off it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct AxisCurve {
+    /// Averaging times, seconds.
+    pub tau_s: Vec<f64>,
+    /// Overlapping Allan deviation at each tau.
+    pub adev: Vec<f64>,
+    /// Lower confidence bound.
+    pub adev_lo: Vec<f64>,
+    /// Upper confidence bound.
+    pub adev_hi: Vec<f64>,
+    /// White-noise density N (unit per sqrt(Hz)): the slope -1/2 line read at tau = 1 s.
+    pub white_noise_density: Option<f64>,
+    /// Random walk K (unit per sqrt(s)): the slope +1/2 line read at tau = 3 s.
+    pub random_walk: Option<f64>,
+    /// Bias instability (unit): the flat part's minimum divided by 0.664.
+    pub bias_instability: Option<f64>,
+}
+
+/// The Allan deviation of a long steady segment, per axis.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct AllanReport {
+    /// The segment the curves come from.
+    pub segment: u64,
+    /// Its samples.
+    pub samples: usize,
+    /// Sample rate, Hz.
+    pub rate_hz: f64,
+    /// Confidence of the bounds.
+    pub confidence: f64,
+    /// Axis x.
+    pub x: AxisCurve,
+    /// Axis y.
+    pub y: AxisCurve,
+    /// Axis z.
+    pub z: AxisCurve,
+}
+
+/// Local log-log slope at each point (mean of the slopes to its neighbours).
+fn slopes(p: &[AllanPoint]) -> Vec<f64> {
+    let seg: Vec<f64> = p
+        .windows(2)
+        .map(|w| (w[1].adev / w[0].adev).ln() / (w[1].tau_s / w[0].tau_s).ln())
+        .collect();
+    (0..p.len())
+        .map(
+            |i| match (i.checked_sub(1).and_then(|j| seg.get(j)), seg.get(i)) {
+                (Some(a), Some(b)) => 0.5 * (a + b),
+                (Some(a), None) | (None, Some(a)) => *a,
+                (None, None) => f64::NAN,
+            },
+        )
+        .collect()
+}
+
+fn geometric_mean(v: impl Iterator<Item = f64>) -> Option<f64> {
+    let (s, n) = v
+        .filter(|x| *x > 0.0)
+        .fold((0.0, 0usize), |(s, n), x| (s + x.ln(), n + 1));
+    (n > 0).then(|| (s / n as f64).exp())
+}
+
+/// The curve of one axis and its identified terms (IEEE Std 952 practice: white noise on
+/// the slope -1/2 part read at tau = 1 s, random walk on the slope +1/2 part read at
+/// tau = 3 s, bias instability from the flat part). A term whose slope does not appear
+/// (within 0.1; the flat part within 0.25) is not identified (`None`).
+pub fn axis_curve(y: &[f64], rate_hz: f64, confidence: f64) -> AxisCurve {
+    let p = overlapping_adev(y, rate_hz, &octave_factors(y.len()), confidence);
+    let s = slopes(&p);
+    // A point belongs to a slope's line when its local slope is within 0.1 of it (the
+    // bends between terms are left out); the flat part is wider (+-0.25).
+    let near = |target: f64, width: f64| {
+        move |(pt, sl): (&AllanPoint, &f64)| ((sl - target).abs() <= width).then_some(*pt)
+    };
+    let pts = || p.iter().zip(s.iter());
+    AxisCurve {
+        white_noise_density: geometric_mean(
+            pts()
+                .filter_map(near(-0.5, 0.1))
+                .map(|q| q.adev * q.tau_s.sqrt()),
+        ),
+        random_walk: geometric_mean(
+            pts()
+                .filter_map(near(0.5, 0.1))
+                .map(|q| q.adev * (3.0 / q.tau_s).sqrt()),
+        ),
+        bias_instability: pts()
+            .filter_map(near(0.0, 0.25))
+            .map(|q| q.adev)
+            .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.min(v))))
+            .map(|m| m / 0.664),
+        tau_s: p.iter().map(|q| q.tau_s).collect(),
+        adev: p.iter().map(|q| q.adev).collect(),
+        adev_lo: p.iter().map(|q| q.adev_lo).collect(),
+        adev_hi: p.iter().map(|q| q.adev_hi).collect(),
+    }
+}
+
+/// Allan curves of a long record, 95% bounds.
+pub fn allan_report(segment: u64, samples: &[[f64; 3]], rate_hz: f64) -> AllanReport {
+    let axis = |i: usize| {
+        let y: Vec<f64> = samples.iter().map(|s| s[i]).collect();
+        axis_curve(&y, rate_hz, 0.95)
+    };
+    AllanReport {
+        segment,
+        samples: samples.len(),
+        rate_hz,
+        confidence: 0.95,
+        x: axis(0),
+        y: axis(1),
+        z: axis(2),
+    }
+}
+
+#[cfg(test)]
+mod identification_tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, StandardNormal};
+
+    #[test]
+    fn white_noise_and_random_walk_are_identified() {
+        // N = 0.01 unit/sqrt(Hz) at 100 Hz (sigma = 0.1 per sample) plus K = 1e-3 unit/sqrt(s):
+        // the curves cross near tau = 3 N^2 / K^2 = 300 s, so both slopes show in 2e6 samples.
+        let (n, k, rate) = (0.01f64, 1e-3f64, 100.0f64);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
+        let mut b = 0.0;
+        let y: Vec<f64> = (0..2_000_000)
+            .map(|_| {
+                let (w, v): (f64, f64) = (
+                    StandardNormal.sample(&mut rng),
+                    StandardNormal.sample(&mut rng),
+                );
+                b += k / rate.sqrt() * v;
+                n * rate.sqrt() * w + b
+            })
+            .collect();
+        let c = axis_curve(&y, rate, 0.95);
+        // The white-noise reading averages many short-tau points: within 5%; the random walk
+        // rests on the last few octaves (few degrees of freedom): within 35%.
+        let nd = c.white_noise_density.unwrap();
+        assert!((nd / n - 1.0).abs() < 0.05, "N = {nd}");
+        let rw = c.random_walk.unwrap();
+        assert!((rw / k - 1.0).abs() < 0.35, "K = {rw}");
+        // Power: a truth 20% off in N is rejected.
+        assert!((nd / (1.2 * n) - 1.0).abs() > 0.05);
+    }
+}

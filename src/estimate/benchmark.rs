@@ -119,6 +119,10 @@ pub struct Benchmark {
     /// (slews, ramps, an accelerometer during a rotation): Eqs. 3.1 and 3.2 would measure
     /// the motion there, not the sensor.
     pub segments_not_steady: usize,
+    /// Overlapping Allan deviation of the longest steady segment of at least ten minutes,
+    /// where the data hold one (`<sensor>.allan.<x|y|z>.{tau_s, adev, adev_lo, adev_hi}`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub allan: Option<super::allan::AllanReport>,
     /// Horn's estimate of `R_SA`, `[w, x, y, z]`; null when not applicable.
     pub misalignment_quat: Option<[f64; 4]>,
     /// Why Horn is not applicable, if it is not.
@@ -210,6 +214,7 @@ pub fn benchmark(
         unit: unit.to_string(),
         segments: segs.len(),
         segments_not_steady,
+        allan: None,
         misalignment_quat: r_sa.map(|q| quat_to_wxyz(&q)),
         misalignment_not_applicable: not_applicable,
         misalignment_angle_deg: r_sa.map(|q| q.angle().to_degrees()),

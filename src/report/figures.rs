@@ -1174,6 +1174,7 @@ mod tests {
             unit: unit.into(),
             segments: 0,
             segments_not_steady: 0,
+            allan: None,
             misalignment_quat: None,
             misalignment_not_applicable: None,
             misalignment_angle_deg: None,

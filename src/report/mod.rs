@@ -37,6 +37,69 @@ pub struct Report {
     pub validation: Option<Validation>,
 }
 
+/// `imu.yaml` in the layout of Kalibr's IMU configuration (flat keys, SI units), where a
+/// sensor has an Allan record: noise densities and random walks from its identified terms,
+/// the root-mean-square over the three axes. `None` when no sensor has one.
+pub fn imu_yaml(report: &Report, gravity_mps2: f64) -> Option<String> {
+    use std::fmt::Write;
+    let rms = |c: [Option<f64>; 3]| -> Option<f64> {
+        let v: Vec<f64> = c.into_iter().collect::<Option<Vec<f64>>>()?;
+        Some((v.iter().map(|x| x * x).sum::<f64>() / 3.0).sqrt())
+    };
+    let mut out = String::from(
+        "# imubench: noise terms identified from the Allan deviation of the longest static stretch\n",
+    );
+    let mut rate = None;
+    for (name, b, to_si, nd_unit, rw_unit) in [
+        (
+            "accelerometer",
+            report.accelerometer.as_ref(),
+            gravity_mps2,
+            "m/s^2/sqrt(Hz)",
+            "m/s^3/sqrt(Hz)",
+        ),
+        (
+            "gyroscope",
+            report.gyroscope.as_ref(),
+            std::f64::consts::PI / 180.0,
+            "rad/s/sqrt(Hz)",
+            "rad/s^2/sqrt(Hz)",
+        ),
+    ] {
+        let Some(a) = b.and_then(|b| b.allan.as_ref()) else {
+            continue;
+        };
+        rate = Some(a.rate_hz);
+        let axes =
+            |f: fn(&crate::estimate::allan::AxisCurve) -> Option<f64>| [f(&a.x), f(&a.y), f(&a.z)];
+        match rms(axes(|c| c.white_noise_density)) {
+            Some(n) => {
+                let _ = writeln!(out, "{name}_noise_density: {}  # [{nd_unit}]", n * to_si);
+            }
+            None => {
+                let _ = writeln!(
+                    out,
+                    "# {name}_noise_density: not identified (no slope -1/2 part on some axis)"
+                );
+            }
+        }
+        match rms(axes(|c| c.random_walk)) {
+            Some(k) => {
+                let _ = writeln!(out, "{name}_random_walk: {}  # [{rw_unit}]", k * to_si);
+            }
+            None => {
+                let _ = writeln!(
+                    out,
+                    "# {name}_random_walk: not identified (no slope +1/2 part on some axis: record longer)"
+                );
+            }
+        }
+    }
+    let rate = rate?;
+    let _ = writeln!(out, "rostopic: /imu0\nupdate_rate: {rate}  # [Hz]");
+    Some(out)
+}
+
 /// `report.json` bytes.
 pub fn to_json(report: &Report) -> Vec<u8> {
     let mut v = serde_json::to_vec_pretty(report).expect("a report always serialises");
@@ -59,7 +122,19 @@ pub fn build(dataset: &crate::dataset::read::Dataset, confidence: f64) -> Result
             .unwrap_or_else(|| data.kind.unit().to_string());
         let (steady, left_out) = data.steady();
         match crate::estimate::benchmark::benchmark(&steady, &unit, t.map(|t| t.lsb), left_out) {
-            Ok(b) => benches.push((steady, b)),
+            Ok(mut b) => {
+                let rate = t
+                    .map(|t| t.rate_hz)
+                    .or_else(|| m.scenario[data.kind.key()]["rate_hz"].as_f64());
+                if let (Some(rec), Some(rate)) = (&data.longest_static, rate) {
+                    b.allan = Some(crate::estimate::allan::allan_report(
+                        rec.segment,
+                        &rec.samples,
+                        rate,
+                    ));
+                }
+                benches.push((steady, b))
+            }
             Err(why) => not_applicable.push(format!("{}: {why}", data.kind.key())),
         }
     }
