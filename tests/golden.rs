@@ -21,7 +21,7 @@ const PINNED: &[(&str, &str)] = &[
     ),
     (
         "report.json",
-        "90e2c754a2b03b4bdcece8fcd50d7a7bbdb42b6f05152a36e742a7843577afdb",
+        "f409d89f61260a66fb1b618ec5e60d6ce0cf8e60ec2f1c4918eb00a304bf0ad2",
     ),
 ];
 

@@ -197,6 +197,34 @@ fn predict(
             };
             let y = model.deterministic(&inp, &mut scratch);
             let n = s.count as f64;
+            // Drift moves inside a long window too: a random walk K spreads about its mean
+            // by K^2 T / 6 over T seconds, a Gauss-Markov term (std q, time tau) by
+            // q^2 (1 - 2 tau/T + 2 (tau/T)^2 (1 - e^(-T/tau))). Taken as extra noise.
+            // One realisation of that spread is itself uncertain: for a random walk the
+            // spread's sd is sqrt(1/45) / (1/6) = 0.894 of its mean (standard Brownian
+            // motion on [0, 1]: E = 1/6, Var = 1/45); for Gauss-Markov about sqrt(2 tau/T).
+            let window_s = n / truth.rate_hz;
+            let mut drift_within_sd = [0.0f64; 3];
+            let sigma_eff: [f64; 3] = std::array::from_fn(|j| {
+                let (q, tau) = (
+                    truth.bias_instability.std[j],
+                    truth.bias_instability.correlation_time_s[j],
+                );
+                let gm = if q > 0.0 && tau > 0.0 {
+                    let r = tau / window_s;
+                    q * q * (1.0 - 2.0 * r + 2.0 * r * r * (1.0 - (-1.0 / r).exp())).max(0.0)
+                } else {
+                    0.0
+                };
+                let rw = truth.random_walk[j].powi(2) * window_s / 6.0;
+                let gm_sd = if tau > 0.0 {
+                    gm * (2.0 * tau / window_s).sqrt().min(1.0)
+                } else {
+                    0.0
+                };
+                drift_within_sd[j] = (0.894 * rw).hypot(gm_sd);
+                (truth.noise_std[j].powi(2) + rw + gm).sqrt()
+            });
             let mut p = Predicted {
                 mean: Vector3::zeros(),
                 var_of_mean: Vector3::zeros(),
@@ -228,12 +256,7 @@ fn predict(
                 p.r_var[j] = r_std * r_std;
                 let ms: Vec<(f64, quantized::Moments)> = HERMITE7
                     .iter()
-                    .map(|(z, w)| {
-                        (
-                            *w,
-                            moments(&model.adc, y[j] + r_std * z, truth.noise_std[j]),
-                        )
-                    })
+                    .map(|(z, w)| (*w, moments(&model.adc, y[j] + r_std * z, sigma_eff[j])))
                     .collect();
                 let mean = ms.iter().map(|(w, m)| w * m.mean).sum::<f64>();
                 let var = ms.iter().map(|(w, m)| w * m.var).sum::<f64>();
@@ -247,7 +270,8 @@ fn predict(
                 p.var_of_var[j] = ms
                     .iter()
                     .map(|(w, m)| w * (m.var - var).powi(2))
-                    .sum::<f64>();
+                    .sum::<f64>()
+                    + drift_within_sd[j].powi(2);
                 p.m4[j] = ms.iter().map(|(w, m)| w * m.m4).sum::<f64>();
             }
             p
