@@ -332,11 +332,21 @@ pub fn axis_curve(y: &[f64], rate_hz: f64, confidence: f64) -> AxisCurve {
     };
     let pts = || p.iter().zip(s.iter());
     AxisCurve {
+        // Read near tau = 1 s: the points of the -1/2 line up to 1 s (all of them where the
+        // line starts later), so a bend into drift at long tau does not lift it.
         white_noise_density: geometric_mean(
             pts()
                 .filter_map(near(-0.5, 0.1))
+                .filter(|q| q.tau_s <= 1.0)
                 .map(|q| q.adev * q.tau_s.sqrt()),
-        ),
+        )
+        .or_else(|| {
+            geometric_mean(
+                pts()
+                    .filter_map(near(-0.5, 0.1))
+                    .map(|q| q.adev * q.tau_s.sqrt()),
+            )
+        }),
         random_walk: geometric_mean(
             pts()
                 .filter_map(near(0.5, 0.1))
