@@ -1,0 +1,441 @@
+//! Full calibration (beyond the thesis): the affine model of the SPEC's error chain,
+//! fitted by linear least squares on the per-segment means, then split into rotation,
+//! non-orthogonality and scale; for an accelerometer on a static grid, the
+//! orientation-dependent bias field is fitted with it.
+//!
+//! Model per sensor axis `j` and segment `i` (`t_i` the mean true input in A, `d_i` the
+//! gravity direction in S):
+//!
+//! ```text
+//! mean_meas_ij = (M t_i)_j + b_j + sum_k c_jk Y_k(d_i),   M = D T R_SA
+//! ```
+//!
+//! - `M` and `b` by ordinary least squares per axis; `M = D T R_SA` is split by
+//!   Gram-Schmidt on M's rows ([`decompose`]): `T`'s rows are the sensitive axes in S with
+//!   S's x axis as the reference and its y axis in S's x-y plane (SPEC), so `D T` is lower
+//!   triangular with a positive diagonal and the split is unique.
+//! - `Y_k` are the generator's harmonics ([`crate::sensor::bias_field::harmonics`]: degree
+//!   2..L, unit RMS over the sphere, same order), so the coefficients compare one to one
+//!   with the manifest's. Degrees 0 and 1 would duplicate `b` and `M`; on unit inputs
+//!   (gravity) the harmonics of degree >= 2 are orthogonal to both over the sphere, so the
+//!   split is identifiable on a grid that covers the sphere.
+//! - `d_i = R_SA t_i / |t_i|` needs `R_SA`, itself fitted. The span of the harmonics of
+//!   degrees 2..L is closed under rotation, so `M` and `b` do not depend on the rotation
+//!   used for the directions; the coefficients do (they are in S). The fit starts from the
+//!   affine fit's rotation and is repeated with each new one until it stops moving (in
+//!   practice the second pass), at most [`FIELD_ITERATIONS`] times: a deterministic
+//!   function of the means.
+//! - The field's degree is not read from any truth: [`field_degree`] takes the highest
+//!   degree up to [`MAX_FIT_DEGREE`] that leaves at least [`SEGMENTS_PER_PARAMETER`]
+//!   segments per fitted parameter and keeps the normal matrix well conditioned.
+//!
+//! The gyroscope gets the affine part only: its bias field is evaluated at a gravity
+//! direction that turns during each rotation, which the segment means average out.
+
+use crate::frames::quat_to_wxyz;
+use crate::sensor::bias_field;
+use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, UnitQuaternion, Vector3};
+use serde::Serialize;
+
+/// Highest bias-field degree fitted.
+pub const MAX_FIT_DEGREE: usize = 4;
+/// Segments required per fitted parameter (per axis) before a degree is used.
+pub const SEGMENTS_PER_PARAMETER: usize = 4;
+/// Most re-fits with the rotation of the previous fit (the field's directions depend on it).
+pub const FIELD_ITERATIONS: usize = 50;
+/// The re-fits stop once the rotation moves less than this, radians.
+pub const FIELD_CONVERGED_RAD: f64 = 1e-13;
+/// Smallest ratio of the normal matrix' eigenvalues accepted (relative conditioning).
+pub const MIN_EIGEN_RATIO: f64 = 1e-9;
+
+/// Why the model is not determined by the segments.
+pub const NOT_DETERMINED: &str = "not applicable: the affine calibration meas = M true + b is not determined by these segments (their true inputs do not span 3-D space with an offset)";
+
+/// Decomposes an affine calibration `M = D T R_SA` (`D T` lower triangular with a positive
+/// diagonal: Gram-Schmidt on the rows of M) into `R_SA`, `s`, `[a, b, c]`. `None` when M
+/// is singular or contains a reflection.
+pub fn decompose(m: &Matrix3<f64>) -> Option<(Matrix3<f64>, [f64; 3], [f64; 3])> {
+    let rows: [Vector3<f64>; 3] = std::array::from_fn(|j| m.row(j).transpose());
+    let n: [f64; 3] = std::array::from_fn(|j| rows[j].norm());
+    let q0 = rows[0] / n[0];
+    let u1 = rows[1] - rows[1].dot(&q0) * q0;
+    let q1 = u1 / u1.norm();
+    let u2 = rows[2] - rows[2].dot(&q0) * q0 - rows[2].dot(&q1) * q1;
+    let q2 = u2 / u2.norm();
+    let r = Matrix3::from_rows(&[q0.transpose(), q1.transpose(), q2.transpose()]);
+    if !r.iter().all(|v| v.is_finite()) || r.determinant() <= 0.0 {
+        return None;
+    }
+    let scale = n.map(|v| v - 1.0);
+    let abc = [
+        (rows[1].dot(&q0) / n[1]).asin(),
+        (rows[2].dot(&q0) / n[2]).asin(),
+        (rows[2].dot(&q1) / n[2]).asin(),
+    ];
+    Some((r, scale, abc))
+}
+
+/// A least-squares fit of the model, per axis, with fixed regressors.
+#[derive(Debug, Clone)]
+pub struct LinearFit {
+    /// Bias-field degree (0: affine only).
+    pub degree: usize,
+    /// Regressors per segment: `[t_x, t_y, t_z, 1, Y_k(d)...]`.
+    pub design: Vec<DVector<f64>>,
+    /// `(X^T X)^-1`.
+    pub normal_inverse: DMatrix<f64>,
+    /// Parameters per sensor axis, in the regressors' order.
+    pub theta: [DVector<f64>; 3],
+    /// `M`, from the first three parameters of each axis.
+    pub m: Matrix3<f64>,
+    /// `R_SA` from M.
+    pub r_sa: Matrix3<f64>,
+}
+
+impl LinearFit {
+    /// Number of parameters per axis.
+    pub fn parameters(&self) -> usize {
+        4 + bias_field::harmonic_count(self.degree)
+    }
+
+    /// The model's value at segment `i`.
+    pub fn model(&self, i: usize) -> Vector3<f64> {
+        Vector3::from_fn(|j, _| self.design[i].dot(&self.theta[j]))
+    }
+}
+
+/// The regressors of one segment; `r_sa` turns the input into S for the field's direction.
+fn regressors(
+    t: &Vector3<f64>,
+    degree: usize,
+    r_sa: &Matrix3<f64>,
+    h: &mut Vec<f64>,
+) -> DVector<f64> {
+    let d = r_sa * t.normalize();
+    bias_field::harmonics(degree, [d.x, d.y, d.z], h);
+    let mut x = DVector::zeros(4 + h.len());
+    x[0] = t.x;
+    x[1] = t.y;
+    x[2] = t.z;
+    x[3] = 1.0;
+    for (k, v) in h.iter().enumerate() {
+        x[4 + k] = *v;
+    }
+    x
+}
+
+/// The regressors of every segment and `(X^T X)^-1`, if the normal matrix is well
+/// conditioned.
+fn design_and_inverse(
+    truths: &[Vector3<f64>],
+    degree: usize,
+    r_sa: &Matrix3<f64>,
+) -> Result<(Vec<DVector<f64>>, DMatrix<f64>), String> {
+    let mut h = Vec::new();
+    let design: Vec<DVector<f64>> = truths
+        .iter()
+        .map(|t| regressors(t, degree, r_sa, &mut h))
+        .collect();
+    let p = 4 + bias_field::harmonic_count(degree);
+    let mut xtx = DMatrix::<f64>::zeros(p, p);
+    for x in &design {
+        xtx.ger(1.0, x, x, 1.0);
+    }
+    let eig = xtx.clone().symmetric_eigenvalues();
+    let (lo, hi) = (eig.min(), eig.max());
+    if !lo.is_finite() || lo <= MIN_EIGEN_RATIO * hi {
+        return Err(NOT_DETERMINED.into());
+    }
+    let inv = xtx.try_inverse().ok_or(NOT_DETERMINED)?;
+    Ok((design, inv))
+}
+
+/// One least-squares pass with the field's directions from `r_sa`.
+fn fit_once(
+    truths: &[Vector3<f64>],
+    means: &[Vector3<f64>],
+    degree: usize,
+    r_sa: &Matrix3<f64>,
+) -> Result<LinearFit, String> {
+    let (design, normal_inverse) = design_and_inverse(truths, degree, r_sa)?;
+    let p = normal_inverse.nrows();
+    let theta: [DVector<f64>; 3] = std::array::from_fn(|j| {
+        let xty: DVector<f64> = design
+            .iter()
+            .zip(means)
+            .fold(DVector::zeros(p), |acc, (x, m)| acc + x * m[j]);
+        &normal_inverse * xty
+    });
+    let m = Matrix3::from_fn(|j, k| theta[j][k]);
+    let (r, _, _) = decompose(&m)
+        .ok_or("not applicable: the fitted M is not D T R_SA with positive scale (a reflection)")?;
+    Ok(LinearFit {
+        degree,
+        design,
+        normal_inverse,
+        theta,
+        m,
+        r_sa: r,
+    })
+}
+
+/// Fits the model of `degree` (0: affine only) to the segment means.
+///
+/// # Errors
+/// A reason starting with "not applicable" when the segments do not determine it.
+pub fn fit(
+    truths: &[Vector3<f64>],
+    means: &[Vector3<f64>],
+    degree: usize,
+) -> Result<LinearFit, String> {
+    let affine = fit_once(truths, means, 0, &Matrix3::identity())?;
+    if degree < 2 {
+        return Ok(affine);
+    }
+    let mut f = fit_once(truths, means, degree, &affine.r_sa)?;
+    for _ in 1..FIELD_ITERATIONS {
+        let next = fit_once(truths, means, degree, &f.r_sa)?;
+        let moved = Rotation3::from_matrix_unchecked(next.r_sa * f.r_sa.transpose()).angle();
+        f = next;
+        if moved < FIELD_CONVERGED_RAD {
+            break;
+        }
+    }
+    Ok(f)
+}
+
+/// The bias-field degree fitted to these segments: the highest up to [`MAX_FIT_DEGREE`]
+/// with [`SEGMENTS_PER_PARAMETER`] segments per parameter and a well-conditioned normal
+/// matrix; 0 when no degree >= 2 qualifies or the inputs are not unit directions (a
+/// gyroscope's rates).
+pub fn field_degree(truths: &[Vector3<f64>], static_directions: bool) -> usize {
+    if !static_directions {
+        return 0;
+    }
+    (2..=MAX_FIT_DEGREE)
+        .rev()
+        .find(|&l| {
+            truths.len() >= SEGMENTS_PER_PARAMETER * (4 + bias_field::harmonic_count(l))
+                && design_and_inverse(truths, l, &Matrix3::identity()).is_ok()
+        })
+        .unwrap_or(0)
+}
+
+/// The fitted bias field.
+#[derive(Debug, Clone, Serialize)]
+pub struct FittedField {
+    /// Degree L fitted (harmonics of degree 2..=L, the generator's order).
+    pub degree: usize,
+    /// Coefficients per axis x, y, z, in the sensor's unit.
+    pub coefficients: [Vec<f64>; 3],
+    /// RMS over the sphere per axis: the root-sum-square of the coefficients.
+    pub rms: [f64; 3],
+}
+
+/// `<sensor>.calibration` in `report.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Calibration {
+    /// The model fitted.
+    pub model: String,
+    /// `R_SA`, `[w, x, y, z]`.
+    pub misalignment_quat: [f64; 4],
+    /// Rotation angle of `R_SA`, degrees.
+    pub misalignment_angle_deg: f64,
+    /// Angle between Horn's rotation and this one, degrees: what the thesis' Horn-only
+    /// step absorbs of scale, non-orthogonality, bias and bias field on this grid.
+    pub horn_difference_deg: Option<f64>,
+    /// Scale-factor errors `s` (`D = diag(1 + s)`).
+    pub scale: [f64; 3],
+    /// Non-orthogonality `[a, b, c]`, radians.
+    pub nonorthogonality_rad: [f64; 3],
+    /// Constant bias `b0`.
+    pub bias: [f64; 3],
+    /// The orientation-dependent bias, when fitted.
+    pub bias_field: Option<FittedField>,
+    /// Why no field was fitted, when it was not.
+    pub bias_field_not_fitted: Option<String>,
+    /// RMS per axis of the segment means' residuals after the full calibration (beside
+    /// the thesis' after-Horn `bias_rms`).
+    pub residual_bias_rms: [f64; 3],
+    /// Segments fitted.
+    pub segments: usize,
+}
+
+/// Runs the full calibration on segment means; `horn` is the thesis' rotation, if any.
+///
+/// # Errors
+/// The reason, "not applicable: ...", when the segments do not determine the model.
+pub fn calibrate(
+    truths: &[Vector3<f64>],
+    means: &[Vector3<f64>],
+    static_directions: bool,
+    horn: Option<&UnitQuaternion<f64>>,
+) -> Result<Calibration, String> {
+    let degree = field_degree(truths, static_directions);
+    let f = fit(truths, means, degree)?;
+    let (r, scale, abc) = decompose(&f.m).ok_or("not applicable: decomposition failed")?;
+    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
+    let nres = truths.len() as f64;
+    let residual_bias_rms: [f64; 3] = std::array::from_fn(|j| {
+        (means
+            .iter()
+            .enumerate()
+            .map(|(i, m)| (m[j] - f.model(i)[j]).powi(2))
+            .sum::<f64>()
+            / nres)
+            .sqrt()
+    });
+    let bias_field = (degree >= 2).then(|| {
+        let coefficients: [Vec<f64>; 3] =
+            std::array::from_fn(|j| f.theta[j].iter().skip(4).copied().collect());
+        let rms =
+            std::array::from_fn(|j| coefficients[j].iter().map(|c| c * c).sum::<f64>().sqrt());
+        FittedField {
+            degree,
+            coefficients,
+            rms,
+        }
+    });
+    let bias_field_not_fitted = bias_field.is_none().then(|| {
+        if static_directions {
+            format!(
+                "fewer than {SEGMENTS_PER_PARAMETER} segments per parameter for degree 2 ({} segments), or the directions do not determine it",
+                truths.len()
+            )
+        } else {
+            "not fitted for rotations: the gravity direction the field depends on turns inside each segment".into()
+        }
+    });
+    let model = if bias_field.is_some() {
+        "mean_meas = D T R_SA mean_true + b0 + f(g_S), f of degree 2..L (the generator's harmonics); linear least squares per axis"
+    } else {
+        "mean_meas = D T R_SA mean_true + b0; linear least squares per axis"
+    };
+    Ok(Calibration {
+        model: model.into(),
+        misalignment_quat: quat_to_wxyz(&q),
+        misalignment_angle_deg: q.angle().to_degrees(),
+        horn_difference_deg: horn.map(|h| super::angle_between(h, &q).to_degrees()),
+        scale,
+        nonorthogonality_rad: abc,
+        bias: [f.theta[0][3], f.theta[1][3], f.theta[2][3]],
+        bias_field,
+        bias_field_not_fitted,
+        residual_bias_rms,
+        segments: truths.len(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sensor::bias_field::{evaluate, fibonacci_sphere, harmonic_count};
+
+    /// A non-trivial truth: 25 deg about a skew axis, scale, non-orthogonality, bias and
+    /// a degree-3 field; noise-free means on 300 directions over the sphere.
+    pub(super) fn truth_grid(
+        degree: usize,
+    ) -> (
+        Vec<Vector3<f64>>,
+        Vec<Vector3<f64>>,
+        Matrix3<f64>,
+        [Vec<f64>; 3],
+    ) {
+        let axis = nalgebra::Unit::new_normalize(Vector3::new(0.3, -1.0, 0.6));
+        let r = Rotation3::from_axis_angle(&axis, 25f64.to_radians()).into_inner();
+        let (s, [a, b, c]) = ([0.01, -0.02, 0.005], [0.002, -0.003, 0.001f64]);
+        let t = Matrix3::new(
+            1.0,
+            0.0,
+            0.0,
+            a.sin(),
+            a.cos(),
+            0.0,
+            b.sin(),
+            c.sin(),
+            (1.0 - b.sin().powi(2) - c.sin().powi(2)).sqrt(),
+        );
+        let d = Matrix3::from_diagonal(&Vector3::new(1.0 + s[0], 1.0 + s[1], 1.0 + s[2]));
+        let m = d * t * r;
+        let n = harmonic_count(degree);
+        let coef: [Vec<f64>; 3] = std::array::from_fn(|j| {
+            (0..n)
+                .map(|k| 0.004 * (((k * 7 + j * 3) % 11) as f64 - 5.0) / 5.0)
+                .collect()
+        });
+        let bias = Vector3::new(0.03, -0.05, 0.02);
+        let mut scratch = Vec::new();
+        let truths: Vec<Vector3<f64>> = fibonacci_sphere(300)
+            .into_iter()
+            .map(Vector3::from)
+            .collect();
+        let means = truths
+            .iter()
+            .map(|t| {
+                let g_s = r * t;
+                let f = evaluate(degree, &coef, [g_s.x, g_s.y, g_s.z], &mut scratch);
+                m * t + bias + Vector3::from(f)
+            })
+            .collect();
+        (truths, means, r, coef)
+    }
+
+    #[test]
+    fn recovers_every_parameter_of_a_noise_free_model() {
+        let (truths, means, r, coef) = truth_grid(3);
+        let cal = calibrate(&truths, &means, true, None).unwrap();
+        let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
+        let est = crate::frames::quat_from_wxyz(cal.misalignment_quat).unwrap();
+        // By angle against a 25-degree truth: a component-order slip would show here.
+        let err = super::super::angle_between(&est, &q);
+        assert!(err < 1e-9, "{err}");
+        assert!((cal.misalignment_angle_deg - 25.0).abs() < 1e-7);
+        for (e, t) in cal.scale.iter().zip([0.01, -0.02, 0.005]) {
+            assert!((e - t).abs() < 1e-9, "{e} {t}");
+        }
+        for (e, t) in cal.nonorthogonality_rad.iter().zip([0.002, -0.003, 0.001]) {
+            assert!((e - t).abs() < 1e-9, "{e} {t}");
+        }
+        for (e, t) in cal.bias.iter().zip([0.03, -0.05, 0.02]) {
+            assert!((e - t).abs() < 1e-9);
+        }
+        let field = cal.bias_field.unwrap();
+        assert_eq!(field.degree, MAX_FIT_DEGREE);
+        for j in 0..3 {
+            // Degree 3 fitted as degree 4: the degree-4 coefficients are zero.
+            for (k, c) in field.coefficients[j].iter().enumerate() {
+                let want = coef[j].get(k).copied().unwrap_or(0.0);
+                assert!((c - want).abs() < 1e-9, "axis {j} k {k}: {c} vs {want}");
+            }
+            assert!(cal.residual_bias_rms[j] < 1e-10);
+        }
+    }
+
+    #[test]
+    fn an_affine_only_fit_cannot_explain_a_field() {
+        // Power: without the field the residual is the field's RMS on these directions.
+        let (truths, means, _, coef) = truth_grid(3);
+        let affine = fit(&truths, &means, 0).unwrap();
+        let rms: f64 = coef[0].iter().map(|c| c * c).sum::<f64>().sqrt();
+        let res = (truths.len() as f64).recip()
+            * (0..truths.len())
+                .map(|i| (means[i][0] - affine.model(i)[0]).powi(2))
+                .sum::<f64>();
+        assert!(res.sqrt() > 0.5 * rms, "{} vs {rms}", res.sqrt());
+    }
+
+    #[test]
+    fn rates_and_few_segments_fit_no_field() {
+        let (truths, _, _, _) = truth_grid(2);
+        assert_eq!(field_degree(&truths, false), 0);
+        assert_eq!(field_degree(&truths[..20], true), 0);
+        assert_eq!(field_degree(&truths[..40], true), 2);
+        // Every direction one way: nothing is determined.
+        let one = vec![Vector3::new(0.0, 0.0, 1.0); 50];
+        assert!(
+            fit(&one, &one, 0)
+                .unwrap_err()
+                .starts_with("not applicable")
+        );
+    }
+}
