@@ -21,7 +21,7 @@ const PINNED: &[(&str, &str)] = &[
     ),
     (
         "report.json",
-        "f409d89f61260a66fb1b618ec5e60d6ce0cf8e60ec2f1c4918eb00a304bf0ad2",
+        "c002247c3bcb352f8bdab4334a60ddfa05e15134e27ee23d03a4c7179c8fdc6b",
     ),
 ];
 

@@ -5,6 +5,7 @@ mod common;
 
 mod allan;
 mod bad_inputs;
+mod calibration;
 mod cli;
 mod conventions;
 mod determinism;

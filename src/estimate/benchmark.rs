@@ -129,6 +129,11 @@ pub struct Benchmark {
     pub misalignment_not_applicable: Option<String>,
     /// Rotation angle of the estimate, degrees.
     pub misalignment_angle_deg: Option<f64>,
+    /// Full calibration (beyond the thesis): rotation, scale, non-orthogonality, bias and,
+    /// on a static grid, the bias field, fitted jointly ([`super::calibration`]).
+    pub calibration: Option<super::calibration::Calibration>,
+    /// Why the full calibration is not applicable, if it is not.
+    pub calibration_not_applicable: Option<String>,
     /// Eq. 3.1 per axis (pooled, divided by the number of samples), on the raw axes.
     pub noise_std: [f64; 3],
     /// `LSB / sqrt(12)` where the LSB is known.
@@ -210,8 +215,16 @@ pub fn benchmark(
     } else {
         None
     };
+    let static_directions = unit == "g" && segs.iter().all(|s| s.rate_dps == 0.0);
+    let (calibration, calibration_not_applicable) =
+        match super::calibration::calibrate(&truths, &means, static_directions, r_sa.as_ref()) {
+            Ok(c) => (Some(c), None),
+            Err(why) => (None, Some(why)),
+        };
     Ok(Benchmark {
         unit: unit.to_string(),
+        calibration,
+        calibration_not_applicable,
         segments: segs.len(),
         segments_not_steady,
         allan: None,

@@ -333,14 +333,15 @@ mod tests {
 
     /// A non-trivial truth: 25 deg about a skew axis, scale, non-orthogonality, bias and
     /// a degree-3 field; noise-free means on 300 directions over the sphere.
-    pub(super) fn truth_grid(
-        degree: usize,
-    ) -> (
+    /// Truth directions, their noise-free means, `R_SA` and the field's coefficients.
+    type Grid = (
         Vec<Vector3<f64>>,
         Vec<Vector3<f64>>,
         Matrix3<f64>,
         [Vec<f64>; 3],
-    ) {
+    );
+
+    fn truth_grid(degree: usize) -> Grid {
         let axis = nalgebra::Unit::new_normalize(Vector3::new(0.3, -1.0, 0.6));
         let r = Rotation3::from_axis_angle(&axis, 25f64.to_radians()).into_inner();
         let (s, [a, b, c]) = ([0.01, -0.02, 0.005], [0.002, -0.003, 0.001f64]);

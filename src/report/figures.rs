@@ -1178,6 +1178,8 @@ mod tests {
             misalignment_quat: None,
             misalignment_not_applicable: None,
             misalignment_angle_deg: None,
+            calibration: None,
+            calibration_not_applicable: None,
             noise_std: [0.0; 3],
             expected_quantization_std: None,
             bias_rms: crate::estimate::benchmark::BiasRms {

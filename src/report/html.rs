@@ -213,6 +213,21 @@ fn sensor(out: &mut String, title: &str, b: &Benchmark, fig: Option<&ThesisFigur
         digits,
     );
     let _ = writeln!(out, "</table>");
+    if let Some(t) = super::calibration_table(b) {
+        let _ = writeln!(
+            out,
+            "<h3>{}</h3>\n<p>{}</p>",
+            escape(&t.heading),
+            escape(&t.intro)
+        );
+        table_head(out, &t.columns);
+        for (label, v, d) in &t.rows {
+            row(out, "sim", label, *v, 1.0, *d);
+        }
+        let _ = writeln!(out, "</table>");
+    } else if let Some(why) = &b.calibration_not_applicable {
+        let _ = writeln!(out, "<p>Full calibration: {}</p>", escape(why));
+    }
     if let Some(o) = &b.orientation {
         let _ = writeln!(
             out,

@@ -148,6 +148,20 @@ fn sensor(out: &mut String, title: &str, b: &Benchmark, fig: Option<&ThesisFigur
         fmt(c[1]),
         fmt(c[2])
     );
+    if let Some(t) = super::calibration_table(b) {
+        let _ = writeln!(out, "### {}\n\n{}\n", t.heading, t.intro);
+        let _ = writeln!(
+            out,
+            "| | {} | {} | {} |\n| --- | --- | --- | --- |",
+            t.columns[0], t.columns[1], t.columns[2]
+        );
+        for (label, v, d) in &t.rows {
+            row(out, label, *v, 1.0, *d);
+        }
+        let _ = writeln!(out);
+    } else if let Some(why) = &b.calibration_not_applicable {
+        let _ = writeln!(out, "Full calibration: {why}\n");
+    }
     if let Some(o) = &b.orientation {
         let _ = writeln!(
             out,

@@ -64,12 +64,13 @@ pub use estimate::{
 };
 
 use crate::dataset::read::{Dataset, SensorData};
-use crate::estimate::{horn, tilt};
-use crate::frames::{quat_from_wxyz, quat_to_wxyz};
+use crate::estimate::tilt;
+use crate::frames::quat_from_wxyz;
 use crate::scenario::SensorKind;
 use crate::sensor::SensorTruth;
+use crate::validate::calibration::Converged;
 use crate::validate::{AXES, Pending, Prediction, sidak, skew};
-use nalgebra::{Matrix3, Matrix4, Rotation3, SMatrix, UnitQuaternion, Vector3, Vector4};
+use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
 
 /// Why scoring could not start: exit 2 on the command line.
@@ -270,7 +271,7 @@ fn sensor_items(
         return Ok(items);
     }
     let pred = Prediction::new(data.kind, data, truth, scenario);
-    let affine = AffineFit::new(&pred);
+    let affine = Converged::new(&pred, 0);
 
     // Misalignment.
     match est.misalignment_quat.and_then(quat_from_wxyz) {
@@ -284,7 +285,12 @@ fn sensor_items(
                 )),
             },
             MisalignmentKind::FullCalibration => match &affine {
-                Ok(a) => items.push(Item::Made(a.misalignment(key, &q, &pred))),
+                Ok(a) => items.push(Item::Made(a.misalignment(
+                    format!("{key}.misalignment"),
+                    &q,
+                    &pred,
+                    "full_calibration",
+                ))),
                 Err(why) => items.push(skipped(name("misalignment"), why.clone())),
             },
         },
@@ -410,146 +416,6 @@ impl SensorEstimate {
             "bias_field" => self.bias_field.is_some(),
             "g_sensitivity" => self.g_sensitivity.is_some(),
             _ => self.orientation.is_some(),
-        }
-    }
-}
-
-/// Decomposes an affine calibration `M = D T R_SA` (`D T` lower triangular with a positive
-/// diagonal: Gram-Schmidt on the rows of M) into `R_SA`, `s`, `[a, b, c]`.
-fn decompose(m: &Matrix3<f64>) -> Option<(Matrix3<f64>, [f64; 3], [f64; 3])> {
-    let rows: [Vector3<f64>; 3] = std::array::from_fn(|j| m.row(j).transpose());
-    let n: [f64; 3] = std::array::from_fn(|j| rows[j].norm());
-    let q0 = rows[0] / n[0];
-    let u1 = rows[1] - rows[1].dot(&q0) * q0;
-    let q1 = u1 / u1.norm();
-    let u2 = rows[2] - rows[2].dot(&q0) * q0 - rows[2].dot(&q1) * q1;
-    let q2 = u2 / u2.norm();
-    let r = Matrix3::from_rows(&[q0.transpose(), q1.transpose(), q2.transpose()]);
-    if !r.iter().all(|v| v.is_finite()) || r.determinant() <= 0.0 {
-        return None;
-    }
-    let scale = n.map(|v| v - 1.0);
-    let abc = [
-        (rows[1].dot(&q0) / n[1]).asin(),
-        (rows[2].dot(&q0) / n[2]).asin(),
-        (rows[2].dot(&q1) / n[2]).asin(),
-    ];
-    Some((r, scale, abc))
-}
-
-/// The affine least-squares calibration `meas_mean_i = M true_i + b` over the segments,
-/// per axis (ordinary least squares), on the predicted means: what such a fit converges
-/// to, and its error covariance from the noise of the segment means.
-struct AffineFit {
-    /// Converged `[rotation vector of R R_conv^T (0), s, abc, b]`.
-    values: [f64; 12],
-    r_conv: UnitQuaternion<f64>,
-    /// Covariance of the 12 derived values.
-    cov: SMatrix<f64, 12, 12>,
-}
-
-/// `[M row 0, b0, M row 1, b1, M row 2, b2]` -> the derived values relative to `r_ref`.
-fn derived(theta: &[f64; 12], r_ref: &Matrix3<f64>) -> Option<[f64; 12]> {
-    let m = Matrix3::from_fn(|j, k| theta[4 * j + k]);
-    let (r, s, abc) = decompose(&m)?;
-    let rel = Rotation3::from_matrix_unchecked(r * r_ref.transpose());
-    let rv = rel.scaled_axis();
-    Some([
-        rv.x, rv.y, rv.z, s[0], s[1], s[2], abc[0], abc[1], abc[2], theta[3], theta[7], theta[11],
-    ])
-}
-
-impl AffineFit {
-    fn new(pred: &Prediction) -> Result<AffineFit, String> {
-        let xs: Vec<Vector4<f64>> = pred
-            .truths
-            .iter()
-            .map(|t| Vector4::new(t.x, t.y, t.z, 1.0))
-            .collect();
-        let xtx: Matrix4<f64> = xs.iter().map(|x| x * x.transpose()).sum();
-        let eig = xtx.symmetric_eigenvalues();
-        let not_identifiable = "not applicable: the affine calibration meas = M true + b is not determined by these segments (their true inputs do not span 3-D space with an offset)";
-        if eig.min().is_nan() || eig.min() <= 1e-9 * eig.max() {
-            return Err(not_identifiable.into());
-        }
-        let inv = xtx.try_inverse().ok_or(not_identifiable)?;
-        let mut theta = [0.0; 12];
-        let mut cov_theta = SMatrix::<f64, 12, 12>::zeros();
-        for j in 0..3 {
-            let xty: Vector4<f64> = xs.iter().zip(&pred.pred_means).map(|(x, m)| x * m[j]).sum();
-            let beta = inv * xty;
-            let meat: Matrix4<f64> = xs
-                .iter()
-                .zip(&pred.pred)
-                .map(|(x, p)| x * x.transpose() * p.var_of_mean[j])
-                .sum();
-            let c = inv * meat * inv;
-            for a in 0..4 {
-                theta[4 * j + a] = beta[a];
-                for b in 0..4 {
-                    cov_theta[(4 * j + a, 4 * j + b)] = c[(a, b)];
-                }
-            }
-        }
-        let m = Matrix3::from_fn(|j, k| theta[4 * j + k]);
-        let (r_conv, _, _) = decompose(&m).ok_or(
-            "not applicable: the fitted M is not D T R with positive scale (a reflection)",
-        )?;
-        let values = derived(&theta, &r_conv).ok_or("not applicable: decomposition failed")?;
-        // Numerical Jacobian of the derived values (central differences).
-        let mut jac = SMatrix::<f64, 12, 12>::zeros();
-        for k in 0..12 {
-            let h = 1e-6 * theta[k].abs().max(1.0);
-            let (mut up, mut down) = (theta, theta);
-            up[k] += h;
-            down[k] -= h;
-            let (fu, fd) = derived(&up, &r_conv)
-                .zip(derived(&down, &r_conv))
-                .ok_or("not applicable: decomposition failed near the fit")?;
-            for i in 0..12 {
-                jac[(i, k)] = (fu[i] - fd[i]) / (2.0 * h);
-            }
-        }
-        Ok(AffineFit {
-            values,
-            r_conv: UnitQuaternion::from_matrix(&r_conv),
-            cov: jac * cov_theta * jac.transpose(),
-        })
-    }
-
-    fn misalignment(&self, key: &str, est: &UnitQuaternion<f64>, pred: &Prediction) -> Pending {
-        let c_rot = self.cov.fixed_view::<3, 3>(0, 0).into_owned();
-        let sd = c_rot.symmetric_eigenvalues().max().max(0.0).sqrt();
-        Pending {
-            check: format!("{key}.misalignment"),
-            estimate: horn::angle_between(est, &self.r_conv).to_degrees(),
-            truth: 0.0,
-            normal_sd: 0.0,
-            chi3_sd: sd.to_degrees(),
-            bound: 0.0,
-            note: format!(
-                "full_calibration: angle (deg) between the estimate {:?} and the R_SA that the affine least-squares calibration meas = D T R_SA true + b0 converges to on these segments, {:?}; that rotation is {:.4} deg from the injected R_SA {:?} (the affine model leaves out the bias field, g-sensitivity and quantization); tolerance sqrt(chi2_3(p) lambda_max(C)), C the fit's covariance from the noise of the segment means, propagated through the decomposition (linearised, axes independent: an approximation)",
-                quat_to_wxyz(est),
-                quat_to_wxyz(&self.r_conv),
-                horn::angle_between(&self.r_conv, &pred.injected).to_degrees(),
-                pred.truth_quat
-            ),
-        }
-    }
-
-    fn parameter(&self, check: String, estimate: f64, index: usize, injected: f64) -> Pending {
-        let truth = self.values[index];
-        Pending {
-            check,
-            estimate,
-            truth,
-            normal_sd: self.cov[(index, index)].max(0.0).sqrt(),
-            chi3_sd: 0.0,
-            bound: 0.0,
-            note: format!(
-                "what the affine least-squares calibration meas = D T R_SA true + b0 (ordinary least squares per axis on the segment means) converges to on these segments; injected {injected:e} (the difference, {:.3e}, is what the bias field, g-sensitivity and quantization pull the fit by); tolerance z(p) * delta-method sd from the noise of the segment means",
-                truth - injected
-            ),
         }
     }
 }

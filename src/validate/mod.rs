@@ -23,6 +23,7 @@
 //! and run confidence `c`, each uses `p = c^(1/m)`, so a correct estimator passes a whole
 //! run with probability at least `c`.
 
+pub(crate) mod calibration;
 pub mod quantized;
 
 use crate::dataset::read::SensorData;
@@ -516,6 +517,43 @@ fn sensor_checks(
     };
     checks
         .extend(prediction.bias_rms_after_mean_removal(bench.bias_rms.after_mean_removal, horn_sd));
+    if let Some(cal) = &bench.calibration {
+        checks.extend(calibration_checks(&prediction, cal, truth));
+    }
+    checks
+}
+
+/// The full calibration's checks; none when its converged fit is not determined.
+fn calibration_checks(
+    prediction: &Prediction,
+    cal: &crate::estimate::calibration::Calibration,
+    truth: &SensorTruth,
+) -> Vec<Pending> {
+    let degree = cal.bias_field.as_ref().map_or(0, |f| f.degree);
+    let Ok(conv) = calibration::Converged::new(prediction, degree) else {
+        return Vec::new();
+    };
+    let prefix = format!("{}.calibration", prediction.key);
+    let mut checks = Vec::new();
+    if let Some(q) = quat_from_wxyz(cal.misalignment_quat) {
+        checks.push(conv.misalignment(
+            format!("{prefix}.misalignment"),
+            &q,
+            prediction,
+            "full calibration",
+        ));
+    }
+    checks.extend(conv.parameters(
+        &prefix,
+        cal.scale,
+        cal.nonorthogonality_rad,
+        cal.bias,
+        truth,
+    ));
+    if let Some(f) = &cal.bias_field {
+        checks.extend(conv.bias_field(&prefix, &f.coefficients, &truth.bias_field));
+    }
+    checks.extend(conv.residual_rms(&prefix, cal.residual_bias_rms, prediction));
     checks
 }
 

@@ -1,0 +1,300 @@
+//! What the full calibration ([`crate::estimate::calibration`]) converges to on a
+//! dataset's segments, and the spread of its estimate: shared by `validate` (imubench's own
+//! calibration) and `score` (an external one).
+//!
+//! The converged fit is the same least squares on the predicted means (exact
+//! quantized-Gaussian moments, so it includes whatever quantization, g-sensitivity or a
+//! field of higher degree pull the fit by). Its error, per axis `j`, is the sandwich
+//! `C_j = (X^T X)^-1 (sum_i x_i x_i^T V_ij) (X^T X)^-1`, `V_ij` the variance of segment i's
+//! mean; axes are taken as independent (the arm's repeatability couples them a little: an
+//! approximation). Derived values (rotation, scale, non-orthogonality) go through the
+//! numerical Jacobian of the decomposition (central differences, linearised). The field's
+//! directions are fixed at the converged rotation: moving them by the fit's rotation
+//! error changes only the coefficients' frame, by that angle times the field, second order.
+//!
+//! | check | tolerance |
+//! | --- | --- |
+//! | `misalignment` | `sqrt(chi2_3(p) lambda_max(C_rot))` |
+//! | `scale`, `nonorthogonality_rad`, `bias` per axis | `z(p)` times the delta-method sd |
+//! | `bias_field.<axis>` | Mahalanobis distance `d^2 = dc^T C_c^-1 dc` of the coefficient vector (n of them), chi-square with n degrees of freedom, as the Wilson-Hilferty normal `(d^2/n)^(1/3) ~ N(1 - 2/(9n), 2/(9n))`, two-sided `z(p)` |
+//! | `bias_field_rms.<axis>` | `z(p)` times the delta-method sd; only where the converged RMS is at least [`RMS_CHECK_MIN_SD`] sds (below that the RMS of a noisy vector is biased up and not normal) |
+//! | `residual_bias_rms.<axis>` | predicted `sum_i (r_i^2 + V_i (1 - h_ii))` over segments, `r_i` the converged fit's residual, `h_ii` the leverage; `z(p)` times the delta-method sd |
+
+use super::{AXES, Pending, Prediction};
+use crate::estimate::calibration::{self, LinearFit, decompose};
+use crate::estimate::horn;
+use crate::frames::quat_to_wxyz;
+use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, UnitQuaternion};
+
+/// Converged RMS over its sd below which no RMS check is made.
+pub const RMS_CHECK_MIN_SD: f64 = 10.0;
+
+/// The calibration a correct estimator converges to, with its error covariance.
+pub(crate) struct Converged {
+    pub(crate) fit: LinearFit,
+    /// `[rotation vector of R R_conv^T (0), s, abc, b]`.
+    pub(crate) values: [f64; 12],
+    pub(crate) r_conv: UnitQuaternion<f64>,
+    /// Covariance of the 12 derived values.
+    pub(crate) cov: nalgebra::SMatrix<f64, 12, 12>,
+    /// Covariance of each axis' parameters, in the fit's order.
+    pub(crate) cov_theta: [DMatrix<f64>; 3],
+}
+
+/// `[M row 0, b0, M row 1, b1, M row 2, b2]` -> the derived values relative to `r_ref`.
+fn derived(theta: &[f64; 12], r_ref: &Matrix3<f64>) -> Option<[f64; 12]> {
+    let m = Matrix3::from_fn(|j, k| theta[4 * j + k]);
+    let (r, s, abc) = decompose(&m)?;
+    let rv = Rotation3::from_matrix_unchecked(r * r_ref.transpose()).scaled_axis();
+    Some([
+        rv.x, rv.y, rv.z, s[0], s[1], s[2], abc[0], abc[1], abc[2], theta[3], theta[7], theta[11],
+    ])
+}
+
+impl Converged {
+    /// The converged fit of bias-field `degree` (0: affine only) on the prediction.
+    pub(crate) fn new(pred: &Prediction, degree: usize) -> Result<Converged, String> {
+        let fit = calibration::fit(&pred.truths, &pred.pred_means, degree)?;
+        let p = fit.parameters();
+        let cov_theta: [DMatrix<f64>; 3] = std::array::from_fn(|j| {
+            let mut meat = DMatrix::<f64>::zeros(p, p);
+            for (x, v) in fit.design.iter().zip(&pred.pred) {
+                meat.ger(v.var_of_mean[j], x, x, 1.0);
+            }
+            &fit.normal_inverse * meat * &fit.normal_inverse
+        });
+        let mut affine = [0.0; 12];
+        for j in 0..3 {
+            for a in 0..4 {
+                affine[4 * j + a] = fit.theta[j][a];
+            }
+        }
+        let r_conv = fit.r_sa;
+        let values = derived(&affine, &r_conv).ok_or("not applicable: decomposition failed")?;
+        let mut jac = nalgebra::SMatrix::<f64, 12, 12>::zeros();
+        for k in 0..12 {
+            let h = 1e-6 * affine[k].abs().max(1.0);
+            let (mut up, mut down) = (affine, affine);
+            up[k] += h;
+            down[k] -= h;
+            let (fu, fd) = derived(&up, &r_conv)
+                .zip(derived(&down, &r_conv))
+                .ok_or("not applicable: decomposition failed near the fit")?;
+            for i in 0..12 {
+                jac[(i, k)] = (fu[i] - fd[i]) / (2.0 * h);
+            }
+        }
+        let mut cov12 = nalgebra::SMatrix::<f64, 12, 12>::zeros();
+        for j in 0..3 {
+            for a in 0..4 {
+                for b in 0..4 {
+                    cov12[(4 * j + a, 4 * j + b)] = cov_theta[j][(a, b)];
+                }
+            }
+        }
+        Ok(Converged {
+            r_conv: UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r_conv)),
+            values,
+            cov: jac * cov12 * jac.transpose(),
+            cov_theta,
+            fit,
+        })
+    }
+
+    /// A rotation estimate against the converged `R_SA`; `what` names the estimator.
+    pub(crate) fn misalignment(
+        &self,
+        check: String,
+        est: &UnitQuaternion<f64>,
+        pred: &Prediction,
+        what: &str,
+    ) -> Pending {
+        let c_rot = self.cov.fixed_view::<3, 3>(0, 0).into_owned();
+        let sd = c_rot.symmetric_eigenvalues().max().max(0.0).sqrt();
+        Pending {
+            check,
+            estimate: horn::angle_between(est, &self.r_conv).to_degrees(),
+            truth: 0.0,
+            normal_sd: 0.0,
+            chi3_sd: sd.to_degrees(),
+            bound: 0.0,
+            note: format!(
+                "{what}: angle (deg) between the estimate {:?} and the R_SA that the least-squares calibration ({}) converges to on these segments, {:?}; that rotation is {:.4} deg from the injected R_SA {:?}; tolerance sqrt(chi2_3(p) lambda_max(C)), C the fit's covariance from the noise of the segment means, propagated through the decomposition (linearised, axes independent: an approximation)",
+                quat_to_wxyz(est),
+                self.model(),
+                quat_to_wxyz(&self.r_conv),
+                horn::angle_between(&self.r_conv, &pred.injected).to_degrees(),
+                pred.truth_quat
+            ),
+        }
+    }
+
+    fn model(&self) -> String {
+        if self.fit.degree >= 2 {
+            format!(
+                "meas = D T R_SA true + b0 + bias field of degree 2..{}",
+                self.fit.degree
+            )
+        } else {
+            "meas = D T R_SA true + b0".into()
+        }
+    }
+
+    /// Derived value `index` (3..12: s, abc, b) against its converged value.
+    pub(crate) fn parameter(
+        &self,
+        check: String,
+        estimate: f64,
+        index: usize,
+        injected: f64,
+    ) -> Pending {
+        let truth = self.values[index];
+        Pending {
+            check,
+            estimate,
+            truth,
+            normal_sd: self.cov[(index, index)].max(0.0).sqrt(),
+            chi3_sd: 0.0,
+            bound: 0.0,
+            note: format!(
+                "what the least-squares calibration ({}, ordinary least squares per axis on the segment means) converges to on these segments; injected {injected:e} (the difference, {:.3e}, is what the terms the model leaves out and quantization pull the fit by); tolerance z(p) * delta-method sd from the noise of the segment means",
+                self.model(),
+                truth - injected
+            ),
+        }
+    }
+
+    /// The three checks of scale, non-orthogonality and bias, each per axis.
+    pub(crate) fn parameters(
+        &self,
+        prefix: &str,
+        scale: [f64; 3],
+        nonorthogonality_rad: [f64; 3],
+        bias: [f64; 3],
+        injected: &crate::sensor::SensorTruth,
+    ) -> Vec<Pending> {
+        let mut out = Vec::new();
+        for (q, value, offset, labels, inj) in [
+            ("scale", scale, 3, AXES, injected.scale),
+            (
+                "nonorthogonality_rad",
+                nonorthogonality_rad,
+                6,
+                ["a", "b", "c"],
+                injected.nonorthogonality_rad,
+            ),
+            ("bias", bias, 9, AXES, injected.bias),
+        ] {
+            for j in 0..3 {
+                out.push(self.parameter(
+                    format!("{prefix}.{q}.{}", labels[j]),
+                    value[j],
+                    offset + j,
+                    inj[j],
+                ));
+            }
+        }
+        out
+    }
+
+    /// The fitted field's coefficients and RMS per axis against the converged ones.
+    pub(crate) fn bias_field(
+        &self,
+        prefix: &str,
+        coefficients: &[Vec<f64>; 3],
+        injected: &crate::sensor::BiasFieldTruth,
+    ) -> Vec<Pending> {
+        let mut out = Vec::new();
+        let n = self.fit.parameters() - 4;
+        if n == 0 {
+            return out;
+        }
+        for j in 0..3 {
+            let conv = self.fit.theta[j].rows(4, n).into_owned();
+            let c = self.cov_theta[j].view((4, 4), (n, n)).into_owned();
+            let est = DVector::from_column_slice(&coefficients[j]);
+            if est.len() != n {
+                continue;
+            }
+            let injected_rms = injected.coefficients[j]
+                .iter()
+                .map(|v| v * v)
+                .sum::<f64>()
+                .sqrt();
+            let Some(chol) = c.clone().cholesky() else {
+                continue;
+            };
+            let d = &est - &conv;
+            let d2 = d.dot(&chol.solve(&d));
+            let nf = n as f64;
+            out.push(Pending {
+                check: format!("{prefix}.bias_field.{}", AXES[j]),
+                estimate: (d2 / nf).cbrt(),
+                truth: 1.0 - 2.0 / (9.0 * nf),
+                normal_sd: (2.0 / (9.0 * nf)).sqrt(),
+                chi3_sd: 0.0,
+                bound: 0.0,
+                note: format!(
+                    "the {n} coefficients (degrees 2..{}) against those the fit converges to, as one statistic: d^2 = {d2:.3} is the Mahalanobis distance under the fit's covariance, chi-square with {n} degrees of freedom, checked as the Wilson-Hilferty normal (d^2/n)^(1/3) ~ N(1 - 2/(9n), 2/(9n)); injected degree {} with RMS {injected_rms:e}",
+                    self.fit.degree, injected.degree
+                ),
+            });
+            let conv_rms = conv.norm();
+            let est_rms = est.norm();
+            if conv_rms > 0.0 {
+                let g = &conv / conv_rms;
+                let sd = (g.transpose() * &c * &g)[(0, 0)].max(0.0).sqrt();
+                if conv_rms >= RMS_CHECK_MIN_SD * c.trace().max(0.0).sqrt() {
+                    out.push(Pending {
+                        check: format!("{prefix}.bias_field_rms.{}", AXES[j]),
+                        estimate: est_rms,
+                        truth: conv_rms,
+                        normal_sd: sd,
+                        chi3_sd: 0.0,
+                        bound: 0.0,
+                        note: format!(
+                            "RMS over the sphere of the fitted field (root-sum-square of its coefficients) against the converged fit's; injected {injected_rms:e}; tolerance z(p) * delta-method sd"
+                        ),
+                    });
+                }
+            }
+        }
+        out
+    }
+
+    /// The residual RMS per axis after the calibration.
+    pub(crate) fn residual_rms(
+        &self,
+        prefix: &str,
+        est: [f64; 3],
+        pred: &Prediction,
+    ) -> Vec<Pending> {
+        let nseg = pred.pred.len() as f64;
+        let p = self.fit.parameters() as f64;
+        (0..3)
+            .map(|j| {
+                let (mut s, mut var_s) = (0.0, 0.0);
+                for (i, (x, pr)) in self.fit.design.iter().zip(&pred.pred).enumerate() {
+                    let r = pred.pred_means[i][j] - self.fit.model(i)[j];
+                    let h = (x.transpose() * &self.fit.normal_inverse * x)[(0, 0)];
+                    let v = pr.var_of_mean[j];
+                    s += r * r + v * (1.0 - h);
+                    var_s += 4.0 * r * r * v + 2.0 * (v * (1.0 - h)).powi(2);
+                }
+                let want = (s / nseg).sqrt();
+                let sd = var_s.sqrt() / nseg / (2.0 * want.max(f64::MIN_POSITIVE));
+                Pending {
+                    check: format!("{prefix}.residual_bias_rms.{}", AXES[j]),
+                    estimate: est[j],
+                    truth: want,
+                    normal_sd: sd,
+                    chi3_sd: 0.0,
+                    bound: 0.0,
+                    note: format!(
+                        "RMS over the {nseg} segments of mean_meas minus the calibrated model, predicted as the converged fit's residual plus each mean's noise times (1 - leverage) ({p} parameters per axis); tolerance z(p) * delta-method sd"
+                    ),
+                }
+            })
+            .collect()
+    }
+}
