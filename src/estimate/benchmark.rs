@@ -170,6 +170,7 @@ pub fn benchmark(
     unit: &str,
     lsb: Option<f64>,
     segments_not_steady: usize,
+    riding_accelerometer: Option<&SensorData>,
 ) -> Result<Benchmark, String> {
     let segs = &data.segments;
     if segs.is_empty() {
@@ -216,11 +217,17 @@ pub fn benchmark(
         None
     };
     let static_directions = unit == "g" && segs.iter().all(|s| s.rate_dps == 0.0);
-    let (calibration, calibration_not_applicable) =
-        match super::calibration::calibrate(&truths, &means, static_directions, r_sa.as_ref()) {
-            Ok(c) => (Some(c), None),
-            Err(why) => (None, Some(why)),
-        };
+    let accel = riding_accelerometer.and_then(|a| accel_means(segs, a));
+    let (calibration, calibration_not_applicable) = match super::calibration::calibrate(
+        &truths,
+        &means,
+        static_directions,
+        accel.as_deref(),
+        r_sa.as_ref(),
+    ) {
+        Ok(c) => (Some(c), None),
+        Err(why) => (None, Some(why)),
+    };
     Ok(Benchmark {
         unit: unit.to_string(),
         calibration,
@@ -256,6 +263,22 @@ pub fn benchmark(
             })
             .collect(),
     })
+}
+
+/// The accelerometer's mean ideal reading (in A) over each of these segments, where it has
+/// every one of them: the acceleration a gyroscope's g-sensitivity acts on.
+pub fn accel_means(
+    segs: &[super::super::dataset::read::SegmentStats],
+    accel: &SensorData,
+) -> Option<Vec<Vector3<f64>>> {
+    let by_index: std::collections::HashMap<u64, Vector3<f64>> = accel
+        .segments
+        .iter()
+        .map(|s| (s.segment, s.mean_true))
+        .collect();
+    segs.iter()
+        .map(|s| by_index.get(&s.segment).copied())
+        .collect()
 }
 
 /// Orientation from each pose's re-aligned mean (thesis Sec. 3.1.3): psi as commanded.

@@ -48,6 +48,10 @@ pub const FIELD_CONVERGED_RAD: f64 = 1e-13;
 /// Smallest ratio of the normal matrix' eigenvalues accepted (relative conditioning).
 pub const MIN_EIGEN_RATIO: f64 = 1e-9;
 
+/// Why no g-sensitivity is fitted without an accelerometer.
+pub const G_NOT_FITTED_NO_ACCEL: &str =
+    "not fitted: needs the accelerometer's readings on the same trajectory";
+
 /// Why the model is not determined by the segments.
 pub const NOT_DETERMINED: &str = "not applicable: the affine calibration meas = M true + b is not determined by these segments (their true inputs do not span 3-D space with an offset)";
 
@@ -80,7 +84,9 @@ pub fn decompose(m: &Matrix3<f64>) -> Option<(Matrix3<f64>, [f64; 3], [f64; 3])>
 pub struct LinearFit {
     /// Bias-field degree (0: affine only).
     pub degree: usize,
-    /// Regressors per segment: `[t_x, t_y, t_z, 1, Y_k(d)...]`.
+    /// Whether the acceleration in A is a regressor (g-sensitivity).
+    pub g_sensitivity: bool,
+    /// Regressors per segment: `[t_x, t_y, t_z, 1, (a_x, a_y, a_z,) Y_k(d)...]`.
     pub design: Vec<DVector<f64>>,
     /// `(X^T X)^-1`.
     pub normal_inverse: DMatrix<f64>,
@@ -95,7 +101,21 @@ pub struct LinearFit {
 impl LinearFit {
     /// Number of parameters per axis.
     pub fn parameters(&self) -> usize {
-        4 + bias_field::harmonic_count(self.degree)
+        self.field_offset() + bias_field::harmonic_count(self.degree)
+    }
+
+    /// Index of the first field coefficient in each axis' parameters.
+    pub fn field_offset(&self) -> usize {
+        if self.g_sensitivity { 7 } else { 4 }
+    }
+
+    /// g-sensitivity in S (rows: sensor axes; columns: acceleration in S), `G = G_A R_SA^T`
+    /// from the fitted columns `G_A` on the acceleration in A.
+    pub fn g_sensitivity_s(&self) -> Option<Matrix3<f64>> {
+        self.g_sensitivity.then(|| {
+            let g_a = Matrix3::from_fn(|j, k| self.theta[j][4 + k]);
+            g_a * self.r_sa.transpose()
+        })
     }
 
     /// The model's value at segment `i`.
@@ -107,19 +127,26 @@ impl LinearFit {
 /// The regressors of one segment; `r_sa` turns the input into S for the field's direction.
 fn regressors(
     t: &Vector3<f64>,
+    accel: Option<&Vector3<f64>>,
     degree: usize,
     r_sa: &Matrix3<f64>,
     h: &mut Vec<f64>,
 ) -> DVector<f64> {
     let d = r_sa * t.normalize();
     bias_field::harmonics(degree, [d.x, d.y, d.z], h);
-    let mut x = DVector::zeros(4 + h.len());
+    let offset = if accel.is_some() { 7 } else { 4 };
+    let mut x = DVector::zeros(offset + h.len());
     x[0] = t.x;
     x[1] = t.y;
     x[2] = t.z;
     x[3] = 1.0;
+    if let Some(a) = accel {
+        x[4] = a.x;
+        x[5] = a.y;
+        x[6] = a.z;
+    }
     for (k, v) in h.iter().enumerate() {
-        x[4 + k] = *v;
+        x[offset + k] = *v;
     }
     x
 }
@@ -128,15 +155,17 @@ fn regressors(
 /// conditioned.
 fn design_and_inverse(
     truths: &[Vector3<f64>],
+    accel: Option<&[Vector3<f64>]>,
     degree: usize,
     r_sa: &Matrix3<f64>,
 ) -> Result<(Vec<DVector<f64>>, DMatrix<f64>), String> {
     let mut h = Vec::new();
     let design: Vec<DVector<f64>> = truths
         .iter()
-        .map(|t| regressors(t, degree, r_sa, &mut h))
+        .enumerate()
+        .map(|(i, t)| regressors(t, accel.map(|a| &a[i]), degree, r_sa, &mut h))
         .collect();
-    let p = 4 + bias_field::harmonic_count(degree);
+    let p = design.first().map_or(4, |x| x.len());
     let mut xtx = DMatrix::<f64>::zeros(p, p);
     for x in &design {
         xtx.ger(1.0, x, x, 1.0);
@@ -153,11 +182,12 @@ fn design_and_inverse(
 /// One least-squares pass with the field's directions from `r_sa`.
 fn fit_once(
     truths: &[Vector3<f64>],
+    accel: Option<&[Vector3<f64>]>,
     means: &[Vector3<f64>],
     degree: usize,
     r_sa: &Matrix3<f64>,
 ) -> Result<LinearFit, String> {
-    let (design, normal_inverse) = design_and_inverse(truths, degree, r_sa)?;
+    let (design, normal_inverse) = design_and_inverse(truths, accel, degree, r_sa)?;
     let p = normal_inverse.nrows();
     let theta: [DVector<f64>; 3] = std::array::from_fn(|j| {
         let xty: DVector<f64> = design
@@ -171,6 +201,7 @@ fn fit_once(
         .ok_or("not applicable: the fitted M is not D T R_SA with positive scale (a reflection)")?;
     Ok(LinearFit {
         degree,
+        g_sensitivity: accel.is_some(),
         design,
         normal_inverse,
         theta,
@@ -179,22 +210,25 @@ fn fit_once(
     })
 }
 
-/// Fits the model of `degree` (0: affine only) to the segment means.
+/// Fits the model of `degree` (0: affine only) to the segment means; with `accel` (the
+/// mean acceleration reading in A per segment, from the accelerometer riding with a
+/// gyroscope) g-sensitivity columns too.
 ///
 /// # Errors
 /// A reason starting with "not applicable" when the segments do not determine it.
 pub fn fit(
     truths: &[Vector3<f64>],
+    accel: Option<&[Vector3<f64>]>,
     means: &[Vector3<f64>],
     degree: usize,
 ) -> Result<LinearFit, String> {
-    let affine = fit_once(truths, means, 0, &Matrix3::identity())?;
+    let first = fit_once(truths, accel, means, 0, &Matrix3::identity())?;
     if degree < 2 {
-        return Ok(affine);
+        return Ok(first);
     }
-    let mut f = fit_once(truths, means, degree, &affine.r_sa)?;
+    let mut f = fit_once(truths, accel, means, degree, &first.r_sa)?;
     for _ in 1..FIELD_ITERATIONS {
-        let next = fit_once(truths, means, degree, &f.r_sa)?;
+        let next = fit_once(truths, accel, means, degree, &f.r_sa)?;
         let moved = Rotation3::from_matrix_unchecked(next.r_sa * f.r_sa.transpose()).angle();
         f = next;
         if moved < FIELD_CONVERGED_RAD {
@@ -216,7 +250,7 @@ pub fn field_degree(truths: &[Vector3<f64>], static_directions: bool) -> usize {
         .rev()
         .find(|&l| {
             truths.len() >= SEGMENTS_PER_PARAMETER * (4 + bias_field::harmonic_count(l))
-                && design_and_inverse(truths, l, &Matrix3::identity()).is_ok()
+                && design_and_inverse(truths, None, l, &Matrix3::identity()).is_ok()
         })
         .unwrap_or(0)
 }
@@ -252,6 +286,15 @@ pub struct Calibration {
     pub bias: [f64; 3],
     /// The orientation-dependent bias, when fitted.
     pub bias_field: Option<FittedField>,
+    /// g-sensitivity in the sensor's unit per g (rows: sensor axes; columns: acceleration
+    /// in S), when fitted (a gyroscope with an accelerometer on the same trajectory).
+    pub g_sensitivity: Option<[[f64; 3]; 3]>,
+    /// Why no g-sensitivity was fitted, when it was not.
+    pub g_sensitivity_not_fitted: Option<String>,
+    /// The mean accelerations in A the g-sensitivity was fitted against (not written:
+    /// they are the accelerometer's own `mean_true`); validation reuses them.
+    #[serde(skip)]
+    pub accel_regressors: Option<Vec<Vector3<f64>>>,
     /// Why no field was fitted, when it was not.
     pub bias_field_not_fitted: Option<String>,
     /// RMS per axis of the segment means' residuals after the full calibration (beside
@@ -269,10 +312,24 @@ pub fn calibrate(
     truths: &[Vector3<f64>],
     means: &[Vector3<f64>],
     static_directions: bool,
+    accel: Option<&[Vector3<f64>]>,
     horn: Option<&UnitQuaternion<f64>>,
 ) -> Result<Calibration, String> {
     let degree = field_degree(truths, static_directions);
-    let f = fit(truths, means, degree)?;
+    // g-sensitivity where the accelerometer's readings are known and determine it.
+    let (f, g_sensitivity_not_fitted) = match accel {
+        None => (
+            fit(truths, None, means, degree)?,
+            Some(G_NOT_FITTED_NO_ACCEL.to_string()),
+        ),
+        Some(a) => match fit(truths, Some(a), means, degree) {
+            Ok(f) => (f, None),
+            Err(_) => (
+                fit(truths, None, means, degree)?,
+                Some("not determined by these segments: their mean accelerations do not vary independently of the inputs".into()),
+            ),
+        },
+    };
     let (r, scale, abc) = decompose(&f.m).ok_or("not applicable: decomposition failed")?;
     let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
     let nres = truths.len() as f64;
@@ -287,7 +344,7 @@ pub fn calibrate(
     });
     let bias_field = (degree >= 2).then(|| {
         let coefficients: [Vec<f64>; 3] =
-            std::array::from_fn(|j| f.theta[j].iter().skip(4).copied().collect());
+            std::array::from_fn(|j| f.theta[j].iter().skip(f.field_offset()).copied().collect());
         let rms =
             std::array::from_fn(|j| coefficients[j].iter().map(|c| c * c).sum::<f64>().sqrt());
         FittedField {
@@ -306,13 +363,26 @@ pub fn calibrate(
             "not fitted for rotations: the gravity direction the field depends on turns inside each segment".into()
         }
     });
-    let model = if bias_field.is_some() {
-        "mean_meas = D T R_SA mean_true + b0 + f(g_S), f of degree 2..L (the generator's harmonics); linear least squares per axis"
-    } else {
-        "mean_meas = D T R_SA mean_true + b0; linear least squares per axis"
-    };
+    let model = format!(
+        "mean_meas = D T R_SA mean_true + b0{}{}; linear least squares per axis",
+        if f.g_sensitivity {
+            " + G R_SA mean_accel_A"
+        } else {
+            ""
+        },
+        if bias_field.is_some() {
+            " + f(g_S), f of degree 2..L (the generator's harmonics)"
+        } else {
+            ""
+        }
+    );
     Ok(Calibration {
-        model: model.into(),
+        model,
+        accel_regressors: f.g_sensitivity.then(|| accel.map(<[_]>::to_vec)).flatten(),
+        g_sensitivity: f
+            .g_sensitivity_s()
+            .map(|g| std::array::from_fn(|j| std::array::from_fn(|k| g[(j, k)]))),
+        g_sensitivity_not_fitted,
         misalignment_quat: quat_to_wxyz(&q),
         misalignment_angle_deg: q.angle().to_degrees(),
         horn_difference_deg: horn.map(|h| super::angle_between(h, &q).to_degrees()),
@@ -384,7 +454,7 @@ mod tests {
     #[test]
     fn recovers_every_parameter_of_a_noise_free_model() {
         let (truths, means, r, coef) = truth_grid(3);
-        let cal = calibrate(&truths, &means, true, None).unwrap();
+        let cal = calibrate(&truths, &means, true, None, None).unwrap();
         let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
         let est = crate::frames::quat_from_wxyz(cal.misalignment_quat).unwrap();
         // By angle against a 25-degree truth: a component-order slip would show here.
@@ -416,7 +486,7 @@ mod tests {
     fn an_affine_only_fit_cannot_explain_a_field() {
         // Power: without the field the residual is the field's RMS on these directions.
         let (truths, means, _, coef) = truth_grid(3);
-        let affine = fit(&truths, &means, 0).unwrap();
+        let affine = fit(&truths, None, &means, 0).unwrap();
         let rms: f64 = coef[0].iter().map(|c| c * c).sum::<f64>().sqrt();
         let res = (truths.len() as f64).recip()
             * (0..truths.len())
@@ -434,7 +504,7 @@ mod tests {
         // Every direction one way: nothing is determined.
         let one = vec![Vector3::new(0.0, 0.0, 1.0); 50];
         assert!(
-            fit(&one, &one, 0)
+            fit(&one, None, &one, 0)
                 .unwrap_err()
                 .starts_with("not applicable")
         );

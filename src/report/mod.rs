@@ -188,7 +188,22 @@ pub fn build(dataset: &crate::dataset::read::Dataset, confidence: f64) -> Result
             .map(|t| t.unit.clone())
             .unwrap_or_else(|| data.kind.unit().to_string());
         let (steady, left_out) = data.steady();
-        match crate::estimate::benchmark::benchmark(&steady, &unit, t.map(|t| t.lsb), left_out) {
+        // A gyroscope's g-sensitivity is fitted against the accelerometer on the same arm.
+        let riding = (data.kind == SensorKind::Gyroscope)
+            .then(|| {
+                dataset
+                    .sensors
+                    .iter()
+                    .find(|s| s.kind == SensorKind::Accelerometer)
+            })
+            .flatten();
+        match crate::estimate::benchmark::benchmark(
+            &steady,
+            &unit,
+            t.map(|t| t.lsb),
+            left_out,
+            riding,
+        ) {
             Ok(mut b) => {
                 let rate = t
                     .map(|t| t.rate_hz)

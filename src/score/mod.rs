@@ -271,7 +271,7 @@ fn sensor_items(
         return Ok(items);
     }
     let pred = Prediction::new(data.kind, data, truth, scenario);
-    let affine = Converged::new(&pred, 0);
+    let affine = Converged::new(&pred, 0, None);
 
     // Misalignment.
     match est.misalignment_quat.and_then(quat_from_wxyz) {

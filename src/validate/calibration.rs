@@ -53,8 +53,12 @@ fn derived(theta: &[f64; 12], r_ref: &Matrix3<f64>) -> Option<[f64; 12]> {
 
 impl Converged {
     /// The converged fit of bias-field `degree` (0: affine only) on the prediction.
-    pub(crate) fn new(pred: &Prediction, degree: usize) -> Result<Converged, String> {
-        let fit = calibration::fit(&pred.truths, &pred.pred_means, degree)?;
+    pub(crate) fn new(
+        pred: &Prediction,
+        degree: usize,
+        accel: Option<&[nalgebra::Vector3<f64>]>,
+    ) -> Result<Converged, String> {
+        let fit = calibration::fit(&pred.truths, accel, &pred.pred_means, degree)?;
         let p = fit.parameters();
         let cov_theta: [DMatrix<f64>; 3] = std::array::from_fn(|j| {
             let mut meat = DMatrix::<f64>::zeros(p, p);
@@ -205,13 +209,14 @@ impl Converged {
         injected: &crate::sensor::BiasFieldTruth,
     ) -> Vec<Pending> {
         let mut out = Vec::new();
-        let n = self.fit.parameters() - 4;
+        let o = self.fit.field_offset();
+        let n = self.fit.parameters() - o;
         if n == 0 {
             return out;
         }
         for j in 0..3 {
-            let conv = self.fit.theta[j].rows(4, n).into_owned();
-            let c = self.cov_theta[j].view((4, 4), (n, n)).into_owned();
+            let conv = self.fit.theta[j].rows(o, n).into_owned();
+            let c = self.cov_theta[j].view((o, o), (n, n)).into_owned();
             let est = DVector::from_column_slice(&coefficients[j]);
             if est.len() != n {
                 continue;
@@ -257,6 +262,42 @@ impl Converged {
                         ),
                     });
                 }
+            }
+        }
+        out
+    }
+
+    /// The fitted g-sensitivity (in S) against the converged one, per element. `G = G_A
+    /// R^T` with `G_A` the columns on the acceleration in A: row j's covariance is
+    /// `R C_j R^T`, `C_j` that of row j of `G_A` (the rotation's own error moves G by
+    /// that angle times |G|, second order).
+    pub(crate) fn g_sensitivity(
+        &self,
+        prefix: &str,
+        est: &[[f64; 3]; 3],
+        injected: &[[f64; 3]; 3],
+    ) -> Vec<Pending> {
+        let Some(conv) = self.fit.g_sensitivity_s() else {
+            return Vec::new();
+        };
+        let r = self.fit.r_sa;
+        let mut out = Vec::new();
+        for j in 0..3 {
+            let c_a = Matrix3::from_fn(|a, b| self.cov_theta[j][(4 + a, 4 + b)]);
+            let c_s = r * c_a * r.transpose();
+            for k in 0..3 {
+                out.push(Pending {
+                    check: format!("{prefix}.g_sensitivity.{}{}", AXES[j], AXES[k]),
+                    estimate: est[j][k],
+                    truth: conv[(j, k)],
+                    normal_sd: c_s[(k, k)].max(0.0).sqrt(),
+                    chi3_sd: 0.0,
+                    bound: 0.0,
+                    note: format!(
+                        "g-sensitivity (row: sensor axis, column: acceleration in S), unit per g, fitted jointly with the calibration against the accelerometer's mean reading per segment, against what that fit converges to; injected {:e}; tolerance z(p) * sd",
+                        injected[j][k]
+                    ),
+                });
             }
         }
         out

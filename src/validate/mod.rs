@@ -518,7 +518,12 @@ fn sensor_checks(
     checks
         .extend(prediction.bias_rms_after_mean_removal(bench.bias_rms.after_mean_removal, horn_sd));
     if let Some(cal) = &bench.calibration {
-        checks.extend(calibration_checks(&prediction, cal, truth));
+        checks.extend(calibration_checks(
+            &prediction,
+            cal,
+            truth,
+            cal.accel_regressors.as_deref(),
+        ));
     }
     checks
 }
@@ -528,9 +533,10 @@ fn calibration_checks(
     prediction: &Prediction,
     cal: &crate::estimate::calibration::Calibration,
     truth: &SensorTruth,
+    accel: Option<&[Vector3<f64>]>,
 ) -> Vec<Pending> {
     let degree = cal.bias_field.as_ref().map_or(0, |f| f.degree);
-    let Ok(conv) = calibration::Converged::new(prediction, degree) else {
+    let Ok(conv) = calibration::Converged::new(prediction, degree, accel) else {
         return Vec::new();
     };
     let prefix = format!("{}.calibration", prediction.key);
@@ -552,6 +558,9 @@ fn calibration_checks(
     ));
     if let Some(f) = &cal.bias_field {
         checks.extend(conv.bias_field(&prefix, &f.coefficients, &truth.bias_field));
+    }
+    if let Some(g) = &cal.g_sensitivity {
+        checks.extend(conv.g_sensitivity(&prefix, g, &truth.g_sensitivity));
     }
     checks.extend(conv.residual_rms(&prefix, cal.residual_bias_rms, prediction));
     checks
