@@ -664,3 +664,67 @@ fn the_whatif_examples_load_and_plan() {
         assert_eq!(plan.config.name, name);
     }
 }
+
+/// The whatif-bias example at a field of 0 and 40 mg RMS, 2 trials: Horn leaves the field
+/// in the bias (its RMS after mean removal grows by tens of mg), the full calibration fits
+/// it. What is left is the noise of the pose means (sigma / sqrt(56) ~ 0.02-0.06 mg) and
+/// the part of the converter's rounding they keep (LSB ~ 1 mg at 12 bits, noise 0.16-0.41
+/// mg, so the rounding does not average out fully): measured 0.10-0.15 mg at either RMS.
+/// Asserted: after Horn at least 10 mg more at 40 mg than at 0; after the full calibration
+/// below 0.25 mg at both and within 20% of each other (the same trials' noise: common
+/// random numbers; the 20% allows for the rounding the field moves).
+#[test]
+fn the_full_calibration_removes_the_bias_field_that_horn_leaves() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("bias");
+    sweep_ok(
+        &[
+            &preset_path("whatif-bias"),
+            "-q",
+            "--trials",
+            "2",
+            "--vary",
+            "accelerometer.bias_field.rms_mg=0,40",
+            "--metric",
+            "bias_rms_mean_removed",
+            "--metric",
+            "calibration_residual",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        tmp.path(),
+    );
+    let means = summary_means(&out);
+    for a in ["x", "y", "z"] {
+        let horn = |v: &str| {
+            means[&(
+                v.to_string(),
+                format!("accelerometer.bias_rms_mean_removed_mg.{a}"),
+            )]
+        };
+        let full = |v: &str| {
+            means[&(
+                v.to_string(),
+                format!("accelerometer.calibration_residual_mg.{a}"),
+            )]
+        };
+        assert!(
+            horn("40") > horn("0") + 10.0,
+            "{a}: {} vs {}",
+            horn("40"),
+            horn("0")
+        );
+        assert!(
+            full("0") < 0.2 && full("40") < 0.2,
+            "{a}: {} {}",
+            full("0"),
+            full("40")
+        );
+        assert!(
+            (full("40") / full("0") - 1.0).abs() < 0.2,
+            "{a}: {} vs {}",
+            full("40"),
+            full("0")
+        );
+    }
+}

@@ -8,16 +8,17 @@
 //! | `bias_rms_mean_removed` | `s.bias_rms_mean_removed_U.{x,y,z}` | the same after mean removal (bottom) |
 //! | `noise_std` | `s.noise_std_U.{x,y,z}` | Eq. 3.1 per raw axis |
 //! | `tilt` | `accelerometer.tilt_phi_error_deg.{p50,p95}`, `accelerometer.tilt_theta_error_deg.{p50,p95}` | percentiles of \|phi error\| and \|theta error\| of the orientation from gravity, over the poses with \|theta\| >= 30 deg (accelerometer on holds only) |
+//! | `calibration_residual` | `s.calibration_residual_U.{x,y,z}` | bias RMS per axis after the full calibration (`<sensor>.calibration.residual_bias_rms`; empty where it is not applicable) |
 //! | `validation` | `validation_pass` | 1 if every validation check of the trial passed, else 0 |
 //!
 //! `U` is the unit the value is written in: `mg` (milli-g) for the accelerometer, `dps`
 //! (deg/s) for the gyroscope. The default is every metric above that applies to the
-//! scenario except `bias_rms_mean_removed`. Percentiles interpolate linearly between
+//! scenario except `bias_rms_mean_removed` and `calibration_residual`. Percentiles interpolate linearly between
 //! order statistics (numpy's default).
 //!
-//! Not available yet, but reserved (asking for them is an error that says so):
-//! `calibration_residual` (needs the full-calibration estimator) and `heading_drift`
-//! (needs attitude integration). Each will add its columns here when its estimator lands.
+//! Not available yet, but reserved (asking for it is an error that says so):
+//! `heading_drift` (needs attitude integration). It will add its columns here when its
+//! estimator lands.
 
 use super::{SweepError, input};
 use crate::estimate::benchmark::{Benchmark, MIN_ABS_THETA_DEG};
@@ -41,30 +42,27 @@ pub enum Metric {
     NoiseStd,
     /// Orientation-from-gravity error percentiles.
     Tilt,
+    /// Bias RMS per axis after the full calibration.
+    CalibrationResidual,
     /// Whole-trial validation pass (1) or fail (0).
     Validation,
 }
 
-const ALL: [Metric; 6] = [
+const ALL: [Metric; 7] = [
     Metric::Misalignment,
     Metric::BiasRms,
     Metric::BiasRmsMeanRemoved,
     Metric::NoiseStd,
     Metric::Tilt,
+    Metric::CalibrationResidual,
     Metric::Validation,
 ];
 
 /// Reserved names and what they wait for.
-const NOT_YET: [(&str, &str); 2] = [
-    (
-        "calibration_residual",
-        "needs the full-calibration estimator, which this version does not have",
-    ),
-    (
-        "heading_drift",
-        "needs attitude integration, which this version does not have",
-    ),
-];
+const NOT_YET: [(&str, &str); 1] = [(
+    "heading_drift",
+    "needs attitude integration, which this version does not have",
+)];
 
 impl Metric {
     /// The `--metric` name.
@@ -75,6 +73,7 @@ impl Metric {
             Metric::BiasRmsMeanRemoved => "bias_rms_mean_removed",
             Metric::NoiseStd => "noise_std",
             Metric::Tilt => "tilt",
+            Metric::CalibrationResidual => "calibration_residual",
             Metric::Validation => "validation",
         }
     }
@@ -172,10 +171,14 @@ pub fn columns(metrics: &[Metric], scenario: &Scenario) -> Vec<String> {
                     let key = k.key();
                     match m {
                         Metric::Misalignment => cols.push(format!("{key}.misalignment_error_deg")),
-                        Metric::BiasRms | Metric::BiasRmsMeanRemoved | Metric::NoiseStd => {
+                        Metric::BiasRms
+                        | Metric::BiasRmsMeanRemoved
+                        | Metric::NoiseStd
+                        | Metric::CalibrationResidual => {
                             let stem = match m {
                                 Metric::BiasRms => "bias_rms",
                                 Metric::BiasRmsMeanRemoved => "bias_rms_mean_removed",
+                                Metric::CalibrationResidual => "calibration_residual",
                                 _ => "noise_std",
                             };
                             for a in AXES {
@@ -282,11 +285,17 @@ pub fn extract(
                                 _ => f64::NAN,
                             });
                         }
-                        Metric::BiasRms | Metric::BiasRmsMeanRemoved | Metric::NoiseStd => {
-                            let v = b.map(|b| match m {
-                                Metric::BiasRms => b.bias_rms.before_mean_removal,
-                                Metric::BiasRmsMeanRemoved => b.bias_rms.after_mean_removal,
-                                _ => b.noise_std,
+                        Metric::BiasRms
+                        | Metric::BiasRmsMeanRemoved
+                        | Metric::NoiseStd
+                        | Metric::CalibrationResidual => {
+                            let v = b.and_then(|b| match m {
+                                Metric::BiasRms => Some(b.bias_rms.before_mean_removal),
+                                Metric::BiasRmsMeanRemoved => Some(b.bias_rms.after_mean_removal),
+                                Metric::CalibrationResidual => {
+                                    b.calibration.as_ref().map(|c| c.residual_bias_rms)
+                                }
+                                _ => Some(b.noise_std),
                             });
                             for j in 0..3 {
                                 out.push(v.map(|v| v[j] * scale).unwrap_or(f64::NAN));
