@@ -361,6 +361,8 @@ pub struct SegmentAccumulator {
     /// rows (for the Allan deviation); `None`: keep nothing.
     keep_min_rows: Option<u64>,
     current: Vec<[f64; 3]>,
+    /// Row index of the current segment's first used row.
+    current_first_row: u64,
     longest: Option<LongRecord>,
     /// Smallest and largest true value of the current segment.
     true_range: (Vector3<f64>, Vector3<f64>),
@@ -371,6 +373,9 @@ pub struct SegmentAccumulator {
 pub struct LongRecord {
     /// Segment index.
     pub segment: u64,
+    /// Row index in the file (0-based, = sample index k) of its first used row: the
+    /// drift's random walk has run for `first_row` samples when the record starts.
+    pub first_row: u64,
     /// `meas_*` of its used rows.
     pub samples: Vec<[f64; 3]>,
 }
@@ -402,6 +407,7 @@ impl SegmentAccumulator {
         if last.is_steady() && samples.len() as u64 >= min && longer {
             self.longest = Some(LongRecord {
                 segment: last.segment,
+                first_row: self.current_first_row,
                 samples,
             });
         }
@@ -436,6 +442,7 @@ impl SegmentAccumulator {
                 true_span: Vector3::zeros(),
             });
             self.true_range = (tr, tr);
+            self.current_first_row = self.rows - 1;
         }
         let Some(s) = self.segments.last_mut() else {
             return;

@@ -318,49 +318,89 @@ fn geometric_mean(v: impl Iterator<Item = f64>) -> Option<f64> {
     (n > 0).then(|| (s / n as f64).exp())
 }
 
+/// Which points of a curve each identified term is read from (indices into the curve),
+/// so that a validation can apply the same reading to a predicted curve.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Selections {
+    /// The slope -1/2 points the white-noise density is the geometric mean of.
+    pub white: Vec<usize>,
+    /// The slope +1/2 points the random walk is the geometric mean of.
+    pub random_walk: Vec<usize>,
+    /// The flat points whose minimum gives the bias instability.
+    pub flat: Vec<usize>,
+}
+
+/// The points each term is read from, from the curve alone (`tau_s`, `adev`): a point
+/// belongs to a slope's line when its local slope is within 0.1 of it (the bends between
+/// terms are left out); the flat part is wider (+-0.25). The white-noise density is read
+/// near tau = 1 s: the points of the -1/2 line up to 1 s (all of them where the line starts
+/// later), so a bend into drift at long tau does not lift it.
+pub fn selections(tau_s: &[f64], adev: &[f64]) -> Selections {
+    let p: Vec<AllanPoint> = tau_s
+        .iter()
+        .zip(adev)
+        .map(|(&tau_s, &adev)| AllanPoint {
+            tau_s,
+            m: 0,
+            adev,
+            adev_lo: adev,
+            adev_hi: adev,
+            edf: 0.0,
+        })
+        .collect();
+    let s = slopes(&p);
+    let near = |target: f64, width: f64| -> Vec<usize> {
+        (0..p.len())
+            .filter(|&i| (s[i] - target).abs() <= width)
+            .collect()
+    };
+    let minus = near(-0.5, 0.1);
+    let early: Vec<usize> = minus.iter().copied().filter(|&i| tau_s[i] <= 1.0).collect();
+    Selections {
+        white: if early.is_empty() { minus } else { early },
+        random_walk: near(0.5, 0.1),
+        flat: near(0.0, 0.25),
+    }
+}
+
+/// The white-noise density read from `adev` at the selected points (geometric mean of
+/// `adev sqrt(tau)`).
+pub fn read_white(tau_s: &[f64], adev: &[f64], sel: &[usize]) -> Option<f64> {
+    geometric_mean(sel.iter().map(|&i| adev[i] * tau_s[i].sqrt()))
+}
+
+/// The random walk read from `adev` at the selected points (geometric mean of
+/// `adev sqrt(3 / tau)`).
+pub fn read_random_walk(tau_s: &[f64], adev: &[f64], sel: &[usize]) -> Option<f64> {
+    geometric_mean(sel.iter().map(|&i| adev[i] * (3.0 / tau_s[i]).sqrt()))
+}
+
+/// The bias instability read from `adev` at the selected points (minimum / 0.664, the
+/// flicker-floor convention of IEEE Std 952).
+pub fn read_bias_instability(adev: &[f64], sel: &[usize]) -> Option<f64> {
+    sel.iter()
+        .map(|&i| adev[i])
+        .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.min(v))))
+        .map(|m| m / 0.664)
+}
+
 /// The curve of one axis and its identified terms (IEEE Std 952 practice: white noise on
 /// the slope -1/2 part read at tau = 1 s, random walk on the slope +1/2 part read at
 /// tau = 3 s, bias instability from the flat part). A term whose slope does not appear
-/// (within 0.1; the flat part within 0.25) is not identified (`None`).
+/// (within 0.1; the flat part within 0.25) is not identified (`None`); see [`selections`].
 pub fn axis_curve(y: &[f64], rate_hz: f64, confidence: f64) -> AxisCurve {
     let p = overlapping_adev(y, rate_hz, &octave_factors(y.len()), confidence);
-    let s = slopes(&p);
-    // A point belongs to a slope's line when its local slope is within 0.1 of it (the
-    // bends between terms are left out); the flat part is wider (+-0.25).
-    let near = |target: f64, width: f64| {
-        move |(pt, sl): (&AllanPoint, &f64)| ((sl - target).abs() <= width).then_some(*pt)
-    };
-    let pts = || p.iter().zip(s.iter());
+    let tau_s: Vec<f64> = p.iter().map(|q| q.tau_s).collect();
+    let adev: Vec<f64> = p.iter().map(|q| q.adev).collect();
+    let sel = selections(&tau_s, &adev);
     AxisCurve {
-        // Read near tau = 1 s: the points of the -1/2 line up to 1 s (all of them where the
-        // line starts later), so a bend into drift at long tau does not lift it.
-        white_noise_density: geometric_mean(
-            pts()
-                .filter_map(near(-0.5, 0.1))
-                .filter(|q| q.tau_s <= 1.0)
-                .map(|q| q.adev * q.tau_s.sqrt()),
-        )
-        .or_else(|| {
-            geometric_mean(
-                pts()
-                    .filter_map(near(-0.5, 0.1))
-                    .map(|q| q.adev * q.tau_s.sqrt()),
-            )
-        }),
-        random_walk: geometric_mean(
-            pts()
-                .filter_map(near(0.5, 0.1))
-                .map(|q| q.adev * (3.0 / q.tau_s).sqrt()),
-        ),
-        bias_instability: pts()
-            .filter_map(near(0.0, 0.25))
-            .map(|q| q.adev)
-            .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.min(v))))
-            .map(|m| m / 0.664),
-        tau_s: p.iter().map(|q| q.tau_s).collect(),
-        adev: p.iter().map(|q| q.adev).collect(),
+        white_noise_density: read_white(&tau_s, &adev, &sel.white),
+        random_walk: read_random_walk(&tau_s, &adev, &sel.random_walk),
+        bias_instability: read_bias_instability(&adev, &sel.flat),
         adev_lo: p.iter().map(|q| q.adev_lo).collect(),
         adev_hi: p.iter().map(|q| q.adev_hi).collect(),
+        tau_s,
+        adev,
     }
 }
 

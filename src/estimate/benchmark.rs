@@ -123,6 +123,10 @@ pub struct Benchmark {
     /// where the data hold one (`<sensor>.allan.<x|y|z>.{tau_s, adev, adev_lo, adev_hi}`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub allan: Option<super::allan::AllanReport>,
+    /// Gyroscope only: attitude from the gyroscope alone over the same stretch, where it
+    /// is static (`gyroscope.dead_reckoning`, see `estimate::dead_reckoning`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dead_reckoning: Option<super::dead_reckoning::DeadReckoning>,
     /// Horn's estimate of `R_SA`, `[w, x, y, z]`; null when not applicable.
     pub misalignment_quat: Option<[f64; 4]>,
     /// Why Horn is not applicable, if it is not.
@@ -215,6 +219,7 @@ pub fn benchmark(
         segments: segs.len(),
         segments_not_steady,
         allan: None,
+        dead_reckoning: None,
         misalignment_quat: r_sa.map(|q| quat_to_wxyz(&q)),
         misalignment_not_applicable: not_applicable,
         misalignment_angle_deg: r_sa.map(|q| q.angle().to_degrees()),

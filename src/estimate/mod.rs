@@ -32,6 +32,7 @@
 
 pub mod allan;
 pub mod benchmark;
+pub mod dead_reckoning;
 pub mod horn;
 pub mod stats;
 pub mod tilt;

@@ -1175,6 +1175,7 @@ mod tests {
             segments: 0,
             segments_not_steady: 0,
             allan: None,
+            dead_reckoning: None,
             misalignment_quat: None,
             misalignment_not_applicable: None,
             misalignment_angle_deg: None,

@@ -132,6 +132,9 @@ pub fn build(dataset: &crate::dataset::read::Dataset, confidence: f64) -> Result
                         &rec.samples,
                         rate,
                     ));
+                    if data.kind == SensorKind::Gyroscope {
+                        b.dead_reckoning = dead_reckoning(dataset, &b, rec, rate);
+                    }
                 }
                 benches.push((steady, b))
             }
@@ -160,4 +163,44 @@ pub fn build(dataset: &crate::dataset::read::Dataset, confidence: f64) -> Result
         not_applicable,
         validation,
     })
+}
+
+/// Dead reckoning on the gyroscope's long stretch where it is static (zero true rate),
+/// with the accelerometer's tilt where it holds the same segment.
+fn dead_reckoning(
+    dataset: &crate::dataset::read::Dataset,
+    gyro: &Benchmark,
+    rec: &crate::dataset::read::LongRecord,
+    rate: f64,
+) -> Option<crate::estimate::dead_reckoning::DeadReckoning> {
+    use crate::scenario::SensorKind;
+    let seg = gyro.per_segment.iter().find(|s| s.segment == rec.segment)?;
+    if seg.mean_true.iter().any(|w| *w != 0.0) {
+        return None;
+    }
+    let g = crate::estimate::tilt::gravity_in_arm(seg.phi_deg, seg.psi_deg, seg.theta_deg);
+    let m = &dataset.manifest;
+    let accel = dataset
+        .sensors
+        .iter()
+        .find(|d| d.kind == SensorKind::Accelerometer)
+        .and_then(|d| {
+            let r = d.longest_static.as_ref().filter(|r| r.segment == rec.segment)?;
+            let s = d.segments.iter().find(|s| s.segment == rec.segment)?;
+            let rate = m
+                .truth
+                .as_ref()
+                .and_then(|t| t.get(SensorKind::Accelerometer.key()))
+                .map(|t| t.rate_hz)
+                .or_else(|| m.scenario[SensorKind::Accelerometer.key()]["rate_hz"].as_f64())?;
+            Some((r.samples.as_slice(), rate, s.mean_true))
+        });
+    crate::estimate::dead_reckoning::dead_reckoning(
+        rec.segment,
+        rec.first_row,
+        &rec.samples,
+        rate,
+        g,
+        accel,
+    )
 }

@@ -23,6 +23,8 @@
 //! and run confidence `c`, each uses `p = c^(1/m)`, so a correct estimator passes a whole
 //! run with probability at least `c`.
 
+pub mod allan;
+pub mod dead_reckoning;
 pub mod quantized;
 
 use crate::dataset::read::SensorData;
@@ -533,15 +535,44 @@ pub fn validate(
             pending.extend(sensor_checks(data.kind, data, bench, t, scenario));
         }
     }
+    let extra = long_stretch_checks(truth, benches);
     // Sidak over the checks actually made.
-    let (p, z, sqrt_chi2) = sidak(confidence, pending.len());
-    let checks = pending
+    let (p, z, sqrt_chi2) = sidak(confidence, pending.len() + extra.len());
+    let mut checks: Vec<Check> = pending
         .into_iter()
         .map(|c| c.finish(z, sqrt_chi2))
         .collect();
+    checks.extend(extra.into_iter().map(|c| c.finish(z)));
     Validation {
         confidence,
         per_check_confidence: p,
         checks,
     }
+}
+
+/// The checks on a long static stretch ([`allan`], [`dead_reckoning`]), for every sensor
+/// with truth and such a stretch.
+fn long_stretch_checks(
+    truth: &BTreeMap<String, SensorTruth>,
+    benches: &[(SensorData, Benchmark)],
+) -> Vec<allan::Proto> {
+    let mut out = Vec::new();
+    for (data, bench) in benches {
+        let Some(t) = truth.get(data.kind.key()) else {
+            continue;
+        };
+        if let Some(a) = &bench.allan {
+            let duration = a.samples as f64 / a.rate_hz;
+            if let Some(st) = allan::Stretch::of(bench, a.segment, duration) {
+                out.extend(allan::allan_checks(data.kind, t, a, &st));
+            }
+        }
+        if let Some(dr) = &bench.dead_reckoning
+            && let Some(st) = allan::Stretch::of(bench, dr.segment, dr.duration_s)
+        {
+            let noise = allan::axis_noise(data.kind, t, &st);
+            out.extend(dead_reckoning::drift_checks(&noise, dr));
+        }
+    }
+    out
 }
