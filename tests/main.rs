@@ -4,6 +4,7 @@
 mod common;
 
 mod allan;
+mod allan_validation;
 mod bad_inputs;
 mod cli;
 mod conventions;

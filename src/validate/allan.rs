@@ -53,8 +53,9 @@
 //! their sds (Minkowski, full correlation), and the minimum of the flat points moves by
 //! at most the largest deviation of any of them, bounded at the same confidence by the
 //! root-sum-square of their sds (union bound; the Gaussian tail is convex in the variance
-//! for z >= 2). Tolerance: `R (exp(z s) - 1) + |R - truth|`, R the predicted reading, s
-//! that log-sd (the upper side of the log-normal, the wider one).
+//! for z >= 2). Tolerance: `|R - truth|` plus `R (exp(z s) - 1)` for an estimate above R
+//! or `R (1 - exp(-z s))` below it, R the predicted reading and s that log-sd: the
+//! log-normal interval `[R e^(-z s), R e^(z s)]` widened by the reading's bias.
 
 use super::quantized::{HERMITE7, moments};
 use super::{AXES, Check};
@@ -290,8 +291,14 @@ pub(crate) struct Proto {
 
 impl Proto {
     pub(crate) fn finish(self, z: f64) -> Check {
+        // The log-normal interval [R e^(-z s), R e^(z s)] about the predicted reading R: the
+        // side the estimate lies on sets the spread.
         let spread = if self.log {
-            self.reading * (z * self.sd).exp_m1()
+            if self.estimate >= self.reading {
+                self.reading * (z * self.sd).exp_m1()
+            } else {
+                -self.reading * (-z * self.sd).exp_m1()
+            }
         } else {
             z * self.sd
         };

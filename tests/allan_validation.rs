@@ -1,0 +1,171 @@
+//! The Allan deviation and the dead-reckoning drift validated against the injected model
+//! (`validate::allan`, `validate::dead_reckoning`): size (the correct truth passes over
+//! seeds), power (a wrong noise density or random walk fails), and the white-noise-only
+//! curve inside its band at every tau. Simulated in memory with the reader's own
+//! accumulator, so a run takes a fraction of a second.
+
+use crate::common::*;
+use imubench::dataset::{self, read};
+use imubench::generate;
+use imubench::report::{self, Report};
+use imubench::scenario::SensorKind;
+use imubench::validate::Check;
+
+/// static-6h's error model on a shorter hold at a lower rate.
+fn short_static(minutes: f64, rate: f64, seed: u64) -> String {
+    format!(
+        "[scenario]\nname = \"short-static\"\nseed = {seed}\n[arm]\nprotocol = \"segments\"\n\
+         [[arm.segments]]\nkind = \"hold\"\nduration_s = {}\nphi_deg = 0.0\ntheta_deg = 0.0\n\
+         [accelerometer]\nrange_g = 4.0\nbits = 16\nrate_hz = {rate}\n\
+         noise_density_ug_rthz = [120.0, 120.0, 150.0]\nrandom_walk_ug_rths = [3.0, 3.0, 4.0]\n\
+         bias_instability = {{ std_mg = 0.02, correlation_time_s = 300.0 }}\n\
+         [gyroscope]\nrange_dps = 2000.0\nbits = 16\nrate_hz = {rate}\n\
+         noise_density_mdps_rthz = [5.0, 5.0, 6.0]\nrandom_walk_dps_rths = [2e-4, 2e-4, 3e-4]\n\
+         bias_instability = {{ std_dps = 0.002, correlation_time_s = 300.0 }}\n",
+        minutes * 60.0
+    )
+}
+
+/// The dataset as `read_dataset` would see it (long records kept), in memory.
+fn dataset(text: &str) -> read::Dataset {
+    let loaded = load(text, &[]);
+    let mut ds = dataset::simulate_in_memory(&loaded);
+    let truth = ds.manifest.truth.clone().unwrap();
+    ds.sensors = SensorKind::ALL
+        .iter()
+        .filter_map(|k| {
+            let t = truth.get(k.key())?;
+            let keep = (read::ALLAN_MIN_S * t.rate_hz).ceil() as u64;
+            let mut acc = read::SegmentAccumulator::keeping_longest(keep);
+            generate::simulate::<()>(&loaded.scenario, *k, t, |row| {
+                acc.push(
+                    row.segment,
+                    [row.phi_deg, row.psi_deg, row.theta_deg, row.rate_dps],
+                    row.used,
+                    row.true_a.into(),
+                    row.meas.into(),
+                );
+                Ok(())
+            })
+            .unwrap();
+            Some(acc.finish(*k))
+        })
+        .collect();
+    ds
+}
+
+fn build(ds: &read::Dataset) -> Report {
+    report::build(ds, 0.99).unwrap()
+}
+
+fn checks<'a>(r: &'a Report, part: &str) -> Vec<&'a Check> {
+    r.validation
+        .as_ref()
+        .unwrap()
+        .checks
+        .iter()
+        .filter(|c| c.check.contains(part))
+        .collect()
+}
+
+fn failed(r: &Report, part: &str) -> Vec<String> {
+    checks(r, part)
+        .into_iter()
+        .filter(|c| !c.pass)
+        .map(|c| format!("{} {} vs {} tol {}", c.check, c.estimate, c.truth, c.tolerance))
+        .collect()
+}
+
+#[test]
+fn the_injected_model_passes_over_seeds() {
+    // 15 minutes at 40 Hz of static-6h's model: per-tau bands, identified terms and the
+    // drift integral all pass, for each of 5 seeds (run confidence 0.99 each, so the
+    // chance that a correct model fails one of the 5 is below 5%; these seeds are fixed).
+    for seed in 1..=5 {
+        let r = build(&dataset(&short_static(15.0, 40.0, seed)));
+        let allan = checks(&r, ".allan.");
+        // Both sensors, 3 axes, >= 14 taus each; white noise identified on every axis.
+        assert!(allan.len() >= 2 * 3 * 14, "seed {seed}: {} checks", allan.len());
+        assert_eq!(checks(&r, "white_noise_density").len(), 6, "seed {seed}");
+        assert_eq!(checks(&r, "dead_reckoning").len(), 3, "seed {seed}");
+        let bad = [failed(&r, ".allan."), failed(&r, "dead_reckoning")].concat();
+        assert!(bad.is_empty(), "seed {seed}: {bad:?}");
+        let dr = r.gyroscope.as_ref().unwrap().dead_reckoning.as_ref().unwrap();
+        assert_eq!(dr.horizons.len(), 3);
+        assert!(dr.horizons.iter().all(|h| h.accel_tilt_deg.is_some()));
+    }
+}
+
+#[test]
+fn a_wrong_noise_density_or_random_walk_fails() {
+    // White noise 5 mdps/sqrt(Hz) and a strong random walk 5e-3 deg/s/sqrt(s) (the
+    // curves cross near 3 N^2 / K^2 = 3 s), no Gauss-Markov, 20 min at 50 Hz. The correct
+    // truth passes; the truth with N 20% high, or with K doubled, fails.
+    let text = "[scenario]\nname = \"p\"\nseed = 4\n[arm]\nprotocol = \"segments\"\n\
+         [[arm.segments]]\nkind = \"hold\"\nduration_s = 1200.0\nphi_deg = 0.0\ntheta_deg = 0.0\n\
+         [gyroscope]\nrange_dps = 250.0\nbits = 16\nrate_hz = 50.0\n\
+         noise_density_mdps_rthz = 5.0\nrandom_walk_dps_rths = 5e-3\n";
+    let ds = dataset(text);
+    let good = build(&ds);
+    assert!(failed(&good, ".allan.").is_empty(), "{:?}", failed(&good, ".allan."));
+    assert!(!checks(&good, "gyroscope.allan.random_walk").is_empty());
+    let perturbed = |f: &dyn Fn(&mut imubench::sensor::SensorTruth)| {
+        let mut d = ds.clone();
+        let t = d.manifest.truth.as_mut().unwrap();
+        f(t.get_mut("gyroscope").unwrap());
+        build(&d)
+    };
+    let nd = perturbed(&|t| t.noise_std = t.noise_std.map(|s| 1.2 * s));
+    assert!(!failed(&nd, "white_noise_density").is_empty());
+    assert!(failed(&nd, ".allan.adev.").len() >= 3);
+    let k = perturbed(&|t| t.random_walk = t.random_walk.map(|k| 2.0 * k));
+    assert!(!failed(&k, "allan.random_walk").is_empty());
+    assert!(!failed(&k, ".allan.adev.").is_empty());
+    // The drift integral of the correct truth passes as well.
+    assert!(failed(&good, "dead_reckoning").is_empty());
+}
+
+#[test]
+fn white_noise_only_lies_in_its_band_at_every_tau() {
+    // 12 minutes at 100 Hz of white noise only, 16-bit converters (sigma >> LSB): every
+    // tau of every axis of both sensors inside its band, and no random walk or bias
+    // instability identified (so none checked).
+    let text = "[scenario]\nname = \"w\"\nseed = 8\n[arm]\nprotocol = \"segments\"\n\
+         [[arm.segments]]\nkind = \"hold\"\nduration_s = 720.0\nphi_deg = 0.0\ntheta_deg = 0.0\n\
+         [accelerometer]\nrange_g = 4.0\nbits = 16\nrate_hz = 100.0\nnoise_density_ug_rthz = 150.0\n\
+         [gyroscope]\nrange_dps = 250.0\nbits = 16\nrate_hz = 100.0\nnoise_density_mdps_rthz = 8.0\n";
+    let r = build(&dataset(text));
+    let per_tau = checks(&r, ".allan.adev.");
+    let taus = r.accelerometer.as_ref().unwrap().allan.as_ref().unwrap().x.tau_s.len();
+    assert_eq!(per_tau.len(), 2 * 3 * taus);
+    assert!(failed(&r, ".allan.").is_empty(), "{:?}", failed(&r, ".allan."));
+    assert_eq!(checks(&r, "allan.random_walk").len(), 0);
+}
+
+#[test]
+#[ignore = "Monte Carlo over 200 seeds: about a minute"]
+fn monte_carlo_pass_rate_of_the_allan_checks() {
+    // Size: with the run confidence 0.99 over ~140 checks, the fraction of seeds where any
+    // Allan or drift check fails must stay near or below 1% (Sidak is conservative here:
+    // adjacent taus are correlated). Power: the N + 20% truth fails nearly always.
+    let seeds = 200;
+    let (mut any_fail, mut power) = (0, 0);
+    for seed in 0..seeds {
+        let ds = dataset(&short_static(15.0, 40.0, 1000 + seed));
+        let r = build(&ds);
+        if !(failed(&r, ".allan.").is_empty() && failed(&r, "dead_reckoning").is_empty()) {
+            any_fail += 1;
+            eprintln!("seed {seed}: {:?}", failed(&r, ".allan."));
+        }
+        let mut d = ds.clone();
+        let t = d.manifest.truth.as_mut().unwrap();
+        let a = t.get_mut("accelerometer").unwrap();
+        a.noise_std = a.noise_std.map(|s| 1.2 * s);
+        if !failed(&build(&d), "accelerometer.allan.").is_empty() {
+            power += 1;
+        }
+    }
+    eprintln!("size: {any_fail}/{seeds} runs with a failed check; power: {power}/{seeds}");
+    assert!(any_fail as f64 / seeds as f64 <= 0.03, "{any_fail}/{seeds}");
+    assert!(power as f64 / seeds as f64 >= 0.95, "{power}/{seeds}");
+}
