@@ -72,7 +72,12 @@ fn failed(r: &Report, part: &str) -> Vec<String> {
     checks(r, part)
         .into_iter()
         .filter(|c| !c.pass)
-        .map(|c| format!("{} {} vs {} tol {}", c.check, c.estimate, c.truth, c.tolerance))
+        .map(|c| {
+            format!(
+                "{} {} vs {} tol {}",
+                c.check, c.estimate, c.truth, c.tolerance
+            )
+        })
         .collect()
 }
 
@@ -85,12 +90,22 @@ fn the_injected_model_passes_over_seeds() {
         let r = build(&dataset(&short_static(15.0, 40.0, seed)));
         let allan = checks(&r, ".allan.");
         // Both sensors, 3 axes, >= 14 taus each; white noise identified on every axis.
-        assert!(allan.len() >= 2 * 3 * 14, "seed {seed}: {} checks", allan.len());
+        assert!(
+            allan.len() >= 2 * 3 * 14,
+            "seed {seed}: {} checks",
+            allan.len()
+        );
         assert_eq!(checks(&r, "white_noise_density").len(), 6, "seed {seed}");
         assert_eq!(checks(&r, "dead_reckoning").len(), 3, "seed {seed}");
         let bad = [failed(&r, ".allan."), failed(&r, "dead_reckoning")].concat();
         assert!(bad.is_empty(), "seed {seed}: {bad:?}");
-        let dr = r.gyroscope.as_ref().unwrap().dead_reckoning.as_ref().unwrap();
+        let dr = r
+            .gyroscope
+            .as_ref()
+            .unwrap()
+            .dead_reckoning
+            .as_ref()
+            .unwrap();
         assert_eq!(dr.horizons.len(), 3);
         assert!(dr.horizons.iter().all(|h| h.accel_tilt_deg.is_some()));
     }
@@ -107,7 +122,11 @@ fn a_wrong_noise_density_or_random_walk_fails() {
          noise_density_mdps_rthz = 5.0\nrandom_walk_dps_rths = 5e-3\n";
     let ds = dataset(text);
     let good = build(&ds);
-    assert!(failed(&good, ".allan.").is_empty(), "{:?}", failed(&good, ".allan."));
+    assert!(
+        failed(&good, ".allan.").is_empty(),
+        "{:?}",
+        failed(&good, ".allan.")
+    );
     assert!(!checks(&good, "gyroscope.allan.random_walk").is_empty());
     let perturbed = |f: &dyn Fn(&mut imubench::sensor::SensorTruth)| {
         let mut d = ds.clone();
@@ -136,9 +155,22 @@ fn white_noise_only_lies_in_its_band_at_every_tau() {
          [gyroscope]\nrange_dps = 250.0\nbits = 16\nrate_hz = 100.0\nnoise_density_mdps_rthz = 8.0\n";
     let r = build(&dataset(text));
     let per_tau = checks(&r, ".allan.adev.");
-    let taus = r.accelerometer.as_ref().unwrap().allan.as_ref().unwrap().x.tau_s.len();
+    let taus = r
+        .accelerometer
+        .as_ref()
+        .unwrap()
+        .allan
+        .as_ref()
+        .unwrap()
+        .x
+        .tau_s
+        .len();
     assert_eq!(per_tau.len(), 2 * 3 * taus);
-    assert!(failed(&r, ".allan.").is_empty(), "{:?}", failed(&r, ".allan."));
+    assert!(
+        failed(&r, ".allan.").is_empty(),
+        "{:?}",
+        failed(&r, ".allan.")
+    );
     assert_eq!(checks(&r, "allan.random_walk").len(), 0);
 }
 

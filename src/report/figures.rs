@@ -34,6 +34,8 @@ pub struct Figure {
     pub svg: String,
 }
 
+mod allan_fig;
+
 type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 type Res = Result<(), Box<dyn std::error::Error>>;
 
@@ -68,6 +70,7 @@ pub fn figures(report: &Report, truth: Option<&BTreeMap<String, SensorTruth>>) -
         if let Some(t) = truth_of(k) {
             out.extend(injected_vs_recovered(name, b, t));
         }
+        out.extend(allan_fig::allan_deviation(name, k, b, truth_of(k)));
     }
     if let Some(b) = &report.gyroscope {
         let k = SensorKind::Gyroscope;
@@ -75,6 +78,8 @@ pub fn figures(report: &Report, truth: Option<&BTreeMap<String, SensorTruth>>) -
         out.extend(bias_vs_true(name, k, b));
         out.extend(bias_maps(name, k, b));
         out.extend(bias_axis_pairs(name, k, b));
+        out.extend(allan_fig::allan_deviation(name, k, b, truth_of(k)));
+        out.extend(allan_fig::dead_reckoning(name, b, truth_of(k)));
     }
     out
 }

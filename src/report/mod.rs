@@ -185,7 +185,10 @@ fn dead_reckoning(
         .iter()
         .find(|d| d.kind == SensorKind::Accelerometer)
         .and_then(|d| {
-            let r = d.longest_static.as_ref().filter(|r| r.segment == rec.segment)?;
+            let r = d
+                .longest_static
+                .as_ref()
+                .filter(|r| r.segment == rec.segment)?;
             let s = d.segments.iter().find(|s| s.segment == rec.segment)?;
             let rate = m
                 .truth

@@ -153,8 +153,9 @@ pub fn axis_noise(kind: SensorKind, truth: &SensorTruth, st: &Stretch) -> [AxisN
             let m = moments(&model.adc, level, sigma);
             var += w * m.var;
             mean += w * m.mean;
-            gain += w * (moments(&model.adc, level + h, sigma).mean
-                - moments(&model.adc, level - h, sigma).mean)
+            gain += w
+                * (moments(&model.adc, level + h, sigma).mean
+                    - moments(&model.adc, level - h, sigma).mean)
                 / (2.0 * h);
         }
         AxisNoise {
@@ -269,7 +270,10 @@ pub fn predicted_curve(noise: &AxisNoise, curve: &AxisCurve, samples: usize) -> 
         .map(|tau| {
             let m = ((tau * noise.rate_hz).round() as usize).max(1);
             let terms = predicted_avar_terms(noise, m);
-            (terms.iter().sum::<f64>().sqrt(), edf_mixed(&terms, samples, m))
+            (
+                terms.iter().sum::<f64>().sqrt(),
+                edf_mixed(&terms, samples, m),
+            )
         })
         .collect()
 }
@@ -446,7 +450,10 @@ mod tests {
                 .sum();
             let direct = q * q * (b - c) / (mf * mf);
             let got = avar_gauss_markov(q, tau, m);
-            assert!((got / direct - 1.0).abs() < 1e-7, "m {m}: {got} vs {direct}");
+            assert!(
+                (got / direct - 1.0).abs() < 1e-7,
+                "m {m}: {got} vs {direct}"
+            );
         }
         // Continuous limit (tau in samples large, m large): within O(1/m).
         let tc = 1e4;
@@ -498,9 +505,17 @@ mod tests {
         }
         for (i, m) in [1usize, 50].into_iter().enumerate() {
             let want = avar_gauss_markov(q, tau, m);
-            assert!((gm[i] / want - 1.0).abs() < 0.06, "GM m {m}: {} vs {want}", gm[i]);
+            assert!(
+                (gm[i] / want - 1.0).abs() < 0.06,
+                "GM m {m}: {} vs {want}",
+                gm[i]
+            );
             let want = avar_random_walk(k * k, m);
-            assert!((rw[i] / want - 1.0).abs() < 0.06, "RW m {m}: {} vs {want}", rw[i]);
+            assert!(
+                (rw[i] / want - 1.0).abs() < 0.06,
+                "RW m {m}: {} vs {want}",
+                rw[i]
+            );
         }
         // Power: the continuous Gauss-Markov form at m = 1 (2/3 of the discrete) is off.
         let u = 1.0 / tau;

@@ -21,8 +21,8 @@
 //! walk), is not Gaussian and wraps, so it is reported with its predicted rms growth (the
 //! figure) but not checked.
 
-use super::allan::{AxisNoise, Proto};
 use super::AXES;
+use super::allan::{AxisNoise, Proto};
 use crate::estimate::dead_reckoning::DeadReckoning;
 
 /// The predicted mean and variance (deg, deg^2) of the per-axis integral after `n`
