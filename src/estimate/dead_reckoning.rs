@@ -71,6 +71,9 @@ pub struct DeadReckoning {
     pub series: Series,
 }
 
+/// An accelerometer record of the stretch: samples, rate (Hz) and true reading.
+pub type AccelRecord<'a> = (&'a [[f64; 3]], f64, Vector3<f64>);
+
 /// Dead reckoning over a static gyroscope record. `gravity_a` is the true gravity
 /// direction in the body (unit), `accel` the accelerometer's record of the same stretch
 /// with its rate and true reading, if any. `None` for fewer than 2 samples.
@@ -80,10 +83,10 @@ pub fn dead_reckoning(
     gyro: &[[f64; 3]],
     rate_hz: f64,
     gravity_a: Vector3<f64>,
-    accel: Option<(&[[f64; 3]], f64, Vector3<f64>)>,
+    accel: Option<AccelRecord<'_>>,
 ) -> Option<DeadReckoning> {
     let n = gyro.len();
-    if n < 2 || !(rate_hz > 0.0) {
+    if n < 2 || rate_hz.is_nan() || rate_hz <= 0.0 {
         return None;
     }
     let dt = 1.0 / rate_hz;

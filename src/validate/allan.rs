@@ -191,7 +191,7 @@ pub fn avar_gauss_markov(q: f64, tau_samples: f64, m: usize) -> f64 {
     if q == 0.0 {
         return 0.0;
     }
-    if !(tau_samples > 0.0) {
+    if tau_samples.is_nan() || tau_samples <= 0.0 {
         return avar_white(q * q, m);
     }
     if tau_samples.is_infinite() {
@@ -339,7 +339,7 @@ pub(crate) fn allan_checks(
         let pred = predicted_curve(nz, curve, allan.samples);
         for (i, (tau, adev)) in curve.tau_s.iter().zip(&curve.adev).enumerate() {
             let (p, edf) = pred[i];
-            if !(p > 0.0) {
+            if p.is_nan() || p <= 0.0 {
                 continue;
             }
             let v = 2.0 / (9.0 * edf);
