@@ -257,3 +257,55 @@ fn ideal_run_draws_degenerate_sets_without_failing() {
     }
     check_html(&out, figs.len(), "thesis-n97-accel");
 }
+
+#[test]
+fn a_long_static_stretch_gets_allan_and_dead_reckoning_figures() {
+    // 11 minutes at 20 Hz of static-6h's error model: the Allan-deviation figure per
+    // sensor (with the predicted curve) and the gyroscope's dead-reckoning figure.
+    let text = "[scenario]\nname = \"s11\"\nseed = 5\n[arm]\nprotocol = \"segments\"\n\
+         [[arm.segments]]\nkind = \"hold\"\nduration_s = 660.0\nphi_deg = 0.0\ntheta_deg = 0.0\n\
+         [accelerometer]\nrange_g = 4.0\nbits = 16\nrate_hz = 20.0\nnoise_density_ug_rthz = 120.0\n\
+         random_walk_ug_rths = 3.0\nbias_instability = { std_mg = 0.02, correlation_time_s = 300.0 }\n\
+         [gyroscope]\nrange_dps = 250.0\nbits = 16\nrate_hz = 20.0\nnoise_density_mdps_rthz = 5.0\n\
+         random_walk_dps_rths = 2e-4\nbias_instability = { std_dps = 0.002, correlation_time_s = 300.0 }\n";
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("s11.toml");
+    std::fs::write(&path, text).unwrap();
+    let out = tmp.path().join("out");
+    let (code, _, stderr) = imubench(
+        &[
+            "run",
+            path.to_str().unwrap(),
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 0, "{stderr}");
+    let figs = svgs(&out);
+    for (name, sensor) in [
+        ("accelerometer-allan-deviation.svg", "accelerometer"),
+        ("gyroscope-allan-deviation.svg", "gyroscope"),
+        ("gyroscope-dead-reckoning.svg", "gyroscope"),
+    ] {
+        let (_, text) = figs
+            .iter()
+            .find(|(n, _)| n == name)
+            .unwrap_or_else(|| panic!("{name} missing"));
+        check_svg(name, text, "s11", sensor);
+        // The predicted curve (green) is drawn: truth is known.
+        assert!(text.contains("#288C46"), "{name}: no predicted curve");
+        let doc = roxmltree::Document::parse(text).unwrap();
+        let words = all_text(&doc);
+        if name.contains("allan") {
+            assert!(
+                words.contains("tau, s") && words.contains("slope -1/2"),
+                "{words}"
+            );
+        } else {
+            assert!(words.contains("attitude error, deg") && words.contains("angle random walk"));
+        }
+    }
+    check_html(&out, figs.len(), "s11");
+}
