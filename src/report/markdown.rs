@@ -176,6 +176,28 @@ fn sensor(out: &mut String, title: &str, b: &Benchmark, fig: Option<&ThesisFigur
     }
 }
 
+/// The gyroscope-only attitude drift on the static stretch (`gyroscope.dead_reckoning`).
+fn dead_reckoning(out: &mut String, dr: &crate::estimate::dead_reckoning::DeadReckoning) {
+    let _ = writeln!(
+        out,
+        "## Dead reckoning (gyroscope only, segment {}, {:.1} s at {} Hz)\n\nAttitude error of the integrated gyroscope ({}), and the accelerometer's tilt error over the second before each time.\n\n| t (s) | error angle (deg) | heading (deg) | tilt (deg) | accelerometer tilt (deg) |\n| --- | --- | --- | --- | --- |",
+        dr.segment, dr.duration_s, dr.rate_hz, dr.scheme
+    );
+    for h in &dr.horizons {
+        let _ = writeln!(
+            out,
+            "| {:.1} | {:.4} | {:.4} | {:.4} | {} |",
+            h.t_s,
+            h.angle_deg,
+            h.heading_deg,
+            h.tilt_deg,
+            h.accel_tilt_deg
+                .map_or("-".to_string(), |t| format!("{t:.4}"))
+        );
+    }
+    let _ = writeln!(out);
+}
+
 /// `report.md` text.
 pub fn to_markdown(report: &Report) -> String {
     let mut out = String::new();
@@ -204,6 +226,13 @@ pub fn to_markdown(report: &Report) -> String {
             b,
             fig.as_ref().filter(|f| f.table_unit == "deg/s"),
         );
+    }
+    if let Some(dr) = report
+        .gyroscope
+        .as_ref()
+        .and_then(|b| b.dead_reckoning.as_ref())
+    {
+        dead_reckoning(&mut out, dr);
     }
     for why in &report.not_applicable {
         let _ = writeln!(out, "Not applicable: {why}\n");
