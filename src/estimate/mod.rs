@@ -33,6 +33,7 @@
 pub mod allan;
 pub mod benchmark;
 pub mod calibration;
+pub mod dead_reckoning;
 pub mod horn;
 pub mod stats;
 pub mod tilt;
