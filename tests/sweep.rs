@@ -582,9 +582,20 @@ fn the_same_trial_draws_the_same_noise_under_every_setting() {
 #[test]
 fn in_memory_simulation_reduces_to_the_same_report_as_the_files() {
     let tmp = tempfile::tempdir().unwrap();
-    for name in ["golden-small", "thesis-n97-accel"] {
+    // static-6h cut to 11 minutes at 50 Hz: one long record (Allan, dead reckoning).
+    let short_static: &[&str] = &[
+        "arm.segments.0.duration_s=660",
+        "accelerometer.rate_hz=50",
+        "gyroscope.rate_hz=50",
+    ];
+    for (name, sets) in [
+        ("golden-small", &[][..]),
+        ("thesis-n97-accel", &[][..]),
+        ("static-6h", short_static),
+    ] {
         let text = preset(name);
-        let loaded = imubench::scenario::load_str(&text, Path::new("x.toml"), &[]).unwrap();
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let loaded = imubench::scenario::load_str(&text, Path::new("x.toml"), &sets).unwrap();
         let dir = tmp.path().join(name);
         imubench::dataset::write_dataset(&loaded, &dir).unwrap();
         let from_files = imubench::dataset::read::read_dataset(&dir).unwrap();
@@ -593,6 +604,11 @@ fn in_memory_simulation_reduces_to_the_same_report_as_the_files() {
         for (a, b) in from_files.sensors.iter().zip(&in_memory.sensors) {
             assert_eq!(a.rows, b.rows);
             assert_eq!(a.segments, b.segments, "{name}: segment statistics");
+            assert_eq!(
+                a.longest_static.as_ref().map(|r| r.samples.len()),
+                b.longest_static.as_ref().map(|r| r.samples.len()),
+                "{name}: long record"
+            );
         }
         let conf = imubench::validate::DEFAULT_CONFIDENCE;
         let ra = imubench::report::build(&from_files, conf).unwrap();

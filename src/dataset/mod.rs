@@ -165,7 +165,10 @@ pub fn simulate_in_memory(loaded: &Loaded) -> read::Dataset {
     let (mut manifest, truths) = manifest_of(loaded);
     let mut sensors = Vec::new();
     for (kind, truth) in &truths {
-        let mut acc = read::SegmentAccumulator::default();
+        // The same long record the reader keeps (Allan deviation, dead reckoning).
+        let mut acc = read::SegmentAccumulator::keeping_longest(
+            (read::ALLAN_MIN_S * truth.rate_hz).ceil() as u64,
+        );
         let n = generate::simulate::<std::convert::Infallible>(scn, *kind, truth, |row| {
             acc.push(
                 row.segment,
