@@ -67,6 +67,9 @@ pub fn simulate<E>(
         model.has_noise(),
     );
     let mut scratch = Vec::new();
+    // Physics stage (issue 7): `None` unless a lever arm, Earth rate, temperature or
+    // low-pass term is on, so the default path below is unchanged.
+    let mut phys = crate::physics::Stage::new(kind, truth_params, scenario.gravity_mps2);
     let mut k: u64 = 0;
     for (i, seg) in arm_spec.segments.iter().enumerate() {
         let (t0, t1) = (bounds[i], bounds[i + 1]);
@@ -83,7 +86,7 @@ pub fn simulate<E>(
         // In a hold without settling nothing deterministic changes inside the segment:
         // the chain's output and the truth are the same bits at every sample.
         let fixed = match (hold, &arm_spec.settling) {
-            (Some(cmd), None) => {
+            (Some(cmd), None) if phys.is_none() => {
                 let act = arm::actual(&cmd, &imp, None, 0.0);
                 let y = model.deterministic(&truth::inputs(kind, &act), &mut scratch);
                 Some((y, truth::ideal_reading(kind, &cmd).to_array()))
@@ -102,7 +105,14 @@ pub fn simulate<E>(
                 None => {
                     let cmd = hold.unwrap_or_else(|| arm::commanded(seg, tau_s));
                     let act = arm::actual(&cmd, &imp, arm_spec.settling.as_ref(), tau_s);
-                    let y = model.deterministic(&truth::inputs(kind, &act), &mut scratch);
+                    let mut inp = truth::inputs(kind, &act);
+                    if let Some(p) = &phys {
+                        p.adjust_inputs(&mut inp, seg, &imp, arm_spec.settling.as_ref(), tau_s, &act);
+                    }
+                    let mut y = model.deterministic(&inp, &mut scratch);
+                    if let Some(p) = &phys {
+                        y += p.temperature_term(&inp, t as f64 * 1e-9);
+                    }
                     (y, truth::ideal_reading(kind, &cmd).to_array())
                 }
             };
@@ -118,6 +128,9 @@ pub fn simulate<E>(
             }
             if has_noise {
                 y += model.white_noise(&mut noise_rng);
+            }
+            if let Some(p) = &mut phys {
+                p.filter(&mut y);
             }
             let raw = [
                 model.adc.count(y.x),

@@ -47,6 +47,7 @@ pub mod estimate;
 pub mod frames;
 pub mod fuzzing;
 pub mod generate;
+pub mod physics;
 pub mod report;
 pub mod rng;
 pub mod scenario;

@@ -19,6 +19,9 @@ pub struct RawScenario {
     /// `[gyroscope]`, if simulated.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gyroscope: Option<RawGyroscope>,
+    /// `[temperature]`: the temperature profile over the run (physics, issue 7).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub temperature: Option<RawTemperature>,
     /// `[output]`: what to write besides the dataset.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub output: Option<RawOutput>,
@@ -63,6 +66,27 @@ pub enum RawVaryValues {
     Text(String),
     /// A list of TOML values.
     List(Vec<toml::Value>),
+}
+
+/// `[temperature]`: a piecewise-linear profile (one point: constant; two: a ramp).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawTemperature {
+    /// Reference temperature of the bias and scale values, deg C (default 25).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference_c: Option<f64>,
+    /// `[{ t_s, temp_c }, ...]`, times strictly increasing.
+    pub points: Vec<RawTemperaturePoint>,
+}
+
+/// One point of the temperature profile.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawTemperaturePoint {
+    /// Time from the start, seconds.
+    pub t_s: f64,
+    /// Temperature, deg C.
+    pub temp_c: f64,
 }
 
 /// `[scenario]`.
@@ -301,6 +325,21 @@ pub struct RawAccelerometer {
     /// Std of the time-stamp jitter, nanoseconds.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time_jitter_ns: Option<f64>,
+    /// Output low-pass filter's -3 dB frequency, Hz (physics).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lowpass_cutoff_hz: Option<f64>,
+    /// Output low-pass filter's order, 1 or 2 (default 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lowpass_order: Option<i64>,
+    /// Scale-factor change per kelvin, ppm/K (physics; needs `[temperature]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub temperature_scale_ppm_per_k: Option<RawAxes>,
+    /// Bias change per kelvin, milli-g/K (physics; needs `[temperature]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub temperature_bias_mg_per_k: Option<RawAxes>,
+    /// Offset of the accelerometer from the centre of rotation, in A, millimetres (physics).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lever_arm_mm: Option<RawAxes>,
 }
 
 /// `[gyroscope]`; values in the units their names carry.
@@ -349,6 +388,21 @@ pub struct RawGyroscope {
     /// Std of the time-stamp jitter, nanoseconds.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time_jitter_ns: Option<f64>,
+    /// Output low-pass filter's -3 dB frequency, Hz (physics).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lowpass_cutoff_hz: Option<f64>,
+    /// Output low-pass filter's order, 1 or 2 (default 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lowpass_order: Option<i64>,
+    /// Scale-factor change per kelvin, ppm/K (physics; needs `[temperature]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub temperature_scale_ppm_per_k: Option<RawAxes>,
+    /// Bias change per kelvin, deg/s/K (physics; needs `[temperature]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub temperature_bias_dps_per_k: Option<RawAxes>,
+    /// Latitude of the lab: the gyroscope sees the Earth's rotation there, degrees (physics).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub earth_latitude_deg: Option<f64>,
 }
 
 /// `[output]`.

@@ -108,6 +108,43 @@ pub struct SensorSpec {
     pub bias_instability_tau_s: [f64; 3],
     /// Std of the time-stamp jitter, nanoseconds.
     pub time_jitter_ns: f64,
+    /// Optional physics beyond the thesis (lever arm, Earth rate, temperature, low-pass).
+    pub physics: PhysicsSpec,
+}
+
+/// The scenario's temperature profile (`[temperature]`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TemperatureSpec {
+    /// Reference temperature, deg C.
+    pub reference_c: f64,
+    /// `[t_s, temp_c]`, times strictly increasing; linear between, constant outside.
+    pub points: Vec<[f64; 2]>,
+}
+
+/// The output low-pass filter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LowpassSpec {
+    /// -3 dB frequency of the whole filter, Hz.
+    pub cutoff_hz: f64,
+    /// 1 or 2 identical first-order sections.
+    pub order: u32,
+}
+
+/// One sensor's optional physics terms (issue 7); all off by default.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PhysicsSpec {
+    /// Lever arm of the accelerometer from the centre of rotation, in A, metres.
+    pub lever_arm_m: [f64; 3],
+    /// Output low-pass filter, if any.
+    pub lowpass: Option<LowpassSpec>,
+    /// Bias change per kelvin, in the sensor's unit.
+    pub temperature_bias_per_k: [f64; 3],
+    /// Scale change per kelvin (dimensionless per K).
+    pub temperature_scale_per_k: [f64; 3],
+    /// The scenario's temperature profile (copied here when a coefficient is on).
+    pub temperature: Option<TemperatureSpec>,
+    /// Latitude for the Earth rate seen by the gyroscope, degrees, if on.
+    pub earth_latitude_deg: Option<f64>,
 }
 
 impl SensorSpec {
@@ -140,6 +177,7 @@ impl SensorSpec {
             bias_instability_std: [0.0; 3],
             bias_instability_tau_s: [0.0; 3],
             time_jitter_ns: 0.0,
+            physics: PhysicsSpec::default(),
         }
     }
 }
@@ -287,6 +325,8 @@ pub struct Scenario {
     pub gyroscope: Option<SensorSpec>,
     /// Write the EuRoC file too.
     pub euroc: bool,
+    /// The temperature profile over the run, if given.
+    pub temperature: Option<TemperatureSpec>,
     /// Every error term and arm imperfection switched off (`--ideal`).
     pub ideal: bool,
 }

@@ -447,6 +447,10 @@ struct CommonSensor<'a> {
     bias_instability: Option<(&'static str, &'a RawAxes, f64, &'a RawAxes)>,
     bias_field: Option<BiasFieldKeys<'a>>,
     time_jitter_ns: &'a mut Option<f64>,
+    lowpass_cutoff_hz: &'a Option<f64>,
+    lowpass_order: &'a mut Option<i64>,
+    /// (bias key, bias per K, unit, scale ppm per K).
+    temperature: (&'static str, &'a Option<RawAxes>, f64, &'a Option<RawAxes>),
 }
 
 fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
@@ -606,6 +610,44 @@ fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
             ),
         );
     }
+    let lowpass = match (c.lowpass_cutoff_hz, c.lowpass_order.as_ref()) {
+        (None, Some(_)) => {
+            return fail(
+                &f("lowpass_order"),
+                "needs lowpass_cutoff_hz (the filter's -3 dB frequency)",
+            );
+        }
+        (None, None) => None,
+        (Some(fc), _) => {
+            let fc = positive(&f("lowpass_cutoff_hz"), *fc)?;
+            if fc >= rate_hz / 2.0 {
+                return fail(
+                    &f("lowpass_cutoff_hz"),
+                    format!(
+                        "{fc} is out of range: must be below half the output data rate ({} Hz)",
+                        rate_hz / 2.0
+                    ),
+                );
+            }
+            let order = *c.lowpass_order.get_or_insert(1);
+            if !(1..=2).contains(&order) {
+                return fail(
+                    &f("lowpass_order"),
+                    format!("{order} is out of range: allowed 1 or 2"),
+                );
+            }
+            Some(LowpassSpec {
+                cutoff_hz: fc,
+                order: order as u32,
+            })
+        }
+    };
+    let (tb_key, tb, tb_unit, ts) = c.temperature;
+    let temperature_bias_per_k = axes(&f(tb_key), tb, any_finite)?.map(|v| v * tb_unit);
+    let temperature_scale_per_k = axes(&f("temperature_scale_ppm_per_k"), ts, |k, v| {
+        within(k, v, -10_000.0, 10_000.0)
+    })?
+    .map(|v| v * 1e-6);
     Ok(SensorSpec {
         kind: c.kind,
         range,
@@ -623,12 +665,18 @@ fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
         bias_instability_std: bi_std,
         bias_instability_tau_s: bi_tau,
         time_jitter_ns: jitter,
+        physics: PhysicsSpec {
+            lowpass,
+            temperature_bias_per_k,
+            temperature_scale_per_k,
+            ..PhysicsSpec::default()
+        },
     })
 }
 
 fn validate_accelerometer(a: &mut RawAccelerometer) -> Result<SensorSpec> {
     let bf = a.bias_field.as_ref();
-    validate_sensor(
+    let mut spec = validate_sensor(
         CommonSensor {
             prefix: "accelerometer",
             kind: SensorKind::Accelerometer,
@@ -654,9 +702,22 @@ fn validate_accelerometer(a: &mut RawAccelerometer) -> Result<SensorSpec> {
                 unit: 1e-3,
             }),
             time_jitter_ns: &mut a.time_jitter_ns,
+            lowpass_cutoff_hz: &a.lowpass_cutoff_hz,
+            lowpass_order: &mut a.lowpass_order,
+            temperature: (
+                "temperature_bias_mg_per_k",
+                &a.temperature_bias_mg_per_k,
+                1e-3,
+                &a.temperature_scale_ppm_per_k,
+            ),
         },
         "range_g",
-    )
+    )?;
+    spec.physics.lever_arm_m = axes("accelerometer.lever_arm_mm", &a.lever_arm_mm, |k, v| {
+        within(k, v, -5000.0, 5000.0)
+    })?
+    .map(|v| v * 1e-3);
+    Ok(spec)
 }
 
 fn validate_gyroscope(g: &mut RawGyroscope) -> Result<SensorSpec> {
@@ -687,9 +748,21 @@ fn validate_gyroscope(g: &mut RawGyroscope) -> Result<SensorSpec> {
                 unit: 1.0,
             }),
             time_jitter_ns: &mut g.time_jitter_ns,
+            lowpass_cutoff_hz: &g.lowpass_cutoff_hz,
+            lowpass_order: &mut g.lowpass_order,
+            temperature: (
+                "temperature_bias_dps_per_k",
+                &g.temperature_bias_dps_per_k,
+                1.0,
+                &g.temperature_scale_ppm_per_k,
+            ),
         },
         "range_dps",
     )?;
+    if let Some(lat) = g.earth_latitude_deg {
+        spec.physics.earth_latitude_deg =
+            Some(within("gyroscope.earth_latitude_deg", lat, -90.0, 90.0)?);
+    }
     if let Some(rows) = &g.g_sensitivity_dps_per_g {
         let key = "gyroscope.g_sensitivity_dps_per_g";
         if rows.len() != 3 || rows.iter().any(|r| r.len() != 3) {
@@ -747,6 +820,19 @@ pub fn validate(raw: &mut RawScenario) -> Result<Scenario> {
             "no sensor: give [accelerometer], [gyroscope] or both",
         );
     }
+    let temperature = raw
+        .temperature
+        .as_mut()
+        .map(validate_temperature)
+        .transpose()?;
+    let (mut accelerometer, mut gyroscope) = (accelerometer, gyroscope);
+    for (spec, key) in [
+        (accelerometer.as_mut(), "accelerometer.temperature_bias_mg_per_k"),
+        (gyroscope.as_mut(), "gyroscope.temperature_bias_dps_per_k"),
+    ] {
+        let Some(spec) = spec else { continue };
+        temperature_coefficients(spec, key, temperature.as_ref())?;
+    }
     let euroc = raw.output.as_ref().and_then(|o| o.euroc).unwrap_or(false);
     Ok(Scenario {
         name,
@@ -757,6 +843,84 @@ pub fn validate(raw: &mut RawScenario) -> Result<Scenario> {
         accelerometer,
         gyroscope,
         euroc,
+        temperature,
         ideal: false,
     })
+}
+
+/// `[temperature]`: reference and points (times strictly increasing, from 0).
+fn validate_temperature(t: &mut RawTemperature) -> Result<TemperatureSpec> {
+    let reference_c = within(
+        "temperature.reference_c",
+        *t.reference_c.get_or_insert(25.0),
+        -100.0,
+        200.0,
+    )?;
+    if t.points.is_empty() {
+        return fail(
+            "temperature.points",
+            "is empty: give at least one { t_s, temp_c } (one point: a constant temperature)",
+        );
+    }
+    let mut points: Vec<[f64; 2]> = Vec::with_capacity(t.points.len());
+    for (i, p) in t.points.iter().enumerate() {
+        let t_s = non_negative(&format!("temperature.points.{i}.t_s"), p.t_s)?;
+        let c = within(
+            &format!("temperature.points.{i}.temp_c"),
+            p.temp_c,
+            -100.0,
+            200.0,
+        )?;
+        if let Some([prev, _]) = points.last() {
+            if t_s <= *prev {
+                return fail(
+                    &format!("temperature.points.{i}.t_s"),
+                    format!("{t_s} must be later than the point before ({prev} s)"),
+                );
+            }
+        }
+        points.push([t_s, c]);
+    }
+    Ok(TemperatureSpec {
+        reference_c,
+        points,
+    })
+}
+
+/// A sensor's temperature coefficients need the profile; the bias they add must stay
+/// inside the converter's range. Copies the profile into the spec.
+fn temperature_coefficients(
+    spec: &mut SensorSpec,
+    bias_key: &str,
+    profile: Option<&TemperatureSpec>,
+) -> Result<()> {
+    let p = &mut spec.physics;
+    let on = p.temperature_bias_per_k.iter().any(|v| *v != 0.0)
+        || p.temperature_scale_per_k.iter().any(|v| *v != 0.0);
+    if !on {
+        return Ok(());
+    }
+    let Some(profile) = profile else {
+        return fail(
+            bias_key,
+            "temperature coefficients need a [temperature] profile (points = [{ t_s, temp_c }, ...])",
+        );
+    };
+    let max_dt = profile
+        .points
+        .iter()
+        .map(|[_, c]| (c - profile.reference_c).abs())
+        .fold(0.0, f64::max);
+    for (i, k) in p.temperature_bias_per_k.iter().enumerate() {
+        if (k * max_dt + spec.bias[i]).abs() >= spec.range {
+            return fail(
+                &format!("{bias_key}.{i}"),
+                format!(
+                    "with the profile's largest |T - T_ref| = {max_dt} K the bias leaves the full-scale range"
+                ),
+            );
+        }
+    }
+    p.temperature = Some(profile.clone());
+    Ok(())
 }

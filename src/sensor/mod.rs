@@ -79,6 +79,24 @@ pub struct SensorTruth {
     pub rate_hz: f64,
     /// `"nearest"` or `"truncate"`.
     pub rounding: String,
+    /// Lever arm `r` of the accelerometer from the centre of rotation, in A, metres
+    /// (physics, issue 7). Written only when on; a manifest without it reads as zeros.
+    #[serde(default, skip_serializing_if = "is_zero3")]
+    pub lever_arm_m: [f64; 3],
+    /// Earth rotation rate `Omega_W` in W (X north, Y east, Z down), `unit` (gyroscope).
+    /// Written only when on.
+    #[serde(default, skip_serializing_if = "is_zero3")]
+    pub earth_rate_w: [f64; 3],
+    /// Temperature dependence of bias and scale with the run's profile. Written only when on.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub temperature: Option<crate::physics::TemperatureTruth>,
+    /// Output low-pass filter. Written only when on.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lowpass: Option<crate::physics::LowpassTruth>,
+}
+
+fn is_zero3(v: &[f64; 3]) -> bool {
+    v.iter().all(|x| *x == 0.0)
 }
 
 impl SensorTruth {
@@ -145,6 +163,25 @@ impl SensorTruth {
             bits: spec.bits,
             rate_hz: spec.rate_hz,
             rounding: spec.rounding.name().to_string(),
+            lever_arm_m: spec.physics.lever_arm_m,
+            earth_rate_w: spec
+                .physics
+                .earth_latitude_deg
+                .map(crate::physics::earth_rate_w_dps)
+                .unwrap_or([0.0; 3]),
+            temperature: spec.physics.temperature.as_ref().and_then(|t| {
+                let on = spec.physics.temperature_bias_per_k.iter().any(|v| *v != 0.0)
+                    || spec.physics.temperature_scale_per_k.iter().any(|v| *v != 0.0);
+                on.then(|| crate::physics::TemperatureTruth {
+                    reference_c: t.reference_c,
+                    points: t.points.clone(),
+                    bias_per_k: spec.physics.temperature_bias_per_k,
+                    scale_per_k: spec.physics.temperature_scale_per_k,
+                })
+            }),
+            lowpass: spec.physics.lowpass.map(|l| {
+                crate::physics::LowpassTruth::resolve(l.cutoff_hz, l.order, spec.rate_hz)
+            }),
         }
     }
 }

@@ -165,6 +165,96 @@ pub(crate) struct Predicted {
     /// Variance of the per-segment input offset `r` per sensor axis, as the quadrature
     /// above used it.
     pub(crate) r_var: Vector3<f64>,
+    /// Output low-pass filter (physics): variance of the filtered white noise per axis,
+    /// and `D - 1` with `D = 1 + 2 sum_(k<n) (1 - k/n) r_k` the variance inflation of a
+    /// window mean of it (0 without a filter: white noise).
+    pub(crate) corr_var: Vector3<f64>,
+    pub(crate) corr_excess: f64,
+    /// `1 + 2 sum r_k^2`: inflation of the variance of a sum of squares (1 without a filter).
+    pub(crate) square_sum_factor: f64,
+}
+
+/// The physics terms (issue 7) as the prediction needs them: the resolved scenario (for
+/// the commanded motion and time of every used sample) and the stage of the generator.
+pub(crate) struct PhysicsContext {
+    scenario: crate::scenario::Scenario,
+    bounds: Vec<i64>,
+    stage: crate::physics::Stage,
+    lever_arm_norm_m: f64,
+}
+
+impl PhysicsContext {
+    /// `None` when every physics term is off, or when the manifest's scenario does not
+    /// validate (then the physics terms are not predicted, and the checks say so by failing).
+    fn of(
+        kind: SensorKind,
+        truth: &SensorTruth,
+        scenario: &serde_json::Value,
+    ) -> Option<PhysicsContext> {
+        if !crate::physics::any_on(truth) {
+            return None;
+        }
+        let mut raw: crate::scenario::RawScenario =
+            serde_json::from_value(scenario.clone()).ok()?;
+        let scenario = crate::scenario::validate::validate(&mut raw).ok()?;
+        let stage = crate::physics::Stage::new(kind, truth, scenario.gravity_mps2)?;
+        Some(PhysicsContext {
+            bounds: scenario.arm.boundaries_ns(),
+            scenario,
+            stage,
+            lever_arm_norm_m: Vector3::from(truth.lever_arm_m).norm(),
+        })
+    }
+
+    /// Mean and variance over segment `index`'s used samples of the deterministic chain
+    /// with the physics terms, at the commanded motion and each sample's own time.
+    fn window(
+        &self,
+        model: &SensorModel,
+        index: u64,
+        scratch: &mut Vec<f64>,
+    ) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        let i = index as usize;
+        let seg = self.scenario.arm.segments.get(i)?;
+        let t0 = self.bounds[i];
+        let (a0, a1) = (t0 + seg.acquire_ns[0], t0 + seg.acquire_ns[1]);
+        let rate = model.rate_hz;
+        let mut k = ((a0 as f64 * rate / 1e9).floor() as u64).saturating_sub(1);
+        while crate::generate::sample_time_ns(k, rate) < a0 {
+            k += 1;
+        }
+        let (mut n, mut mean, mut m2) = (0.0, Vector3::zeros(), Vector3::zeros());
+        loop {
+            let t = crate::generate::sample_time_ns(k, rate);
+            if t >= a1 {
+                break;
+            }
+            let y = crate::physics::commanded_chain(
+                &self.stage,
+                model,
+                seg,
+                (t - t0) as f64 * 1e-9,
+                t as f64 * 1e-9,
+                scratch,
+            );
+            n += 1.0;
+            let d = y - mean;
+            mean += d / n;
+            m2 += d.component_mul(&(y - mean));
+            k += 1;
+        }
+        (n > 0.0).then(|| (mean, m2 / n))
+    }
+
+    /// Samples from the start of segment `index` to its window's start.
+    fn samples_before_window(&self, index: u64, rate_hz: f64) -> f64 {
+        self.scenario
+            .arm
+            .segments
+            .get(index as usize)
+            .map(|s| (s.acquire_ns[0] as f64 * 1e-9 * rate_hz).floor())
+            .unwrap_or(0.0)
+    }
 }
 
 fn predict(
@@ -173,6 +263,7 @@ fn predict(
     kind: SensorKind,
     arm: &ArmErrors,
     duration_s: f64,
+    phys: Option<&PhysicsContext>,
 ) -> Vec<Predicted> {
     let model = SensorModel::new(kind, truth);
     let r_sa = quat_from_wxyz(truth.misalignment_quat).unwrap_or_else(UnitQuaternion::identity);
@@ -195,8 +286,31 @@ fn predict(
                 gravity_dir_a: Vec3::from_raw(gravity),
                 accel_a: Vec3::from_raw(gravity),
             };
-            let y = model.deterministic(&inp, &mut scratch);
+            // With physics terms on, the chain is averaged over the window's own samples
+            // (lever arm, Earth rate and temperature vary with motion and time); its spread
+            // inside the window is extra within-segment variance.
+            let (y, det_var) = match phys.and_then(|c| c.window(&model, s.segment, &mut scratch)) {
+                Some(w) => w,
+                None => (model.deterministic(&inp, &mut scratch), Vector3::zeros()),
+            };
             let n = s.count as f64;
+            // The output filter: white noise of variance sigma^2 comes out with
+            // sigma^2 rho (closed form), correlated; a window of n of its samples has the
+            // dof and mean inflation of `LowpassTruth`. Its step response after a move
+            // is bounded at the window start by 2 range (1 + n0) p^n0.
+            let lpf = truth.lowpass.as_ref();
+            let rho = lpf.map(|l| l.noise_variance_ratio()).unwrap_or(1.0);
+            let corr_excess = lpf
+                .map(|l| (n - l.effective_dof(s.count)) - 1.0)
+                .unwrap_or(0.0);
+            let square_sum_factor = lpf.map(|l| l.square_sum_factor()).unwrap_or(1.0);
+            let transient = match (lpf, phys) {
+                (Some(l), Some(c)) => {
+                    let n0 = c.samples_before_window(s.segment, truth.rate_hz);
+                    2.0 * truth.range * (1.0 + n0) * l.pole.powf(n0)
+                }
+                _ => 0.0,
+            };
             // Drift moves inside a long window too: a random walk K spreads about its mean
             // by K^2 T / 6 over T seconds, a Gauss-Markov term (std q, time tau) by
             // q^2 (1 - 2 tau/T + 2 (tau/T)^2 (1 - e^(-T/tau))). Taken as extra noise.
@@ -223,7 +337,11 @@ fn predict(
                     0.0
                 };
                 drift_within_sd[j] = (0.894 * rw).hypot(gm_sd);
-                (truth.noise_std[j].powi(2) + rw + gm).sqrt()
+                if phys.is_some() {
+                    (truth.noise_std[j].powi(2) * rho + rw + gm + det_var[j]).sqrt()
+                } else {
+                    (truth.noise_std[j].powi(2) + rw + gm).sqrt()
+                }
             });
             let mut p = Predicted {
                 mean: Vector3::zeros(),
@@ -235,8 +353,24 @@ fn predict(
                 rot_var: 0.0,
                 drift_var: Vector3::from(drift_var),
                 r_var: Vector3::zeros(),
+                corr_var: Vector3::from(truth.noise_std.map(|v| v * v * rho)),
+                corr_excess,
+                square_sum_factor,
             };
             let (settle_rad, settle_dps) = arm.settling_at(s.segment);
+            // A lever arm turns the settling oscillation into acceleration: at most
+            // (alpha_s + omega_s^2 + 2 |omega| omega_s) |r| / g with the oscillation's rate
+            // and angular-acceleration bounds omega_s, alpha_s = omega_s (2 pi f + 1/tau).
+            let lever_settle_g = match (phys, arm.settling) {
+                (Some(c), Some((_, f, tau))) if c.lever_arm_norm_m > 0.0 => {
+                    let ws = settle_dps.to_radians();
+                    let alpha = ws * (2.0 * std::f64::consts::PI * f + 1.0 / tau);
+                    let w = s.rate_dps.to_radians().abs();
+                    (alpha + ws * ws + 2.0 * w * ws) * c.lever_arm_norm_m
+                        / c.scenario.gravity_mps2
+                }
+                _ => 0.0,
+            };
             p.rot_var = arm.repeatability_rad.powi(2) + settle_rad.powi(2) / 2.0;
             for j in 0..3 {
                 // A small rotation of the input moves sensor axis j by its angle times the
@@ -250,9 +384,17 @@ fn predict(
                     0.0
                 };
                 p.settling_var[j] = settle_rad.powi(2) / 2.0 * perp + rate;
-                let r_std =
+                let r_std = if phys.is_some() {
+                    p.settling_var[j] += lever_settle_g.powi(2) / 2.0;
+                    (arm.repeatability_rad.powi(2) * perp
+                        + p.settling_var[j]
+                        + drift_var[j]
+                        + transient.powi(2))
+                    .sqrt()
+                } else {
                     (arm.repeatability_rad.powi(2) * perp + p.settling_var[j] + drift_var[j])
-                        .sqrt();
+                        .sqrt()
+                };
                 p.r_var[j] = r_std * r_std;
                 let ms: Vec<(f64, quantized::Moments)> = HERMITE7
                     .iter()
@@ -266,7 +408,8 @@ fn predict(
                     .iter()
                     .map(|(w, m)| w * (m.mean - mean).powi(2))
                     .sum::<f64>()
-                    + var / n;
+                    + var / n
+                    + p.corr_excess * p.corr_var[j] / n;
                 p.var_of_var[j] = ms
                     .iter()
                     .map(|(w, m)| w * (m.var - var).powi(2))
@@ -348,7 +491,15 @@ impl Prediction {
         scenario: &serde_json::Value,
     ) -> Prediction {
         let duration_s = data.rows as f64 / truth.rate_hz;
-        let pred = predict(data, truth, kind, &ArmErrors::of(scenario), duration_s);
+        let phys = PhysicsContext::of(kind, truth, scenario);
+        let pred = predict(
+            data,
+            truth,
+            kind,
+            &ArmErrors::of(scenario),
+            duration_s,
+            phys.as_ref(),
+        );
         let truths: Vec<Vector3<f64>> = data.segments.iter().map(|s| s.mean_true).collect();
         let pred_means: Vec<Vector3<f64>> = pred.iter().map(|p| p.mean).collect();
         let injected =
@@ -414,9 +565,11 @@ impl Prediction {
             let (mut v_lo, mut v_hi, mut var_v) = (0.0, 0.0, 0.0);
             for (n, p) in self.counts.iter().zip(&self.pred) {
                 let n = *n;
-                v_lo += (n - 1.0) * p.var[j];
-                v_hi += (n - 1.0) * (p.var[j] + p.settling_var[j]);
-                var_v += (n - 1.0) * (p.m4[j] - p.var[j].powi(2)).max(0.0)
+                // Filtered (correlated) noise loses D - 1 more degrees of freedom.
+                let lost = p.corr_excess * p.corr_var[j];
+                v_lo += (n - 1.0) * p.var[j] - lost;
+                v_hi += (n - 1.0) * (p.var[j] + p.settling_var[j]) - lost;
+                var_v += (n - 1.0) * (p.m4[j] - p.var[j].powi(2)).max(0.0) * p.square_sum_factor
                     + (n - 1.0).powi(2) * p.var_of_var[j];
             }
             let (lo, hi, sd_v) = (
