@@ -220,7 +220,7 @@ pub struct Stage {
 }
 
 /// Step of the central difference that gives the angular acceleration, seconds.
-const ALPHA_STEP_S: f64 = 1e-4;
+const ALPHA_STEP_S: f64 = 1e-6;
 
 impl Stage {
     /// The stage of a truth, or `None` when every physics term is off.

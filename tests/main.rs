@@ -14,6 +14,7 @@ mod fuzz_regressions;
 mod golden;
 mod independent_reader;
 mod output_safety;
+mod physics;
 mod properties;
 mod score;
 mod sweep;

@@ -481,6 +481,9 @@ pub(crate) struct Prediction {
     pub(crate) truth_quat: [f64; 4],
     /// Used samples per segment.
     pub(crate) counts: Vec<f64>,
+    /// Physics terms (issue 7): `None` when off, `Some(true)` when predicted,
+    /// `Some(false)` when on but the manifest's scenario could not be re-read to predict them.
+    pub(crate) physics: Option<bool>,
 }
 
 impl Prediction {
@@ -492,6 +495,7 @@ impl Prediction {
     ) -> Prediction {
         let duration_s = data.rows as f64 / truth.rate_hz;
         let phys = PhysicsContext::of(kind, truth, scenario);
+        let physics = crate::physics::any_on(truth).then_some(phys.is_some());
         let pred = predict(
             data,
             truth,
@@ -531,6 +535,7 @@ impl Prediction {
             horn_sd_rad,
             truth_quat: truth.misalignment_quat,
             counts: data.segments.iter().map(|s| s.count as f64).collect(),
+            physics,
         }
     }
 
@@ -669,8 +674,23 @@ fn sensor_checks(
     };
     checks
         .extend(prediction.bias_rms_after_mean_removal(bench.bias_rms.after_mean_removal, horn_sd));
+    if let Some(predicted) = prediction.physics {
+        for c in &mut checks {
+            c.note.push_str(if predicted {
+                PHYSICS_NOTE
+            } else {
+                PHYSICS_NOT_PREDICTED
+            });
+        }
+    }
     checks
 }
+
+/// Appended to every check's note when a physics term is on.
+pub(crate) const PHYSICS_NOTE: &str = "; physics terms on: the truth is the chain averaged over each window's own samples at the commanded motion and time (lever arm, Earth rate and temperature are part of what the per-segment bias and Horn converge to: these estimators cannot separate them from the sensor's bias), and Eq. 3.1 measures the noise after the output low-pass filter (sigma^2 times its closed-form variance ratio, with the dof lost to its correlation), not the white noise before it";
+
+/// Appended when a physics term is on but could not be predicted.
+pub(crate) const PHYSICS_NOT_PREDICTED: &str = "; physics terms on but NOT predicted: the manifest's scenario did not validate, so lever arm, Earth rate, temperature and low-pass are missing from this truth";
 
 /// Validates each sensor's benchmark (with the steady segments it was computed on)
 /// against the manifest's truth.
