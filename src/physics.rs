@@ -357,7 +357,10 @@ mod tests {
                 *hk = x;
             }
             let g0: f64 = h.iter().map(|v| v * v).sum();
-            assert!((g0 - t.noise_variance_ratio()).abs() < 1e-12, "order {order}");
+            assert!(
+                (g0 - t.noise_variance_ratio()).abs() < 1e-12,
+                "order {order}"
+            );
             for lag in [1usize, 2, 5] {
                 let g: f64 = h.iter().zip(&h[lag..]).map(|(a, b)| a * b).sum();
                 assert!((g / g0 - t.autocorrelation(lag as u64)).abs() < 1e-12);

@@ -32,7 +32,10 @@ fn lever_arm_adds_centripetal_omega2_r_and_tangential_alpha_r() {
     // raised-cosine spin-up alpha = (pi rate / 2 ramp) sin(pi t / ramp) and alpha x r
     // points along +y: y reads -alpha r / g. Tolerance 1e-6 g: the central difference of
     // alpha (h = 1e-6 s) is exact to ~1e-7 g even at the kinks of the profile, the LSB is 1e-9 g.
-    let on = load(&accel_scenario(VERTICAL_SPIN, "lever_arm_mm = [100.0, 0.0, 0.0]"), &[]);
+    let on = load(
+        &accel_scenario(VERTICAL_SPIN, "lever_arm_mm = [100.0, 0.0, 0.0]"),
+        &[],
+    );
     let off = load(&accel_scenario(VERTICAL_SPIN, ""), &[]);
     let (a, truth) = simulate(&on, SensorKind::Accelerometer);
     let (b, _) = simulate(&off, SensorKind::Accelerometer);
@@ -103,18 +106,25 @@ fn temperature_ramp_moves_bias_and_scale_linearly() {
     // 100 s hold at home (reads (0, 0, 1) g), T from 20 to 30 C over the run, reference 25:
     // bias 1 mg/K on x gives x = 1e-3 (T - 25); scale 200 ppm/K on z gives
     // z = 1 + 2e-4 (T - 25). Noise-free, 32-bit: exact to 1e-9.
-    let hold = "[[arm.segments]]\nkind = \"hold\"\nduration_s = 100.0\nphi_deg = 0.0\ntheta_deg = 0.0\n";
+    let hold =
+        "[[arm.segments]]\nkind = \"hold\"\nduration_s = 100.0\nphi_deg = 0.0\ntheta_deg = 0.0\n";
     let text = accel_scenario(
         hold,
         "temperature_bias_mg_per_k = [1.0, 0.0, 0.0]\ntemperature_scale_ppm_per_k = [0.0, 0.0, 200.0]",
     ) + "\n[temperature]\nreference_c = 25.0\npoints = [{ t_s = 0.0, temp_c = 20.0 }, { t_s = 100.0, temp_c = 30.0 }]\n";
     let (rows, truth) = simulate(&load(&text, &[]), SensorKind::Accelerometer);
-    let t = truth.temperature.as_ref().expect("temperature in the truth");
+    let t = truth
+        .temperature
+        .as_ref()
+        .expect("temperature in the truth");
     assert_eq!(t.bias_per_k, [1e-3, 0.0, 0.0]);
     for r in rows.iter().step_by(97) {
         let temp = 20.0 + 10.0 * r.t_ns as f64 * 1e-9 / 100.0;
         assert!((r.meas[0] - 1e-3 * (temp - 25.0)).abs() < 2e-9, "{r:?}");
-        assert!((r.meas[2] - (1.0 + 2e-4 * (temp - 25.0))).abs() < 2e-9, "{r:?}");
+        assert!(
+            (r.meas[2] - (1.0 + 2e-4 * (temp - 25.0))).abs() < 2e-9,
+            "{r:?}"
+        );
         assert!(r.meas[1].abs() < 1e-9);
     }
     // Slope of x: 1 mg/K * 0.1 K/s = 1e-4 g/s.
@@ -146,7 +156,8 @@ fn lowpass_noise_variance_follows_the_closed_form_and_the_recursion() {
     // is sigma^2 (1 - p)/(1 + p) (order 1) or (1 - p)^4 (1 + p^2)/(1 - p^2)^3 (order 2).
     // The sample variance of N correlated Gaussians has relative sd sqrt(2 nu / N) with
     // nu = 1 + 2 sum r_k^2 (LowpassTruth::square_sum_factor); tolerance 4 of those.
-    let hold = "[[arm.segments]]\nkind = \"hold\"\nduration_s = 400.0\nphi_deg = 0.0\ntheta_deg = 0.0\n";
+    let hold =
+        "[[arm.segments]]\nkind = \"hold\"\nduration_s = 400.0\nphi_deg = 0.0\ntheta_deg = 0.0\n";
     let (white, _) = simulate(
         &load(&accel_scenario(hold, "noise_std_mg = 1.0"), &[]),
         SensorKind::Accelerometer,
@@ -196,7 +207,10 @@ fn lowpass_lags_a_ramp_by_its_group_delay() {
     // 0.0119 s^2 at a 2 Hz cutoff, 100 Hz).
     let slew = "[[arm.segments]]\nkind = \"slew\"\nduration_s = 4.0\nphi_deg = 0.0\ntheta_deg = 0.0\nto = { phi_deg = 0.0, psi_deg = 0.0, theta_deg = 90.0 }\n";
     let range = ["gyroscope.range_dps=100.0"];
-    let (raw, _) = simulate(&load(&gyro_scenario(slew, ""), &range), SensorKind::Gyroscope);
+    let (raw, _) = simulate(
+        &load(&gyro_scenario(slew, ""), &range),
+        SensorKind::Gyroscope,
+    );
     let (lpf, truth) = simulate(
         &load(&gyro_scenario(slew, "lowpass_cutoff_hz = 2.0"), &range),
         SensorKind::Gyroscope,
@@ -367,7 +381,10 @@ fn bad_physics_values_are_exit_2_naming_the_field() {
         (
             "lowpass_cutoff_hz = 25.0",
             "lowpass_cutoff_hz = 100.0",
-            &["accelerometer.lowpass_cutoff_hz", "half the output data rate"],
+            &[
+                "accelerometer.lowpass_cutoff_hz",
+                "half the output data rate",
+            ],
         ),
         (
             "lowpass_order = 2",

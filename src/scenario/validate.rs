@@ -827,7 +827,10 @@ pub fn validate(raw: &mut RawScenario) -> Result<Scenario> {
         .transpose()?;
     let (mut accelerometer, mut gyroscope) = (accelerometer, gyroscope);
     for (spec, key) in [
-        (accelerometer.as_mut(), "accelerometer.temperature_bias_mg_per_k"),
+        (
+            accelerometer.as_mut(),
+            "accelerometer.temperature_bias_mg_per_k",
+        ),
         (gyroscope.as_mut(), "gyroscope.temperature_bias_dps_per_k"),
     ] {
         let Some(spec) = spec else { continue };
@@ -871,13 +874,13 @@ fn validate_temperature(t: &mut RawTemperature) -> Result<TemperatureSpec> {
             -100.0,
             200.0,
         )?;
-        if let Some([prev, _]) = points.last() {
-            if t_s <= *prev {
-                return fail(
-                    &format!("temperature.points.{i}.t_s"),
-                    format!("{t_s} must be later than the point before ({prev} s)"),
-                );
-            }
+        if let Some([prev, _]) = points.last()
+            && t_s <= *prev
+        {
+            return fail(
+                &format!("temperature.points.{i}.t_s"),
+                format!("{t_s} must be later than the point before ({prev} s)"),
+            );
         }
         points.push([t_s, c]);
     }

@@ -170,8 +170,16 @@ impl SensorTruth {
                 .map(crate::physics::earth_rate_w_dps)
                 .unwrap_or([0.0; 3]),
             temperature: spec.physics.temperature.as_ref().and_then(|t| {
-                let on = spec.physics.temperature_bias_per_k.iter().any(|v| *v != 0.0)
-                    || spec.physics.temperature_scale_per_k.iter().any(|v| *v != 0.0);
+                let on = spec
+                    .physics
+                    .temperature_bias_per_k
+                    .iter()
+                    .any(|v| *v != 0.0)
+                    || spec
+                        .physics
+                        .temperature_scale_per_k
+                        .iter()
+                        .any(|v| *v != 0.0);
                 on.then(|| crate::physics::TemperatureTruth {
                     reference_c: t.reference_c,
                     points: t.points.clone(),
@@ -179,9 +187,10 @@ impl SensorTruth {
                     scale_per_k: spec.physics.temperature_scale_per_k,
                 })
             }),
-            lowpass: spec.physics.lowpass.map(|l| {
-                crate::physics::LowpassTruth::resolve(l.cutoff_hz, l.order, spec.rate_hz)
-            }),
+            lowpass: spec
+                .physics
+                .lowpass
+                .map(|l| crate::physics::LowpassTruth::resolve(l.cutoff_hz, l.order, spec.rate_hz)),
         }
     }
 }

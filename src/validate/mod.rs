@@ -366,8 +366,7 @@ fn predict(
                     let ws = settle_dps.to_radians();
                     let alpha = ws * (2.0 * std::f64::consts::PI * f + 1.0 / tau);
                     let w = s.rate_dps.to_radians().abs();
-                    (alpha + ws * ws + 2.0 * w * ws) * c.lever_arm_norm_m
-                        / c.scenario.gravity_mps2
+                    (alpha + ws * ws + 2.0 * w * ws) * c.lever_arm_norm_m / c.scenario.gravity_mps2
                 }
                 _ => 0.0,
             };
@@ -392,8 +391,7 @@ fn predict(
                         + transient.powi(2))
                     .sqrt()
                 } else {
-                    (arm.repeatability_rad.powi(2) * perp + p.settling_var[j] + drift_var[j])
-                        .sqrt()
+                    (arm.repeatability_rad.powi(2) * perp + p.settling_var[j] + drift_var[j]).sqrt()
                 };
                 p.r_var[j] = r_std * r_std;
                 let ms: Vec<(f64, quantized::Moments)> = HERMITE7
