@@ -107,14 +107,7 @@ pub fn simulate<E>(
                     let act = arm::actual(&cmd, &imp, arm_spec.settling.as_ref(), tau_s);
                     let mut inp = truth::inputs(kind, &act);
                     if let Some(p) = &phys {
-                        p.adjust_inputs(
-                            &mut inp,
-                            seg,
-                            &imp,
-                            arm_spec.settling.as_ref(),
-                            tau_s,
-                            &act,
-                        );
+                        p.sample_inputs(&mut inp, arm_spec, &bounds, seed, i, &imp, t, &act);
                     }
                     let mut y = model.deterministic(&inp, &mut scratch);
                     if let Some(p) = &phys {

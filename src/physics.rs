@@ -11,14 +11,16 @@
 //!   shifts the bias by `k_b (T - T_ref)` and the scale by `k_s (T - T_ref)` per axis;
 //! - **low-pass filter**: the part's digital bandwidth, one or two identical first-order
 //!   sections `y_k = p y_(k-1) + (1 - p) x_k` applied to signal + drift + noise before
-//!   the converter.
+//!   the converter;
+//! - **time offset**: the sample stamped `t_k` (stamps unchanged) measures the motion at
+//!   `t_k + offset`.
 //!
 //! [`Stage`] applies them in the simulation loop; `generate` only builds one when a term
 //! is on, so the default path is the code it always was.
 
 use crate::arm::{self, ArmState, Imperfection};
 use crate::frames::{Arm, Vec3};
-use crate::scenario::{Segment, SensorKind, Settling};
+use crate::scenario::{ArmSpec, Segment, SensorKind, Settling};
 use crate::sensor::{Inputs, SensorTruth, nonorthogonality_matrix};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
@@ -204,6 +206,19 @@ pub fn any_on(t: &SensorTruth) -> bool {
         || t.earth_rate_w.iter().any(|v| *v != 0.0)
         || t.temperature.is_some()
         || t.lowpass.is_some()
+        || t.time_offset_ns != 0
+}
+
+/// The segment holding instant `t_ns` (`hint` first; clamped to the first and last).
+pub fn segment_at(bounds: &[i64], t_ns: i64, hint: usize) -> usize {
+    let last = bounds.len().saturating_sub(2);
+    if hint <= last && bounds[hint] <= t_ns && t_ns < bounds[hint + 1] {
+        return hint;
+    }
+    bounds
+        .partition_point(|b| *b <= t_ns)
+        .saturating_sub(1)
+        .min(last)
 }
 
 /// The physics terms of one sensor, ready to apply per sample.
@@ -217,6 +232,7 @@ pub struct Stage {
     /// `T R_SA`, for the temperature scale term.
     t_rsa: Matrix3<f64>,
     lowpass: Option<LowpassState>,
+    time_offset_ns: i64,
 }
 
 /// Step of the central difference that gives the angular acceleration, seconds.
@@ -240,6 +256,7 @@ impl Stage {
             t_rsa: nonorthogonality_matrix(t.nonorthogonality_rad)
                 * r_sa.to_rotation_matrix().into_inner(),
             lowpass: t.lowpass.as_ref().map(LowpassState::new),
+            time_offset_ns: t.time_offset_ns,
         })
     }
 
@@ -293,6 +310,47 @@ impl Stage {
         }
     }
 
+    /// One sample's inputs with the physics terms: with a time offset the arm (actual
+    /// motion, the imperfections of whichever segment holds that instant) is evaluated at
+    /// `t_ns + offset`; then the lever arm and Earth rate are added.
+    #[allow(clippy::too_many_arguments)]
+    pub fn sample_inputs(
+        &self,
+        inp: &mut Inputs,
+        arm_spec: &ArmSpec,
+        bounds: &[i64],
+        seed: u64,
+        index: usize,
+        imp: &Imperfection,
+        t_ns: i64,
+        state: &ArmState,
+    ) {
+        let settling = arm_spec.settling.as_ref();
+        if self.time_offset_ns == 0 {
+            let tau_s = (t_ns - bounds[index]) as f64 * 1e-9;
+            self.adjust_inputs(inp, &arm_spec.segments[index], imp, settling, tau_s, state);
+            return;
+        }
+        let tp = t_ns + self.time_offset_ns;
+        let j = segment_at(bounds, tp, index);
+        let imp_j = if j == index {
+            *imp
+        } else {
+            arm::imperfection(arm_spec, seed, j)
+        };
+        let seg = &arm_spec.segments[j];
+        let tau_s = (tp - bounds[j]) as f64 * 1e-9;
+        let cmd = arm::commanded(seg, tau_s);
+        let act = arm::actual(&cmd, &imp_j, settling, tau_s);
+        *inp = crate::truth::inputs(self.kind, &act);
+        self.adjust_inputs(inp, seg, &imp_j, settling, tau_s, &act);
+    }
+
+    /// The time offset, ns.
+    pub fn time_offset_ns(&self) -> i64 {
+        self.time_offset_ns
+    }
+
     /// The temperature term in S at time `t_s`: `k_b dT + k_s dT (T R_SA x_A)`.
     pub fn temperature_term(&self, inp: &Inputs, t_s: f64) -> Vector3<f64> {
         let Some(t) = &self.temperature else {
@@ -316,24 +374,30 @@ impl Stage {
     }
 }
 
-/// The deterministic chain (with the physics terms, without the filter) at a commanded
-/// state of the arm, free of arm imperfections: what validation averages over a window.
+/// The deterministic chain (with the physics terms, without the filter) of the sample
+/// stamped `t_ns` of segment `index`, at the commanded motion (at `t_ns` plus the time
+/// offset), free of arm imperfections: what validation averages over a window.
 pub fn commanded_chain(
     stage: &Stage,
     model: &crate::sensor::SensorModel,
-    seg: &Segment,
-    tau_s: f64,
-    t_s: f64,
+    arm_spec: &ArmSpec,
+    bounds: &[i64],
+    index: usize,
+    t_ns: i64,
     scratch: &mut Vec<f64>,
 ) -> Vector3<f64> {
     let imp = Imperfection {
         repeatability: UnitQuaternion::identity(),
         settling_axis: Vector3::x(),
     };
+    let tp = t_ns + stage.time_offset_ns;
+    let j = segment_at(bounds, tp, index);
+    let seg = &arm_spec.segments[j];
+    let tau_s = (tp - bounds[j]) as f64 * 1e-9;
     let cmd = arm::commanded(seg, tau_s);
     let mut inp = crate::truth::inputs(model.kind, &cmd);
     stage.adjust_inputs(&mut inp, seg, &imp, None, tau_s, &cmd);
-    model.deterministic(&inp, scratch) + stage.temperature_term(&inp, t_s)
+    model.deterministic(&inp, scratch) + stage.temperature_term(&inp, t_ns as f64 * 1e-9)
 }
 
 #[cfg(test)]
@@ -368,6 +432,16 @@ mod tests {
             let sum_r: f64 = 1.0 + 2.0 * (1..2000).map(|k| t.autocorrelation(k)).sum::<f64>();
             assert!((sum_r - t.mean_variance_factor()).abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn segment_at_finds_the_segment_and_clamps() {
+        let b = [0, 10, 20, 30];
+        assert_eq!(segment_at(&b, 5, 0), 0);
+        assert_eq!(segment_at(&b, 10, 0), 1);
+        assert_eq!(segment_at(&b, 29, 0), 2);
+        assert_eq!(segment_at(&b, -3, 1), 0);
+        assert_eq!(segment_at(&b, 31, 0), 2);
     }
 
     #[test]

@@ -412,6 +412,11 @@ fn bad_physics_values_are_exit_2_naming_the_field() {
             &["temperature.points.1.t_s", "later than"],
         ),
         (
+            "time_offset_ms = 2.5",
+            "time_offset_ms = 2000.0",
+            &["gyroscope.time_offset_ms", "-1000..=1000"],
+        ),
+        (
             "temp_c = 20.0",
             "temp_c = 900.0",
             &["temperature.points.0.temp_c", "-100..=200"],
@@ -490,5 +495,71 @@ fn bad_physics_values_are_exit_2_naming_the_field() {
     assert!(
         stderr.contains("gyroscope.lowpass_cutoff_hz") && stderr.contains("--set"),
         "{stderr}"
+    );
+}
+
+#[test]
+fn time_offset_shifts_what_a_stamp_measures() {
+    // A 1 s raised-cosine spin-up to 90 deg/s about A's x, 32-bit gyroscope: with
+    // time_offset_ms = 5 the sample stamped t reads 45 (1 - cos(pi (t + 0.005))) deg/s, so
+    // during the spin-up it leads the lab's truth (true_* at the stamp). The stamps keep
+    // the SPEC rule round(k 1e9 / rate_hz).
+    let rot = "[[arm.segments]]\nkind = \"rotation\"\nduration_s = 3.0\nphi_deg = 0.0\nrate_dps = 90.0\nramp_s = 1.0\n";
+    let (rows, truth) = simulate(
+        &load(
+            &gyro_scenario(rot, "time_offset_ms = 5.0"),
+            &["gyroscope.range_dps=100.0"],
+        ),
+        SensorKind::Gyroscope,
+    );
+    assert_eq!(truth.time_offset_ns, 5_000_000);
+    let pi = std::f64::consts::PI;
+    let mut n = 0;
+    for (k, r) in rows.iter().enumerate() {
+        assert_eq!(r.t_ns, (k as f64 * 1e9 / 100.0).round() as i64);
+        let t = r.t_ns as f64 * 1e-9;
+        if t > 0.01 && t < 0.99 {
+            let want = 45.0 * (1.0 - (pi * (t + 0.005)).cos());
+            assert!(
+                (r.meas[0] - want).abs() < 1e-6,
+                "t = {t}: {} vs {want}",
+                r.meas[0]
+            );
+            assert!(r.meas[0] > r.true_a[0], "leads the truth on the spin-up");
+            n += 1;
+        }
+    }
+    assert_eq!(n, 97);
+}
+
+#[test]
+fn time_offset_across_a_segment_boundary_is_predicted_and_needed() {
+    // Three holds acquired whole, accelerometer 200 ms late-stamped (time_offset_ms = 200):
+    // the last 20 of each hold's 200 samples read the next pose. Validation evaluates the
+    // chain at each stamp + offset (across the boundary) and passes; a truth without the
+    // offset predicts pure poses and fails. In steady windows that do not cross a
+    // boundary the offset is invisible to these checks (nothing to separate).
+    let mut segs = String::new();
+    for (phi, psi, theta) in [(0.0, 0.0, 0.0), (0.0, 0.0, 90.0), (0.0, 90.0, 90.0)] {
+        segs.push_str(&format!(
+            "[[arm.segments]]\nkind = \"hold\"\nduration_s = 2.0\nphi_deg = {phi}\npsi_deg = {psi}\ntheta_deg = {theta}\n"
+        ));
+    }
+    let text = accel_scenario(&segs, "noise_std_mg = 1.0\ntime_offset_ms = 200.0")
+        .replace("bits = 32", "bits = 16");
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("offset.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = tmp.path().join("o");
+    generate_cli(file.to_str().unwrap(), &out, &[], tmp.path());
+    let (code, failed) = analyze_without(&out, "", "", tmp.path());
+    assert_eq!(code, 0, "intact truth validates: {failed:?}");
+    let (code, failed) = analyze_without(&out, "accelerometer", "time_offset_ns", tmp.path());
+    assert_eq!(code, 1, "dropping the offset must fail: {failed:?}");
+    assert!(
+        failed
+            .iter()
+            .any(|c| c.starts_with("accelerometer.bias_rms")),
+        "{failed:?}"
     );
 }

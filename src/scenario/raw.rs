@@ -331,6 +331,9 @@ pub struct RawAccelerometer {
     /// Output low-pass filter's order, 1 or 2 (default 1).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lowpass_order: Option<i64>,
+    /// The sample stamped `t_k` measures the motion at `t_k + time_offset_ms`, ms (physics).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_offset_ms: Option<f64>,
     /// Scale-factor change per kelvin, ppm/K (physics; needs `[temperature]`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub temperature_scale_ppm_per_k: Option<RawAxes>,
@@ -394,6 +397,9 @@ pub struct RawGyroscope {
     /// Output low-pass filter's order, 1 or 2 (default 1).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lowpass_order: Option<i64>,
+    /// The sample stamped `t_k` measures the motion at `t_k + time_offset_ms`, ms (physics).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_offset_ms: Option<f64>,
     /// Scale-factor change per kelvin, ppm/K (physics; needs `[temperature]`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub temperature_scale_ppm_per_k: Option<RawAxes>,

@@ -145,6 +145,8 @@ pub struct PhysicsSpec {
     pub temperature: Option<TemperatureSpec>,
     /// Latitude for the Earth rate seen by the gyroscope, degrees, if on.
     pub earth_latitude_deg: Option<f64>,
+    /// The sample stamped `t_k` measures the motion at `t_k + time_offset_ns`.
+    pub time_offset_ns: i64,
 }
 
 impl SensorSpec {

@@ -449,6 +449,7 @@ struct CommonSensor<'a> {
     time_jitter_ns: &'a mut Option<f64>,
     lowpass_cutoff_hz: &'a Option<f64>,
     lowpass_order: &'a mut Option<i64>,
+    time_offset_ms: &'a Option<f64>,
     /// (bias key, bias per K, unit, scale ppm per K).
     temperature: (&'static str, &'a Option<RawAxes>, f64, &'a Option<RawAxes>),
 }
@@ -648,6 +649,10 @@ fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
         within(k, v, -10_000.0, 10_000.0)
     })?
     .map(|v| v * 1e-6);
+    let time_offset_ms = match c.time_offset_ms {
+        Some(ms) => within(&f("time_offset_ms"), *ms, -1000.0, 1000.0)?,
+        None => 0.0,
+    };
     Ok(SensorSpec {
         kind: c.kind,
         range,
@@ -669,6 +674,7 @@ fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
             lowpass,
             temperature_bias_per_k,
             temperature_scale_per_k,
+            time_offset_ns: (time_offset_ms * 1e6).round() as i64,
             ..PhysicsSpec::default()
         },
     })
@@ -704,6 +710,7 @@ fn validate_accelerometer(a: &mut RawAccelerometer) -> Result<SensorSpec> {
             time_jitter_ns: &mut a.time_jitter_ns,
             lowpass_cutoff_hz: &a.lowpass_cutoff_hz,
             lowpass_order: &mut a.lowpass_order,
+            time_offset_ms: &a.time_offset_ms,
             temperature: (
                 "temperature_bias_mg_per_k",
                 &a.temperature_bias_mg_per_k,
@@ -750,6 +757,7 @@ fn validate_gyroscope(g: &mut RawGyroscope) -> Result<SensorSpec> {
             time_jitter_ns: &mut g.time_jitter_ns,
             lowpass_cutoff_hz: &g.lowpass_cutoff_hz,
             lowpass_order: &mut g.lowpass_order,
+            time_offset_ms: &g.time_offset_ms,
             temperature: (
                 "temperature_bias_dps_per_k",
                 &g.temperature_bias_dps_per_k,

@@ -93,6 +93,14 @@ pub struct SensorTruth {
     /// Output low-pass filter. Written only when on.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lowpass: Option<crate::physics::LowpassTruth>,
+    /// The sample stamped `t_k` measures the motion at `t_k + time_offset_ns`, ns.
+    /// Written only when on.
+    #[serde(default, skip_serializing_if = "is_zero_i64")]
+    pub time_offset_ns: i64,
+}
+
+fn is_zero_i64(v: &i64) -> bool {
+    *v == 0
 }
 
 fn is_zero3(v: &[f64; 3]) -> bool {
@@ -187,6 +195,7 @@ impl SensorTruth {
                     scale_per_k: spec.physics.temperature_scale_per_k,
                 })
             }),
+            time_offset_ns: spec.physics.time_offset_ns,
             lowpass: spec
                 .physics
                 .lowpass

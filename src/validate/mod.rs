@@ -232,9 +232,10 @@ impl PhysicsContext {
             let y = crate::physics::commanded_chain(
                 &self.stage,
                 model,
-                seg,
-                (t - t0) as f64 * 1e-9,
-                t as f64 * 1e-9,
+                &self.scenario.arm,
+                &self.bounds,
+                i,
+                t,
                 scratch,
             );
             n += 1.0;
@@ -685,10 +686,10 @@ fn sensor_checks(
 }
 
 /// Appended to every check's note when a physics term is on.
-pub(crate) const PHYSICS_NOTE: &str = "; physics terms on: the truth is the chain averaged over each window's own samples at the commanded motion and time (lever arm, Earth rate and temperature are part of what the per-segment bias and Horn converge to: these estimators cannot separate them from the sensor's bias), and Eq. 3.1 measures the noise after the output low-pass filter (sigma^2 times its closed-form variance ratio, with the dof lost to its correlation), not the white noise before it";
+pub(crate) const PHYSICS_NOTE: &str = "; physics terms on: the truth is the chain averaged over each window's own samples at the commanded motion and time (lever arm, Earth rate, temperature and a time offset reaching across a segment boundary are part of what the per-segment bias and Horn converge to: these estimators cannot separate them from the sensor's bias), and Eq. 3.1 measures the noise after the output low-pass filter (sigma^2 times its closed-form variance ratio, with the dof lost to its correlation), not the white noise before it";
 
 /// Appended when a physics term is on but could not be predicted.
-pub(crate) const PHYSICS_NOT_PREDICTED: &str = "; physics terms on but NOT predicted: the manifest's scenario did not validate, so lever arm, Earth rate, temperature and low-pass are missing from this truth";
+pub(crate) const PHYSICS_NOT_PREDICTED: &str = "; physics terms on but NOT predicted: the manifest's scenario did not validate, so lever arm, Earth rate, temperature, low-pass and time offset are missing from this truth";
 
 /// Validates each sensor's benchmark (with the steady segments it was computed on)
 /// against the manifest's truth.
