@@ -67,8 +67,9 @@ pub fn simulate<E>(
         model.has_noise(),
     );
     let mut scratch = Vec::new();
-    // Physics stage (issue 7): `None` unless a lever arm, Earth rate, temperature or
-    // low-pass term is on, so the default path below is unchanged.
+    // Physics stage (issue 7): `None` unless a lever arm, Earth rate, temperature,
+    // low-pass or time-offset term is on, so the default path below is unchanged (with a
+    // stage, the fixed-hold shortcut is off and every sample goes through the stage).
     let mut phys = crate::physics::Stage::new(kind, truth_params, scenario.gravity_mps2);
     let mut k: u64 = 0;
     for (i, seg) in arm_spec.segments.iter().enumerate() {

@@ -9,7 +9,9 @@
 //! (the error chain) -> [`generate`] (the sample loop) -> [`dataset`] (the files) ->
 //! [`estimate`] (the thesis' estimators) -> [`validate`] (imubench's estimates against the
 //! truth) and [`score`] (anyone's estimates against the truth, same tolerances) ->
-//! [`report`]; [`sweep`] runs the what-if sweeps over all of it.
+//! [`report`]; [`sweep`] runs the what-if sweeps over all of it. [`physics`] holds the
+//! optional terms beyond the thesis (lever arm, Earth rate, temperature, output low-pass,
+//! time offset between the streams).
 //!
 //! ## Conventions
 //! - **World frame W**: Z points down along gravity; X, Y horizontal.

@@ -563,3 +563,32 @@ fn time_offset_across_a_segment_boundary_is_predicted_and_needed() {
         "{failed:?}"
     );
 }
+
+#[test]
+fn physics_all_passes_at_its_stated_rate_over_seeds() {
+    // A correct estimator passes a whole run with probability >= 0.99 (Sidak over the
+    // run's 14 checks). Measured over seeds 1..=60: 1 failed run (a noise check at 1.016
+    // of its tolerance); noise-check deviations / tolerance have sd 0.29-0.30 against the
+    // 1 / z(p) = 0.296 expected. Here seeds 1..=20: at most 2 failed runs (P(>= 3) = 0.001
+    // at a 1% rate).
+    let tmp = tempfile::tempdir().unwrap();
+    let mut failed = 0;
+    for seed in 1..=20 {
+        let out = tmp.path().join(format!("s{seed}"));
+        let (code, _, stderr) = imubench(
+            &[
+                "run",
+                &preset_path("physics-all"),
+                "--quiet",
+                "--seed",
+                &seed.to_string(),
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            tmp.path(),
+        );
+        assert!(code == 0 || code == 1, "{stderr}");
+        failed += (code == 1) as u32;
+    }
+    assert!(failed <= 2, "{failed} of 20 runs failed");
+}
