@@ -241,13 +241,16 @@ const ALPHA_STEP_S: f64 = 1e-6;
 impl Stage {
     /// The stage of a truth, or `None` when every physics term is off.
     pub fn new(kind: SensorKind, t: &SensorTruth, gravity_mps2: f64) -> Option<Stage> {
-        if !any_on(t) {
-            return None;
-        }
+        any_on(t).then(|| Stage::including_off(kind, t, gravity_mps2))
+    }
+
+    /// The stage of a truth even when every term is off (then it changes nothing): for
+    /// the validation's averages of the chain over a window.
+    pub fn including_off(kind: SensorKind, t: &SensorTruth, gravity_mps2: f64) -> Stage {
         let nz = |v: [f64; 3]| v.iter().any(|x| *x != 0.0).then(|| Vector3::from(v));
         let r_sa = crate::frames::quat_from_wxyz(t.misalignment_quat)
             .unwrap_or_else(UnitQuaternion::identity);
-        Some(Stage {
+        Stage {
             kind,
             lever_arm_m: nz(t.lever_arm_m).filter(|_| kind == SensorKind::Accelerometer),
             gravity_mps2,
@@ -257,7 +260,7 @@ impl Stage {
                 * r_sa.to_rotation_matrix().into_inner(),
             lowpass: t.lowpass.as_ref().map(LowpassState::new),
             time_offset_ns: t.time_offset_ns,
-        })
+        }
     }
 
     /// The lever-arm acceleration in A, m/s^2, at `tau_s` into `seg` (actual motion).

@@ -214,3 +214,106 @@ fn the_report_shows_the_calibration_beside_horn() {
     // Horn's result stays under its own key.
     assert!(json["accelerometer"]["misalignment_quat"].is_array());
 }
+
+/// A rate grid with both sensors on the arm and a gyroscope with g-sensitivity and a bias
+/// field: the field and g-sensitivity act on a gravity that turns during each rotation.
+const GYRO_G: &str = r#"
+[scenario]
+name = "gyro-g-sensitivity"
+seed = 21
+[arm]
+protocol = "rate_grid"
+phi_deg = [0, 45, -45, 90]
+psi_deg = [0, 60, -60, 120]
+rates_dps = [20, 60, 110]
+rotation_s = 8.0
+discard_s = 2.0
+ramp_s = 0.5
+repeatability_deg = 0.005
+[gyroscope]
+range_dps = 500.0
+bits = 16
+rate_hz = 100.0
+noise_std_dps = 0.1
+bias_dps = [0.2, -0.1, 0.05]
+scale_ppm = [3000.0, -2000.0, 1000.0]
+misalignment_deg = [1.0, -0.5, 2.0]
+bias_field = { degree = 2, rms_dps = 0.02 }
+g_sensitivity_dps_per_g = [[0.05, -0.02, 0.0], [0.01, 0.08, 0.03], [0.0, -0.04, 0.06]]
+[accelerometer]
+range_g = 2.0
+bits = 12
+rate_hz = 100.0
+noise_std_mg = 1.0
+"#;
+
+#[test]
+fn gyroscope_g_sensitivity_is_recovered_against_the_riding_accelerometer() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("g");
+    dataset::write_dataset(&load(GYRO_G, &[]), &out).unwrap();
+    let ds = read::read_dataset(&out).unwrap();
+    let rep = report::build(&ds, 0.99).unwrap();
+    let v = rep.validation.as_ref().unwrap();
+    // The converged truth is the chain averaged over each rotation's window (the gravity
+    // turns): with it every check passes, Horn's included.
+    assert!(
+        v.passed(),
+        "{:#?}",
+        v.checks.iter().filter(|c| !c.pass).collect::<Vec<_>>()
+    );
+    let cal = rep
+        .gyroscope
+        .as_ref()
+        .unwrap()
+        .calibration
+        .as_ref()
+        .unwrap();
+    let g = cal
+        .g_sensitivity
+        .expect("fitted with the accelerometer riding along");
+    let injected = ds.manifest.truth.as_ref().unwrap()["gyroscope"].g_sensitivity;
+    for j in 0..3 {
+        for k in 0..3 {
+            let name = format!(
+                "gyroscope.calibration.g_sensitivity.{}{}",
+                ["x", "y", "z"][j],
+                ["x", "y", "z"][k]
+            );
+            let c = check(v, &name);
+            assert!(
+                (g[j][k] - injected[j][k]).abs() <= c.tolerance + (c.truth - injected[j][k]).abs(),
+                "{name}"
+            );
+        }
+    }
+    // Power: a truth without g-sensitivity fails the largest element's check.
+    let mut bad = ds.clone();
+    bad.manifest
+        .truth
+        .as_mut()
+        .unwrap()
+        .get_mut("gyroscope")
+        .unwrap()
+        .g_sensitivity = [[0.0; 3]; 3];
+    let rep = report::build(&bad, 0.99).unwrap();
+    assert!(
+        !check(
+            rep.validation.as_ref().unwrap(),
+            "gyroscope.calibration.g_sensitivity.yy"
+        )
+        .pass
+    );
+    // Without the accelerometer the g-sensitivity is not fitted, and the report says why.
+    let alone = tmp.path().join("alone");
+    let text = GYRO_G.split("[accelerometer]").next().unwrap();
+    dataset::write_dataset(&load(text, &[]), &alone).unwrap();
+    let rep = report::build(&read::read_dataset(&alone).unwrap(), 0.99).unwrap();
+    let cal = rep.gyroscope.unwrap().calibration.unwrap();
+    assert!(cal.g_sensitivity.is_none());
+    assert!(
+        cal.g_sensitivity_not_fitted
+            .unwrap()
+            .contains("accelerometer")
+    );
+}

@@ -187,20 +187,29 @@ pub(crate) struct PhysicsContext {
 }
 
 impl PhysicsContext {
-    /// `None` when every physics term is off, or when the manifest's scenario does not
-    /// validate (then the physics terms are not predicted, and the checks say so by failing).
+    /// `None` when every physics term is off and nothing else needs the window's own
+    /// samples, or when the manifest's scenario does not validate (then the physics terms
+    /// are not predicted, and the checks say so by failing).
+    ///
+    /// A gyroscope with g-sensitivity or a bias field needs them too: during a rotation
+    /// the gravity both act on turns, so the segment's mean is the chain averaged over the
+    /// window (linear in the acceleration for g-sensitivity, not for the field), not the
+    /// chain at one pose.
     fn of(
         kind: SensorKind,
         truth: &SensorTruth,
         scenario: &serde_json::Value,
     ) -> Option<PhysicsContext> {
-        if !crate::physics::any_on(truth) {
+        let gravity_dependent = kind == SensorKind::Gyroscope
+            && (truth.bias_field.degree >= 2
+                || truth.g_sensitivity.iter().flatten().any(|v| *v != 0.0));
+        if !crate::physics::any_on(truth) && !gravity_dependent {
             return None;
         }
         let mut raw: crate::scenario::RawScenario =
             serde_json::from_value(scenario.clone()).ok()?;
         let scenario = crate::scenario::validate::validate(&mut raw).ok()?;
-        let stage = crate::physics::Stage::new(kind, truth, scenario.gravity_mps2)?;
+        let stage = crate::physics::Stage::including_off(kind, truth, scenario.gravity_mps2);
         Some(PhysicsContext {
             bounds: scenario.arm.boundaries_ns(),
             scenario,
