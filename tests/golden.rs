@@ -21,7 +21,7 @@ const PINNED: &[(&str, &str)] = &[
     ),
     (
         "report.json",
-        "c002247c3bcb352f8bdab4334a60ddfa05e15134e27ee23d03a4c7179c8fdc6b",
+        "6c5672499ca846111e45a49a6031ddab65384db69d2d809136e1dfbb2c069ae4",
     ),
 ];
 
