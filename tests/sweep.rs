@@ -639,7 +639,10 @@ fn bad_sweep_input_exits_2_with_a_message_naming_the_problem() {
         (&["--vary", "scenario.seed=1,2"], "trials vary the seed"),
         (&["--shard", "4/3"], "--shard 4/3"),
         (&["--shard", "x"], "--shard x"),
-        (&["--metric", "heading_drift"], "not available yet"),
+        (
+            &["--metric", "heading_drift"],
+            "does not apply to this scenario (a gyroscope with a hold of at least 10 minutes)",
+        ),
         (&["--metric", "speed"], "unknown metric"),
         (&["--trials", "0"], "--trials 0"),
     ];
@@ -741,6 +744,60 @@ fn the_full_calibration_removes_the_bias_field_that_horn_leaves() {
             "{a}: {} vs {}",
             full("40"),
             full("0")
+        );
+    }
+}
+
+/// Heading drift of gyroscope-only dead reckoning on an 11-minute hold (static-6h cut,
+/// 50 Hz), swept over the gyroscope's constant bias 0 and 0.01 deg/s: the bias about the
+/// vertical (z at the home pose) turns the heading by 0.01 * 600 = 6 deg after 600 s. The
+/// metric is the heading's magnitude |n| without bias and |n + 6 deg| with it, n the
+/// noise's own heading error in that trial (the same draws under both settings: common
+/// random numbers), so |h_bias - 6| <= h_none + 0.5 deg (the triangle inequality; the 0.5
+/// covers the x and y biases' part in the twist, second order). Two trials: one of them
+/// has a small n here (0.13 deg), which makes the check sharp.
+#[test]
+fn heading_drift_grows_with_the_gyroscope_bias() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("hd");
+    sweep_ok(
+        &[
+            &preset_path("static-6h"),
+            "-q",
+            "--trials",
+            "2",
+            "--set",
+            "arm.segments.0.duration_s=660",
+            "--set",
+            "accelerometer.rate_hz=50",
+            "--set",
+            "gyroscope.rate_hz=50",
+            "--vary",
+            "gyroscope.bias_dps=0.0,0.01",
+            "--metric",
+            "heading_drift",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        tmp.path(),
+    );
+    let (head, rows) = read_csv(&out.join("trials.csv"));
+    let (c, setting) = (
+        col(&head, "gyroscope.heading_drift_deg.t600"),
+        col(&head, "setting"),
+    );
+    let h = |set: &str| -> Vec<f64> {
+        rows.iter()
+            .filter(|r| r[setting] == set)
+            .map(|r| r[c].parse().unwrap())
+            .collect()
+    };
+    let (none, biased) = (h("0"), h("1"));
+    assert_eq!((none.len(), biased.len()), (2, 2));
+    for (n, b) in none.iter().zip(&biased) {
+        assert!(
+            (b - 6.0).abs() <= n + 0.5,
+            "heading after 600 s: {n} without bias, {b} with"
         );
     }
 }

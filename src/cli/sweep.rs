@@ -17,7 +17,7 @@ pub struct SweepArgs {
     /// Monte-Carlo trials per setting [default: the file's [sweep] trials, else 10].
     #[arg(long, value_name = "N")]
     pub trials: Option<u64>,
-    /// A metric to record (repeatable): misalignment, bias_rms, bias_rms_mean_removed, noise_std, tilt, calibration_residual, validation [default: all that apply but bias_rms_mean_removed and calibration_residual].
+    /// A metric to record (repeatable): misalignment, bias_rms, bias_rms_mean_removed, noise_std, tilt, calibration_residual, heading_drift, validation [default: all that apply but bias_rms_mean_removed, calibration_residual and heading_drift].
     #[arg(long = "metric", value_name = "NAME")]
     pub metrics: Vec<String>,
     /// Output directory [default: runs/sweep-<scenario name>/, replacing an earlier sweep there].

@@ -9,16 +9,14 @@
 //! | `noise_std` | `s.noise_std_U.{x,y,z}` | Eq. 3.1 per raw axis |
 //! | `tilt` | `accelerometer.tilt_phi_error_deg.{p50,p95}`, `accelerometer.tilt_theta_error_deg.{p50,p95}` | percentiles of \|phi error\| and \|theta error\| of the orientation from gravity, over the poses with \|theta\| >= 30 deg (accelerometer on holds only) |
 //! | `calibration_residual` | `s.calibration_residual_U.{x,y,z}` | bias RMS per axis after the full calibration (`<sensor>.calibration.residual_bias_rms`; empty where it is not applicable) |
+//! | `heading_drift` | `gyroscope.heading_drift_deg.{t60,t600,end}` | heading part of the gyroscope-only attitude error (`gyroscope.dead_reckoning`) after 60 s, 600 s and at the end of the longest static stretch (a gyroscope with a hold of at least 10 minutes; empty where the stretch is shorter) |
 //! | `validation` | `validation_pass` | 1 if every validation check of the trial passed, else 0 |
 //!
 //! `U` is the unit the value is written in: `mg` (milli-g) for the accelerometer, `dps`
 //! (deg/s) for the gyroscope. The default is every metric above that applies to the
-//! scenario except `bias_rms_mean_removed` and `calibration_residual`. Percentiles interpolate linearly between
+//! scenario except `bias_rms_mean_removed`, `calibration_residual` and `heading_drift`.
+//! Percentiles interpolate linearly between
 //! order statistics (numpy's default).
-//!
-//! Not available yet, but reserved (asking for it is an error that says so):
-//! `heading_drift` (needs attitude integration). It will add its columns here when its
-//! estimator lands.
 
 use super::{SweepError, input};
 use crate::estimate::benchmark::{Benchmark, MIN_ABS_THETA_DEG};
@@ -44,25 +42,26 @@ pub enum Metric {
     Tilt,
     /// Bias RMS per axis after the full calibration.
     CalibrationResidual,
+    /// Heading drift of gyroscope-only dead reckoning.
+    HeadingDrift,
     /// Whole-trial validation pass (1) or fail (0).
     Validation,
 }
 
-const ALL: [Metric; 7] = [
+const ALL: [Metric; 8] = [
     Metric::Misalignment,
     Metric::BiasRms,
     Metric::BiasRmsMeanRemoved,
     Metric::NoiseStd,
     Metric::Tilt,
     Metric::CalibrationResidual,
+    Metric::HeadingDrift,
     Metric::Validation,
 ];
 
-/// Reserved names and what they wait for.
-const NOT_YET: [(&str, &str); 1] = [(
-    "heading_drift",
-    "needs attitude integration, which this version does not have",
-)];
+/// The dead-reckoning horizons a `heading_drift` column is taken at, by column suffix.
+const HEADING_HORIZONS: [(&str, Option<f64>); 3] =
+    [("t60", Some(60.0)), ("t600", Some(600.0)), ("end", None)];
 
 impl Metric {
     /// The `--metric` name.
@@ -74,6 +73,7 @@ impl Metric {
             Metric::NoiseStd => "noise_std",
             Metric::Tilt => "tilt",
             Metric::CalibrationResidual => "calibration_residual",
+            Metric::HeadingDrift => "heading_drift",
             Metric::Validation => "validation",
         }
     }
@@ -83,9 +83,6 @@ impl Metric {
         let name = name.trim();
         if let Some(m) = ALL.iter().find(|m| m.name() == name) {
             return Ok(*m);
-        }
-        if let Some((_, why)) = NOT_YET.iter().find(|(n, _)| *n == name) {
-            return Err(input(format!("--metric {name}: not available yet: {why}")));
         }
         let names: Vec<&str> = ALL.iter().map(|m| m.name()).collect();
         Err(input(format!(
@@ -98,6 +95,7 @@ impl Metric {
     pub fn applies_to(self) -> &'static str {
         match self {
             Metric::Tilt => "an accelerometer on holds (a static grid or hold segments)",
+            Metric::HeadingDrift => "a gyroscope with a hold of at least 10 minutes",
             _ => "any scenario",
         }
     }
@@ -106,6 +104,7 @@ impl Metric {
     pub fn applies(self, scenario: &Scenario) -> bool {
         match self {
             Metric::Tilt => tilt_applies(scenario),
+            Metric::HeadingDrift => heading_applies(scenario),
             _ => true,
         }
     }
@@ -118,6 +117,15 @@ fn tilt_applies(scenario: &Scenario) -> bool {
             .segments
             .iter()
             .all(|s| matches!(s.motion, Motion::Hold(_)))
+}
+
+fn heading_applies(scenario: &Scenario) -> bool {
+    scenario.gyroscope.is_some()
+        && scenario.arm.segments.iter().any(|s| {
+            matches!(s.motion, Motion::Hold(_))
+                && (s.acquire_ns[1] - s.acquire_ns[0]) as f64 * 1e-9
+                    >= crate::dataset::read::ALLAN_MIN_S
+        })
 }
 
 /// The default metrics for a scenario.
@@ -156,6 +164,13 @@ pub fn columns(metrics: &[Metric], scenario: &Scenario) -> Vec<String> {
     for m in metrics {
         match m {
             Metric::Validation => cols.push("validation_pass".to_string()),
+            Metric::HeadingDrift => {
+                if heading_applies(scenario) {
+                    for (suffix, _) in HEADING_HORIZONS {
+                        cols.push(format!("gyroscope.heading_drift_deg.{suffix}"));
+                    }
+                }
+            }
             Metric::Tilt => {
                 if tilt_applies(scenario) {
                     for q in ["phi", "theta"] {
@@ -251,6 +266,25 @@ pub fn extract(
                 }
                 None => f64::NAN,
             }),
+            Metric::HeadingDrift => {
+                if present.contains(&SensorKind::Gyroscope) {
+                    let dr = report
+                        .gyroscope
+                        .as_ref()
+                        .and_then(|b| b.dead_reckoning.as_ref());
+                    for (_, at) in HEADING_HORIZONS {
+                        let h = dr.and_then(|d| match at {
+                            // Horizons fall on the sample nearest the time.
+                            Some(t) => d
+                                .horizons
+                                .iter()
+                                .find(|h| (h.t_s - t).abs() <= 0.5 / d.rate_hz + 1e-9),
+                            None => d.horizons.last(),
+                        });
+                        out.push(h.map_or(f64::NAN, |h| h.heading_deg));
+                    }
+                }
+            }
             Metric::Tilt => {
                 let o = report
                     .accelerometer
@@ -325,9 +359,10 @@ mod tests {
     }
 
     #[test]
-    fn reserved_metrics_say_why() {
-        let e = Metric::parse("heading_drift").unwrap_err().to_string();
-        assert!(e.contains("not available yet"), "{e}");
+    fn metric_names_round_trip() {
+        for m in ALL {
+            assert_eq!(Metric::parse(m.name()).unwrap(), m);
+        }
         assert!(Metric::parse("nope").is_err());
     }
 }
