@@ -9,6 +9,7 @@
 use crate::arm;
 use crate::rng::{self, Term};
 use crate::scenario::{Scenario, SensorKind};
+use crate::sensor::adc::round_ties_away;
 use crate::sensor::drift::DriftState;
 use crate::sensor::{SensorModel, SensorTruth};
 use crate::truth;
@@ -39,9 +40,10 @@ pub struct Row {
     pub raw: [i64; 3],
 }
 
-/// Time of sample `k` at `rate_hz`, ns.
+/// Time of sample `k` at `rate_hz`, ns (`round`, ties away from zero).
+#[inline]
 pub fn sample_time_ns(k: u64, rate_hz: f64) -> i64 {
-    (k as f64 * 1e9 / rate_hz).round() as i64
+    round_ties_away(k as f64 * 1e9 / rate_hz)
 }
 
 /// Simulates one sensor over the whole trajectory, handing each row to `sink` in time
@@ -126,9 +128,10 @@ pub fn simulate<E>(
             ];
             let stamp = if model.time_jitter_ns > 0.0 {
                 let j: f64 = StandardNormal.sample(&mut jitter_rng);
-                t + (j * model.time_jitter_ns)
-                    .round()
-                    .clamp(-half_period_ns, half_period_ns) as i64
+                // Clamping to the whole number of ns first rounds to the same integer.
+                t + round_ties_away(
+                    (j * model.time_jitter_ns).clamp(-half_period_ns, half_period_ns),
+                )
             } else {
                 t
             };

@@ -4,50 +4,16 @@
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use imubench::scenario::{self, Loaded, SensorKind};
 use imubench::sensor::SensorTruth;
+use imubench_benches::{ACCEL_ALL, GYRO_ALL, chains, hold, load, simulate_all};
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use std::hint::black_box;
 use std::path::Path;
 
-fn load(text: &str) -> Loaded {
-    scenario::load_str(text, Path::new("bench.toml"), &[]).unwrap()
-}
-
-/// One static hold of `seconds` at 200 Hz with the given sensor tables.
-fn hold(seconds: f64, sensors: &str) -> Loaded {
-    load(&format!(
-        "[scenario]\nname = \"b\"\nseed = 1\n[arm]\nprotocol = \"segments\"\n[[arm.segments]]\nkind = \"hold\"\nduration_s = {seconds}\nphi_deg = 10.0\ntheta_deg = 20.0\n{sensors}"
-    ))
-}
-
-const ACCEL_WHITE: &str =
-    "[accelerometer]\nrange_g = 4.0\nbits = 16\nrate_hz = 200.0\nnoise_density_ug_rthz = 100.0\n";
-const ACCEL_ALL: &str = "[accelerometer]\nrange_g = 4.0\nbits = 16\nrate_hz = 200.0\nnoise_density_ug_rthz = 100.0\nbias_mg = [5.0, -3.0, 1.0]\nscale_ppm = [1000.0, -500.0, 200.0]\nmisalignment_deg = [1.0, -2.0, 0.5]\nnonorthogonality_deg = [0.1, 0.2, -0.1]\nbias_field = { degree = 3, rms_mg = 10.0 }\nrandom_walk_ug_rths = 20.0\nbias_instability = { std_mg = 0.1, correlation_time_s = 100.0 }\n";
-const GYRO_ALL: &str = "[gyroscope]\nrange_dps = 2000.0\nbits = 16\nrate_hz = 200.0\nnoise_density_mdps_rthz = 5.0\nbias_dps = [0.1, -0.2, 0.05]\nscale_ppm = 1000.0\nmisalignment_deg = [0.5, 0.5, -0.5]\nnonorthogonality_deg = [0.1, 0.1, 0.1]\nbias_field = { degree = 2, rms_dps = 0.02 }\ng_sensitivity_dps_per_g = [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.01]]\nrandom_walk_dps_rths = 0.001\nbias_instability = { std_dps = 0.01, correlation_time_s = 100.0 }\n";
-
-/// Simulates every sensor, discarding the rows: the error chain and arm, no I/O.
-fn simulate_all(loaded: &Loaded) -> u64 {
-    let mut n = 0;
-    for spec in loaded.scenario.sensors() {
-        let truth = SensorTruth::resolve(spec, loaded.scenario.seed);
-        n += imubench::generate::simulate::<()>(&loaded.scenario, spec.kind, &truth, |r| {
-            black_box(r);
-            Ok(())
-        })
-        .unwrap();
-    }
-    n
-}
-
 fn error_chain(c: &mut Criterion) {
     let mut g = c.benchmark_group("error_chain");
-    for (name, sensors) in [
-        ("accel_white_noise", ACCEL_WHITE.to_string()),
-        ("accel_every_term", ACCEL_ALL.to_string()),
-        ("gyro_every_term", GYRO_ALL.to_string()),
-        ("six_axis_every_term", format!("{ACCEL_ALL}{GYRO_ALL}")),
-    ] {
+    for (name, sensors) in chains() {
         let loaded = hold(1000.0, &sensors); // 200 000 samples per sensor
         let samples = simulate_all(&loaded);
         g.throughput(Throughput::Elements(samples));
@@ -117,8 +83,7 @@ fn thesis_runs(c: &mut Criterion) {
         "thesis-n97-accel",
         "thesis-iphone4-gyro",
     ] {
-        let path = format!("{}/../scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-        let loaded = scenario::load(Path::new(&path), &[]).unwrap();
+        let loaded = preset(name);
         g.bench_function(name, |b| {
             b.iter(|| {
                 let tmp = tempfile::tempdir().unwrap();
@@ -131,7 +96,104 @@ fn thesis_runs(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, error_chain, horn, csv_rows, thesis_runs);
+/// The virtual arm alone: commanded and actual state (repeatability, settling) of a
+/// ramped rotation at 200 Hz, without any sensor.
+fn virtual_arm(c: &mut Criterion) {
+    let loaded = load(
+        "[scenario]\nname = \"b\"\nseed = 1\n[arm]\nprotocol = \"segments\"\nrepeatability_deg = 0.01\nsettling = { amplitude_deg = 0.5, frequency_hz = 3.0, decay_s = 0.2 }\n[[arm.segments]]\nkind = \"rotation\"\nduration_s = 100.0\nphi_deg = 30.0\npsi_deg = -45.0\nrate_dps = 90.0\nramp_s = 0.3\n[accelerometer]\nrange_g = 4.0\nbits = 16\nrate_hz = 200.0\n",
+    );
+    let arm_spec = &loaded.scenario.arm;
+    let seg = &arm_spec.segments[0];
+    let imp = imubench::arm::imperfection(arm_spec, 1, 0);
+    let taus: Vec<f64> = (0..20_000).map(|k| k as f64 / 200.0).collect();
+    let mut g = c.benchmark_group("arm");
+    g.throughput(Throughput::Elements(taus.len() as u64));
+    g.bench_function("rotation_with_settling", |b| {
+        b.iter(|| {
+            for &tau in &taus {
+                let cmd = imubench::arm::commanded(seg, tau);
+                black_box(imubench::arm::actual(
+                    &cmd,
+                    &imp,
+                    arm_spec.settling.as_ref(),
+                    tau,
+                ));
+            }
+        })
+    });
+    g.finish();
+}
+
+fn preset(name: &str) -> Loaded {
+    let path = format!("{}/../scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    scenario::load(Path::new(&path), &[]).unwrap()
+}
+
+/// The thesis statistics of a dataset already in memory (segment means, Horn, tilt,
+/// validation): `report::build`, per segment.
+fn thesis_statistics(c: &mut Criterion) {
+    let mut g = c.benchmark_group("statistics");
+    for name in ["thesis-iphone4-accel", "thesis-iphone4-gyro"] {
+        let ds = imubench::dataset::simulate_in_memory(&preset(name));
+        let segments: usize = ds.sensors.iter().map(|s| s.segments.len()).sum();
+        g.throughput(Throughput::Elements(segments as u64));
+        g.bench_function(name, |b| {
+            b.iter(|| imubench::report::build(black_box(&ds), 0.99).unwrap())
+        });
+    }
+    g.finish();
+}
+
+/// EuRoC export of a written two-sensor dataset (100 s at 200 Hz): rows per second.
+fn euroc_writing(c: &mut Criterion) {
+    let loaded = hold(100.0, &format!("{ACCEL_ALL}{GYRO_ALL}"));
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("d");
+    imubench::dataset::write_dataset(&loaded, &dir).unwrap();
+    let mut g = c.benchmark_group("euroc");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(20_000));
+    g.bench_function("write_20k_rows", |b| {
+        b.iter(|| imubench::dataset::euroc::write(&dir, 9.81).unwrap())
+    });
+    g.finish();
+}
+
+/// One sweep unit (simulate in memory, report, metrics) of the `whatif-bits` settings.
+fn sweep_unit(c: &mut Criterion) {
+    let path = format!(
+        "{}/../scenarios/whatif-bits.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let text = std::fs::read_to_string(&path).unwrap();
+    let req = imubench::sweep::Request {
+        sets: vec![],
+        vary: vec![],
+        trials: Some(1),
+        metrics: vec![],
+        shard: None,
+        confidence: 0.99,
+    };
+    let plan = imubench::sweep::Plan::new(&text, Path::new(&path), &req).unwrap();
+    let mut g = c.benchmark_group("sweep");
+    g.sample_size(10);
+    g.bench_function("whatif_bits_one_unit", |b| {
+        b.iter(|| plan.run_unit(0, 1).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(
+    benches,
+    error_chain,
+    horn,
+    csv_rows,
+    thesis_runs,
+    virtual_arm,
+    thesis_statistics,
+    euroc_writing,
+    sweep_unit
+);
 criterion_main!(benches, allan_benches);
 
 fn allan(c: &mut Criterion) {

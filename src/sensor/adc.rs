@@ -11,38 +11,67 @@ pub struct Adc {
     pub lsb: f64,
     /// Rounding mode.
     pub rounding: Rounding,
+    /// `1 / lsb` when that is exact (lsb a power of two): `y * inv_lsb` then equals
+    /// `y / lsb` bit for bit (both are the correctly rounded same real number), and a
+    /// multiplication is several times cheaper than a division.
+    inv_lsb: Option<f64>,
+}
+
+/// `x.round() as i64` (ties away from zero) for `|x| < 2^63`, without the libm call
+/// `round` makes on baseline x86-64: `x as i64` truncates toward zero in one instruction
+/// and the remainder `x - t` is exact (for `|x| >= 2^52`, `x` is an integer and it is 0).
+/// NaN gives 0.
+#[inline]
+pub fn round_ties_away(x: f64) -> i64 {
+    let t = x as i64;
+    let rest = x - t as f64;
+    t + (rest >= 0.5) as i64 - (rest <= -0.5) as i64
 }
 
 impl Adc {
     /// A converter of `bits` bits over `+-range`.
     pub fn new(range: f64, bits: u32, rounding: Rounding) -> Self {
+        let lsb = 2.0 * range / 2f64.powi(bits as i32);
+        let inv = 1.0 / lsb;
+        let power_of_two = lsb.is_normal() && lsb.to_bits() & ((1 << 52) - 1) == 0;
+        let exact = power_of_two && inv.is_normal();
         Adc {
             range,
-            lsb: 2.0 * range / 2f64.powi(bits as i32),
+            lsb,
             rounding,
+            inv_lsb: exact.then_some(inv),
         }
     }
 
     /// The integer count of `y`: saturates at the rails, never wraps.
+    #[inline]
     pub fn count(&self, y: f64) -> i64 {
-        let clamped = y.clamp(-self.range, self.range - self.lsb);
-        let q = clamped / self.lsb;
-        // |q| <= 2^31, so `q as i64` (truncation toward zero, one instruction) and the
-        // remainder `q - t` are exact: these equal `q.round()` (ties away from zero) and
-        // `q.floor()` bit for bit, without the libm calls those make on baseline x86-64.
-        // NaN clamps to NaN and converts to 0.
-        let t = q as i64;
-        let rest = q - t as f64;
+        // `f64::clamp` without its per-call `min <= max` assertion (NaN stays NaN).
+        let (lo, hi) = (-self.range, self.range - self.lsb);
+        let clamped = if y < lo {
+            lo
+        } else if y > hi {
+            hi
+        } else {
+            y
+        };
+        let q = match self.inv_lsb {
+            Some(inv) => clamped * inv,
+            None => clamped / self.lsb,
+        };
+        // |q| <= 2^31: as in `round_ties_away`, truncation and the exact remainder give
+        // `q.round()` and `q.floor()` bit for bit without libm calls. NaN gives 0.
         match self.rounding {
-            Rounding::Nearest if rest >= 0.5 => t + 1,
-            Rounding::Nearest if rest <= -0.5 => t - 1,
-            Rounding::Nearest => t,
-            Rounding::Truncate if rest < 0.0 => t - 1,
-            Rounding::Truncate => t,
+            Rounding::Nearest => round_ties_away(q),
+            Rounding::Truncate => {
+                let t = q as i64;
+                t - (q - (t as f64) < 0.0) as i64
+            }
         }
     }
 
     /// The physical value of a count.
+    #[inline]
     pub fn value(&self, count: i64) -> f64 {
         count as f64 * self.lsb
     }
@@ -54,9 +83,14 @@ mod tests {
 
     #[test]
     fn fast_rounding_equals_round_and_floor_bit_for_bit() {
-        for bits in [2u32, 8, 12, 16, 32] {
+        // Range 2: lsb a power of two (the reciprocal path); 2000: a plain division.
+        for (range, bits) in [2.0, 2000.0]
+            .into_iter()
+            .flat_map(|r| [2u32, 8, 12, 16, 32].map(|b| (r, b)))
+        {
             for rounding in [Rounding::Nearest, Rounding::Truncate] {
-                let adc = Adc::new(2.0, bits, rounding);
+                let adc = Adc::new(range, bits, rounding);
+                assert_eq!(adc.inv_lsb.is_some(), range == 2.0);
                 let mut values: Vec<f64> =
                     (-4000..4000).map(|k| k as f64 * adc.lsb * 0.25).collect();
                 // Exact halves, their neighbours, and awkward fractions.
@@ -69,7 +103,8 @@ mod tests {
                         (k as f64 + 0.49999999999999994) * adc.lsb,
                     ]);
                 }
-                values.extend([0.0, -0.0, 1.999, -2.0, 3.0, -3.0]);
+                values.extend([0.0, -0.0, 1.999, -2.0, 3.0, -3.0, 1e-310, -5e-324]);
+                values.extend([0.1, 0.7, 1.3].map(|f| f * range));
                 for y in values {
                     let q = y.clamp(-adc.range, adc.range - adc.lsb) / adc.lsb;
                     let want = match rounding {
@@ -77,6 +112,10 @@ mod tests {
                         Rounding::Truncate => q.floor(),
                     } as i64;
                     assert_eq!(adc.count(y), want, "bits {bits} {rounding:?} y {y}");
+                    if rounding == Rounding::Nearest {
+                        assert_eq!(round_ties_away(q), q.round() as i64, "{q}");
+                        assert_eq!(round_ties_away(q * 1e9), (q * 1e9).round() as i64);
+                    }
                 }
             }
         }

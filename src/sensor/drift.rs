@@ -49,11 +49,14 @@ impl DriftState {
     }
 
     /// The bias this state adds to the current sample.
+    #[inline]
     pub fn bias(&self) -> [f64; 3] {
-        std::array::from_fn(|i| self.random_walk[i] + self.gauss_markov[i])
+        let (r, g) = (&self.random_walk, &self.gauss_markov);
+        [r[0] + g[0], r[1] + g[1], r[2] + g[2]]
     }
 
     /// Advances the random walk by one sample.
+    #[inline]
     pub fn step_random_walk<R: rand::Rng>(&mut self, p: &DriftParams, rng: &mut R) {
         for i in 0..3 {
             let w: f64 = StandardNormal.sample(rng);
@@ -62,6 +65,7 @@ impl DriftState {
     }
 
     /// Advances the Gauss-Markov process by one sample (exact discretisation).
+    #[inline]
     pub fn step_gauss_markov<R: rand::Rng>(&mut self, p: &DriftParams, rng: &mut R) {
         for i in 0..3 {
             let w: f64 = StandardNormal.sample(rng);

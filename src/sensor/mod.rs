@@ -271,8 +271,14 @@ impl SensorModel {
     }
 
     /// Draws the white noise of one sample (three draws, x y z).
+    #[inline]
     pub fn white_noise<R: rand::Rng>(&self, rng: &mut R) -> Vector3<f64> {
-        let n: [f64; 3] = std::array::from_fn(|_| StandardNormal.sample(rng));
+        // Written out rather than `array::from_fn`, whose closure is not inlined here.
+        let n: [f64; 3] = [
+            StandardNormal.sample(rng),
+            StandardNormal.sample(rng),
+            StandardNormal.sample(rng),
+        ];
         Vector3::new(
             n[0] * self.noise_std[0],
             n[1] * self.noise_std[1],
