@@ -11,10 +11,23 @@ pub struct Adc {
     pub lsb: f64,
     /// Rounding mode.
     pub rounding: Rounding,
-    /// `1 / lsb` when that is exact (lsb a power of two): `y * inv_lsb` then equals
-    /// `y / lsb` bit for bit (both are the correctly rounded same real number), and a
-    /// multiplication is several times cheaper than a division.
-    inv_lsb: Option<f64>,
+    quotient: Quotient,
+}
+
+/// How `y / lsb` is evaluated. A division costs several multiplications, and only the
+/// rounded count of the quotient matters, so a multiplication by `1 / lsb` does when it
+/// provably rounds to the same count.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Quotient {
+    /// lsb is a power of two: `y * (1 / lsb)` is `y / lsb` bit for bit (both are the
+    /// correctly rounded same real number).
+    Exact(f64),
+    /// `y * inv` is within `4 eps |q|` of `y / lsb` (three roundings of relative size
+    /// `eps / 2`, `inv` included); it gives the same count unless it lies that close to
+    /// a rounding boundary, where [`Adc::count`] divides instead.
+    Checked(f64),
+    /// `1 / lsb` is not a normal number: always divide.
+    Divide,
 }
 
 /// `x.round() as i64` (ties away from zero) for `|x| < 2^63`, without the libm call
@@ -34,12 +47,16 @@ impl Adc {
         let lsb = 2.0 * range / 2f64.powi(bits as i32);
         let inv = 1.0 / lsb;
         let power_of_two = lsb.is_normal() && lsb.to_bits() & ((1 << 52) - 1) == 0;
-        let exact = power_of_two && inv.is_normal();
+        let quotient = match (inv.is_normal(), power_of_two) {
+            (false, _) => Quotient::Divide,
+            (true, true) => Quotient::Exact(inv),
+            (true, false) => Quotient::Checked(inv),
+        };
         Adc {
             range,
             lsb,
             rounding,
-            inv_lsb: exact.then_some(inv),
+            quotient,
         }
     }
 
@@ -55,12 +72,25 @@ impl Adc {
         } else {
             y
         };
-        let q = match self.inv_lsb {
-            Some(inv) => clamped * inv,
-            None => clamped / self.lsb,
-        };
-        // |q| <= 2^31: as in `round_ties_away`, truncation and the exact remainder give
-        // `q.round()` and `q.floor()` bit for bit without libm calls. NaN gives 0.
+        match self.quotient {
+            Quotient::Exact(inv) => self.round(clamped * inv),
+            Quotient::Checked(inv) => {
+                let q = clamped * inv;
+                if self.near_boundary(q) {
+                    self.round(clamped / self.lsb)
+                } else {
+                    self.round(q)
+                }
+            }
+            Quotient::Divide => self.round(clamped / self.lsb),
+        }
+    }
+
+    /// The count of a quotient, `|q| <= 2^31`: as in [`round_ties_away`], truncation and
+    /// the exact remainder give `q.round()` and `q.floor()` bit for bit without libm
+    /// calls. NaN gives 0.
+    #[inline]
+    fn round(&self, q: f64) -> i64 {
         match self.rounding {
             Rounding::Nearest => round_ties_away(q),
             Rounding::Truncate => {
@@ -68,6 +98,20 @@ impl Adc {
                 t - (q - (t as f64) < 0.0) as i64
             }
         }
+    }
+
+    /// True unless `q` is farther than its error bound from every rounding boundary
+    /// (half-integers when rounding to nearest, integers when truncating). The margin
+    /// is `2^-50 |q|` (twice the bound) plus an absolute `1e-300` for subnormal
+    /// quotients; NaN counts as near, so it takes the division.
+    #[inline]
+    fn near_boundary(&self, q: f64) -> bool {
+        let rest = (q - (q as i64) as f64).abs(); // in [0, 1), exact
+        let distance = match self.rounding {
+            Rounding::Nearest => (rest - 0.5).abs(),
+            Rounding::Truncate => rest.min(1.0 - rest),
+        };
+        !(distance > q.abs() * (1.0 / (1u64 << 50) as f64) + 1e-300)
     }
 
     /// The physical value of a count.
@@ -90,7 +134,7 @@ mod tests {
         {
             for rounding in [Rounding::Nearest, Rounding::Truncate] {
                 let adc = Adc::new(range, bits, rounding);
-                assert_eq!(adc.inv_lsb.is_some(), range == 2.0);
+                assert_eq!(matches!(adc.quotient, Quotient::Exact(_)), range == 2.0);
                 let mut values: Vec<f64> =
                     (-4000..4000).map(|k| k as f64 * adc.lsb * 0.25).collect();
                 // Exact halves, their neighbours, and awkward fractions.
@@ -115,6 +159,45 @@ mod tests {
                     if rounding == Rounding::Nearest {
                         assert_eq!(round_ties_away(q), q.round() as i64, "{q}");
                         assert_eq!(round_ties_away(q * 1e9), (q * 1e9).round() as i64);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The checked reciprocal against the plain division, on ranges whose lsb is not a
+    /// power of two: random inputs and inputs at (and one ulp around) every half count.
+    #[test]
+    fn checked_reciprocal_gives_the_counts_of_the_division() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for range in [2000.0, 250.0, 1.5, 6.0, 3.3, 1e-3] {
+            for bits in [8u32, 12, 16, 24, 32] {
+                for rounding in [Rounding::Nearest, Rounding::Truncate] {
+                    let adc = Adc::new(range, bits, rounding);
+                    assert!(matches!(adc.quotient, Quotient::Checked(_)));
+                    let reference = |y: f64| {
+                        let q = y.clamp(-range, range - adc.lsb) / adc.lsb;
+                        let r = match rounding {
+                            Rounding::Nearest => q.round(),
+                            Rounding::Truncate => q.floor(),
+                        };
+                        r as i64
+                    };
+                    let mut values: Vec<f64> = (0..20_000)
+                        .map(|_| rng.random_range(-1.1 * range..1.1 * range))
+                        .collect();
+                    for k in (-3000..3000).map(|k| k as f64 * 0.5) {
+                        let scale = 2f64.powi(bits as i32 - 13).max(1.0);
+                        let y = k * scale * adc.lsb;
+                        values.extend([y, y.next_up(), y.next_down()]);
+                    }
+                    for y in values {
+                        assert_eq!(
+                            adc.count(y),
+                            reference(y),
+                            "{range} {bits} {rounding:?} {y}"
+                        );
                     }
                 }
             }

@@ -13,9 +13,25 @@ pub struct DriftParams {
     pub gm_std: [f64; 3],
     /// `exp(-1 / (rate_hz tau))` per axis.
     pub gm_decay: [f64; 3],
+    /// Std of a Gauss-Markov innovation, `sqrt(1 - decay^2) std`: fixed, so computed
+    /// once rather than a square root per sample and axis.
+    pub gm_innovation: [f64; 3],
 }
 
 impl DriftParams {
+    /// The parameters of a random-walk step and a Gauss-Markov process (`gm_decay` per
+    /// sample), with the innovation std derived from them.
+    pub fn new(random_walk_step: [f64; 3], gm_std: [f64; 3], gm_decay: [f64; 3]) -> Self {
+        DriftParams {
+            random_walk_step,
+            gm_std,
+            gm_decay,
+            gm_innovation: std::array::from_fn(|i| {
+                (1.0 - gm_decay[i] * gm_decay[i]).sqrt() * gm_std[i]
+            }),
+        }
+    }
+
     /// True if the random walk is on for some axis.
     pub fn has_random_walk(&self) -> bool {
         self.random_walk_step.iter().any(|s| *s > 0.0)
@@ -69,9 +85,9 @@ impl DriftState {
     pub fn step_gauss_markov<R: rand::Rng>(&mut self, p: &DriftParams, rng: &mut R) {
         for i in 0..3 {
             let w: f64 = StandardNormal.sample(rng);
-            let a = p.gm_decay[i];
-            self.gauss_markov[i] =
-                a * self.gauss_markov[i] + (1.0 - a * a).sqrt() * p.gm_std[i] * w;
+            // `a x + (sqrt(1 - a^2) std) w`, the same operations in the same order as
+            // the closed form, so the same bits.
+            self.gauss_markov[i] = p.gm_decay[i] * self.gauss_markov[i] + p.gm_innovation[i] * w;
         }
     }
 }

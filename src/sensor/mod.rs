@@ -228,10 +228,10 @@ impl SensorModel {
             g_sens: Matrix3::from_fn(|i, j| t.g_sensitivity[i][j]),
             has_g_sens: t.g_sensitivity.iter().flatten().any(|v| *v != 0.0),
             noise_std: t.noise_std,
-            drift: drift::DriftParams {
-                random_walk_step: t.random_walk.map(|k| k / t.rate_hz.sqrt()),
-                gm_std: t.bias_instability.std,
-                gm_decay: std::array::from_fn(|i| {
+            drift: drift::DriftParams::new(
+                t.random_walk.map(|k| k / t.rate_hz.sqrt()),
+                t.bias_instability.std,
+                std::array::from_fn(|i| {
                     let tau = t.bias_instability.correlation_time_s[i];
                     if tau > 0.0 {
                         (-1.0 / (t.rate_hz * tau)).exp()
@@ -239,7 +239,7 @@ impl SensorModel {
                         0.0
                     }
                 }),
-            },
+            ),
             adc: Adc::new(t.range, t.bits, rounding),
             rate_hz: t.rate_hz,
             time_jitter_ns: t.time_jitter_ns,
