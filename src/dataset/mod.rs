@@ -85,17 +85,17 @@ fn write_sensor(
     done: &AtomicU64,
     progress: &(dyn Fn(SensorKind, u64) + Sync),
 ) -> Result<u64, DestinationError> {
-    let file = std::fs::File::create(path).map_err(write_err(path))?;
-    let mut w = std::io::BufWriter::with_capacity(1 << 20, file);
-    w.write_all(csv::HEADER.as_bytes())
-        .and_then(|_| w.write_all(b"\n"))
-        .map_err(write_err(path))?;
-    let mut line = Vec::with_capacity(256);
+    /// Rows are formatted straight into one buffer, written out when it holds this much
+    /// (no per-row copy through a line and a `BufWriter`).
+    const WRITE_AT: usize = 1 << 20;
+    let mut file = std::fs::File::create(path).map_err(write_err(path))?;
+    let mut buf = Vec::with_capacity(WRITE_AT + 512);
+    buf.extend_from_slice(csv::HEADER.as_bytes());
+    buf.push(b'\n');
     let mut formatter = csv::RowWriter::default();
     let mut mine: u64 = 0;
     let n = generate::simulate(&loaded.scenario, kind, truth, |row| {
-        line.clear();
-        formatter.push(&mut line, row);
+        formatter.push(&mut buf, row);
         mine += 1;
         if mine.is_multiple_of(PROGRESS_EVERY) {
             progress(
@@ -103,14 +103,18 @@ fn write_sensor(
                 done.fetch_add(PROGRESS_EVERY, Ordering::Relaxed) + PROGRESS_EVERY,
             );
         }
-        w.write_all(&line)
+        if buf.len() >= WRITE_AT {
+            file.write_all(&buf)?;
+            buf.clear();
+        }
+        Ok(())
     })
+    .and_then(|n| file.write_all(&buf).map(|_| n))
     .map_err(write_err(path))?;
     progress(
         kind,
         done.fetch_add(mine % PROGRESS_EVERY, Ordering::Relaxed) + mine % PROGRESS_EVERY,
     );
-    w.flush().map_err(write_err(path))?;
     Ok(n)
 }
 
