@@ -111,7 +111,7 @@ impl Adc {
             Rounding::Nearest => (rest - 0.5).abs(),
             Rounding::Truncate => rest.min(1.0 - rest),
         };
-        !(distance > q.abs() * (1.0 / (1u64 << 50) as f64) + 1e-300)
+        distance.is_nan() || distance <= q.abs() * (1.0 / (1u64 << 50) as f64) + 1e-300
     }
 
     /// The physical value of a count.
