@@ -128,7 +128,14 @@ pub fn horn(
     // loop: 9 multiply-adds per pair). A non-finite sum means a non-finite input or an
     // overflow; a sum with no normal element means all zero or an underflow. Those rare
     // cases take the careful path: find the bad input, or rescale each set first.
-    let acc = outer_sum(truth_a, meas_s);
+    let mut acc = [0.0f64; 9];
+    for (t, s) in truth_a.iter().zip(meas_s) {
+        for i in 0..3 {
+            for j in 0..3 {
+                acc[3 * i + j] += t[i] * s[j];
+            }
+        }
+    }
     let mut m = Matrix3::new(
         acc[0], acc[1], acc[2], acc[3], acc[4], acc[5], acc[6], acc[7], acc[8],
     );
@@ -193,48 +200,6 @@ pub fn horn(
     let sign = if v[0] < 0.0 { -1.0 } else { 1.0 };
     let q = Quaternion::new(sign * v[0], sign * v[1], sign * v[2], sign * v[3]);
     Ok(UnitQuaternion::from_quaternion(q))
-}
-
-/// Inputs longer than this are summed in parallel (far more pairs than any dataset has
-/// segments, so the fits of real datasets keep their sequential sums, bit for bit).
-const PARALLEL_FROM: usize = 1 << 17;
-
-/// Pairs per chunk of the parallel sum: fixed, so the result does not depend on the
-/// number of threads.
-const CHUNK: usize = 1 << 15;
-
-/// `sum_i truth_i meas_i^T` row-major. Up to [`PARALLEL_FROM`] pairs one sequential pass;
-/// beyond, one sequential pass per [`CHUNK`] on the rayon pool, the chunk sums added in
-/// chunk order (deterministic, and no less accurate than one long running sum). At 1e6
-/// pairs (48 MB) the pass is bound by memory bandwidth, which two cores share better
-/// than one.
-fn outer_sum(truth_a: &[Vector3<f64>], meas_s: &[Vector3<f64>]) -> [f64; 9] {
-    fn pass(truth_a: &[Vector3<f64>], meas_s: &[Vector3<f64>]) -> [f64; 9] {
-        let mut acc = [0.0f64; 9];
-        for (t, s) in truth_a.iter().zip(meas_s) {
-            for i in 0..3 {
-                for j in 0..3 {
-                    acc[3 * i + j] += t[i] * s[j];
-                }
-            }
-        }
-        acc
-    }
-    if truth_a.len() <= PARALLEL_FROM {
-        return pass(truth_a, meas_s);
-    }
-    use rayon::prelude::*;
-    let chunks: Vec<[f64; 9]> = truth_a
-        .par_chunks(CHUNK)
-        .zip(meas_s.par_chunks(CHUNK))
-        .map(|(t, s)| pass(t, s))
-        .collect();
-    chunks.iter().fold([0.0; 9], |mut acc, c| {
-        for (a, v) in acc.iter_mut().zip(c) {
-            *a += v;
-        }
-        acc
-    })
 }
 
 /// Horn's symmetric 4x4 matrix `N` from `M = sum r_l r_r^T` (his Eq. for `N` in Sec. 4),
@@ -377,31 +342,6 @@ mod tests {
             let est = horn(&truth, &meas).expect("well posed");
             assert!(angle_between(&est, &kabsch(&truth, &meas)) < 1e-9);
         }
-    }
-
-    /// Above `PARALLEL_FROM` pairs the chunked parallel sum: the SVD optimum to 1e-9 rad,
-    /// and the same bits on one thread as on two.
-    #[test]
-    fn long_inputs_agree_with_kabsch_for_any_thread_count() {
-        let mut rng = Lcg(11);
-        let truth_rot = rng.rotation();
-        let truth: Vec<_> = (0..PARALLEL_FROM + 3 * CHUNK / 2)
-            .map(|_| rng.vector().normalize())
-            .collect();
-        let meas: Vec<_> = rotate_all(&truth_rot, &truth)
-            .into_iter()
-            .map(|m| m + 1e-3 * rng.vector())
-            .collect();
-        let on = |threads: usize| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap()
-                .install(|| horn(&truth, &meas).expect("well posed"))
-        };
-        let one = on(1);
-        assert_eq!(one, on(2));
-        assert!(angle_between(&one, &kabsch(&truth, &meas)) < 1e-9);
     }
 
     #[test]
