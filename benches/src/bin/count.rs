@@ -1,7 +1,6 @@
 //! Runs one error chain once, for instruction counts that do not depend on the load:
-//! `valgrind --tool=callgrind target/release/count accel_white_noise [seconds]`
-//! (200 Hz hold; divide the total by the printed sample count, minus the setup run with
-//! `seconds = 0.005`).
+//! `valgrind --tool=callgrind target/release/count accel_white_noise [seconds]` (a hold
+//! at 200 Hz). `count.sh` takes the difference of 100 s and 1 s, which cancels the setup.
 
 use imubench_benches::{chains, hold, simulate_all};
 
