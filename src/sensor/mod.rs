@@ -283,10 +283,10 @@ impl SensorModel {
             g_sens: Matrix3::from_fn(|i, j| t.g_sensitivity[i][j]),
             has_g_sens: t.g_sensitivity.iter().flatten().any(|v| *v != 0.0),
             noise_std: t.noise_std,
-            drift: drift::DriftParams {
-                random_walk_step: t.random_walk.map(|k| k / t.rate_hz.sqrt()),
-                gm_std: t.bias_instability.std,
-                gm_decay: std::array::from_fn(|i| {
+            drift: drift::DriftParams::new(
+                t.random_walk.map(|k| k / t.rate_hz.sqrt()),
+                t.bias_instability.std,
+                std::array::from_fn(|i| {
                     let tau = t.bias_instability.correlation_time_s[i];
                     if tau > 0.0 {
                         (-1.0 / (t.rate_hz * tau)).exp()
@@ -294,7 +294,7 @@ impl SensorModel {
                         0.0
                     }
                 }),
-            },
+            ),
             adc: Adc::new(t.range, t.bits, rounding),
             rate_hz: t.rate_hz,
             time_jitter_ns: t.time_jitter_ns,
@@ -326,8 +326,14 @@ impl SensorModel {
     }
 
     /// Draws the white noise of one sample (three draws, x y z).
+    #[inline]
     pub fn white_noise<R: rand::Rng>(&self, rng: &mut R) -> Vector3<f64> {
-        let n: [f64; 3] = std::array::from_fn(|_| StandardNormal.sample(rng));
+        // Written out rather than `array::from_fn`, whose closure is not inlined here.
+        let n: [f64; 3] = [
+            StandardNormal.sample(rng),
+            StandardNormal.sample(rng),
+            StandardNormal.sample(rng),
+        ];
         Vector3::new(
             n[0] * self.noise_std[0],
             n[1] * self.noise_std[1],
