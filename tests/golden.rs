@@ -21,7 +21,7 @@ const PINNED: &[(&str, &str)] = &[
     ),
     (
         "report.json",
-        "6c5672499ca846111e45a49a6031ddab65384db69d2d809136e1dfbb2c069ae4",
+        "5c84b8a6c0b2d1be06ac9a47da855a6c6b4134f3e7d450f2d29cf4eb707d9ea8",
     ),
 ];
 

@@ -105,6 +105,12 @@ pub struct Stretch {
     pub theta_deg: f64,
     /// Length, seconds (for the drift's spread).
     pub duration_s: f64,
+    /// The deterministic chain's level over the stretch where physics terms (Earth rate,
+    /// temperature, ...) move it from the chain at the pose; `None`: the chain at the pose.
+    pub level: Option<Vector3<f64>>,
+    /// The output low-pass filter's time constant, seconds (0 without one): below a few
+    /// of it the white part of the curve is not the white model's.
+    pub filter_time_s: f64,
 }
 
 impl Stretch {
@@ -117,6 +123,8 @@ impl Stretch {
             psi_deg: s.psi_deg,
             theta_deg: s.theta_deg,
             duration_s,
+            level: None,
+            filter_time_s: 0.0,
         })
     }
 }
@@ -137,7 +145,9 @@ pub fn axis_noise(kind: SensorKind, truth: &SensorTruth, st: &Stretch) -> [AxisN
         gravity_dir_a: Vec3::from_raw(gravity),
         accel_a: Vec3::from_raw(gravity),
     };
-    let y = model.deterministic(&inp, &mut Vec::new());
+    let y = st
+        .level
+        .unwrap_or_else(|| model.deterministic(&inp, &mut Vec::new()));
     std::array::from_fn(|j| {
         let sigma = truth.noise_std[j];
         let (q, tau, k) = (
@@ -318,6 +328,11 @@ impl Proto {
     }
 }
 
+/// Smallest tau, in output-filter time constants (all sections), with a per-tau check.
+/// At tau = 20 time constants the filtered white noise's AVAR is within 5% of the white
+/// model's (its correlation adds about 1 / (tau / time constant) relative).
+pub const MIN_TAU_OVER_FILTER: f64 = 20.0;
+
 /// The Allan checks of one sensor: per tau and axis the measured AVAR against its band,
 /// and each identified term against the injected one. Axes where the converter is not
 /// linear in the drift (sigma < LSB / 2) get none.
@@ -339,7 +354,9 @@ pub(crate) fn allan_checks(
         let pred = predicted_curve(nz, curve, allan.samples);
         for (i, (tau, adev)) in curve.tau_s.iter().zip(&curve.adev).enumerate() {
             let (p, edf) = pred[i];
-            if p.is_nan() || p <= 0.0 {
+            // An output filter correlates the white noise over a few time constants:
+            // the white model holds from MIN_TAU_OVER_FILTER of them on.
+            if p.is_nan() || p <= 0.0 || *tau < MIN_TAU_OVER_FILTER * stretch.filter_time_s {
                 continue;
             }
             let v = 2.0 / (9.0 * edf);

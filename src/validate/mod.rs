@@ -390,22 +390,24 @@ fn predict(
                 // that of R_SA x_A, not of x_A (they differ for a large mount rotation).
                 let xj = (r_sa * x)[j];
                 let perp = (x.norm_squared() - xj * xj).max(0.0);
-                let rate = if kind == SensorKind::Gyroscope {
-                    settle_dps.powi(2) / 2.0
+                // A gyroscope sees the oscillation's rate: inside the window it spreads by up
+                // to its amplitude bound; the window's mean of it is the angle's change over
+                // the window divided by its length, at most 2 A e^(-t0/decay) / T.
+                let (rate_within, rate_of_mean) = if kind == SensorKind::Gyroscope {
+                    let mean_bound_dps = 2.0 * settle_rad.to_degrees() / window_s;
+                    (settle_dps.powi(2) / 2.0, mean_bound_dps.powi(2) / 2.0)
                 } else {
-                    0.0
+                    (0.0, 0.0)
                 };
-                p.settling_var[j] = settle_rad.powi(2) / 2.0 * perp + rate;
-                let r_std = if phys.is_some() {
+                let angle_var = settle_rad.powi(2) / 2.0 * perp;
+                p.settling_var[j] = angle_var + rate_within;
+                let mut offset_var = angle_var + rate_of_mean;
+                if phys.is_some() {
                     p.settling_var[j] += lever_settle_g.powi(2) / 2.0;
-                    (arm.repeatability_rad.powi(2) * perp
-                        + p.settling_var[j]
-                        + drift_var[j]
-                        + transient.powi(2))
-                    .sqrt()
-                } else {
-                    (arm.repeatability_rad.powi(2) * perp + p.settling_var[j] + drift_var[j]).sqrt()
-                };
+                    offset_var += lever_settle_g.powi(2) / 2.0 + transient.powi(2);
+                }
+                let r_std =
+                    (arm.repeatability_rad.powi(2) * perp + offset_var + drift_var[j]).sqrt();
                 p.r_var[j] = r_std * r_std;
                 let ms: Vec<(f64, quantized::Moments)> = HERMITE7
                     .iter()
@@ -763,7 +765,7 @@ pub fn validate(
             pending.extend(sensor_checks(data.kind, data, bench, t, scenario));
         }
     }
-    let extra = long_stretch_checks(truth, benches);
+    let extra = long_stretch_checks(truth, scenario, benches);
     // Sidak over the checks actually made.
     let (p, z, sqrt_chi2) = sidak(confidence, pending.len() + extra.len());
     let mut checks: Vec<Check> = pending
@@ -782,6 +784,7 @@ pub fn validate(
 /// with truth and such a stretch.
 fn long_stretch_checks(
     truth: &BTreeMap<String, SensorTruth>,
+    scenario: &serde_json::Value,
     benches: &[(SensorData, Benchmark)],
 ) -> Vec<allan::Proto> {
     let mut out = Vec::new();
@@ -789,14 +792,30 @@ fn long_stretch_checks(
         let Some(t) = truth.get(data.kind.key()) else {
             continue;
         };
+        // Physics terms move the stretch's level (Earth rate, temperature): the chain
+        // averaged over the stretch's own samples, as for every other check.
+        let phys = PhysicsContext::of(data.kind, t, scenario);
+        let model = SensorModel::new(data.kind, t);
+        let stretch = |segment: u64, duration: f64| {
+            let mut st = allan::Stretch::of(bench, segment, duration)?;
+            st.level = phys
+                .as_ref()
+                .and_then(|c| c.window(&model, segment, &mut Vec::new()))
+                .map(|(mean, _)| mean);
+            st.filter_time_s = t
+                .lowpass
+                .as_ref()
+                .map_or(0.0, |l| l.order as f64 / (t.rate_hz * -l.pole.ln()));
+            Some(st)
+        };
         if let Some(a) = &bench.allan {
             let duration = a.samples as f64 / a.rate_hz;
-            if let Some(st) = allan::Stretch::of(bench, a.segment, duration) {
+            if let Some(st) = stretch(a.segment, duration) {
                 out.extend(allan::allan_checks(data.kind, t, a, &st));
             }
         }
         if let Some(dr) = &bench.dead_reckoning
-            && let Some(st) = allan::Stretch::of(bench, dr.segment, dr.duration_s)
+            && let Some(st) = stretch(dr.segment, dr.duration_s)
         {
             let noise = allan::axis_noise(data.kind, t, &st);
             out.extend(dead_reckoning::drift_checks(&noise, dr));
