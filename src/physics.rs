@@ -79,7 +79,7 @@ pub fn temperature_at(points: &[[f64; 2]], t_s: f64) -> f64 {
 }
 
 /// The output low-pass filter as the manifest writes it (`truth.<sensor>.lowpass`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LowpassTruth {
     /// The -3 dB frequency of the whole filter, Hz.

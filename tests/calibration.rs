@@ -317,3 +317,55 @@ fn gyroscope_g_sensitivity_is_recovered_against_the_riding_accelerometer() {
             .contains("accelerometer")
     );
 }
+
+/// The `every-term` preset: every error term and every physics term on, both sensors.
+/// `imubench run` validates it, with a check for each recovered parameter: the full
+/// calibration of both sensors (the accelerometer's bias field, the gyroscope's
+/// g-sensitivity), Eq. 3.1 noise, the Allan terms and curve, and the gyroscope's dead
+/// reckoning. Over 41 seeds 1 run failed one check (run confidence 0.99), measured with
+/// `imubench run every-term --seed N` for N in 10..50 and 777.
+#[test]
+fn the_every_term_preset_recovers_each_parameter_within_its_tolerance() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("every");
+    let (code, _, err) = imubench(
+        &[
+            "run",
+            "every-term",
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 0, "{err}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let checks = report["validation"]["checks"].as_array().unwrap();
+    assert!(checks.iter().all(|c| c["pass"] == true));
+    for family in [
+        "accelerometer.calibration.misalignment",
+        "accelerometer.calibration.scale.",
+        "accelerometer.calibration.nonorthogonality_rad.",
+        "accelerometer.calibration.bias.",
+        "accelerometer.calibration.bias_field.",
+        "gyroscope.calibration.misalignment",
+        "gyroscope.calibration.scale.",
+        "gyroscope.calibration.bias.",
+        "gyroscope.calibration.g_sensitivity.",
+        "accelerometer.noise_std.",
+        "gyroscope.noise_std.",
+        "accelerometer.allan.white_noise_density.",
+        "gyroscope.allan.white_noise_density.",
+        "gyroscope.allan.adev.",
+        "gyroscope.dead_reckoning.",
+    ] {
+        assert!(
+            checks
+                .iter()
+                .any(|c| c["check"].as_str().unwrap().starts_with(family)),
+            "no check {family}*"
+        );
+    }
+    assert!(out.join("imu.yaml").exists());
+}

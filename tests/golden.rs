@@ -21,7 +21,7 @@ const PINNED: &[(&str, &str)] = &[
     ),
     (
         "report.json",
-        "5c84b8a6c0b2d1be06ac9a47da855a6c6b4134f3e7d450f2d29cf4eb707d9ea8",
+        "62b61d54438f80d2feb7ef4acace8d339e6fe0bbc7b547ad3b2d507433bf6fab",
     ),
 ];
 

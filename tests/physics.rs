@@ -168,7 +168,7 @@ fn lowpass_noise_variance_follows_the_closed_form_and_the_recursion() {
             &format!("noise_std_mg = 1.0\nlowpass_cutoff_hz = 10.0\nlowpass_order = {order}"),
         );
         let (rows, truth) = simulate(&load(&text, &[]), SensorKind::Accelerometer);
-        let lp = truth.lowpass.clone().expect("lowpass in the truth");
+        let lp = truth.lowpass.expect("lowpass in the truth");
         assert_eq!(lp, LowpassTruth::resolve(10.0, order, 100.0));
         let rho = lp.noise_variance_ratio();
         let n = rows.len() as f64;

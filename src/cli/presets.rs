@@ -34,6 +34,10 @@ pub const PRESETS: &[(&str, &str)] = &[
         include_str!("../../scenarios/whatif-gyro-drift.toml"),
     ),
     ("static-6h", include_str!("../../scenarios/static-6h.toml")),
+    (
+        "every-term",
+        include_str!("../../scenarios/every-term.toml"),
+    ),
 ];
 
 /// A scenario argument resolved: an existing file, else a preset name.

@@ -220,16 +220,27 @@ pub fn benchmark(
     } else {
         None
     };
-    let static_directions = unit == "g" && segs.iter().all(|s| s.rate_dps == 0.0);
-    let accel = riding_accelerometer.and_then(|a| accel_means(segs, a));
+    // An accelerometer is calibrated on its segments at rest (gravity alone: a steady
+    // rotation about the vertical adds the lever arm's centripetal term, which the model
+    // does not have); a gyroscope on all its steady segments.
+    let used: Vec<usize> = (0..segs.len())
+        .filter(|&i| unit != "g" || segs[i].rate_dps == 0.0)
+        .collect();
+    let pick = |v: &[Vector3<f64>]| used.iter().map(|&i| v[i]).collect::<Vec<_>>();
+    let accel = riding_accelerometer
+        .and_then(|a| accel_means(segs, a))
+        .map(|a| pick(&a));
     let (calibration, calibration_not_applicable) = match super::calibration::calibrate(
-        &truths,
-        &means,
-        static_directions,
+        &pick(&truths),
+        &pick(&means),
+        unit == "g",
         accel.as_deref(),
         r_sa.as_ref(),
     ) {
-        Ok(c) => (Some(c), None),
+        Ok(mut c) => {
+            c.used = used;
+            (Some(c), None)
+        }
         Err(why) => (None, Some(why)),
     };
     Ok(Benchmark {

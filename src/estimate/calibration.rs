@@ -166,6 +166,12 @@ fn design_and_inverse(
         .map(|(i, t)| regressors(t, accel.map(|a| &a[i]), degree, r_sa, &mut h))
         .collect();
     let p = design.first().map_or(4, |x| x.len());
+    if design.len() <= p {
+        return Err(format!(
+            "not applicable: {} segments for {p} parameters per axis; the calibration needs more segments than parameters",
+            design.len()
+        ));
+    }
     let mut xtx = DMatrix::<f64>::zeros(p, p);
     for x in &design {
         xtx.ger(1.0, x, x, 1.0);
@@ -291,6 +297,9 @@ pub struct Calibration {
     pub g_sensitivity: Option<[[f64; 3]; 3]>,
     /// Why no g-sensitivity was fitted, when it was not.
     pub g_sensitivity_not_fitted: Option<String>,
+    /// Positions (in the benchmarked segments) of the segments fitted (not written).
+    #[serde(skip)]
+    pub used: Vec<usize>,
     /// The mean accelerations in A the g-sensitivity was fitted against (not written:
     /// they are the accelerometer's own `mean_true`); validation reuses them.
     #[serde(skip)]
@@ -378,6 +387,7 @@ pub fn calibrate(
     );
     Ok(Calibration {
         model,
+        used: (0..truths.len()).collect(),
         accel_regressors: f.g_sensitivity.then(|| accel.map(<[_]>::to_vec)).flatten(),
         g_sensitivity: f
             .g_sensitivity_s()

@@ -572,6 +572,7 @@ fn orientation_items(
                 normal_sd: sd,
                 chi3_sd: 0.0,
                 bound: 0.0,
+                chi1_var: 0.0,
                 note: format!(
                     "from the pose's predicted mean re-aligned by the rotation Horn converges to, psi as commanded (of the equivalent pairs the nearest); commanded {commanded}, so the bias moves it by {:.4} deg; tolerance z(p) * sd of the mean's noise and Horn's error through the tilt Jacobian",
                     c - commanded

@@ -90,6 +90,9 @@ pub struct AxisNoise {
     pub linear: bool,
     /// Converter step.
     pub lsb: f64,
+    /// The output low-pass filter, if any: the white noise reaches the converter
+    /// correlated, with variance `sigma^2 rho`.
+    pub filter: Option<crate::physics::LowpassTruth>,
 }
 
 /// The true input and pose of a static stretch.
@@ -179,6 +182,7 @@ pub fn axis_noise(kind: SensorKind, truth: &SensorTruth, st: &Stretch) -> [AxisN
             gain,
             linear: sigma > 0.0 && sigma >= 0.5 * truth.lsb,
             lsb: truth.lsb,
+            filter: truth.lowpass,
         }
     })
 }
@@ -186,6 +190,26 @@ pub fn axis_noise(kind: SensorKind, truth: &SensorTruth, st: &Stretch) -> [AxisN
 /// Overlapping AVAR at m of white samples of variance `var`.
 pub fn avar_white(var: f64, m: usize) -> f64 {
     var / m as f64
+}
+
+/// Overlapping AVAR at m of white noise through the output filter, `var` its variance
+/// after the filter and `r_k` its autocorrelation: with `V(m) = var (m + 2 sum_(k=1)^(m-1)
+/// (m - k) r_k)` the variance of a sum of m samples, the difference of two adjacent sums
+/// has variance `4 V(m) - V(2m)`, so `AVAR = (4 V(m) - V(2m)) / (2 m^2)`. At large m it
+/// tends to `var (1 + 2 sum r_k) / m`, the white noise before the filter (unit DC gain).
+pub fn avar_filtered_white(var: f64, filter: &crate::physics::LowpassTruth, m: usize) -> f64 {
+    let v = |m: usize| {
+        let mut s = m as f64;
+        for k in 1..m {
+            let r = filter.autocorrelation(k as u64);
+            if r.abs() < 1e-18 {
+                break;
+            }
+            s += 2.0 * (m - k) as f64 * r;
+        }
+        s
+    };
+    var * (4.0 * v(m) - v(2 * m)) / (2.0 * (m * m) as f64)
 }
 
 /// Overlapping AVAR at m of a discrete random walk with increments of variance `step_var`.
@@ -233,8 +257,18 @@ pub fn avar_gauss_markov(q: f64, tau_samples: f64, m: usize) -> f64 {
 /// The predicted AVAR of one axis at m, by term: `[white, random walk, Gauss-Markov]`.
 pub fn predicted_avar_terms(noise: &AxisNoise, m: usize) -> [f64; 3] {
     let g2 = noise.gain * noise.gain;
+    let white = match &noise.filter {
+        None => avar_white(noise.white_var, m),
+        // The filtered Gaussian part with its correlation, and the converter's rounding
+        // (white, after the filter: what the quantized variance adds to sigma^2).
+        Some(f) => {
+            let filtered = noise.sigma.powi(2) * f.noise_variance_ratio();
+            let rounding = (noise.white_var - noise.sigma.powi(2)).max(0.0);
+            avar_filtered_white(filtered, f, m) + avar_white(rounding, m)
+        }
+    };
     [
-        avar_white(noise.white_var, m),
+        white,
         g2 * avar_random_walk(noise.random_walk.powi(2) / noise.rate_hz, m),
         g2 * avar_gauss_markov(noise.gm_std, noise.gm_tau_s * noise.rate_hz, m),
     ]
@@ -328,10 +362,11 @@ impl Proto {
     }
 }
 
-/// Smallest tau, in output-filter time constants (all sections), with a per-tau check.
-/// At tau = 20 time constants the filtered white noise's AVAR is within 5% of the white
-/// model's (its correlation adds about 1 / (tau / time constant) relative).
-pub const MIN_TAU_OVER_FILTER: f64 = 20.0;
+/// Smallest tau, in output-filter time constants (all sections), with a per-tau check:
+/// the predicted AVAR has the filter's correlation ([`avar_filtered_white`]), but the
+/// band's degrees of freedom are those of uncorrelated noise, which shorter taus would
+/// overstate.
+pub const MIN_TAU_OVER_FILTER: f64 = 5.0;
 
 /// The Allan checks of one sensor: per tau and axis the measured AVAR against its band,
 /// and each identified term against the injected one. Axes where the converter is not

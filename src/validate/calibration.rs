@@ -20,11 +20,14 @@
 //! | `bias_field_rms.<axis>` | `z(p)` times the delta-method sd; only where the converged RMS is at least [`RMS_CHECK_MIN_SD`] sds (below that the RMS of a noisy vector is biased up and not normal) |
 //! | `residual_bias_rms.<axis>` | predicted `sum_i (r_i^2 + V_i (1 - h_ii))` over segments, `r_i` the converged fit's residual, `h_ii` the leverage; `z(p)` times the delta-method sd |
 
-use super::{AXES, Pending, Prediction};
+use super::{AXES, DriftAcross, Pending, Prediction};
 use crate::estimate::calibration::{self, LinearFit, decompose};
 use crate::estimate::horn;
 use crate::frames::quat_to_wxyz;
 use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, UnitQuaternion};
+
+/// Most segments for which the drift's covariance across segments is used (O(n^2)).
+pub const MAX_SEGMENTS_DRIFT_ACROSS: usize = 3000;
 
 /// Converged RMS over its sd below which no RMS check is made.
 pub const RMS_CHECK_MIN_SD: f64 = 10.0;
@@ -39,13 +42,64 @@ pub(crate) struct Converged {
     pub(crate) cov: nalgebra::SMatrix<f64, 12, 12>,
     /// Covariance of each axis' parameters, in the fit's order.
     pub(crate) cov_theta: [DMatrix<f64>; 3],
+    /// The segment means' errors per axis.
+    errors: [SegmentErrors; 3],
+    /// Whether the drift's covariance across segments is used.
+    across: bool,
+}
+
+/// The errors of the segment means on one axis: a part independent between segments and,
+/// where the drift is taken across segments, the drift through the converter's gain.
+struct SegmentErrors {
+    /// Variance per segment without the drift shared across segments.
+    independent: Vec<f64>,
+    /// The converter's gain for an input offset per segment (as the quadrature saw it).
+    gains: Vec<f64>,
+}
+
+impl SegmentErrors {
+    fn of(pred: &Prediction, j: usize, across: Option<&DriftAcross>) -> SegmentErrors {
+        let gains: Vec<f64> = pred
+            .pred
+            .iter()
+            .zip(&pred.counts)
+            .map(|(v, n)| {
+                let offset = v.var_of_mean[j] - v.var[j] / n - v.corr_excess * v.corr_var[j] / n;
+                if v.r_var[j] > 0.0 {
+                    (offset.max(0.0) / v.r_var[j]).sqrt()
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        let independent = pred
+            .pred
+            .iter()
+            .zip(&gains)
+            .map(|(v, g)| match across {
+                Some(_) => (v.var_of_mean[j] - g * g * v.drift_var[j]).max(0.0),
+                None => v.var_of_mean[j],
+            })
+            .collect();
+        SegmentErrors { independent, gains }
+    }
+
+    /// The shared drift's covariance of segments i and k.
+    fn common(&self, d: &DriftAcross, j: usize, i: usize, k: usize) -> f64 {
+        self.gains[i] * self.gains[k] * d.cov(j, i, k)
+    }
 }
 
 /// `[M row 0, b0, M row 1, b1, M row 2, b2]` -> the derived values relative to `r_ref`.
 fn derived(theta: &[f64; 12], r_ref: &Matrix3<f64>) -> Option<[f64; 12]> {
     let m = Matrix3::from_fn(|j, k| theta[4 * j + k]);
     let (r, s, abc) = decompose(&m)?;
-    let rv = Rotation3::from_matrix_unchecked(r * r_ref.transpose()).scaled_axis();
+    // Through the quaternion: `Rotation3::scaled_axis` takes acos of the trace, which
+    // rounding can push past 1 near the identity (NaN).
+    let rv = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+        r * r_ref.transpose(),
+    ))
+    .scaled_axis();
     Some([
         rv.x, rv.y, rv.z, s[0], s[1], s[2], abc[0], abc[1], abc[2], theta[3], theta[7], theta[11],
     ])
@@ -60,10 +114,32 @@ impl Converged {
     ) -> Result<Converged, String> {
         let fit = calibration::fit(&pred.truths, accel, &pred.pred_means, degree)?;
         let p = fit.parameters();
+        // Drift shared by segments: its independent share of each mean's variance is
+        // replaced by the full covariance across segments (through the converter's
+        // gain for an offset, as the quadrature saw it). O(n^2 p): up to
+        // MAX_SEGMENTS_DRIFT_ACROSS segments; beyond, drift stays independent (the
+        // tolerance is then too narrow for a parameter the common drift moves, the bias).
+        let across = pred
+            .drift_across
+            .as_ref()
+            .filter(|_| pred.pred.len() <= MAX_SEGMENTS_DRIFT_ACROSS);
+        let errors: [SegmentErrors; 3] =
+            std::array::from_fn(|j| SegmentErrors::of(pred, j, across));
         let cov_theta: [DMatrix<f64>; 3] = std::array::from_fn(|j| {
+            let e = &errors[j];
             let mut meat = DMatrix::<f64>::zeros(p, p);
-            for (x, v) in fit.design.iter().zip(&pred.pred) {
-                meat.ger(v.var_of_mean[j], x, x, 1.0);
+            for (x, v) in fit.design.iter().zip(&e.independent) {
+                meat.ger(*v, x, x, 1.0);
+            }
+            if let Some(d) = across {
+                // sum_i sum_k c_ik x_i x_k^T, one row of c at a time.
+                for (i, xi) in fit.design.iter().enumerate() {
+                    let mut yi = DVector::<f64>::zeros(p);
+                    for (k, xk) in fit.design.iter().enumerate() {
+                        yi.axpy(e.common(d, j, i, k), xk, 1.0);
+                    }
+                    meat.ger(1.0, xi, &yi, 1.0);
+                }
             }
             &fit.normal_inverse * meat * &fit.normal_inverse
         });
@@ -101,6 +177,8 @@ impl Converged {
             values,
             cov: jac * cov12 * jac.transpose(),
             cov_theta,
+            errors,
+            across: across.is_some(),
             fit,
         })
     }
@@ -122,6 +200,7 @@ impl Converged {
             normal_sd: 0.0,
             chi3_sd: sd.to_degrees(),
             bound: 0.0,
+            chi1_var: 0.0,
             note: format!(
                 "{what}: angle (deg) between the estimate {:?} and the R_SA that the least-squares calibration ({}) converges to on these segments, {:?}; that rotation is {:.4} deg from the injected R_SA {:?}; tolerance sqrt(chi2_3(p) lambda_max(C)), C the fit's covariance from the noise of the segment means, propagated through the decomposition (linearised, axes independent: an approximation)",
                 quat_to_wxyz(est),
@@ -160,6 +239,7 @@ impl Converged {
             normal_sd: self.cov[(index, index)].max(0.0).sqrt(),
             chi3_sd: 0.0,
             bound: 0.0,
+            chi1_var: 0.0,
             note: format!(
                 "what the least-squares calibration ({}, ordinary least squares per axis on the segment means) converges to on these segments; injected {injected:e} (the difference, {:.3e}, is what the terms the model leaves out and quantization pull the fit by); tolerance z(p) * delta-method sd from the noise of the segment means",
                 self.model(),
@@ -239,6 +319,7 @@ impl Converged {
                 normal_sd: (2.0 / (9.0 * nf)).sqrt(),
                 chi3_sd: 0.0,
                 bound: 0.0,
+                chi1_var: 0.0,
                 note: format!(
                     "the {n} coefficients (degrees 2..{}) against those the fit converges to, as one statistic: d^2 = {d2:.3} is the Mahalanobis distance under the fit's covariance, chi-square with {n} degrees of freedom, checked as the Wilson-Hilferty normal (d^2/n)^(1/3) ~ N(1 - 2/(9n), 2/(9n)); injected degree {} with RMS {injected_rms:e}",
                     self.fit.degree, injected.degree
@@ -257,6 +338,7 @@ impl Converged {
                         normal_sd: sd,
                         chi3_sd: 0.0,
                         bound: 0.0,
+                        chi1_var: 0.0,
                         note: format!(
                             "RMS over the sphere of the fitted field (root-sum-square of its coefficients) against the converged fit's; injected {injected_rms:e}; tolerance z(p) * delta-method sd"
                         ),
@@ -293,6 +375,7 @@ impl Converged {
                     normal_sd: c_s[(k, k)].max(0.0).sqrt(),
                     chi3_sd: 0.0,
                     bound: 0.0,
+                    chi1_var: 0.0,
                     note: format!(
                         "g-sensitivity (row: sensor axis, column: acceleration in S), unit per g, fitted jointly with the calibration against the accelerometer's mean reading per segment, against what that fit converges to; injected {:e}; tolerance z(p) * sd",
                         injected[j][k]
@@ -312,15 +395,28 @@ impl Converged {
     ) -> Vec<Pending> {
         let nseg = pred.pred.len() as f64;
         let p = self.fit.parameters() as f64;
+        let across = pred.drift_across.as_ref().filter(|_| self.across);
         (0..3)
             .map(|j| {
+                let e = &self.errors[j];
                 let (mut s, mut var_s) = (0.0, 0.0);
-                for (i, (x, pr)) in self.fit.design.iter().zip(&pred.pred).enumerate() {
+                for (i, x) in self.fit.design.iter().enumerate() {
                     let r = pred.pred_means[i][j] - self.fit.model(i)[j];
                     let h = (x.transpose() * &self.fit.normal_inverse * x)[(0, 0)];
-                    let v = pr.var_of_mean[j];
-                    s += r * r + v * (1.0 - h);
+                    let v = e.independent[i] + across.map_or(0.0, |d| e.common(d, j, i, i));
+                    s += r * r + e.independent[i] * (1.0 - h);
                     var_s += 4.0 * r * r * v + 2.0 * (v * (1.0 - h)).powi(2);
+                }
+                // The shared drift: E |(I - H) d|^2 = tr(C) - tr(H C).
+                if let Some(d) = across {
+                    let n = self.fit.design.len();
+                    for i in 0..n {
+                        let hi = &self.fit.normal_inverse * &self.fit.design[i];
+                        s += e.common(d, j, i, i);
+                        for k in 0..n {
+                            s -= self.fit.design[k].dot(&hi) * e.common(d, j, i, k);
+                        }
+                    }
                 }
                 let want = (s / nseg).sqrt();
                 let sd = var_s.sqrt() / nseg / (2.0 * want.max(f64::MIN_POSITIVE));
@@ -331,8 +427,9 @@ impl Converged {
                     normal_sd: sd,
                     chi3_sd: 0.0,
                     bound: 0.0,
+                    chi1_var: 0.0,
                     note: format!(
-                        "RMS over the {nseg} segments of mean_meas minus the calibrated model, predicted as the converged fit's residual plus each mean's noise times (1 - leverage) ({p} parameters per axis); tolerance z(p) * delta-method sd"
+                        "RMS over the {nseg} segments of mean_meas minus the calibrated model, predicted as the converged fit's residual plus each mean's noise times (1 - leverage) ({p} parameters per axis), and the drift shared by segments as tr(C) - tr(H C); tolerance z(p) * delta-method sd"
                     ),
                 }
             })

@@ -117,6 +117,7 @@ mod tests {
             gain: 1.0,
             linear: true,
             lsb: 1e-9,
+            filter: None,
         }
     }
 

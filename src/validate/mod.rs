@@ -151,6 +151,7 @@ impl ArmErrors {
 
 /// A segment's predicted mean per axis and the variance of its observed mean, and the
 /// expected within-segment variance, its variance across offsets and fourth moment.
+#[derive(Clone)]
 pub(crate) struct Predicted {
     /// Bound on the variance the settling residual adds inside the window.
     pub(crate) settling_var: Vector3<f64>,
@@ -165,6 +166,9 @@ pub(crate) struct Predicted {
     pub(crate) rot_var: f64,
     /// Variance of the drift per segment, per sensor axis.
     pub(crate) drift_var: Vector3<f64>,
+    /// The random walk's spread inside the window, its first Karhunen-Loeve term: that
+    /// weight times a chi-square with one degree of freedom, per axis.
+    pub(crate) rw_chi1: Vector3<f64>,
     /// Variance of the per-segment input offset `r` per sensor axis, as the quadrature
     /// above used it.
     pub(crate) r_var: Vector3<f64>,
@@ -327,11 +331,15 @@ fn predict(
             // Drift moves inside a long window too: a random walk K spreads about its mean
             // by K^2 T / 6 over T seconds, a Gauss-Markov term (std q, time tau) by
             // q^2 (1 - 2 tau/T + 2 (tau/T)^2 (1 - e^(-T/tau))). Taken as extra noise.
-            // One realisation of that spread is itself uncertain: for a random walk the
-            // spread's sd is sqrt(1/45) / (1/6) = 0.894 of its mean (standard Brownian
-            // motion on [0, 1]: E = 1/6, Var = 1/45); for Gauss-Markov about sqrt(2 tau/T).
+            // One realisation of that spread is itself uncertain. For a random walk it is
+            // K^2 T sum_k lambda_k chi2_1 with lambda_k = 1/(k pi)^2 (Karhunen-Loeve of a
+            // Brownian path about its mean: E = 1/6, Var = 1/45), heavily skewed: the
+            // first term (61% of the mean) is kept as a chi-square with one degree of
+            // freedom (`rw_chi1`), the rest (mean 1/6 - 1/pi^2, sd 0.041) as normal, sd
+            // 0.247 of the mean. For Gauss-Markov about sqrt(2 tau/T) of it, normal.
             let window_s = n / truth.rate_hz;
             let mut drift_within_sd = [0.0f64; 3];
+            let mut rw_chi1 = [0.0f64; 3];
             let sigma_eff: [f64; 3] = std::array::from_fn(|j| {
                 let (q, tau) = (
                     truth.bias_instability.std[j],
@@ -349,7 +357,8 @@ fn predict(
                 } else {
                     0.0
                 };
-                drift_within_sd[j] = (0.894 * rw).hypot(gm_sd);
+                drift_within_sd[j] = (0.041 * rw * 6.0).hypot(gm_sd);
+                rw_chi1[j] = truth.random_walk[j].powi(2) * window_s / std::f64::consts::PI.powi(2);
                 if phys.is_some() {
                     (truth.noise_std[j].powi(2) * rho + rw + gm + det_var[j]).sqrt()
                 } else {
@@ -365,6 +374,7 @@ fn predict(
                 settling_var: Vector3::zeros(),
                 rot_var: 0.0,
                 drift_var: Vector3::from(drift_var),
+                rw_chi1: Vector3::from(rw_chi1),
                 r_var: Vector3::zeros(),
                 corr_var: Vector3::from(truth.noise_std.map(|v| v * v * rho)),
                 corr_excess,
@@ -452,12 +462,18 @@ pub(crate) struct Pending {
     pub(crate) chi3_sd: f64,
     /// A fixed part of the tolerance (a bound, not a spread).
     pub(crate) bound: f64,
+    /// The scale of a chi-square term with one degree of freedom in the estimate (its
+    /// deviation from its mean, `scale (chi2_1 - 1)`, reaches `(z(p)^2 - 1) scale`).
+    pub(crate) chi1_var: f64,
     pub(crate) note: String,
 }
 
 impl Pending {
     pub(crate) fn finish(self, z: f64, sqrt_chi2: f64) -> Check {
-        let tolerance = z * self.normal_sd + sqrt_chi2 * self.chi3_sd + self.bound;
+        let tolerance = z * self.normal_sd
+            + sqrt_chi2 * self.chi3_sd
+            + self.bound
+            + (z * z - 1.0).max(0.0) * self.chi1_var;
         Check {
             pass: (self.estimate - self.truth).abs() <= tolerance,
             check: self.check,
@@ -479,6 +495,7 @@ pub(crate) fn sidak(confidence: f64, m: usize) -> (f64, f64, f64) {
 /// What a correct estimator converges to on one sensor's (steady) segments, given the
 /// manifest's truth, and the spread of what it sees: the shared ground of every check,
 /// whoever made the estimate (imubench's own [`validate`] and [`crate::score`]).
+#[derive(Clone)]
 pub(crate) struct Prediction {
     pub(crate) key: &'static str,
     pub(crate) pred: Vec<Predicted>,
@@ -497,6 +514,64 @@ pub(crate) struct Prediction {
     /// Physics terms (issue 7): `None` when off, `Some(true)` when predicted,
     /// `Some(false)` when on but the manifest's scenario could not be re-read to predict them.
     pub(crate) physics: Option<bool>,
+    /// The drift's covariance across segments, where there is drift and the scenario
+    /// gives the segments' times.
+    pub(crate) drift_across: Option<DriftAcross>,
+}
+
+/// The drift shared by segments: a random walk started at zero and a stationary
+/// Gauss-Markov process, seen at each segment's window middle. The per-segment variance
+/// in [`Predicted`] treats drift as independent between segments; a fit over segments
+/// (the full calibration's bias, above all) sees its common part, which does not average
+/// out: `Cov(d_i, d_k) = K^2 min(t_i, t_k) + q^2 e^(-|t_i - t_k| / tau)` per axis.
+#[derive(Clone)]
+pub(crate) struct DriftAcross {
+    /// Window middle of each segment, seconds from the start.
+    pub(crate) t_s: Vec<f64>,
+    /// Per axis `(K, q, tau)`.
+    pub(crate) terms: [(f64, f64, f64); 3],
+}
+
+impl DriftAcross {
+    fn of(truth: &SensorTruth, data: &SensorData, scenario: &serde_json::Value) -> Option<Self> {
+        let terms: [(f64, f64, f64); 3] = std::array::from_fn(|j| {
+            (
+                truth.random_walk[j],
+                truth.bias_instability.std[j],
+                truth.bias_instability.correlation_time_s[j],
+            )
+        });
+        if terms.iter().all(|(k, q, _)| *k == 0.0 && *q == 0.0) {
+            return None;
+        }
+        let mut raw: crate::scenario::RawScenario =
+            serde_json::from_value(scenario.clone()).ok()?;
+        let scn = crate::scenario::validate::validate(&mut raw).ok()?;
+        let bounds = scn.arm.boundaries_ns();
+        let t_s = data
+            .segments
+            .iter()
+            .map(|s| {
+                let i = s.segment as usize;
+                let seg = scn.arm.segments.get(i)?;
+                let mid = bounds[i] + (seg.acquire_ns[0] + seg.acquire_ns[1]) / 2;
+                Some(mid as f64 * 1e-9)
+            })
+            .collect::<Option<Vec<f64>>>()?;
+        Some(DriftAcross { t_s, terms })
+    }
+
+    /// `Cov(d_i, d_k)` on axis `j`.
+    pub(crate) fn cov(&self, j: usize, i: usize, k: usize) -> f64 {
+        let (kk, q, tau) = self.terms[j];
+        let (a, b) = (self.t_s[i], self.t_s[k]);
+        let gm = if q > 0.0 && tau > 0.0 {
+            q * q * (-(a - b).abs() / tau).exp()
+        } else {
+            0.0
+        };
+        kk * kk * a.min(b) + gm
+    }
 }
 
 impl Prediction {
@@ -549,6 +624,24 @@ impl Prediction {
             truth_quat: truth.misalignment_quat,
             counts: data.segments.iter().map(|s| s.count as f64).collect(),
             physics,
+            drift_across: DriftAcross::of(truth, data, scenario),
+        }
+    }
+
+    /// The same prediction restricted to the segments at positions `keep` (Horn's
+    /// fields stay those of all segments).
+    pub(crate) fn subset(&self, keep: &[usize]) -> Prediction {
+        let pick = |v: &[Vector3<f64>]| keep.iter().map(|&i| v[i]).collect::<Vec<_>>();
+        Prediction {
+            pred: keep.iter().map(|&i| self.pred[i].clone()).collect(),
+            truths: pick(&self.truths),
+            pred_means: pick(&self.pred_means),
+            counts: keep.iter().map(|&i| self.counts[i]).collect(),
+            drift_across: self.drift_across.as_ref().map(|d| DriftAcross {
+                t_s: keep.iter().map(|&i| d.t_s[i]).collect(),
+                terms: d.terms,
+            }),
+            ..self.clone()
         }
     }
 
@@ -563,6 +656,7 @@ impl Prediction {
             normal_sd: 0.0,
             chi3_sd: self.horn_sd_rad.to_degrees(),
             bound: 0.0,
+            chi1_var: 0.0,
             note: format!(
                 "angle (deg) between Horn's estimate {:?} and the rotation it converges to {:?}; that rotation is {:.4} deg from the injected R_SA {:?} (Horn absorbs the rotation-like part of bias, bias field and non-orthogonality on this grid)",
                 quat_to_wxyz(est),
@@ -580,9 +674,10 @@ impl Prediction {
         let total: f64 = self.counts.iter().sum();
         let mut checks = Vec::new();
         for j in 0..3 {
-            let (mut v_lo, mut v_hi, mut var_v) = (0.0, 0.0, 0.0);
+            let (mut v_lo, mut v_hi, mut var_v, mut chi1) = (0.0, 0.0, 0.0, 0.0);
             for (n, p) in self.counts.iter().zip(&self.pred) {
                 let n = *n;
+                chi1 += (n - 1.0) * p.rw_chi1[j];
                 // Filtered (correlated) noise loses D - 1 more degrees of freedom.
                 let lost = p.corr_excess * p.corr_var[j];
                 v_lo += (n - 1.0) * p.var[j] - lost;
@@ -604,6 +699,13 @@ impl Prediction {
                 normal_sd: if want > 0.0 { sd_v / (2.0 * want) } else { 0.0 },
                 chi3_sd: 0.0,
                 bound: 0.5 * (hi - lo),
+                // A weighted sum of chi2_1 terms has its upper quantile below that of
+                // one chi2_1 with the summed weight (conservative across segments).
+                chi1_var: if want > 0.0 {
+                    chi1 / total / (2.0 * want)
+                } else {
+                    0.0
+                },
                 note: note.to_string(),
             });
         }
@@ -654,6 +756,7 @@ impl Prediction {
                 // Horn's own error moves each re-aligned mean by up to its bound times |t|.
                 chi3_sd: horn_sd_rad * max_t,
                 bound: 0.0,
+                chi1_var: 0.0,
                 note: "predicted from the re-aligned predicted means plus the noise of each mean; tolerance z(p) * delta-method sd + Horn's tolerance * |true|".into(),
             });
         }
@@ -715,6 +818,13 @@ fn calibration_checks(
     accel: Option<&[Vector3<f64>]>,
 ) -> Vec<Pending> {
     let degree = cal.bias_field.as_ref().map_or(0, |f| f.degree);
+    let sub;
+    let prediction = if cal.used.len() == prediction.pred.len() {
+        prediction
+    } else {
+        sub = prediction.subset(&cal.used);
+        &sub
+    };
     let Ok(conv) = calibration::Converged::new(prediction, degree, accel) else {
         return Vec::new();
     };
