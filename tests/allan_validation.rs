@@ -6,9 +6,7 @@
 
 use crate::common::*;
 use imubench::dataset::{self, read};
-use imubench::generate;
 use imubench::report::{self, Report};
-use imubench::scenario::SensorKind;
 use imubench::validate::Check;
 
 /// static-6h's error model on a shorter hold at a lower rate.
@@ -28,30 +26,7 @@ fn short_static(minutes: f64, rate: f64, seed: u64) -> String {
 
 /// The dataset as `read_dataset` would see it (long records kept), in memory.
 fn dataset(text: &str) -> read::Dataset {
-    let loaded = load(text, &[]);
-    let mut ds = dataset::simulate_in_memory(&loaded);
-    let truth = ds.manifest.truth.clone().unwrap();
-    ds.sensors = SensorKind::ALL
-        .iter()
-        .filter_map(|k| {
-            let t = truth.get(k.key())?;
-            let keep = (read::ALLAN_MIN_S * t.rate_hz).ceil() as u64;
-            let mut acc = read::SegmentAccumulator::keeping_longest(keep);
-            generate::simulate::<()>(&loaded.scenario, *k, t, |row| {
-                acc.push(
-                    row.segment,
-                    [row.phi_deg, row.psi_deg, row.theta_deg, row.rate_dps],
-                    row.used,
-                    row.true_a.into(),
-                    row.meas.into(),
-                );
-                Ok(())
-            })
-            .unwrap();
-            Some(acc.finish(*k))
-        })
-        .collect();
-    ds
+    dataset::simulate_in_memory(&load(text, &[]))
 }
 
 fn build(ds: &read::Dataset) -> Report {
