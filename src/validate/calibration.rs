@@ -29,6 +29,10 @@ use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, UnitQuaternion};
 /// Most segments for which the drift's covariance across segments is used (O(n^2)).
 pub const MAX_SEGMENTS_DRIFT_ACROSS: usize = 3000;
 
+/// Most segments for which the residual check uses the dense covariance of the residuals
+/// (O(n^3)).
+pub const MAX_SEGMENTS_DENSE_RESIDUAL: usize = 1000;
+
 /// Converged RMS over its sd below which no RMS check is made.
 pub const RMS_CHECK_MIN_SD: f64 = 10.0;
 
@@ -407,14 +411,34 @@ impl Converged {
                     s += r * r + e.independent[i] * (1.0 - h);
                     var_s += 4.0 * r * r * v + 2.0 * (v * (1.0 - h)).powi(2);
                 }
-                // The shared drift: E |(I - H) d|^2 = tr(C) - tr(H C).
+                // The shared drift: E |(I - H) d|^2 = tr(C) - tr(H C). With it the residuals
+                // are correlated, and the variance of their sum of squares is that of a
+                // Gaussian quadratic form: 2 tr(S_r^2) + 4 r^T S_r r, S_r = (I - H) S (I - H),
+                // S the means' full covariance (dense: up to MAX_SEGMENTS_DENSE_RESIDUAL
+                // segments; beyond, the independent approximation above).
                 if let Some(d) = across {
                     let n = self.fit.design.len();
-                    for i in 0..n {
-                        let hi = &self.fit.normal_inverse * &self.fit.design[i];
-                        s += e.common(d, j, i, i);
-                        for k in 0..n {
-                            s -= self.fit.design[k].dot(&hi) * e.common(d, j, i, k);
+                    if n <= MAX_SEGMENTS_DENSE_RESIDUAL {
+                        let pp = self.fit.parameters();
+                        let xs = DMatrix::from_fn(n, pp, |i, a| self.fit.design[i][a]);
+                        let h = &xs * &self.fit.normal_inverse * xs.transpose();
+                        let rmat = DMatrix::<f64>::identity(n, n) - h;
+                        let sig = DMatrix::from_fn(n, n, |i, k| {
+                            e.common(d, j, i, k) + if i == k { e.independent[i] } else { 0.0 }
+                        });
+                        let sr = &rmat * sig * &rmat;
+                        let r = DVector::from_fn(n, |i, _| {
+                            pred.pred_means[i][j] - self.fit.model(i)[j]
+                        });
+                        s = r.norm_squared() + sr.trace();
+                        var_s = 2.0 * sr.component_mul(&sr).sum() + 4.0 * (r.transpose() * &sr * &r)[(0, 0)];
+                    } else {
+                        for i in 0..n {
+                            let hi = &self.fit.normal_inverse * &self.fit.design[i];
+                            s += e.common(d, j, i, i);
+                            for k in 0..n {
+                                s -= self.fit.design[k].dot(&hi) * e.common(d, j, i, k);
+                            }
                         }
                     }
                 }
