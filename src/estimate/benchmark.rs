@@ -284,7 +284,7 @@ pub fn benchmark(
 /// The accelerometer's mean ideal reading (in A) over each of these segments, where it has
 /// every one of them: the acceleration a gyroscope's g-sensitivity acts on.
 pub fn accel_means(
-    segs: &[super::super::dataset::read::SegmentStats],
+    segs: &[crate::dataset::read::SegmentStats],
     accel: &SensorData,
 ) -> Option<Vec<Vector3<f64>>> {
     let by_index: std::collections::HashMap<u64, Vector3<f64>> = accel

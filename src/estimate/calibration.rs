@@ -96,6 +96,10 @@ pub struct LinearFit {
     pub m: Matrix3<f64>,
     /// `R_SA` from M.
     pub r_sa: Matrix3<f64>,
+    /// Scale-factor errors `s` from M.
+    pub scale: [f64; 3],
+    /// Non-orthogonality `[a, b, c]` from M, radians.
+    pub nonorthogonality_rad: [f64; 3],
 }
 
 impl LinearFit {
@@ -203,7 +207,7 @@ fn fit_once(
         &normal_inverse * xty
     });
     let m = Matrix3::from_fn(|j, k| theta[j][k]);
-    let (r, _, _) = decompose(&m)
+    let (r, scale, nonorthogonality_rad) = decompose(&m)
         .ok_or("not applicable: the fitted M is not D T R_SA with positive scale (a reflection)")?;
     Ok(LinearFit {
         degree,
@@ -213,6 +217,8 @@ fn fit_once(
         theta,
         m,
         r_sa: r,
+        scale,
+        nonorthogonality_rad,
     })
 }
 
@@ -339,7 +345,7 @@ pub fn calibrate(
             ),
         },
     };
-    let (r, scale, abc) = decompose(&f.m).ok_or("not applicable: decomposition failed")?;
+    let (r, scale, abc) = (f.r_sa, f.scale, f.nonorthogonality_rad);
     let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
     let nres = truths.len() as f64;
     let residual_bias_rms: [f64; 3] = std::array::from_fn(|j| {

@@ -181,6 +181,13 @@ pub(crate) struct Predicted {
     pub(crate) square_sum_factor: f64,
 }
 
+/// The manifest's resolved scenario read back into a validated [`crate::scenario::Scenario`]
+/// (for the commanded motion and the segments' times); `None` when it does not validate.
+fn resolved_scenario(scenario: &serde_json::Value) -> Option<crate::scenario::Scenario> {
+    let mut raw: crate::scenario::RawScenario = serde_json::from_value(scenario.clone()).ok()?;
+    crate::scenario::validate::validate(&mut raw).ok()
+}
+
 /// The physics terms (issue 7) as the prediction needs them: the resolved scenario (for
 /// the commanded motion and time of every used sample) and the stage of the generator.
 pub(crate) struct PhysicsContext {
@@ -210,9 +217,7 @@ impl PhysicsContext {
         if !crate::physics::any_on(truth) && !gravity_dependent {
             return None;
         }
-        let mut raw: crate::scenario::RawScenario =
-            serde_json::from_value(scenario.clone()).ok()?;
-        let scenario = crate::scenario::validate::validate(&mut raw).ok()?;
+        let scenario = resolved_scenario(scenario)?;
         let stage = crate::physics::Stage::including_off(kind, truth, scenario.gravity_mps2);
         Some(PhysicsContext {
             bounds: scenario.arm.boundaries_ns(),
@@ -544,9 +549,7 @@ impl DriftAcross {
         if terms.iter().all(|(k, q, _)| *k == 0.0 && *q == 0.0) {
             return None;
         }
-        let mut raw: crate::scenario::RawScenario =
-            serde_json::from_value(scenario.clone()).ok()?;
-        let scn = crate::scenario::validate::validate(&mut raw).ok()?;
+        let scn = resolved_scenario(scenario)?;
         let bounds = scn.arm.boundaries_ns();
         let t_s = data
             .segments

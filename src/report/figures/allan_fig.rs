@@ -103,7 +103,6 @@ pub fn allan_deviation(
                 .configure_mesh()
                 .light_line_style(RGBColor(238, 238, 238))
                 .max_light_lines(3)
-                .max_light_lines(3)
                 .bold_line_style(RGBColor(215, 215, 215))
                 .x_label_formatter(&fmt)
                 .y_label_formatter(&fmt)
