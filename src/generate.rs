@@ -9,42 +9,11 @@
 use crate::arm;
 use crate::rng::{self, Term};
 use crate::scenario::{Scenario, SensorKind};
-use crate::sensor::adc::round_ties_away;
 use crate::sensor::drift::DriftState;
-use crate::sensor::{SensorModel, SensorTruth};
+use crate::sensor::{Row, SensorModel, SensorTruth};
+use crate::time::{round_ties_away, sample_time_ns};
 use crate::truth;
 use rand_distr::{Distribution, StandardNormal};
-
-/// One sample as the dataset writes it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Row {
-    /// Time stamp, ns from the start.
-    pub t_ns: i64,
-    /// Segment (pose or rotation) index.
-    pub segment: u64,
-    /// Commanded axis elevation, degrees.
-    pub phi_deg: f64,
-    /// Commanded axis azimuth, degrees.
-    pub psi_deg: f64,
-    /// Commanded rotation angle, degrees.
-    pub theta_deg: f64,
-    /// Commanded plateau rate, deg/s (0 for holds and slews).
-    pub rate_dps: f64,
-    /// Inside the acquisition window.
-    pub used: bool,
-    /// Ideal reading in A at the commanded motion.
-    pub true_a: [f64; 3],
-    /// Output in the sensor's unit.
-    pub meas: [f64; 3],
-    /// Integer counts.
-    pub raw: [i64; 3],
-}
-
-/// Time of sample `k` at `rate_hz`, ns (`round`, ties away from zero).
-#[inline]
-pub fn sample_time_ns(k: u64, rate_hz: f64) -> i64 {
-    round_ties_away(k as f64 * 1e9 / rate_hz)
-}
 
 /// Simulates one sensor over the whole trajectory, handing each row to `sink` in time
 /// order. Returns the number of rows.
@@ -69,10 +38,10 @@ pub fn simulate<E>(
         model.has_noise(),
     );
     let mut scratch = Vec::new();
-    // Physics stage (issue 7): `None` unless a lever arm, Earth rate, temperature,
+    // The optional physics stage: `None` unless a lever arm, Earth rate, temperature,
     // low-pass or time-offset term is on, so the default path below is unchanged (with a
     // stage, the fixed-hold shortcut is off and every sample goes through the stage).
-    let mut phys = crate::physics::Stage::new(kind, truth_params, scenario.gravity_mps2);
+    let mut phys = crate::sensor::physics::Stage::new(kind, truth_params, scenario.gravity_mps2);
     let mut k: u64 = 0;
     for (i, seg) in arm_spec.segments.iter().enumerate() {
         let (t0, t1) = (bounds[i], bounds[i + 1]);

@@ -6,12 +6,42 @@
 //!
 //! The modules follow the data: [`scenario`] (TOML -> validated scenario) -> [`arm`]
 //! (trajectory and imperfections) -> [`truth`] (ideal inputs in frame A) -> [`sensor`]
-//! (the error chain) -> [`generate`] (the sample loop) -> [`dataset`] (the files) ->
-//! [`estimate`] (the thesis' estimators) -> [`validate`] (imubench's estimates against the
-//! truth) and [`score`] (anyone's estimates against the truth, same tolerances) ->
-//! [`report`]; [`sweep`] runs the what-if sweeps over all of it. [`physics`] holds the
-//! optional terms beyond the thesis (lever arm, Earth rate, temperature, output low-pass,
-//! time offset between the streams).
+//! (the error chain, with the optional [`sensor::physics`] terms beyond the thesis: lever
+//! arm, Earth rate, temperature, output low-pass, time offset between the streams) ->
+//! [`generate`] (the sample loop) -> [`pipeline`] (generate, then write) -> [`dataset`]
+//! (the files) -> [`estimate`] (the thesis' estimators) -> [`validate`] (imubench's
+//! estimates against the truth) and [`score`] (anyone's estimates against the truth, same
+//! tolerances) -> [`report`]; [`sweep`] runs the what-if sweeps over all of it.
+//!
+//! ## Layers
+//!
+//! A module uses only modules on floors below its own; modules on one floor do not use
+//! each other. `tests/architecture.rs` reads this list (the one place the order is
+//! written) and fails on any `crate::` path that points up or sideways; a module it lists
+//! need not exist yet, but every module declared here must be listed.
+//!
+//! - floor 12: `cli`, `fuzzing` — the command line; the fuzz targets' entry points
+//! - floor 11: `score`, `sweep` — anyone's estimates against the truth; what-if sweeps
+//! - floor 10: `report` — renders the analysis: tables, pages, figures
+//! - floor 9: `analysis` — every estimator run on one dataset
+//! - floor 8: `validate` — predictions and tolerances: imubench's estimates against the truth
+//! - floor 7: `estimate` — the estimators, pure functions of the samples
+//! - floor 6: `pipeline` — generate, then write (to disk or in memory)
+//! - floor 5: `dataset`, `generate` — the files, written from rows they are handed, and
+//!   read; the sample loop
+//! - floor 4: `sensor` — the error chain, its optional physics terms included
+//! - floor 3: `truth` — the ideal inputs a perfect sensor would read
+//! - floor 2: `arm` — trajectories and the arm's imperfections
+//! - floor 1: `rng`, `scenario` — named random streams; the validated scenario
+//! - floor 0: `frames`, `time` — typed frames; integer-ns sample times
+//!
+//! Against the sketch this shape was drawn from, three choices: the one-module-per-floor
+//! chain `arm` < `truth` < `sensor` (the optional physics need the arm's imperfections and
+//! the ideal inputs, and the ideal inputs need the arm state, so they cannot be peers);
+//! `dataset` beside `generate` rather than above it, so the test itself proves the files
+//! never call the simulator (the row type they share lives in [`sensor`]); and
+//! [`pipeline`] as its own floor instead of inside `cli`, because `sweep` needs the same
+//! generate-then-reduce path in memory.
 //!
 //! ## Conventions
 //! - **World frame W**: Z points down along gravity; X, Y horizontal.
@@ -49,12 +79,13 @@ pub mod estimate;
 pub mod frames;
 pub mod fuzzing;
 pub mod generate;
-pub mod physics;
+pub mod pipeline;
 pub mod report;
 pub mod rng;
 pub mod scenario;
 pub mod score;
 pub mod sensor;
 pub mod sweep;
+pub mod time;
 pub mod truth;
 pub mod validate;

@@ -8,7 +8,17 @@
 use crate::arm::ArmState;
 use crate::frames::{Arm, Vec3, World};
 use crate::scenario::SensorKind;
-use crate::sensor::Inputs;
+
+/// One sample's physical inputs in the (actual) arm frame A.
+#[derive(Debug, Clone, Copy)]
+pub struct Inputs {
+    /// What the sensor measures: gravity direction (accelerometer, g) or angular rate (gyroscope, deg/s).
+    pub x_a: Vec3<Arm>,
+    /// Gravity direction in A, unit vector (for the bias field).
+    pub gravity_dir_a: Vec3<Arm>,
+    /// Accelerometer input in g (for g-sensitivity).
+    pub accel_a: Vec3<Arm>,
+}
 
 /// Gravity direction seen in A (unit vector): `R_WA^T e_z`.
 pub fn gravity_dir_a(state: &ArmState) -> Vec3<Arm> {

@@ -5,7 +5,8 @@
 //! accumulator, so a run takes a fraction of a second.
 
 use crate::common::*;
-use imubench::dataset::{self, read};
+use imubench::dataset::read;
+use imubench::pipeline;
 use imubench::report::{self, Report};
 use imubench::validate::Check;
 
@@ -26,7 +27,7 @@ fn short_static(minutes: f64, rate: f64, seed: u64) -> String {
 
 /// The dataset as `read_dataset` would see it (long records kept), in memory.
 fn dataset(text: &str) -> read::Dataset {
-    dataset::simulate_in_memory(&load(text, &[]))
+    pipeline::simulate_in_memory(&load(text, &[]))
 }
 
 fn build(ds: &read::Dataset) -> Report {

@@ -3,7 +3,8 @@
 //! fails the check that names it.
 
 use crate::common::*;
-use imubench::dataset::{self, read};
+use imubench::dataset::read;
+use imubench::pipeline;
 use imubench::report;
 
 /// A static grid with every calibration term: a 40-degree mount, scale, non-orthogonality,
@@ -35,7 +36,7 @@ bias_field = { degree = 3, rms_mg = [6.0, 4.0, 8.0] }
 fn every_term_dataset(dir: &std::path::Path, seed: u64) -> read::Dataset {
     let loaded = load(EVERY_TERM, &[&format!("scenario.seed={seed}")]);
     let out = dir.join(format!("every-{seed}"));
-    dataset::write_dataset(&loaded, &out).unwrap();
+    pipeline::write_dataset(&loaded, &out).unwrap();
     read::read_dataset(&out).unwrap()
 }
 
@@ -251,7 +252,7 @@ noise_std_mg = 1.0
 fn gyroscope_g_sensitivity_is_recovered_against_the_riding_accelerometer() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("g");
-    dataset::write_dataset(&load(GYRO_G, &[]), &out).unwrap();
+    pipeline::write_dataset(&load(GYRO_G, &[]), &out).unwrap();
     let ds = read::read_dataset(&out).unwrap();
     let rep = report::build(&ds, 0.99).unwrap();
     let v = rep.validation.as_ref().unwrap();
@@ -307,7 +308,7 @@ fn gyroscope_g_sensitivity_is_recovered_against_the_riding_accelerometer() {
     // Without the accelerometer the g-sensitivity is not fitted, and the report says why.
     let alone = tmp.path().join("alone");
     let text = GYRO_G.split("[accelerometer]").next().unwrap();
-    dataset::write_dataset(&load(text, &[]), &alone).unwrap();
+    pipeline::write_dataset(&load(text, &[]), &alone).unwrap();
     let rep = report::build(&read::read_dataset(&alone).unwrap(), 0.99).unwrap();
     let cal = rep.gyroscope.unwrap().calibration.unwrap();
     assert!(cal.g_sensitivity.is_none());

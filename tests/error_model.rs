@@ -7,7 +7,7 @@ use imubench::sensor::{Inputs, SensorModel, SensorTruth};
 
 /// Pooled within-segment std per axis (deviations from each segment's mean), with the
 /// n/(n-1) correction so that it is unbiased for the variance.
-fn pooled_std(segments: &[Vec<imubench::generate::Row>]) -> [f64; 3] {
+fn pooled_std(segments: &[Vec<imubench::sensor::Row>]) -> [f64; 3] {
     let mut ss = [0.0; 3];
     let mut dof = 0.0;
     for seg in segments.iter().filter(|s| s.len() > 1) {

@@ -5,6 +5,7 @@ mod common;
 
 mod allan;
 mod allan_validation;
+mod architecture;
 mod bad_inputs;
 mod calibration;
 mod cli;

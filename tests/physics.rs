@@ -4,8 +4,8 @@
 //! term from the manifest's truth fails), and bad values are exit 2 naming the field.
 
 use crate::common::*;
-use imubench::physics::{LowpassTruth, earth_rate_dps};
 use imubench::scenario::SensorKind;
+use imubench::sensor::physics::{LowpassTruth, earth_rate_dps};
 use std::path::Path;
 
 /// One accelerometer, 32-bit (LSB 1e-9 g: quantization negligible), no error terms, on the
@@ -134,7 +134,7 @@ fn temperature_ramp_moves_bias_and_scale_linearly() {
 }
 
 /// Pooled within-segment variance (deviations from each segment's mean, over n).
-fn pooled_var(rows: &[imubench::generate::Row]) -> [f64; 3] {
+fn pooled_var(rows: &[imubench::sensor::Row]) -> [f64; 3] {
     let segs = used_by_segment(rows);
     let mut ss = [0.0; 3];
     let mut n = 0.0;

@@ -4,8 +4,9 @@
 //! Python example end to end.
 
 use crate::common::*;
-use imubench::dataset::{self, read};
+use imubench::dataset::read;
 use imubench::frames::{quat_from_wxyz, quat_to_wxyz};
+use imubench::pipeline;
 use imubench::report;
 use imubench::score::{self, Estimate, MisalignmentKind, Scorecard, SensorEstimate, Status};
 use nalgebra::{Matrix3, Matrix4, UnitQuaternion, Vector3, Vector4};
@@ -17,7 +18,7 @@ fn dataset_for(preset_name: &str, seed: Option<u64>, dir: &Path) -> (PathBuf, re
     let sets: Vec<&str> = sets.iter().map(|s| s.as_str()).collect();
     let loaded = load(&preset(preset_name), &sets);
     let out = dir.join(format!("{preset_name}-{seed:?}"));
-    dataset::write_dataset(&loaded, &out).unwrap();
+    pipeline::write_dataset(&loaded, &out).unwrap();
     let ds = read::read_dataset(&out).unwrap();
     (out, ds)
 }

@@ -597,9 +597,9 @@ fn in_memory_simulation_reduces_to_the_same_report_as_the_files() {
         let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
         let loaded = imubench::scenario::load_str(&text, Path::new("x.toml"), &sets).unwrap();
         let dir = tmp.path().join(name);
-        imubench::dataset::write_dataset(&loaded, &dir).unwrap();
+        imubench::pipeline::write_dataset(&loaded, &dir).unwrap();
         let from_files = imubench::dataset::read::read_dataset(&dir).unwrap();
-        let in_memory = imubench::dataset::simulate_in_memory(&loaded);
+        let in_memory = imubench::pipeline::simulate_in_memory(&loaded);
         assert_eq!(from_files.manifest, in_memory.manifest, "{name}: manifest");
         for (a, b) in from_files.sensors.iter().zip(&in_memory.sensors) {
             assert_eq!(a.rows, b.rows);

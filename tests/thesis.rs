@@ -2,8 +2,9 @@
 //! tables, and `analyze` on edited and malformed datasets.
 
 use crate::common::*;
-use imubench::dataset::{self, read};
+use imubench::dataset::read;
 use imubench::frames::{quat_from_wxyz, quat_to_wxyz};
+use imubench::pipeline;
 use imubench::report;
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -11,7 +12,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 fn dataset_for(preset_name: &str, seed: u64, dir: &std::path::Path) -> read::Dataset {
     let loaded = load(&preset(preset_name), &[&format!("scenario.seed={seed}")]);
     let out = dir.join(format!("{preset_name}-{seed}"));
-    dataset::write_dataset(&loaded, &out).unwrap();
+    pipeline::write_dataset(&loaded, &out).unwrap();
     read::read_dataset(&out).unwrap()
 }
 
@@ -122,7 +123,7 @@ fn a_single_static_hold_makes_horn_not_applicable_not_a_failure() {
     let text = holds_scenario(&[(10.0, 0.0, 20.0)], 12, "noise_std_mg = 0.5");
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("one");
-    dataset::write_dataset(&load(&text, &[]), &out).unwrap();
+    pipeline::write_dataset(&load(&text, &[]), &out).unwrap();
     let rep = report::build(&read::read_dataset(&out).unwrap(), 0.99).unwrap();
     let acc = rep.accelerometer.unwrap();
     assert!(acc.misalignment_quat.is_none());
@@ -166,7 +167,7 @@ fn gyro_preset_reproduces_tables_3_3_and_3_4_and_the_realignment_ratio() {
     // Power: the same table with the scale errors off is far from the thesis.
     let loaded = load(&preset("thesis-iphone4-gyro"), &["gyroscope.scale_ppm=0.0"]);
     let out = tmp.path().join("noscale");
-    dataset::write_dataset(&loaded, &out).unwrap();
+    pipeline::write_dataset(&loaded, &out).unwrap();
     let off = report::build(&read::read_dataset(&out).unwrap(), 0.99)
         .unwrap()
         .gyroscope
@@ -273,7 +274,7 @@ fn accelerometer_presets_reproduce_tables_3_1_3_2_and_fig_3_5() {
         ],
     );
     let out = tmp.path().join("nofield");
-    dataset::write_dataset(&loaded, &out).unwrap();
+    pipeline::write_dataset(&loaded, &out).unwrap();
     let off = report::build(&read::read_dataset(&out).unwrap(), 0.99).unwrap();
     assert!(reproduces(off.accelerometer.as_ref().unwrap(), &IPHONE4_ACCEL).is_err());
 }
@@ -295,7 +296,7 @@ fn segments_whose_true_input_varies_in_the_window_are_left_out() {
         &[],
     );
     let out = tmp.path().join("g");
-    dataset::write_dataset(&loaded, &out).unwrap();
+    pipeline::write_dataset(&loaded, &out).unwrap();
     let rep = report::build(&read::read_dataset(&out).unwrap(), 0.99).unwrap();
     let (a, g) = (
         rep.accelerometer.as_ref().unwrap(),

@@ -88,7 +88,7 @@ fn thesis_runs(c: &mut Criterion) {
             b.iter(|| {
                 let tmp = tempfile::tempdir().unwrap();
                 let dir = tmp.path().join("d");
-                imubench::dataset::write_dataset(&loaded, &dir).unwrap();
+                imubench::pipeline::write_dataset(&loaded, &dir).unwrap();
                 imubench::cli::analyze::analyze_dir(&dir, 0.99).unwrap()
             })
         });
@@ -134,7 +134,7 @@ fn preset(name: &str) -> Loaded {
 fn thesis_statistics(c: &mut Criterion) {
     let mut g = c.benchmark_group("statistics");
     for name in ["thesis-iphone4-accel", "thesis-iphone4-gyro"] {
-        let ds = imubench::dataset::simulate_in_memory(&preset(name));
+        let ds = imubench::pipeline::simulate_in_memory(&preset(name));
         let segments: usize = ds.sensors.iter().map(|s| s.segments.len()).sum();
         g.throughput(Throughput::Elements(segments as u64));
         g.bench_function(name, |b| {
@@ -149,7 +149,7 @@ fn euroc_writing(c: &mut Criterion) {
     let loaded = hold(100.0, &format!("{ACCEL_ALL}{GYRO_ALL}"));
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("d");
-    imubench::dataset::write_dataset(&loaded, &dir).unwrap();
+    imubench::pipeline::write_dataset(&loaded, &dir).unwrap();
     let mut g = c.benchmark_group("euroc");
     g.sample_size(10);
     g.throughput(Throughput::Elements(20_000));

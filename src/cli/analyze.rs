@@ -2,7 +2,8 @@
 
 use super::generate::{SimArgs, load, prepare};
 use super::{CmdResult, Failure};
-use crate::dataset::{self, atomic, read};
+use crate::dataset::{atomic, read};
+use crate::pipeline;
 use crate::report::{self, Report, figures, html, markdown};
 use crate::validate::DEFAULT_CONFIDENCE;
 use clap::Args;
@@ -132,7 +133,7 @@ pub fn run(args: &RunArgs) -> CmdResult {
     // Dataset and reports are staged together, so the directory appears complete or not at all.
     let staged = atomic::StagedDir::new(&dest)?;
     let bar = super::progress::rows(loaded.scenario.total_samples(), args.sim.quiet);
-    dataset::write_into_with_progress(
+    pipeline::write_into_with_progress(
         &loaded,
         staged.path(),
         &super::progress::rows_callback(&bar),
@@ -171,7 +172,7 @@ pub fn validate(args: &ValidateArgs) -> CmdResult {
             loaded.scenario.name
         ));
         let _ = std::fs::remove_dir_all(&tmp);
-        dataset::write_dataset(&loaded, &tmp)?;
+        pipeline::write_dataset(&loaded, &tmp)?;
         let result = read::read_dataset(&tmp)
             .map_err(anyhow::Error::from)
             .and_then(|ds| report::build(&ds, args.confidence).map_err(anyhow::Error::msg));

@@ -1,7 +1,8 @@
 //! `imubench generate`: scenario -> dataset.
 
 use super::{CmdResult, presets};
-use crate::dataset::{self, atomic};
+use crate::dataset::atomic;
+use crate::pipeline;
 use crate::scenario::{self, Loaded};
 use clap::Args;
 use std::path::PathBuf;
@@ -101,7 +102,7 @@ pub fn prepare(args: &SimArgs) -> anyhow::Result<(Loaded, PathBuf)> {
 pub fn run(args: &GenerateArgs) -> CmdResult {
     let (loaded, dest) = prepare(&args.sim)?;
     let bar = super::progress::rows(loaded.scenario.total_samples(), args.sim.quiet);
-    let written = dataset::write_dataset_with_progress(
+    let written = pipeline::write_dataset_with_progress(
         &loaded,
         &dest,
         &super::progress::rows_callback(&bar),

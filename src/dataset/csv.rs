@@ -7,7 +7,7 @@
 //! the last pose and truth and a small direct-mapped cache of measured values per axis;
 //! the bytes are exactly those of formatting every value afresh.
 
-use crate::generate::Row;
+use crate::sensor::Row;
 
 /// The header, exactly as the dataset contract states it.
 pub const HEADER: &str = "t_ns,segment,phi_deg,psi_deg,theta_deg,rate_dps,used,true_x,true_y,true_z,meas_x,meas_y,meas_z,raw_x,raw_y,raw_z";

@@ -352,7 +352,7 @@ pub fn read_sensor_keeping(
 /// Reduces a sensor's rows, in file order, to the per-segment statistics of their used
 /// rows (Welford's streaming mean and sum of squared deviations). The one reduction
 /// behind both [`read_sensor_from`] and in-memory simulation
-/// ([`super::simulate_in_memory`]), so both give the same bits for the same rows.
+/// ([`crate::pipeline::simulate_in_memory`]), so both give the same bits for the same rows.
 #[derive(Debug, Clone, Default)]
 pub struct SegmentAccumulator {
     segments: Vec<SegmentStats>,

@@ -4,26 +4,11 @@
 //! presets), the validation checks and the figures. The page is also well-formed XML.
 
 use super::Report;
+use super::escape::escape;
 use super::figures::Figure;
 use super::thesis::{self, ThesisFigures};
 use crate::estimate::benchmark::Benchmark;
 use std::fmt::Write;
-
-/// Text escaped for HTML and SVG (XML) element content and attribute values.
-pub fn escape(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '&' => out.push_str("&amp;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&#39;"),
-            c => out.push(c),
-        }
-    }
-    out
-}
 
 const STYLE: &str = "
 body { font-family: sans-serif; margin: 24px auto; max-width: 1360px; padding: 0 16px; color: #222; line-height: 1.4; }
@@ -369,17 +354,4 @@ pub fn to_html(report: &Report, figures: &[Figure]) -> String {
     }
     let _ = writeln!(out, "</body>\n</html>");
     out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn escapes_markup() {
-        assert_eq!(
-            escape("a<b & \"c\" 'd'>"),
-            "a&lt;b &amp; &quot;c&quot; &#39;d&#39;&gt;"
-        );
-    }
 }

@@ -3,6 +3,7 @@
 //! SVG ([`figures`]) and one self-contained `report.html` ([`html`]). Writers return bytes
 //! or text; the caller writes the files.
 
+pub mod escape;
 pub mod figures;
 pub mod html;
 pub mod markdown;

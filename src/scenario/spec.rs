@@ -55,6 +55,10 @@ impl Rounding {
     }
 }
 
+/// The highest bias-field degree a scenario may ask for. It lives with the scenario, which
+/// enforces it; the sensor's spherical harmonics size their stack buffers by it.
+pub const MAX_BIAS_FIELD_DEGREE: usize = 8;
+
 /// How the orientation-dependent bias field is given.
 #[derive(Debug, Clone, PartialEq)]
 pub enum BiasFieldSource {

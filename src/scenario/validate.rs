@@ -4,7 +4,6 @@
 
 use super::raw::*;
 use super::spec::*;
-use crate::sensor::bias_field::MAX_DEGREE;
 
 /// A value that failed its check: the dotted field path and what is allowed.
 #[derive(Debug, Clone, PartialEq)]
@@ -551,10 +550,10 @@ fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
             coefficients: (coef_key, coef),
             unit,
         }) => {
-            if !(2..=MAX_DEGREE as i64).contains(&degree) {
+            if !(2..=MAX_BIAS_FIELD_DEGREE as i64).contains(&degree) {
                 return fail(
                     &f("bias_field.degree"),
-                    format!("{degree} is out of range: allowed 2..={MAX_DEGREE}"),
+                    format!("{degree} is out of range: allowed 2..={MAX_BIAS_FIELD_DEGREE}"),
                 );
             }
             let degree = degree as usize;

@@ -18,7 +18,7 @@
 //!
 //! # Example
 //! ```
-//! use imubench::{dataset, report, scenario, score};
+//! use imubench::{dataset, pipeline, report, scenario, score};
 //! let text = r#"
 //! [scenario]
 //! name = "tiny"
@@ -40,7 +40,7 @@
 //! let loaded = scenario::load_str(text, "tiny.toml".as_ref(), &[]).unwrap();
 //! let dir = std::env::temp_dir().join(format!("imubench-doctest-score-{}", std::process::id()));
 //! let _ = std::fs::remove_dir_all(&dir);
-//! dataset::write_dataset(&loaded, &dir).unwrap();
+//! pipeline::write_dataset(&loaded, &dir).unwrap();
 //! let ds = dataset::read::read_dataset(&dir).unwrap();
 //!
 //! // An external estimate, here imubench's own Horn result and Eq. 3.1 noise.

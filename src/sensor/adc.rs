@@ -1,6 +1,7 @@
 //! The converter: clamp to the rails, quantize, keep the integer count.
 
 use crate::scenario::Rounding;
+use crate::time::round_ties_away;
 
 /// A validated converter (`2 <= bits <= 32`, `range > 0`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -28,17 +29,6 @@ enum Quotient {
     Checked(f64),
     /// `1 / lsb` is not a normal number: always divide.
     Divide,
-}
-
-/// `x.round() as i64` (ties away from zero) for `|x| < 2^63`, without the libm call
-/// `round` makes on baseline x86-64: `x as i64` truncates toward zero in one instruction
-/// and the remainder `x - t` is exact (for `|x| >= 2^52`, `x` is an integer and it is 0).
-/// NaN gives 0.
-#[inline]
-pub fn round_ties_away(x: f64) -> i64 {
-    let t = x as i64;
-    let rest = x - t as f64;
-    t + (rest >= 0.5) as i64 - (rest <= -0.5) as i64
 }
 
 impl Adc {

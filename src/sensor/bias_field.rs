@@ -10,7 +10,7 @@
 //! so the RMS over the sphere of `sum c_i Y_i` is `sqrt(sum c_i^2)`.
 
 /// The highest degree the scenario accepts; sizes the stack buffers of [`harmonics`].
-pub const MAX_DEGREE: usize = 8;
+pub use crate::scenario::MAX_BIAS_FIELD_DEGREE as MAX_DEGREE;
 
 /// Number of harmonics of degrees 2..=L.
 pub fn harmonic_count(degree: usize) -> usize {

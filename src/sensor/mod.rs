@@ -13,10 +13,13 @@
 pub mod adc;
 pub mod bias_field;
 pub mod drift;
+pub mod physics;
 
-use crate::frames::{Arm, Rot, Sensor, Vec3, quat_to_wxyz};
+use crate::frames::{Arm, Rot, Sensor, quat_to_wxyz};
 use crate::rng::{self, Source, Term};
 use crate::scenario::{BiasFieldSource, SensorKind, SensorSpec};
+/// The chain's input is the ideal truth's output; re-exported so the chain reads as one.
+pub use crate::truth::Inputs;
 use adc::Adc;
 use nalgebra::{Matrix3, Vector3};
 use rand_distr::{Distribution, StandardNormal};
@@ -89,10 +92,10 @@ pub struct SensorTruth {
     pub earth_rate_w: [f64; 3],
     /// Temperature dependence of bias and scale with the run's profile. Written only when on.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub temperature: Option<crate::physics::TemperatureTruth>,
+    pub temperature: Option<physics::TemperatureTruth>,
     /// Output low-pass filter. Written only when on.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub lowpass: Option<crate::physics::LowpassTruth>,
+    pub lowpass: Option<physics::LowpassTruth>,
     /// The sample stamped `t_k` measures the motion at `t_k + time_offset_ns`, ns.
     /// Written only when on.
     #[serde(default, skip_serializing_if = "is_zero_i64")]
@@ -175,7 +178,7 @@ impl SensorTruth {
             earth_rate_w: spec
                 .physics
                 .earth_latitude_deg
-                .map(crate::physics::earth_rate_w_dps)
+                .map(physics::earth_rate_w_dps)
                 .unwrap_or([0.0; 3]),
             temperature: spec.physics.temperature.as_ref().and_then(|t| {
                 let on = spec
@@ -188,7 +191,7 @@ impl SensorTruth {
                         .temperature_scale_per_k
                         .iter()
                         .any(|v| *v != 0.0);
-                on.then(|| crate::physics::TemperatureTruth {
+                on.then(|| physics::TemperatureTruth {
                     reference_c: t.reference_c,
                     points: t.points.clone(),
                     bias_per_k: spec.physics.temperature_bias_per_k,
@@ -199,7 +202,7 @@ impl SensorTruth {
             lowpass: spec
                 .physics
                 .lowpass
-                .map(|l| crate::physics::LowpassTruth::resolve(l.cutoff_hz, l.order, spec.rate_hz)),
+                .map(|l| physics::LowpassTruth::resolve(l.cutoff_hz, l.order, spec.rate_hz)),
         }
     }
 }
@@ -221,15 +224,29 @@ pub fn nonorthogonality_matrix(abc: [f64; 3]) -> Matrix3<f64> {
     )
 }
 
-/// One sample's physical inputs in the (actual) arm frame A.
-#[derive(Debug, Clone, Copy)]
-pub struct Inputs {
-    /// What the sensor measures: gravity direction (accelerometer, g) or angular rate (gyroscope, deg/s).
-    pub x_a: Vec3<Arm>,
-    /// Gravity direction in A, unit vector (for the bias field).
-    pub gravity_dir_a: Vec3<Arm>,
-    /// Accelerometer input in g (for g-sensitivity).
-    pub accel_a: Vec3<Arm>,
+/// One sample of a sensor, as the simulator yields it and the dataset writes it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Row {
+    /// Time stamp, ns from the start.
+    pub t_ns: i64,
+    /// Segment (pose or rotation) index.
+    pub segment: u64,
+    /// Commanded axis elevation, degrees.
+    pub phi_deg: f64,
+    /// Commanded axis azimuth, degrees.
+    pub psi_deg: f64,
+    /// Commanded rotation angle, degrees.
+    pub theta_deg: f64,
+    /// Commanded plateau rate, deg/s (0 for holds and slews).
+    pub rate_dps: f64,
+    /// Inside the acquisition window.
+    pub used: bool,
+    /// Ideal reading in A at the commanded motion.
+    pub true_a: [f64; 3],
+    /// Output in the sensor's unit.
+    pub meas: [f64; 3],
+    /// Integer counts.
+    pub raw: [i64; 3],
 }
 
 /// A sensor's error chain, ready to apply.

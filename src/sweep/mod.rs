@@ -16,7 +16,7 @@
 //! effect, not sampling noise (except where the setting changes what a stream feeds: a
 //! different converter rounds the same noise differently).
 //!
-//! **Each (setting, trial)** is simulated in memory ([`crate::dataset::simulate_in_memory`]:
+//! **Each (setting, trial)** is simulated in memory ([`crate::pipeline::simulate_in_memory`]:
 //! the same per-segment statistics `analyze` reads back from the files, bit for bit) and
 //! benchmarked and validated by [`crate::report::build`], the code `run` and `analyze` use.
 //! Work units run in parallel with rayon, each seeding its own streams; results are
@@ -545,7 +545,7 @@ impl Plan {
         let mut loaded = s.loaded.clone();
         let seed = rng::trial_seed(self.config.seed, trial);
         loaded.scenario.seed = seed;
-        let ds = crate::dataset::simulate_in_memory(&loaded);
+        let ds = crate::pipeline::simulate_in_memory(&loaded);
         let report = crate::report::build(&ds, self.config.confidence)
             .map_err(|e| input(format!("setting {setting} trial {trial}: {e}")))?;
         let values = metrics::extract(&self.metrics, &report, ds.manifest.truth.as_ref());

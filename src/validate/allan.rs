@@ -92,7 +92,7 @@ pub struct AxisNoise {
     pub lsb: f64,
     /// The output low-pass filter, if any: the white noise reaches the converter
     /// correlated, with variance `sigma^2 rho`.
-    pub filter: Option<crate::physics::LowpassTruth>,
+    pub filter: Option<crate::sensor::physics::LowpassTruth>,
 }
 
 /// The true input and pose of a static stretch.
@@ -197,7 +197,11 @@ pub fn avar_white(var: f64, m: usize) -> f64 {
 /// (m - k) r_k)` the variance of a sum of m samples, the difference of two adjacent sums
 /// has variance `4 V(m) - V(2m)`, so `AVAR = (4 V(m) - V(2m)) / (2 m^2)`. At large m it
 /// tends to `var (1 + 2 sum r_k) / m`, the white noise before the filter (unit DC gain).
-pub fn avar_filtered_white(var: f64, filter: &crate::physics::LowpassTruth, m: usize) -> f64 {
+pub fn avar_filtered_white(
+    var: f64,
+    filter: &crate::sensor::physics::LowpassTruth,
+    m: usize,
+) -> f64 {
     let v = |m: usize| {
         let mut s = m as f64;
         for k in 1..m {

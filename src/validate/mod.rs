@@ -193,7 +193,7 @@ fn resolved_scenario(scenario: &serde_json::Value) -> Option<crate::scenario::Sc
 pub(crate) struct PhysicsContext {
     scenario: crate::scenario::Scenario,
     bounds: Vec<i64>,
-    stage: crate::physics::Stage,
+    stage: crate::sensor::physics::Stage,
     lever_arm_norm_m: f64,
 }
 
@@ -214,11 +214,12 @@ impl PhysicsContext {
         let gravity_dependent = kind == SensorKind::Gyroscope
             && (truth.bias_field.degree >= 2
                 || truth.g_sensitivity.iter().flatten().any(|v| *v != 0.0));
-        if !crate::physics::any_on(truth) && !gravity_dependent {
+        if !crate::sensor::physics::any_on(truth) && !gravity_dependent {
             return None;
         }
         let scenario = resolved_scenario(scenario)?;
-        let stage = crate::physics::Stage::including_off(kind, truth, scenario.gravity_mps2);
+        let stage =
+            crate::sensor::physics::Stage::including_off(kind, truth, scenario.gravity_mps2);
         Some(PhysicsContext {
             bounds: scenario.arm.boundaries_ns(),
             scenario,
@@ -241,16 +242,16 @@ impl PhysicsContext {
         let (a0, a1) = (t0 + seg.acquire_ns[0], t0 + seg.acquire_ns[1]);
         let rate = model.rate_hz;
         let mut k = ((a0 as f64 * rate / 1e9).floor() as u64).saturating_sub(1);
-        while crate::generate::sample_time_ns(k, rate) < a0 {
+        while crate::time::sample_time_ns(k, rate) < a0 {
             k += 1;
         }
         let (mut n, mut mean, mut m2) = (0.0, Vector3::zeros(), Vector3::zeros());
         loop {
-            let t = crate::generate::sample_time_ns(k, rate);
+            let t = crate::time::sample_time_ns(k, rate);
             if t >= a1 {
                 break;
             }
-            let y = crate::physics::commanded_chain(
+            let y = crate::sensor::physics::commanded_chain(
                 &self.stage,
                 model,
                 &self.scenario.arm,
@@ -586,7 +587,7 @@ impl Prediction {
     ) -> Prediction {
         let duration_s = data.rows as f64 / truth.rate_hz;
         let phys = PhysicsContext::of(kind, truth, scenario);
-        let physics = crate::physics::any_on(truth).then_some(phys.is_some());
+        let physics = crate::sensor::physics::any_on(truth).then_some(phys.is_some());
         let pred = predict(
             data,
             truth,

@@ -2,8 +2,9 @@
 //! memory, and domain assertions.
 #![allow(dead_code)]
 
-use imubench::generate::{self, Row};
+use imubench::generate;
 use imubench::scenario::{self, Loaded, SensorKind};
+use imubench::sensor::Row;
 use imubench::sensor::SensorTruth;
 use std::path::Path;
 

@@ -1,4 +1,4 @@
-//! Optional physics beyond the thesis (issue 7), each term off by default:
+//! Optional physics beyond the thesis, part of the sensor model, each term off by default:
 //!
 //! - **lever arm** (accelerometer): the sensor sits at `r` (in A, metres) from the centre
 //!   of rotation, so a rotation adds the acceleration `a_A = alpha x r + omega x (omega x r)`
@@ -18,10 +18,10 @@
 //! [`Stage`] applies them in the simulation loop; `generate` only builds one when a term
 //! is on, so the default path is the code it always was.
 
+use super::{Inputs, SensorTruth, nonorthogonality_matrix};
 use crate::arm::{self, ArmState, Imperfection};
 use crate::frames::{Arm, Vec3};
 use crate::scenario::{ArmSpec, Segment, SensorKind, Settling};
-use crate::sensor::{Inputs, SensorTruth, nonorthogonality_matrix};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -382,7 +382,7 @@ impl Stage {
 /// offset), free of arm imperfections: what validation averages over a window.
 pub fn commanded_chain(
     stage: &Stage,
-    model: &crate::sensor::SensorModel,
+    model: &super::SensorModel,
     arm_spec: &ArmSpec,
     bounds: &[i64],
     index: usize,

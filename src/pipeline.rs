@@ -1,0 +1,152 @@
+//! Simulate, then write: the one place that runs the simulator ([`crate::generate`]) into
+//! the dataset writers ([`crate::dataset`]), so neither of the two knows the other.
+//! On disk through a staging directory renamed into place when complete, or in memory
+//! for the sweeps.
+
+use crate::dataset::atomic::{DestinationError, StagedDir};
+use crate::dataset::manifest::Manifest;
+use crate::dataset::{self, SensorFileWriter, euroc, manifest_of, read};
+use crate::generate;
+use crate::scenario::{Loaded, SensorKind};
+use crate::sensor::SensorTruth;
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// What a written dataset holds.
+#[derive(Debug, Clone)]
+pub struct Written {
+    /// The manifest as written.
+    pub manifest: Manifest,
+    /// Sensor -> (rows, segments).
+    pub rows: BTreeMap<SensorKind, (u64, usize)>,
+}
+
+/// How often [`write_into_with_progress`] reports: every this many rows.
+pub const PROGRESS_EVERY: u64 = 1 << 14;
+
+/// Simulates every sensor of a scenario into `dir` (which must exist and be empty):
+/// the CSV files first, the manifest last.
+pub fn write_into(loaded: &Loaded, dir: &Path) -> Result<Written, DestinationError> {
+    write_into_with_progress(loaded, dir, &|_, _| {})
+}
+
+/// Simulates one sensor into its CSV file; returns its rows. `done` counts rows over all
+/// sensors.
+fn write_sensor(
+    loaded: &Loaded,
+    kind: SensorKind,
+    truth: &SensorTruth,
+    path: &Path,
+    done: &AtomicU64,
+    progress: &(dyn Fn(SensorKind, u64) + Sync),
+) -> Result<u64, DestinationError> {
+    let mut file = SensorFileWriter::create(path)?;
+    generate::simulate(&loaded.scenario, kind, truth, |row| {
+        file.push(row)?;
+        if file.rows().is_multiple_of(PROGRESS_EVERY) {
+            progress(
+                kind,
+                done.fetch_add(PROGRESS_EVERY, Ordering::Relaxed) + PROGRESS_EVERY,
+            );
+        }
+        Ok(())
+    })?;
+    let n = file.finish()?;
+    progress(
+        kind,
+        done.fetch_add(n % PROGRESS_EVERY, Ordering::Relaxed) + n % PROGRESS_EVERY,
+    );
+    Ok(n)
+}
+
+/// [`write_into`], calling `progress(sensor, rows written so far over all sensors)` every
+/// [`PROGRESS_EVERY`] rows and after each sensor. The sensors' files are written in
+/// parallel (each from its own streams, so the bytes do not depend on the threads).
+pub fn write_into_with_progress(
+    loaded: &Loaded,
+    dir: &Path,
+    progress: &(dyn Fn(SensorKind, u64) + Sync),
+) -> Result<Written, DestinationError> {
+    let scn = &loaded.scenario;
+    let done = AtomicU64::new(0);
+    let (mut manifest, truths) = manifest_of(loaded);
+    let counts: Vec<Result<(SensorKind, u64), DestinationError>> = truths
+        .par_iter()
+        .map(|(kind, truth)| {
+            let n = write_sensor(
+                loaded,
+                *kind,
+                truth,
+                &dir.join(kind.file_name()),
+                &done,
+                progress,
+            )?;
+            Ok((*kind, n))
+        })
+        .collect();
+    let mut rows = BTreeMap::new();
+    for c in counts {
+        let (kind, n) = c?;
+        manifest.samples.insert(kind.key().to_string(), n);
+        rows.insert(kind, (n, scn.arm.segments.len()));
+    }
+    if scn.euroc {
+        euroc::write(dir, scn.gravity_mps2)?;
+    }
+    dataset::write_manifest(dir, &manifest)?;
+    Ok(Written { manifest, rows })
+}
+
+/// Simulates every sensor of a scenario in memory and reduces each to what
+/// [`read::read_dataset`] would make of the files [`write_into`] writes: the same
+/// manifest (with `samples` filled in) and the same per-segment statistics, bit for bit
+/// (the files hold round-trip floats and both paths use [`read::SegmentAccumulator`]),
+/// without touching the disk. `dir` of the result is empty. Used by `imubench sweep`.
+pub fn simulate_in_memory(loaded: &Loaded) -> read::Dataset {
+    let scn = &loaded.scenario;
+    let (mut manifest, truths) = manifest_of(loaded);
+    let mut sensors = Vec::new();
+    for (kind, truth) in &truths {
+        // The same long record the reader keeps (Allan deviation, dead reckoning).
+        let mut acc = read::SegmentAccumulator::keeping_longest(
+            (read::ALLAN_MIN_S * truth.rate_hz).ceil() as u64,
+        );
+        let n = generate::simulate::<std::convert::Infallible>(scn, *kind, truth, |row| {
+            acc.push(
+                row.segment,
+                [row.phi_deg, row.psi_deg, row.theta_deg, row.rate_dps],
+                row.used,
+                row.true_a.into(),
+                row.meas.into(),
+            );
+            Ok(())
+        })
+        .unwrap_or_else(|never| match never {});
+        manifest.samples.insert(kind.key().to_string(), n);
+        sensors.push(acc.finish(*kind));
+    }
+    read::Dataset {
+        dir: std::path::PathBuf::new(),
+        manifest,
+        sensors,
+    }
+}
+
+/// Writes a whole dataset to `dest` atomically (staged, then renamed).
+pub fn write_dataset(loaded: &Loaded, dest: &Path) -> Result<Written, DestinationError> {
+    write_dataset_with_progress(loaded, dest, &|_, _| {})
+}
+
+/// [`write_dataset`] with a progress callback as in [`write_into_with_progress`].
+pub fn write_dataset_with_progress(
+    loaded: &Loaded,
+    dest: &Path,
+    progress: &(dyn Fn(SensorKind, u64) + Sync),
+) -> Result<Written, DestinationError> {
+    let staged = StagedDir::new(dest)?;
+    let written = write_into_with_progress(loaded, staged.path(), progress)?;
+    staged.commit()?;
+    Ok(written)
+}
