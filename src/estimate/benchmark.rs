@@ -165,6 +165,25 @@ fn rms(values: impl Iterator<Item = f64>) -> f64 {
     if n == 0 { 0.0 } else { (s / n as f64).sqrt() }
 }
 
+/// Why a sensor's segments cannot be benchmarked at all.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchmarkError {
+    /// Every segment's true input varies inside its window (or none has used rows).
+    #[error(
+        "not applicable: no steady segment with used rows ({segments_not_steady} segments have a true input that varies inside their window)"
+    )]
+    NoSteadySegment {
+        /// Segments left out as not steady.
+        segments_not_steady: usize,
+    },
+    /// Horn's method failed other than on a degenerate geometry.
+    #[error("Horn: {0}")]
+    Horn(#[source] horn::HornError),
+    /// No segment to summarise.
+    #[error("no segments")]
+    NoSegments,
+}
+
 /// Runs the benchmark on one sensor's segments. `lsb` is the converter step if known.
 /// `accelerometer` enables the orientation estimates (on static segments).
 /// The caller passes steady segments only ([`SensorData::steady`]); `segments_not_steady`
@@ -175,12 +194,12 @@ pub fn benchmark(
     lsb: Option<f64>,
     segments_not_steady: usize,
     riding_accelerometer: Option<&SensorData>,
-) -> Result<Benchmark, String> {
+) -> Result<Benchmark, BenchmarkError> {
     let segs = &data.segments;
     if segs.is_empty() {
-        return Err(format!(
-            "not applicable: no steady segment with used rows ({segments_not_steady} segments have a true input that varies inside their window)"
-        ));
+        return Err(BenchmarkError::NoSteadySegment {
+            segments_not_steady,
+        });
     }
     let truths: Vec<Vector3<f64>> = segs.iter().map(|s| s.mean_true).collect();
     let means: Vec<Vector3<f64>> = segs.iter().map(|s| s.mean_meas).collect();
@@ -189,7 +208,7 @@ pub fn benchmark(
         Err(e @ horn::HornError::Degenerate(_)) => {
             (None, Some(format!("Horn not applicable: {e}")))
         }
-        Err(e) => return Err(format!("Horn: {e}")),
+        Err(e) => return Err(BenchmarkError::Horn(e)),
     };
     let realign = r_sa
         .map(|q| q.inverse())
@@ -203,7 +222,7 @@ pub fn benchmark(
         .map(|s| realign * s.mean_meas - s.mean_true)
         .collect();
     let raw_biases: Vec<Vector3<f64>> = segs.iter().map(|s| s.mean_meas - s.mean_true).collect();
-    let summary = stats::bias_summary(&biases).ok_or("no segments")?;
+    let summary = stats::bias_summary(&biases).ok_or(BenchmarkError::NoSegments)?;
     let before_realignment: [f64; 3] =
         std::array::from_fn(|i| rms(raw_biases.iter().map(|b| b[i])));
     let bias_rms = BiasRms {
@@ -241,7 +260,7 @@ pub fn benchmark(
             c.used = used;
             (Some(c), None)
         }
-        Err(why) => (None, Some(why)),
+        Err(why) => (None, Some(why.to_string())),
     };
     Ok(Benchmark {
         unit: unit.to_string(),

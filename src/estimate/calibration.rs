@@ -52,8 +52,29 @@ pub const MIN_EIGEN_RATIO: f64 = 1e-9;
 pub const G_NOT_FITTED_NO_ACCEL: &str =
     "not fitted: needs the accelerometer's readings on the same trajectory";
 
-/// Why the model is not determined by the segments.
-pub const NOT_DETERMINED: &str = "not applicable: the affine calibration meas = M true + b is not determined by these segments (their true inputs do not span 3-D space with an offset)";
+/// Why the segments do not determine a calibration; the text (the report's
+/// `calibration_not_applicable`) starts with "not applicable".
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CalibrationError {
+    /// No more segments than parameters per axis.
+    #[error(
+        "not applicable: {segments} segments for {parameters} parameters per axis; the calibration needs more segments than parameters"
+    )]
+    TooFewSegments {
+        /// Segments given.
+        segments: usize,
+        /// Parameters per axis.
+        parameters: usize,
+    },
+    /// The normal matrix is singular or too badly conditioned.
+    #[error(
+        "not applicable: the affine calibration meas = M true + b is not determined by these segments (their true inputs do not span 3-D space with an offset)"
+    )]
+    NotDetermined,
+    /// The fitted `M` holds a reflection, so it is no `D T R_SA`.
+    #[error("not applicable: the fitted M is not D T R_SA with positive scale (a reflection)")]
+    Reflection,
+}
 
 /// Decomposes an affine calibration `M = D T R_SA` (`D T` lower triangular with a positive
 /// diagonal: Gram-Schmidt on the rows of M) into `R_SA`, `s`, `[a, b, c]`. `None` when M
@@ -162,7 +183,7 @@ fn design_and_inverse(
     accel: Option<&[Vector3<f64>]>,
     degree: usize,
     r_sa: &Matrix3<f64>,
-) -> Result<(Vec<DVector<f64>>, DMatrix<f64>), String> {
+) -> Result<(Vec<DVector<f64>>, DMatrix<f64>), CalibrationError> {
     let mut h = Vec::new();
     let design: Vec<DVector<f64>> = truths
         .iter()
@@ -171,10 +192,10 @@ fn design_and_inverse(
         .collect();
     let p = design.first().map_or(4, |x| x.len());
     if design.len() <= p {
-        return Err(format!(
-            "not applicable: {} segments for {p} parameters per axis; the calibration needs more segments than parameters",
-            design.len()
-        ));
+        return Err(CalibrationError::TooFewSegments {
+            segments: design.len(),
+            parameters: p,
+        });
     }
     let mut xtx = DMatrix::<f64>::zeros(p, p);
     for x in &design {
@@ -183,9 +204,9 @@ fn design_and_inverse(
     let eig = xtx.clone().symmetric_eigenvalues();
     let (lo, hi) = (eig.min(), eig.max());
     if !lo.is_finite() || lo <= MIN_EIGEN_RATIO * hi {
-        return Err(NOT_DETERMINED.into());
+        return Err(CalibrationError::NotDetermined);
     }
-    let inv = xtx.try_inverse().ok_or(NOT_DETERMINED)?;
+    let inv = xtx.try_inverse().ok_or(CalibrationError::NotDetermined)?;
     Ok((design, inv))
 }
 
@@ -196,7 +217,7 @@ fn fit_once(
     means: &[Vector3<f64>],
     degree: usize,
     r_sa: &Matrix3<f64>,
-) -> Result<LinearFit, String> {
+) -> Result<LinearFit, CalibrationError> {
     let (design, normal_inverse) = design_and_inverse(truths, accel, degree, r_sa)?;
     let p = normal_inverse.nrows();
     let theta: [DVector<f64>; 3] = std::array::from_fn(|j| {
@@ -207,8 +228,7 @@ fn fit_once(
         &normal_inverse * xty
     });
     let m = Matrix3::from_fn(|j, k| theta[j][k]);
-    let (r, scale, nonorthogonality_rad) = decompose(&m)
-        .ok_or("not applicable: the fitted M is not D T R_SA with positive scale (a reflection)")?;
+    let (r, scale, nonorthogonality_rad) = decompose(&m).ok_or(CalibrationError::Reflection)?;
     Ok(LinearFit {
         degree,
         g_sensitivity: accel.is_some(),
@@ -227,13 +247,13 @@ fn fit_once(
 /// gyroscope) g-sensitivity columns too.
 ///
 /// # Errors
-/// A reason starting with "not applicable" when the segments do not determine it.
+/// [`CalibrationError`] when the segments do not determine it.
 pub fn fit(
     truths: &[Vector3<f64>],
     accel: Option<&[Vector3<f64>]>,
     means: &[Vector3<f64>],
     degree: usize,
-) -> Result<LinearFit, String> {
+) -> Result<LinearFit, CalibrationError> {
     let first = fit_once(truths, accel, means, 0, &Matrix3::identity())?;
     if degree < 2 {
         return Ok(first);
@@ -322,14 +342,14 @@ pub struct Calibration {
 /// Runs the full calibration on segment means; `horn` is the thesis' rotation, if any.
 ///
 /// # Errors
-/// The reason, "not applicable: ...", when the segments do not determine the model.
+/// [`CalibrationError`] when the segments do not determine the model.
 pub fn calibrate(
     truths: &[Vector3<f64>],
     means: &[Vector3<f64>],
     static_directions: bool,
     accel: Option<&[Vector3<f64>]>,
     horn: Option<&UnitQuaternion<f64>>,
-) -> Result<Calibration, String> {
+) -> Result<Calibration, CalibrationError> {
     let degree = field_degree(truths, static_directions);
     // g-sensitivity where the accelerometer's readings are known and determine it.
     let (f, g_sensitivity_not_fitted) = match accel {
@@ -519,10 +539,8 @@ mod tests {
         assert_eq!(field_degree(&truths[..40], true), 2);
         // Every direction one way: nothing is determined.
         let one = vec![Vector3::new(0.0, 0.0, 1.0); 50];
-        assert!(
-            fit(&one, None, &one, 0)
-                .unwrap_err()
-                .starts_with("not applicable")
-        );
+        let why = fit(&one, None, &one, 0).unwrap_err();
+        assert_eq!(why, CalibrationError::NotDetermined);
+        assert!(why.to_string().starts_with("not applicable"));
     }
 }

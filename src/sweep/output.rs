@@ -153,43 +153,107 @@ pub fn trial_line(c: &SweepConfig, r: &TrialRow) -> String {
     line(f)
 }
 
-/// Parses one record against the config; `None` if it does not fit.
-fn parse_record(c: &SweepConfig, rec: &csv::StringRecord) -> Result<TrialRow, String> {
+/// Why a `trials.csv` record does not belong to this sweep's plan.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RecordError {
+    /// The record has the wrong number of fields.
+    #[error("{found} fields, expected {expected}")]
+    FieldCount {
+        /// Fields in the record.
+        found: usize,
+        /// Fields the plan's header has.
+        expected: usize,
+    },
+    /// The setting field is not an index.
+    #[error("setting {0:?} is not an index")]
+    SettingNotIndex(String),
+    /// The setting index is past the plan's settings.
+    #[error("setting {0} does not exist")]
+    NoSuchSetting(usize),
+    /// An axis value differs from the plan's value for that setting.
+    #[error("setting {setting}: {axis} is {found:?}, expected {expected:?}")]
+    AxisValue {
+        /// The setting index.
+        setting: usize,
+        /// The axis' scenario path.
+        axis: String,
+        /// The value in the record.
+        found: String,
+        /// The plan's value.
+        expected: String,
+    },
+    /// The trial field is not an index.
+    #[error("trial {0:?} is not an index")]
+    TrialNotIndex(String),
+    /// The trial index is past the plan's trials.
+    #[error("trial {trial} is past the {trials} trials")]
+    TrialPastEnd {
+        /// The trial index.
+        trial: u64,
+        /// Trials in the plan.
+        trials: u64,
+    },
+    /// The seed field is not a number.
+    #[error("seed {0:?} is not a number")]
+    SeedNotNumber(String),
+    /// The seed is not the one this sweep derives for the trial.
+    #[error("trial {trial}: seed {seed} is not this sweep's")]
+    ForeignSeed {
+        /// The trial index.
+        trial: u64,
+        /// The seed in the record.
+        seed: u64,
+    },
+    /// A metric field is neither empty nor a finite number.
+    #[error("{column}: {found:?} is not a number")]
+    NotANumber {
+        /// The metric column.
+        column: String,
+        /// The field's text.
+        found: String,
+    },
+}
+
+/// Parses one record against the config.
+fn parse_record(c: &SweepConfig, rec: &csv::StringRecord) -> Result<TrialRow, RecordError> {
     let k = c.axes.len();
     if rec.len() != 3 + k + c.columns.len() {
-        return Err(format!(
-            "{} fields, expected {}",
-            rec.len(),
-            3 + k + c.columns.len()
-        ));
+        return Err(RecordError::FieldCount {
+            found: rec.len(),
+            expected: 3 + k + c.columns.len(),
+        });
     }
     let setting: usize = rec[0]
         .parse()
-        .map_err(|_| format!("setting {:?} is not an index", &rec[0]))?;
+        .map_err(|_| RecordError::SettingNotIndex(rec[0].to_string()))?;
     if setting >= n_settings(c) {
-        return Err(format!("setting {setting} does not exist"));
+        return Err(RecordError::NoSuchSetting(setting));
     }
     let values = setting_values(c, setting);
     for (i, v) in values.iter().enumerate() {
         if rec[1 + i] != *v {
-            return Err(format!(
-                "setting {setting}: {} is {:?}, expected {v:?}",
-                c.axes[i].path,
-                &rec[1 + i]
-            ));
+            return Err(RecordError::AxisValue {
+                setting,
+                axis: c.axes[i].path.clone(),
+                found: rec[1 + i].to_string(),
+                expected: v.clone(),
+            });
         }
     }
     let trial: u64 = rec[1 + k]
         .parse()
-        .map_err(|_| format!("trial {:?} is not an index", &rec[1 + k]))?;
+        .map_err(|_| RecordError::TrialNotIndex(rec[1 + k].to_string()))?;
     if trial >= c.trials {
-        return Err(format!("trial {trial} is past the {} trials", c.trials));
+        return Err(RecordError::TrialPastEnd {
+            trial,
+            trials: c.trials,
+        });
     }
     let seed: u64 = rec[2 + k]
         .parse()
-        .map_err(|_| format!("seed {:?} is not a number", &rec[2 + k]))?;
+        .map_err(|_| RecordError::SeedNotNumber(rec[2 + k].to_string()))?;
     if seed != crate::rng::trial_seed(c.seed, trial) {
-        return Err(format!("trial {trial}: seed {seed} is not this sweep's"));
+        return Err(RecordError::ForeignSeed { trial, seed });
     }
     let values = (3 + k..rec.len())
         .map(|i| {
@@ -200,7 +264,10 @@ fn parse_record(c: &SweepConfig, rec: &csv::StringRecord) -> Result<TrialRow, St
                 f.parse::<f64>()
                     .ok()
                     .filter(|v| v.is_finite())
-                    .ok_or_else(|| format!("{}: {f:?} is not a number", c.columns[i - 3 - k]))
+                    .ok_or_else(|| RecordError::NotANumber {
+                        column: c.columns[i - 3 - k].clone(),
+                        found: f.to_string(),
+                    })
             }
         })
         .collect::<Result<Vec<_>, _>>()?;

@@ -116,7 +116,8 @@ impl Converged {
         degree: usize,
         accel: Option<&[nalgebra::Vector3<f64>]>,
     ) -> Result<Converged, String> {
-        let fit = calibration::fit(&pred.truths, accel, &pred.pred_means, degree)?;
+        let fit = calibration::fit(&pred.truths, accel, &pred.pred_means, degree)
+            .map_err(|e| e.to_string())?;
         let p = fit.parameters();
         // Drift shared by segments: its independent share of each mean's variance is
         // replaced by the full covariance across segments (through the converter's
