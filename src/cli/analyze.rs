@@ -57,13 +57,6 @@ fn check_confidence(c: f64) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    let tmp = path.with_extension(format!("tmp-{}", std::process::id()));
-    std::fs::write(&tmp, bytes).map_err(|e| anyhow::anyhow!("{}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    Ok(())
-}
-
 /// Writes `dir/figures/` as a whole: staged beside it, then renamed over the old one.
 fn write_figures(dir: &Path, figs: &[figures::Figure]) -> anyhow::Result<()> {
     let staged = atomic::StagedDir::new(&dir.join("figures"))?;
@@ -80,14 +73,14 @@ fn write_figures(dir: &Path, figs: &[figures::Figure]) -> anyhow::Result<()> {
 pub fn analyze_dir(dir: &Path, confidence: f64) -> anyhow::Result<Report> {
     let ds = read::read_dataset(dir)?;
     let report = report::build(&ds, confidence).map_err(anyhow::Error::msg)?;
-    write_atomic(&dir.join("report.json"), &report::to_json(&report))?;
-    write_atomic(
+    atomic::write_file(&dir.join("report.json"), &report::to_json(&report))?;
+    atomic::write_file(
         &dir.join("report.md"),
         markdown::to_markdown(&report).as_bytes(),
     )?;
     let figs = figures::figures(&report, ds.manifest.truth.as_ref());
     write_figures(dir, &figs)?;
-    write_atomic(
+    atomic::write_file(
         &dir.join("report.html"),
         html::to_html(&report, &figs).as_bytes(),
     )?;
@@ -96,7 +89,7 @@ pub fn analyze_dir(dir: &Path, confidence: f64) -> anyhow::Result<Report> {
         .as_f64()
         .unwrap_or(9.80665);
     if let Some(yaml) = report::imu_yaml(&report, gravity) {
-        write_atomic(&dir.join("imu.yaml"), yaml.as_bytes())?;
+        atomic::write_file(&dir.join("imu.yaml"), yaml.as_bytes())?;
     }
     Ok(report)
 }

@@ -1,5 +1,6 @@
-//! Writes that never leave a half dataset looking complete: everything goes into a hidden
-//! sibling directory, which is renamed onto the destination only when complete.
+//! Writes that never leave a half output looking complete: a file ([`write_file`]) or a
+//! whole directory ([`StagedDir`]) goes to a hidden sibling first, which is renamed onto
+//! the destination only when complete.
 
 use std::path::{Path, PathBuf};
 
@@ -50,6 +51,26 @@ pub fn check_destination(
         Ok(_) if force || (replace_own && is_imubench_output(dest)) => Ok(()),
         Ok(_) => Err(DestinationError::Exists(dest.to_path_buf())),
     }
+}
+
+/// Writes `bytes` to `path` so that a reader sees the old file or the whole new one, never
+/// a part: they go to a hidden temporary file in the same directory (`.<name>.tmp-<pid>`,
+/// so the rename stays on one file system), which is flushed to disk and then renamed
+/// over `path`. The temporary file is removed if any step fails.
+pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), DestinationError> {
+    use std::io::Write;
+    let tmp = sibling(path, "tmp");
+    let written = std::fs::File::create(&tmp)
+        .and_then(|mut f| {
+            f.write_all(bytes)?;
+            f.sync_all()
+        })
+        .map_err(io(&tmp))
+        .and_then(|()| std::fs::rename(&tmp, path).map_err(io(path)));
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written
 }
 
 /// A directory being written; removed on drop unless committed.
@@ -198,5 +219,27 @@ impl Drop for StagedDir {
         if !self.done && !self.keep {
             let _ = std::fs::remove_dir_all(&self.tmp);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_file_is_replaced_whole_and_no_temporary_stays() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("report.json");
+        write_file(&path, b"old").unwrap();
+        write_file(&path, b"new").unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"new");
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, ["report.json"]);
+        // A missing directory fails without leaving anything behind.
+        let err = write_file(&dir.path().join("absent").join("x"), b"x").unwrap_err();
+        assert!(matches!(err, DestinationError::Io { .. }), "{err}");
     }
 }

@@ -41,8 +41,9 @@
 //! only the missing units. Rows are pure functions of (scenario, setting, trial), and a
 //! resumed row is read back from its round-trip text, so the final bytes do not depend on
 //! where the sweep was interrupted. A partial directory of a different sweep is discarded.
-//! One process per destination: a `.lock` file holding the writer's pid refuses a second
-//! writer while the first is alive.
+//! One process per destination: the writer holds an OS advisory lock on a `.lock` file in
+//! the partial directory, which refuses a second writer while the first runs and dies with
+//! the process, so a killed sweep's leftover file blocks nothing.
 
 pub mod metrics;
 pub mod output;
@@ -591,22 +592,52 @@ pub fn check_destination(dest: &Path, force: bool, replace_own: bool) -> Result<
 
 const LOCK_FILE: &str = ".lock";
 
-/// Refuses to share a partial directory with a live writer; records our pid.
-fn take_lock(dir: &Path) -> Result<(), SweepError> {
-    let lock = dir.join(LOCK_FILE);
-    if let Ok(text) = std::fs::read_to_string(&lock)
-        && let Ok(pid) = text.trim().parse::<u32>()
-        && pid != std::process::id()
-        && Path::new("/proc/self").exists()
-        && Path::new(&format!("/proc/{pid}")).exists()
-    {
-        return Err(input(format!(
-            "{}: another sweep (pid {pid}) is writing this output; wait for it or remove {}",
-            dir.display(),
-            lock.display()
-        )));
+/// The partial directory's writer lock: an OS advisory lock (`flock` on Unix,
+/// `LockFileEx` on Windows) through std's `File::try_lock`, stable since Rust 1.89 (this
+/// crate's `rust-version`) and the same call the fs4 and fd-lock crates wrap, so no crate
+/// is needed. The OS releases it when the process ends, however it ends.
+struct SweepLock {
+    file: std::fs::File,
+    path: PathBuf,
+}
+
+impl SweepLock {
+    /// Locks `dir/.lock`, or refuses when another writer holds it. Writes our pid into
+    /// the file for whoever looks at the directory; only the lock counts.
+    fn take(dir: &Path) -> Result<SweepLock, SweepError> {
+        let path = dir.join(LOCK_FILE);
+        let mut file = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&path)
+            .map_err(io_err(&path))?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                let holder = std::fs::read_to_string(&path)
+                    .ok()
+                    .and_then(|t| t.trim().parse::<u32>().ok())
+                    .map_or_else(String::new, |pid| format!(" (pid {pid})"));
+                return Err(input(format!(
+                    "{}: another sweep{holder} is writing this output; wait for it to finish",
+                    dir.display()
+                )));
+            }
+            Err(std::fs::TryLockError::Error(e)) => return Err(io_err(&path)(e)),
+        }
+        file.set_len(0)
+            .and_then(|()| writeln!(file, "{}", std::process::id()))
+            .map_err(io_err(&path))?;
+        Ok(SweepLock { file, path })
     }
-    std::fs::write(&lock, format!("{}\n", std::process::id())).map_err(io_err(&lock))
+
+    /// Unlocks and removes the file (before the directory is renamed into place).
+    fn release(self) {
+        drop(self.file);
+        let _ = std::fs::remove_file(&self.path);
+    }
 }
 
 /// Runs a plan into `dest`: resumes from `.<name>.partial` where it can, runs the missing
@@ -621,7 +652,7 @@ pub fn run(
 ) -> Result<Outcome, SweepError> {
     let (staged, existed) = StagedDir::resumable(dest)?;
     let dir = staged.path().to_path_buf();
-    take_lock(&dir)?;
+    let lock = SweepLock::take(&dir)?;
     let config_text = output::config_json(&plan.config);
     let config_path = dir.join(output::CONFIG_FILE);
     let partial_path = dir.join(output::PARTIAL_FILE);
@@ -653,15 +684,11 @@ pub fn run(
     }
     std::fs::write(&config_path, &config_text).map_err(io_err(&config_path))?;
     // Rewrite the partial file with the rows kept (drops a line cut by a kill), atomically.
-    {
-        let tmp = dir.join(format!("{}.tmp", output::PARTIAL_FILE));
-        let mut text = header.clone();
-        for r in &done {
-            text.push_str(&output::trial_line(&plan.config, r));
-        }
-        std::fs::write(&tmp, text).map_err(io_err(&tmp))?;
-        std::fs::rename(&tmp, &partial_path).map_err(io_err(&partial_path))?;
+    let mut text = header.clone();
+    for r in &done {
+        text.push_str(&output::trial_line(&plan.config, r));
     }
+    crate::dataset::atomic::write_file(&partial_path, text.as_bytes())?;
     let units = plan.units();
     let total = units.len() as u64;
     let finished: std::collections::HashSet<(usize, u64)> =
@@ -700,7 +727,7 @@ pub fn run(
     done.sort_by_key(|r| (r.setting, r.trial));
     output::write_outputs(&dir, &plan.config, &done)?;
     std::fs::remove_file(&partial_path).map_err(io_err(&partial_path))?;
-    let _ = std::fs::remove_file(dir.join(LOCK_FILE));
+    lock.release();
     staged.commit()?;
     Ok(Outcome {
         rows: done,
@@ -783,4 +810,32 @@ pub fn merge(dirs: &[PathBuf], dest: &Path) -> Result<(SweepConfig, Vec<TrialRow
     output::write_outputs(staged.path(), &config, &rows)?;
     staged.commit()?;
     Ok((config, rows))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_held_lock_refuses_a_second_writer_and_a_stale_file_does_not() {
+        let dir = tempfile::tempdir().unwrap();
+        // A leftover file of a killed writer holds no lock.
+        std::fs::write(dir.path().join(LOCK_FILE), "4000000\n").unwrap();
+        let first = SweepLock::take(dir.path()).expect("a stale lock file blocks nothing");
+        let pid = std::process::id();
+        let refused = SweepLock::take(dir.path())
+            .err()
+            .expect("a second writer is refused");
+        assert_eq!(
+            refused.to_string(),
+            format!(
+                "{}: another sweep (pid {pid}) is writing this output; wait for it to finish",
+                dir.path().display()
+            )
+        );
+        first.release();
+        SweepLock::take(dir.path())
+            .expect("free again once released")
+            .release();
+    }
 }
