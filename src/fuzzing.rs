@@ -38,7 +38,9 @@ pub fn dataset_bytes(data: &[u8]) {
         return;
     };
     let (steady, left_out) = d.steady();
-    let _ = crate::estimate::benchmark::benchmark(&steady, "g", Some(1e-3), left_out, None);
+    if crate::estimate::benchmark::benchmark(&steady, "g", Some(1e-3), left_out).is_ok() {
+        let _ = crate::analysis::full_calibration(SensorKind::Accelerometer, &steady, None);
+    }
 }
 
 /// Any f64 bit patterns (NaN and infinities included) into Horn, the tilt estimator,

@@ -42,6 +42,7 @@
 // Index loops over the three axes read more clearly than iterator chains in numeric code.
 #![allow(clippy::needless_range_loop)]
 
+pub mod analysis;
 pub mod arm;
 pub mod cli;
 pub mod dataset;

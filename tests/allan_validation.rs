@@ -6,7 +6,7 @@
 
 use crate::common::*;
 use imubench::dataset::{self, read};
-use imubench::report::{self, Report};
+use imubench::report::Report;
 use imubench::validate::Check;
 
 /// static-6h's error model on a shorter hold at a lower rate.
@@ -30,7 +30,7 @@ fn dataset(text: &str) -> read::Dataset {
 }
 
 fn build(ds: &read::Dataset) -> Report {
-    report::build(ds, 0.99).unwrap()
+    imubench::analysis::analyze(ds, 0.99).unwrap()
 }
 
 fn checks<'a>(r: &'a Report, part: &str) -> Vec<&'a Check> {

@@ -50,7 +50,7 @@ fn check<'a>(v: &'a imubench::validate::Validation, name: &str) -> &'a imubench:
 fn every_calibration_term_is_recovered_within_its_tolerance() {
     let tmp = tempfile::tempdir().unwrap();
     let ds = every_term_dataset(tmp.path(), 11);
-    let rep = report::build(&ds, 0.99).unwrap();
+    let rep = imubench::analysis::analyze(&ds, 0.99).unwrap();
     let acc = rep.accelerometer.as_ref().unwrap();
     let cal = acc.calibration.as_ref().unwrap();
     let truth = &ds.manifest.truth.as_ref().unwrap()["accelerometer"];
@@ -130,7 +130,7 @@ fn after_moving(
             .get_mut("accelerometer")
             .unwrap(),
     );
-    let rep = report::build(&ds, 0.99).unwrap();
+    let rep = imubench::analysis::analyze(&ds, 0.99).unwrap();
     check(rep.validation.as_ref().unwrap(), name).clone()
 }
 
@@ -138,7 +138,7 @@ fn after_moving(
 fn a_truth_moved_by_a_few_tolerances_fails_the_check_that_names_it() {
     let tmp = tempfile::tempdir().unwrap();
     let ds = every_term_dataset(tmp.path(), 12);
-    let rep = report::build(&ds, 0.99).unwrap();
+    let rep = imubench::analysis::analyze(&ds, 0.99).unwrap();
     let v = rep.validation.as_ref().unwrap();
     for (name, j, param) in [
         ("accelerometer.calibration.scale.y", 1, "scale"),
@@ -183,7 +183,8 @@ fn calibration_checks_pass_at_the_stated_rate_over_seeds() {
     let tmp = tempfile::tempdir().unwrap();
     let failed: Vec<u64> = (200..212)
         .filter(|&seed| {
-            let rep = report::build(&every_term_dataset(tmp.path(), seed), 0.99).unwrap();
+            let rep =
+                imubench::analysis::analyze(&every_term_dataset(tmp.path(), seed), 0.99).unwrap();
             !rep.validation.unwrap().passed()
         })
         .collect();
@@ -194,7 +195,7 @@ fn calibration_checks_pass_at_the_stated_rate_over_seeds() {
 fn the_report_shows_the_calibration_beside_horn() {
     let tmp = tempfile::tempdir().unwrap();
     let ds = every_term_dataset(tmp.path(), 11);
-    let rep = report::build(&ds, 0.99).unwrap();
+    let rep = imubench::analysis::analyze(&ds, 0.99).unwrap();
     let md = report::markdown::to_markdown(&rep);
     assert!(md.contains("Full calibration"), "{md}");
     assert!(md.contains("after full calibration"), "{md}");
@@ -253,7 +254,7 @@ fn gyroscope_g_sensitivity_is_recovered_against_the_riding_accelerometer() {
     let out = tmp.path().join("g");
     dataset::write_dataset(&load(GYRO_G, &[]), &out).unwrap();
     let ds = read::read_dataset(&out).unwrap();
-    let rep = report::build(&ds, 0.99).unwrap();
+    let rep = imubench::analysis::analyze(&ds, 0.99).unwrap();
     let v = rep.validation.as_ref().unwrap();
     // The converged truth is the chain averaged over each rotation's window (the gravity
     // turns): with it every check passes, Horn's included.
@@ -296,7 +297,7 @@ fn gyroscope_g_sensitivity_is_recovered_against_the_riding_accelerometer() {
         .get_mut("gyroscope")
         .unwrap()
         .g_sensitivity = [[0.0; 3]; 3];
-    let rep = report::build(&bad, 0.99).unwrap();
+    let rep = imubench::analysis::analyze(&bad, 0.99).unwrap();
     assert!(
         !check(
             rep.validation.as_ref().unwrap(),
@@ -308,7 +309,7 @@ fn gyroscope_g_sensitivity_is_recovered_against_the_riding_accelerometer() {
     let alone = tmp.path().join("alone");
     let text = GYRO_G.split("[accelerometer]").next().unwrap();
     dataset::write_dataset(&load(text, &[]), &alone).unwrap();
-    let rep = report::build(&read::read_dataset(&alone).unwrap(), 0.99).unwrap();
+    let rep = imubench::analysis::analyze(&read::read_dataset(&alone).unwrap(), 0.99).unwrap();
     let cal = rep.gyroscope.unwrap().calibration.unwrap();
     assert!(cal.g_sensitivity.is_none());
     assert!(

@@ -6,7 +6,7 @@
 use crate::common::*;
 use imubench::dataset::{self, read};
 use imubench::frames::{quat_from_wxyz, quat_to_wxyz};
-use imubench::report;
+
 use imubench::score::{self, Estimate, MisalignmentKind, Scorecard, SensorEstimate, Status};
 use nalgebra::{Matrix3, Matrix4, UnitQuaternion, Vector3, Vector4};
 use std::path::{Path, PathBuf};
@@ -110,7 +110,7 @@ fn own_estimates_pass_on_the_thesis_presets_and_fail_three_tolerances_off() {
     ] {
         let key = sensor_key(name);
         let (_, ds) = dataset_for(name, None, tmp.path());
-        let own = Estimate::from_report(&report::build(&ds, 0.99).unwrap());
+        let own = Estimate::from_report(&imubench::analysis::analyze(&ds, 0.99).unwrap());
         let card = score::score(&ds, &own, 0.99).unwrap();
         assert!(card.passed(), "{name}:\n{}", card.to_text());
         let made = card.count(Status::Pass);
@@ -227,7 +227,7 @@ fn cli_exit_codes_name_the_failed_check_and_the_bad_field() {
     let tmp = tempfile::tempdir().unwrap();
     let (dir, ds) = dataset_for("thesis-n97-accel", None, tmp.path());
     let dir_s = dir.to_str().unwrap();
-    let own = Estimate::from_report(&report::build(&ds, 0.99).unwrap());
+    let own = Estimate::from_report(&imubench::analysis::analyze(&ds, 0.99).unwrap());
     let write = |name: &str, text: &str| {
         let p = tmp.path().join(name);
         std::fs::write(&p, text).unwrap();
@@ -338,7 +338,7 @@ fn cli_exit_codes_name_the_failed_check_and_the_bad_field() {
 fn skipped_quantities_are_listed_and_do_not_change_the_exit_code() {
     let tmp = tempfile::tempdir().unwrap();
     let (dir, ds) = dataset_for("thesis-iphone4-gyro", None, tmp.path());
-    let own = Estimate::from_report(&report::build(&ds, 0.99).unwrap());
+    let own = Estimate::from_report(&imubench::analysis::analyze(&ds, 0.99).unwrap());
     let noise = own.gyroscope.as_ref().unwrap().noise_std.unwrap();
     // Only the noise, plus two quantities without a derived tolerance.
     let text = format!(
@@ -385,7 +385,7 @@ fn skipped_quantities_are_listed_and_do_not_change_the_exit_code() {
 fn junit_output_parses_with_one_testcase_per_check() {
     let tmp = tempfile::tempdir().unwrap();
     let (dir, ds) = dataset_for("thesis-n97-accel", None, tmp.path());
-    let mut est = Estimate::from_report(&report::build(&ds, 0.99).unwrap());
+    let mut est = Estimate::from_report(&imubench::analysis::analyze(&ds, 0.99).unwrap());
     let s = sensor_mut(&mut est, "accelerometer");
     s.noise_std = Some([1.0, 1.0, 1.0]); // three failures
     s.random_walk = Some([0.0; 3]); // one more skip with a reason

@@ -611,8 +611,8 @@ fn in_memory_simulation_reduces_to_the_same_report_as_the_files() {
             );
         }
         let conf = imubench::validate::DEFAULT_CONFIDENCE;
-        let ra = imubench::report::build(&from_files, conf).unwrap();
-        let rb = imubench::report::build(&in_memory, conf).unwrap();
+        let ra = imubench::analysis::analyze(&from_files, conf).unwrap();
+        let rb = imubench::analysis::analyze(&in_memory, conf).unwrap();
         assert_eq!(
             imubench::report::to_json(&ra),
             imubench::report::to_json(&rb),

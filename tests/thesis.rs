@@ -4,7 +4,7 @@
 use crate::common::*;
 use imubench::dataset::{self, read};
 use imubench::frames::{quat_from_wxyz, quat_to_wxyz};
-use imubench::report;
+
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// Generates a preset with `seed` into a temp dir and reads it back.
@@ -22,7 +22,7 @@ fn size_and_power(preset_name: &str, seeds: std::ops::Range<u64>) -> (usize, usi
     let (mut pass, mut perturbed_fail, mut n) = (0, 0, 0);
     for seed in seeds {
         let mut ds = dataset_for(preset_name, seed, tmp.path());
-        let rep = report::build(&ds, 0.99).unwrap();
+        let rep = imubench::analysis::analyze(&ds, 0.99).unwrap();
         let v = rep.validation.as_ref().unwrap();
         pass += v.passed() as usize;
         n += 1;
@@ -42,7 +42,7 @@ fn size_and_power(preset_name: &str, seeds: std::ops::Range<u64>) -> (usize, usi
         let turn = UnitQuaternion::from_axis_angle(&axis, (3.0 * mis.tolerance).to_radians());
         truth.misalignment_quat =
             quat_to_wxyz(&(turn * quat_from_wxyz(truth.misalignment_quat).unwrap()));
-        let bad = report::build(&ds, 0.99).unwrap();
+        let bad = imubench::analysis::analyze(&ds, 0.99).unwrap();
         let bad_mis = bad
             .validation
             .unwrap()
@@ -123,7 +123,7 @@ fn a_single_static_hold_makes_horn_not_applicable_not_a_failure() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("one");
     dataset::write_dataset(&load(&text, &[]), &out).unwrap();
-    let rep = report::build(&read::read_dataset(&out).unwrap(), 0.99).unwrap();
+    let rep = imubench::analysis::analyze(&read::read_dataset(&out).unwrap(), 0.99).unwrap();
     let acc = rep.accelerometer.unwrap();
     assert!(acc.misalignment_quat.is_none());
     assert!(
@@ -146,7 +146,7 @@ const TABLE_3_4_AFTER_IPHONE4: [f64; 3] = [0.14, 0.12, 0.17];
 fn gyro_preset_reproduces_tables_3_3_and_3_4_and_the_realignment_ratio() {
     let tmp = tempfile::tempdir().unwrap();
     let ds = dataset_for("thesis-iphone4-gyro", 4200, tmp.path());
-    let rep = report::build(&ds, 0.99).unwrap();
+    let rep = imubench::analysis::analyze(&ds, 0.99).unwrap();
     let g = rep.gyroscope.as_ref().unwrap();
     for j in 0..3 {
         // Noise within 10%, bias RMS within 15% of the published entries (issue criteria).
@@ -167,7 +167,7 @@ fn gyro_preset_reproduces_tables_3_3_and_3_4_and_the_realignment_ratio() {
     let loaded = load(&preset("thesis-iphone4-gyro"), &["gyroscope.scale_ppm=0.0"]);
     let out = tmp.path().join("noscale");
     dataset::write_dataset(&loaded, &out).unwrap();
-    let off = report::build(&read::read_dataset(&out).unwrap(), 0.99)
+    let off = imubench::analysis::analyze(&read::read_dataset(&out).unwrap(), 0.99)
         .unwrap()
         .gyroscope
         .unwrap();
@@ -252,7 +252,7 @@ fn accelerometer_presets_reproduce_tables_3_1_3_2_and_fig_3_5() {
         ("thesis-iphone4-accel", 2012, &IPHONE4_ACCEL),
         ("thesis-n97-accel", 97, &N97_ACCEL),
     ] {
-        let rep = report::build(&dataset_for(name, seed, tmp.path()), 0.99).unwrap();
+        let rep = imubench::analysis::analyze(&dataset_for(name, seed, tmp.path()), 0.99).unwrap();
         let a = rep.accelerometer.as_ref().unwrap();
         reproduces(a, published).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(
@@ -274,7 +274,7 @@ fn accelerometer_presets_reproduce_tables_3_1_3_2_and_fig_3_5() {
     );
     let out = tmp.path().join("nofield");
     dataset::write_dataset(&loaded, &out).unwrap();
-    let off = report::build(&read::read_dataset(&out).unwrap(), 0.99).unwrap();
+    let off = imubench::analysis::analyze(&read::read_dataset(&out).unwrap(), 0.99).unwrap();
     assert!(reproduces(off.accelerometer.as_ref().unwrap(), &IPHONE4_ACCEL).is_err());
 }
 
@@ -296,7 +296,7 @@ fn segments_whose_true_input_varies_in_the_window_are_left_out() {
     );
     let out = tmp.path().join("g");
     dataset::write_dataset(&loaded, &out).unwrap();
-    let rep = report::build(&read::read_dataset(&out).unwrap(), 0.99).unwrap();
+    let rep = imubench::analysis::analyze(&read::read_dataset(&out).unwrap(), 0.99).unwrap();
     let (a, g) = (
         rep.accelerometer.as_ref().unwrap(),
         rep.gyroscope.as_ref().unwrap(),
@@ -310,7 +310,7 @@ fn segments_whose_true_input_varies_in_the_window_are_left_out() {
     // Power: without the filter the accelerometer's "noise" is the motion, hundreds of mg.
     let ds = read::read_dataset(&out).unwrap();
     let all = &ds.sensors[0];
-    let raw = imubench::estimate::benchmark::benchmark(all, "g", None, 0, None).unwrap();
+    let raw = imubench::estimate::benchmark::benchmark(all, "g", None, 0).unwrap();
     assert!(
         raw.noise_std.iter().any(|s| *s > 0.1),
         "{:?}",

@@ -78,7 +78,7 @@ fn write_figures(dir: &Path, figs: &[figures::Figure]) -> anyhow::Result<()> {
 /// `report.md`, `figures/*.svg` and `report.html` (never the dataset's own files).
 pub fn analyze_dir(dir: &Path, confidence: f64) -> anyhow::Result<Report> {
     let ds = read::read_dataset(dir)?;
-    let report = report::build(&ds, confidence).map_err(anyhow::Error::msg)?;
+    let report = crate::analysis::analyze(&ds, confidence)?;
     write_atomic(&dir.join("report.json"), &report::to_json(&report))?;
     write_atomic(
         &dir.join("report.md"),
@@ -174,7 +174,9 @@ pub fn validate(args: &ValidateArgs) -> CmdResult {
         dataset::write_dataset(&loaded, &tmp)?;
         let result = read::read_dataset(&tmp)
             .map_err(anyhow::Error::from)
-            .and_then(|ds| report::build(&ds, args.confidence).map_err(anyhow::Error::msg));
+            .and_then(|ds| {
+                crate::analysis::analyze(&ds, args.confidence).map_err(anyhow::Error::from)
+            });
         let _ = std::fs::remove_dir_all(&tmp);
         let report = result?;
         for c in report.validation.iter().flat_map(|v| v.checks.iter()) {

@@ -134,7 +134,8 @@ pub struct Benchmark {
     /// Rotation angle of the estimate, degrees.
     pub misalignment_angle_deg: Option<f64>,
     /// Full calibration (beyond the thesis): rotation, scale, non-orthogonality, bias and,
-    /// on a static grid, the bias field, fitted jointly ([`super::calibration`]).
+    /// on a static grid, the bias field, fitted jointly ([`super::calibration`], run by
+    /// [`crate::analysis`]).
     pub calibration: Option<super::calibration::Calibration>,
     /// Why the full calibration is not applicable, if it is not.
     pub calibration_not_applicable: Option<String>,
@@ -165,16 +166,17 @@ fn rms(values: impl Iterator<Item = f64>) -> f64 {
     if n == 0 { 0.0 } else { (s / n as f64).sqrt() }
 }
 
-/// Runs the benchmark on one sensor's segments. `lsb` is the converter step if known.
-/// `accelerometer` enables the orientation estimates (on static segments).
+/// Runs the thesis benchmark on one sensor's segments. `lsb` is the converter step if
+/// known. An accelerometer also gets the orientation estimates (on static segments).
 /// The caller passes steady segments only ([`SensorData::steady`]); `segments_not_steady`
-/// is recorded in the result. Fails only when there is no segment to benchmark.
+/// is recorded in the result. Fails only when there is no segment to benchmark. The
+/// estimators beyond the thesis (full calibration, Allan, dead reckoning) are filled in
+/// by [`crate::analysis`].
 pub fn benchmark(
     data: &SensorData,
     unit: &str,
     lsb: Option<f64>,
     segments_not_steady: usize,
-    riding_accelerometer: Option<&SensorData>,
 ) -> Result<Benchmark, String> {
     let segs = &data.segments;
     if segs.is_empty() {
@@ -220,33 +222,10 @@ pub fn benchmark(
     } else {
         None
     };
-    // An accelerometer is calibrated on its segments at rest (gravity alone: a steady
-    // rotation about the vertical adds the lever arm's centripetal term, which the model
-    // does not have); a gyroscope on all its steady segments.
-    let used: Vec<usize> = (0..segs.len())
-        .filter(|&i| unit != "g" || segs[i].rate_dps == 0.0)
-        .collect();
-    let pick = |v: &[Vector3<f64>]| used.iter().map(|&i| v[i]).collect::<Vec<_>>();
-    let accel = riding_accelerometer
-        .and_then(|a| accel_means(segs, a))
-        .map(|a| pick(&a));
-    let (calibration, calibration_not_applicable) = match super::calibration::calibrate(
-        &pick(&truths),
-        &pick(&means),
-        unit == "g",
-        accel.as_deref(),
-        r_sa.as_ref(),
-    ) {
-        Ok(mut c) => {
-            c.used = used;
-            (Some(c), None)
-        }
-        Err(why) => (None, Some(why)),
-    };
     Ok(Benchmark {
         unit: unit.to_string(),
-        calibration,
-        calibration_not_applicable,
+        calibration: None,
+        calibration_not_applicable: None,
         segments: segs.len(),
         segments_not_steady,
         allan: None,

@@ -3,8 +3,8 @@
 //! per-pose orientation estimates. Unknown keys inside a sensor are errors (typo
 //! protection); unknown top-level keys (`format_version`, `source`, ...) are allowed.
 
+use crate::analysis::Analysis;
 use crate::estimate::benchmark::Benchmark;
-use crate::report::Report;
 use crate::sensor::bias_field::{MAX_DEGREE, harmonic_count};
 use crate::sensor::{BiasFieldTruth, BiasInstabilityTruth};
 use serde::{Deserialize, Serialize};
@@ -203,7 +203,7 @@ impl Estimate {
 
     /// imubench's own thesis estimates from a report, in this format: Horn's
     /// misalignment, the Eq. 3.1 noise and the per-pose orientation.
-    pub fn from_report(report: &Report) -> Estimate {
+    pub fn from_report(report: &Analysis) -> Estimate {
         Estimate {
             accelerometer: report
                 .accelerometer

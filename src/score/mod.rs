@@ -18,7 +18,7 @@
 //!
 //! # Example
 //! ```
-//! use imubench::{dataset, report, scenario, score};
+//! use imubench::{analysis, dataset, scenario, score};
 //! let text = r#"
 //! [scenario]
 //! name = "tiny"
@@ -44,7 +44,7 @@
 //! let ds = dataset::read::read_dataset(&dir).unwrap();
 //!
 //! // An external estimate, here imubench's own Horn result and Eq. 3.1 noise.
-//! let own = report::build(&ds, 0.99).unwrap();
+//! let own = analysis::analyze(&ds, 0.99).unwrap();
 //! let est = score::Estimate::from_report(&own);
 //! let card = score::score(&ds, &est, 0.99).unwrap();
 //! assert!(card.passed(), "{}", card.to_text());

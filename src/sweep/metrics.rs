@@ -1,5 +1,5 @@
-//! The per-trial metrics of a sweep, taken from the trial's report (the same benchmark
-//! and validation `imubench run` writes to `report.json`).
+//! The per-trial metrics of a sweep, taken from the trial's [`crate::analysis::Analysis`]
+//! (the same benchmark and validation `imubench run` writes to `report.json`).
 //!
 //! | `--metric` | columns (per simulated sensor `s`) | meaning |
 //! | --- | --- | --- |
@@ -19,10 +19,10 @@
 //! order statistics (numpy's default).
 
 use super::{SweepError, input};
+use crate::analysis::Analysis;
 use crate::estimate::benchmark::{Benchmark, MIN_ABS_THETA_DEG};
 use crate::estimate::horn;
 use crate::frames::quat_from_wxyz;
-use crate::report::Report;
 use crate::scenario::{Motion, Scenario, SensorKind};
 use crate::sensor::SensorTruth;
 use std::collections::BTreeMap;
@@ -234,14 +234,11 @@ fn sorted_abs(values: impl Iterator<Item = f64>) -> Vec<f64> {
 /// not exist in this trial (Horn not applicable, no pose in the tilt range).
 pub fn extract(
     metrics: &[Metric],
-    report: &Report,
+    report: &Analysis,
     truth: Option<&BTreeMap<String, SensorTruth>>,
 ) -> Vec<f64> {
     let mut out = Vec::new();
-    let bench = |k: SensorKind| match k {
-        SensorKind::Accelerometer => report.accelerometer.as_ref(),
-        SensorKind::Gyroscope => report.gyroscope.as_ref(),
-    };
+    let bench = |k: SensorKind| report.benchmark(k);
     // Sensors in the report's dataset: those with a benchmark or a not-applicable note.
     let present: Vec<SensorKind> = SensorKind::ALL
         .into_iter()

@@ -18,7 +18,7 @@
 //!
 //! **Each (setting, trial)** is simulated in memory ([`crate::dataset::simulate_in_memory`]:
 //! the same per-segment statistics `analyze` reads back from the files, bit for bit) and
-//! benchmarked and validated by [`crate::report::build`], the code `run` and `analyze` use.
+//! benchmarked and validated by [`crate::analysis::analyze`], the code `run` and `analyze` use.
 //! Work units run in parallel with rayon, each seeding its own streams; results are
 //! collected in (setting, trial) order, so every output byte is the same for any
 //! `RAYON_NUM_THREADS`.
@@ -546,7 +546,7 @@ impl Plan {
         let seed = rng::trial_seed(self.config.seed, trial);
         loaded.scenario.seed = seed;
         let ds = crate::dataset::simulate_in_memory(&loaded);
-        let report = crate::report::build(&ds, self.config.confidence)
+        let report = crate::analysis::analyze(&ds, self.config.confidence)
             .map_err(|e| input(format!("setting {setting} trial {trial}: {e}")))?;
         let values = metrics::extract(&self.metrics, &report, ds.manifest.truth.as_ref());
         Ok(TrialRow {

@@ -1,0 +1,224 @@
+//! The analysis stage: every estimator on a dataset, and its validation where the
+//! manifest has truth, into one [`Analysis`]. `report` renders it, `score` and `sweep`
+//! read it; none of them runs an estimator.
+//!
+//! Per sensor, on its steady segments:
+//!
+//! | estimator | module | where its result lives |
+//! | --- | --- | --- |
+//! | the thesis benchmark (Horn, Eqs. 3.1, 3.2, orientation) | [`crate::estimate::benchmark`] | [`Benchmark`] |
+//! | full calibration | [`crate::estimate::calibration`] | [`Benchmark::calibration`] |
+//! | Allan deviation (longest static stretch) | [`crate::estimate::allan`] | [`Benchmark::allan`] |
+//! | dead reckoning (gyroscope, static stretch) | [`crate::estimate::dead_reckoning`] | [`Benchmark::dead_reckoning`] |
+//!
+//! then [`crate::validate::validate`] over all of them. Adding an estimator: its pure
+//! function in `estimate/`, one call in [`analyze_sensor`], its checks in `validate/`, its
+//! rendering in `report/`.
+
+use crate::dataset::read::{Dataset, LongRecord, SensorData};
+use crate::estimate::benchmark::{self, Benchmark};
+use crate::estimate::calibration::Calibration;
+use crate::estimate::dead_reckoning::DeadReckoning;
+use crate::estimate::{allan, dead_reckoning, horn, tilt};
+use crate::scenario::SensorKind;
+use crate::validate::Validation;
+use nalgebra::Vector3;
+use serde::Serialize;
+
+/// Layout version of the serialised analysis (`report.json`).
+pub const REPORT_VERSION: u32 = 1;
+
+/// Everything the estimators found on one dataset, and its validation. Serialised as
+/// `report.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Analysis {
+    /// Report layout version.
+    pub report_version: u32,
+    /// The writer.
+    pub imubench_version: String,
+    /// Scenario name from the manifest.
+    pub scenario: String,
+    /// Scenario description.
+    pub description: String,
+    /// Seed.
+    pub seed: u64,
+    /// The accelerometer benchmark, if the dataset has one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accelerometer: Option<Benchmark>,
+    /// The gyroscope benchmark, if the dataset has one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gyroscope: Option<Benchmark>,
+    /// Sensors the benchmark could not be run on, and why.
+    pub not_applicable: Vec<String>,
+    /// Validation against the truth (synthetic datasets); null for a recording.
+    pub validation: Option<Validation>,
+}
+
+impl Analysis {
+    /// The benchmark of sensor `kind`, if it has one.
+    pub fn benchmark(&self, kind: SensorKind) -> Option<&Benchmark> {
+        match kind {
+            SensorKind::Accelerometer => self.accelerometer.as_ref(),
+            SensorKind::Gyroscope => self.gyroscope.as_ref(),
+        }
+    }
+}
+
+/// Why a dataset could not be analysed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AnalysisError {
+    /// A run confidence outside (0, 1).
+    #[error("confidence {0}: must lie strictly between 0 and 1")]
+    Confidence(f64),
+}
+
+/// Runs every estimator on every sensor of a dataset and validates them where the
+/// manifest has truth, at run confidence `confidence`.
+///
+/// # Errors
+/// [`AnalysisError::Confidence`] for a confidence outside (0, 1).
+pub fn analyze(dataset: &Dataset, confidence: f64) -> Result<Analysis, AnalysisError> {
+    if !(confidence > 0.0 && confidence < 1.0) {
+        return Err(AnalysisError::Confidence(confidence));
+    }
+    let m = &dataset.manifest;
+    let mut benches = Vec::new();
+    let mut not_applicable = Vec::new();
+    for data in &dataset.sensors {
+        let (steady, left_out) = data.steady();
+        match analyze_sensor(dataset, data, &steady, left_out) {
+            Ok(b) => benches.push((steady, b)),
+            Err(why) => not_applicable.push(format!("{}: {why}", data.kind.key())),
+        }
+    }
+    let validation = m
+        .truth
+        .as_ref()
+        .map(|t| crate::validate::validate(t, &m.scenario, &benches, confidence));
+    let take = |k: SensorKind| {
+        benches
+            .iter()
+            .find(|(data, _)| data.kind == k)
+            .map(|(_, b)| b.clone())
+    };
+    let meta = &m.scenario["scenario"];
+    Ok(Analysis {
+        report_version: REPORT_VERSION,
+        imubench_version: env!("CARGO_PKG_VERSION").to_string(),
+        scenario: meta["name"].as_str().unwrap_or("").to_string(),
+        description: meta["description"].as_str().unwrap_or("").to_string(),
+        seed: m.seed,
+        accelerometer: take(SensorKind::Accelerometer),
+        gyroscope: take(SensorKind::Gyroscope),
+        not_applicable,
+        validation,
+    })
+}
+
+/// Every estimator on one sensor: `steady` is its steady part (`left_out` segments
+/// dropped), `data` the full record (for the long static stretch). Fails only where the
+/// thesis benchmark does (no steady segment): the others are then not run either.
+fn analyze_sensor(
+    dataset: &Dataset,
+    data: &SensorData,
+    steady: &SensorData,
+    left_out: usize,
+) -> Result<Benchmark, String> {
+    let truth = sensor_truth(dataset, data.kind);
+    let unit = truth
+        .map(|t| t.unit.clone())
+        .unwrap_or_else(|| data.kind.unit().to_string());
+    let mut b = benchmark::benchmark(steady, &unit, truth.map(|t| t.lsb), left_out)?;
+    // A gyroscope's g-sensitivity is fitted against the accelerometer on the same arm.
+    let riding = (data.kind == SensorKind::Gyroscope)
+        .then(|| sensor(dataset, SensorKind::Accelerometer))
+        .flatten();
+    match full_calibration(data.kind, steady, riding) {
+        Ok(c) => b.calibration = Some(c),
+        Err(why) => b.calibration_not_applicable = Some(why),
+    }
+    if let (Some(rec), Some(rate)) = (&data.longest_static, rate_hz(dataset, data.kind)) {
+        b.allan = Some(allan::allan_report(rec.segment, &rec.samples, rate));
+        if data.kind == SensorKind::Gyroscope {
+            b.dead_reckoning = gyro_dead_reckoning(dataset, &b, rec, rate);
+        }
+    }
+    Ok(b)
+}
+
+/// The full calibration of one sensor's steady segments. An accelerometer is calibrated
+/// on its segments at rest (gravity alone: a steady rotation about the vertical adds the
+/// lever arm's centripetal term, which the model does not have); a gyroscope on all its
+/// steady segments, with the g-sensitivity where `riding` (the accelerometer on the same
+/// arm) has every one of them.
+///
+/// # Errors
+/// The reason, "not applicable: ...", when the segments do not determine the model.
+pub fn full_calibration(
+    kind: SensorKind,
+    steady: &SensorData,
+    riding: Option<&SensorData>,
+) -> Result<Calibration, String> {
+    let segs = &steady.segments;
+    let truths: Vec<Vector3<f64>> = segs.iter().map(|s| s.mean_true).collect();
+    let means: Vec<Vector3<f64>> = segs.iter().map(|s| s.mean_meas).collect();
+    // Horn's rotation as the thesis benchmark found it (the same deterministic solve on
+    // the same means), for how far the calibration's rotation is from it.
+    let horn = horn::horn(&truths, &means).ok();
+    let used: Vec<usize> = (0..segs.len())
+        .filter(|&i| kind == SensorKind::Gyroscope || segs[i].rate_dps == 0.0)
+        .collect();
+    let pick = |v: &[Vector3<f64>]| used.iter().map(|&i| v[i]).collect::<Vec<_>>();
+    let accel = riding
+        .and_then(|a| benchmark::accel_means(segs, a))
+        .map(|a| pick(&a));
+    let mut c = crate::estimate::calibration::calibrate(
+        &pick(&truths),
+        &pick(&means),
+        kind == SensorKind::Accelerometer,
+        accel.as_deref(),
+        horn.as_ref(),
+    )?;
+    c.used = used;
+    Ok(c)
+}
+
+fn sensor(dataset: &Dataset, kind: SensorKind) -> Option<&SensorData> {
+    dataset.sensors.iter().find(|s| s.kind == kind)
+}
+
+fn sensor_truth(dataset: &Dataset, kind: SensorKind) -> Option<&crate::sensor::SensorTruth> {
+    dataset.manifest.truth.as_ref()?.get(kind.key())
+}
+
+/// A sensor's sample rate: the truth's, else the manifest's scenario's.
+fn rate_hz(dataset: &Dataset, kind: SensorKind) -> Option<f64> {
+    sensor_truth(dataset, kind)
+        .map(|t| t.rate_hz)
+        .or_else(|| dataset.manifest.scenario[kind.key()]["rate_hz"].as_f64())
+}
+
+/// Dead reckoning on the gyroscope's long stretch where it is static (zero true rate),
+/// with the accelerometer's tilt where it holds the same segment.
+fn gyro_dead_reckoning(
+    dataset: &Dataset,
+    gyro: &Benchmark,
+    rec: &LongRecord,
+    rate: f64,
+) -> Option<DeadReckoning> {
+    let seg = gyro.per_segment.iter().find(|s| s.segment == rec.segment)?;
+    if seg.mean_true.iter().any(|w| *w != 0.0) {
+        return None;
+    }
+    let g = tilt::gravity_in_arm(seg.phi_deg, seg.psi_deg, seg.theta_deg);
+    let accel = sensor(dataset, SensorKind::Accelerometer).and_then(|d| {
+        let r = d
+            .longest_static
+            .as_ref()
+            .filter(|r| r.segment == rec.segment)?;
+        let s = d.segments.iter().find(|s| s.segment == rec.segment)?;
+        let rate = rate_hz(dataset, SensorKind::Accelerometer)?;
+        Some((r.samples.as_slice(), rate, s.mean_true))
+    });
+    dead_reckoning::dead_reckoning(rec.segment, rec.first_row, &rec.samples, rate, g, accel)
+}
