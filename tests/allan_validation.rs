@@ -7,7 +7,36 @@
 use crate::common::*;
 use imubench::dataset::{self, read};
 use imubench::report::Report;
-use imubench::validate::Check;
+use imubench::scenario::SensorKind;
+use imubench::validate::{Check, CheckId, Estimator, Quantity};
+
+fn any_allan(id: &CheckId) -> bool {
+    id.estimator == Estimator::Allan
+}
+
+fn accelerometer_allan(id: &CheckId) -> bool {
+    any_allan(id) && id.sensor == SensorKind::Accelerometer
+}
+
+fn adev(id: &CheckId) -> bool {
+    any_allan(id) && id.quantity == Quantity::Adev
+}
+
+fn allan_random_walk(id: &CheckId) -> bool {
+    any_allan(id) && id.quantity == Quantity::RandomWalk
+}
+
+fn gyroscope_allan_random_walk(id: &CheckId) -> bool {
+    allan_random_walk(id) && id.sensor == SensorKind::Gyroscope
+}
+
+fn white_noise_density(id: &CheckId) -> bool {
+    any_allan(id) && id.quantity == Quantity::WhiteNoiseDensity
+}
+
+fn dead_reckoning(id: &CheckId) -> bool {
+    id.estimator == Estimator::DeadReckoning
+}
 
 /// static-6h's error model on a shorter hold at a lower rate.
 fn short_static(minutes: f64, rate: f64, seed: u64) -> String {
@@ -33,24 +62,25 @@ fn build(ds: &read::Dataset) -> Report {
     imubench::analysis::analyze(ds, 0.99).unwrap()
 }
 
-fn checks<'a>(r: &'a Report, part: &str) -> Vec<&'a Check> {
+fn checks(r: &Report, which: fn(&CheckId) -> bool) -> Vec<&Check> {
     r.validation
         .as_ref()
         .unwrap()
         .checks
         .iter()
-        .filter(|c| c.check.contains(part))
+        .filter(|c| which(&c.check))
         .collect()
 }
 
-fn failed(r: &Report, part: &str) -> Vec<String> {
-    checks(r, part)
+fn failed(r: &Report, which: fn(&CheckId) -> bool) -> Vec<String> {
+    checks(r, which)
         .into_iter()
-        .filter(|c| !c.pass)
+        .filter(|c| !c.passed())
         .map(|c| {
+            let m = c.numbers();
             format!(
                 "{} {} vs {} tol {}",
-                c.check, c.estimate, c.truth, c.tolerance
+                c.check, m.estimate, m.truth, m.tolerance
             )
         })
         .collect()
@@ -63,16 +93,16 @@ fn the_injected_model_passes_over_seeds() {
     // chance that a correct model fails one of the 5 is below 5%; these seeds are fixed).
     for seed in 1..=5 {
         let r = build(&dataset(&short_static(15.0, 40.0, seed)));
-        let allan = checks(&r, ".allan.");
+        let allan = checks(&r, any_allan);
         // Both sensors, 3 axes, >= 14 taus each; white noise identified on every axis.
         assert!(
             allan.len() >= 2 * 3 * 14,
             "seed {seed}: {} checks",
             allan.len()
         );
-        assert_eq!(checks(&r, "white_noise_density").len(), 6, "seed {seed}");
-        assert_eq!(checks(&r, "dead_reckoning").len(), 3, "seed {seed}");
-        let bad = [failed(&r, ".allan."), failed(&r, "dead_reckoning")].concat();
+        assert_eq!(checks(&r, white_noise_density).len(), 6, "seed {seed}");
+        assert_eq!(checks(&r, dead_reckoning).len(), 3, "seed {seed}");
+        let bad = [failed(&r, any_allan), failed(&r, dead_reckoning)].concat();
         assert!(bad.is_empty(), "seed {seed}: {bad:?}");
         let dr = r
             .gyroscope
@@ -98,11 +128,11 @@ fn a_wrong_noise_density_or_random_walk_fails() {
     let ds = dataset(text);
     let good = build(&ds);
     assert!(
-        failed(&good, ".allan.").is_empty(),
+        failed(&good, any_allan).is_empty(),
         "{:?}",
-        failed(&good, ".allan.")
+        failed(&good, any_allan)
     );
-    assert!(!checks(&good, "gyroscope.allan.random_walk").is_empty());
+    assert!(!checks(&good, gyroscope_allan_random_walk).is_empty());
     let perturbed = |f: &dyn Fn(&mut imubench::sensor::SensorTruth)| {
         let mut d = ds.clone();
         let t = d.manifest.truth.as_mut().unwrap();
@@ -110,13 +140,13 @@ fn a_wrong_noise_density_or_random_walk_fails() {
         build(&d)
     };
     let nd = perturbed(&|t| t.noise_std = t.noise_std.map(|s| 1.2 * s));
-    assert!(!failed(&nd, "white_noise_density").is_empty());
-    assert!(failed(&nd, ".allan.adev.").len() >= 3);
+    assert!(!failed(&nd, white_noise_density).is_empty());
+    assert!(failed(&nd, adev).len() >= 3);
     let k = perturbed(&|t| t.random_walk = t.random_walk.map(|k| 2.0 * k));
-    assert!(!failed(&k, "allan.random_walk").is_empty());
-    assert!(!failed(&k, ".allan.adev.").is_empty());
+    assert!(!failed(&k, allan_random_walk).is_empty());
+    assert!(!failed(&k, adev).is_empty());
     // The drift integral of the correct truth passes as well.
-    assert!(failed(&good, "dead_reckoning").is_empty());
+    assert!(failed(&good, dead_reckoning).is_empty());
 }
 
 #[test]
@@ -129,7 +159,7 @@ fn white_noise_only_lies_in_its_band_at_every_tau() {
          [accelerometer]\nrange_g = 4.0\nbits = 16\nrate_hz = 100.0\nnoise_density_ug_rthz = 150.0\n\
          [gyroscope]\nrange_dps = 250.0\nbits = 16\nrate_hz = 100.0\nnoise_density_mdps_rthz = 8.0\n";
     let r = build(&dataset(text));
-    let per_tau = checks(&r, ".allan.adev.");
+    let per_tau = checks(&r, adev);
     let taus = r
         .accelerometer
         .as_ref()
@@ -142,11 +172,11 @@ fn white_noise_only_lies_in_its_band_at_every_tau() {
         .len();
     assert_eq!(per_tau.len(), 2 * 3 * taus);
     assert!(
-        failed(&r, ".allan.").is_empty(),
+        failed(&r, any_allan).is_empty(),
         "{:?}",
-        failed(&r, ".allan.")
+        failed(&r, any_allan)
     );
-    assert_eq!(checks(&r, "allan.random_walk").len(), 0);
+    assert_eq!(checks(&r, allan_random_walk).len(), 0);
 }
 
 #[test]
@@ -160,15 +190,15 @@ fn monte_carlo_pass_rate_of_the_allan_checks() {
     for seed in 0..seeds {
         let ds = dataset(&short_static(15.0, 40.0, 1000 + seed));
         let r = build(&ds);
-        if !(failed(&r, ".allan.").is_empty() && failed(&r, "dead_reckoning").is_empty()) {
+        if !(failed(&r, any_allan).is_empty() && failed(&r, dead_reckoning).is_empty()) {
             any_fail += 1;
-            eprintln!("seed {seed}: {:?}", failed(&r, ".allan."));
+            eprintln!("seed {seed}: {:?}", failed(&r, any_allan));
         }
         let mut d = ds.clone();
         let t = d.manifest.truth.as_mut().unwrap();
         let a = t.get_mut("accelerometer").unwrap();
         a.noise_std = a.noise_std.map(|s| 1.2 * s);
-        if !failed(&build(&d), "accelerometer.allan.").is_empty() {
+        if !failed(&build(&d), accelerometer_allan).is_empty() {
             power += 1;
         }
     }

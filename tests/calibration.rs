@@ -42,7 +42,7 @@ fn every_term_dataset(dir: &std::path::Path, seed: u64) -> read::Dataset {
 fn check<'a>(v: &'a imubench::validate::Validation, name: &str) -> &'a imubench::validate::Check {
     v.checks
         .iter()
-        .find(|c| c.check == name)
+        .find(|c| c.check.to_string() == name)
         .unwrap_or_else(|| panic!("no check {name}"))
 }
 
@@ -58,15 +58,18 @@ fn every_calibration_term_is_recovered_within_its_tolerance() {
     assert!(
         v.passed(),
         "{:#?}",
-        v.checks.iter().filter(|c| !c.pass).collect::<Vec<_>>()
+        v.checks.iter().filter(|c| !c.passed()).collect::<Vec<_>>()
     );
     // One check per parameter: rotation, 9 of scale / non-orthogonality / bias, 3 field
     // coefficient vectors, 3 field RMS (all well above their sd here), 3 residual RMS.
-    let names: Vec<&str> = v
+    let names: Vec<String> = v
         .checks
         .iter()
-        .map(|c| c.check.as_str())
-        .filter(|c| c.starts_with("accelerometer.calibration."))
+        .filter(|c| {
+            c.check.sensor == imubench::scenario::SensorKind::Accelerometer
+                && c.check.estimator == imubench::validate::Estimator::Calibration
+        })
+        .map(|c| c.check.to_string())
         .collect();
     assert_eq!(names.len(), 1 + 9 + 3 + 3 + 3, "{names:?}");
     // Against the injected values directly, with the check's own tolerance plus what the
@@ -75,11 +78,13 @@ fn every_calibration_term_is_recovered_within_its_tolerance() {
         let axis = ["x", "y", "z"][j];
         let c = check(v, &format!("accelerometer.calibration.scale.{axis}"));
         assert!(
-            (cal.scale[j] - truth.scale[j]).abs() <= c.tolerance + (c.truth - truth.scale[j]).abs()
+            (cal.scale[j] - truth.scale[j]).abs()
+                <= c.numbers().tolerance + (c.numbers().truth - truth.scale[j]).abs()
         );
         let c = check(v, &format!("accelerometer.calibration.bias.{axis}"));
         assert!(
-            (cal.bias[j] - truth.bias[j]).abs() <= c.tolerance + (c.truth - truth.bias[j]).abs()
+            (cal.bias[j] - truth.bias[j]).abs()
+                <= c.numbers().tolerance + (c.numbers().truth - truth.bias[j]).abs()
         );
         let field = cal.bias_field.as_ref().unwrap();
         let injected_rms: f64 = truth.bias_field.coefficients[j]
@@ -92,7 +97,8 @@ fn every_calibration_term_is_recovered_within_its_tolerance() {
             &format!("accelerometer.calibration.bias_field_rms.{axis}"),
         );
         assert!(
-            (field.rms[j] - injected_rms).abs() <= c.tolerance + (c.truth - injected_rms).abs()
+            (field.rms[j] - injected_rms).abs()
+                <= c.numbers().tolerance + (c.numbers().truth - injected_rms).abs()
         );
         // The injected degree is 3, the fit's 4 (chosen from the segments alone): the
         // degree-3 coefficients are recovered, the degree-4 ones are near zero.
@@ -108,7 +114,7 @@ fn every_calibration_term_is_recovered_within_its_tolerance() {
         assert!(cal.residual_bias_rms[j] * 10.0 < acc.bias_rms.after_mean_removal[j]);
     }
     let c = check(v, "accelerometer.calibration.misalignment");
-    assert!(c.estimate <= c.tolerance);
+    assert!(c.numbers().estimate <= c.numbers().tolerance);
     assert!(
         cal.horn_difference_deg.unwrap() > 0.05,
         "Horn absorbs part of the field here"
@@ -146,21 +152,21 @@ fn a_truth_moved_by_a_few_tolerances_fails_the_check_that_names_it() {
         ("accelerometer.calibration.bias.z", 2, "bias"),
     ] {
         let c = check(v, name);
-        assert!(c.pass, "{name} passes with the written truth");
+        assert!(c.passed(), "{name} passes with the written truth");
         // 3 tolerances: the converged value follows the injected one one to one.
-        let step = 3.0 * c.tolerance;
+        let step = 3.0 * c.numbers().tolerance;
         let moved = after_moving(&ds, name, |t| match param {
             "scale" => t.scale[j] += step,
             "abc" => t.nonorthogonality_rad[j] += step,
             _ => t.bias[j] += step,
         });
-        assert!(!moved.pass, "{name}: {moved:?}");
+        assert!(!moved.passed(), "{name}: {moved:?}");
     }
     // The field: one coefficient moved by 2 mg (the coefficients' sd is about 0.1 mg).
     let name = "accelerometer.calibration.bias_field.x";
-    assert!(check(v, name).pass);
+    assert!(check(v, name).passed());
     let moved = after_moving(&ds, name, |t| t.bias_field.coefficients[0][2] += 0.002);
-    assert!(!moved.pass, "{moved:?}");
+    assert!(!moved.passed(), "{moved:?}");
     // A field left out of the truth fails the coefficients. The residual check does not
     // see it (the fit takes the field out either way): it sees the noise of the means.
     let name = "accelerometer.calibration.bias_field.y";
@@ -169,11 +175,11 @@ fn a_truth_moved_by_a_few_tolerances_fails_the_check_that_names_it() {
             .iter_mut()
             .for_each(|c| *c = 0.0)
     });
-    assert!(!moved.pass, "{moved:?}");
+    assert!(!moved.passed(), "{moved:?}");
     let name = "accelerometer.calibration.residual_bias_rms.y";
-    assert!(check(v, name).pass);
+    assert!(check(v, name).passed());
     let moved = after_moving(&ds, name, |t| t.noise_std[1] *= 0.6);
-    assert!(!moved.pass, "{moved:?}");
+    assert!(!moved.passed(), "{moved:?}");
 }
 
 #[test]
@@ -261,7 +267,7 @@ fn gyroscope_g_sensitivity_is_recovered_against_the_riding_accelerometer() {
     assert!(
         v.passed(),
         "{:#?}",
-        v.checks.iter().filter(|c| !c.pass).collect::<Vec<_>>()
+        v.checks.iter().filter(|c| !c.passed()).collect::<Vec<_>>()
     );
     let cal = rep
         .gyroscope
@@ -283,7 +289,8 @@ fn gyroscope_g_sensitivity_is_recovered_against_the_riding_accelerometer() {
             );
             let c = check(v, &name);
             assert!(
-                (g[j][k] - injected[j][k]).abs() <= c.tolerance + (c.truth - injected[j][k]).abs(),
+                (g[j][k] - injected[j][k]).abs()
+                    <= c.numbers().tolerance + (c.numbers().truth - injected[j][k]).abs(),
                 "{name}"
             );
         }
@@ -303,7 +310,7 @@ fn gyroscope_g_sensitivity_is_recovered_against_the_riding_accelerometer() {
             rep.validation.as_ref().unwrap(),
             "gyroscope.calibration.g_sensitivity.yy"
         )
-        .pass
+        .passed()
     );
     // Without the accelerometer the g-sensitivity is not fitted, and the report says why.
     let alone = tmp.path().join("alone");

@@ -7,7 +7,8 @@ use crate::common::*;
 use imubench::dataset::{self, read};
 use imubench::frames::{quat_from_wxyz, quat_to_wxyz};
 
-use imubench::score::{self, Estimate, MisalignmentKind, Scorecard, SensorEstimate, Status};
+use imubench::score::{self, Estimate, MisalignmentKind, Scorecard, SensorEstimate, Tally};
+use imubench::validate::{Check, Part, PoseAngle, Quantity, Status};
 use nalgebra::{Matrix3, Matrix4, UnitQuaternion, Vector3, Vector4};
 use std::path::{Path, PathBuf};
 
@@ -39,10 +40,10 @@ fn sensor_mut<'a>(est: &'a mut Estimate, key: &str) -> &'a mut SensorEstimate {
     slot.get_or_insert_with(SensorEstimate::default)
 }
 
-fn check<'a>(card: &'a Scorecard, name: &str) -> &'a score::ScoreCheck {
+fn check<'a>(card: &'a Scorecard, name: &str) -> &'a Check {
     card.checks
         .iter()
-        .find(|c| c.check == name)
+        .find(|c| c.check.to_string() == name)
         .unwrap_or_else(|| panic!("no check {name}"))
 }
 
@@ -113,14 +114,14 @@ fn own_estimates_pass_on_the_thesis_presets_and_fail_three_tolerances_off() {
         let own = Estimate::from_report(&imubench::analysis::analyze(&ds, 0.99).unwrap());
         let card = score::score(&ds, &own, 0.99).unwrap();
         assert!(card.passed(), "{name}:\n{}", card.to_text());
-        let made = card.count(Status::Pass);
+        let made = card.count(Tally::Pass);
         assert!(made >= 4, "{name}: {made} checks made");
         if key == "accelerometer" {
             // Hundreds of poses are checked (the unobservable ones are skipped).
             let poses = card
                 .checks
                 .iter()
-                .filter(|c| c.check.contains(".orientation.") && c.status == Status::Pass)
+                .filter(|c| c.check.quantity == Quantity::Orientation && c.status == Status::Pass)
                 .count();
             assert!(poses > 400, "{name}: {poses} orientation checks");
         }
@@ -130,7 +131,7 @@ fn own_estimates_pass_on_the_thesis_presets_and_fail_three_tolerances_off() {
         let s = sensor_mut(&mut bad, key);
         s.misalignment_quat = Some(turned(
             s.misalignment_quat.unwrap(),
-            3.0 * mis.tolerance.unwrap(),
+            3.0 * mis.measured.unwrap().tolerance,
         ));
         let bad_card = score::score(&ds, &bad, 0.99).unwrap();
         assert_eq!(
@@ -141,7 +142,8 @@ fn own_estimates_pass_on_the_thesis_presets_and_fail_three_tolerances_off() {
         let noise = check(&card, &format!("{key}.noise_std.y"));
         let mut bad = own.clone();
         let s = sensor_mut(&mut bad, key);
-        s.noise_std.as_mut().unwrap()[1] = noise.truth.unwrap() + 3.0 * noise.tolerance.unwrap();
+        s.noise_std.as_mut().unwrap()[1] =
+            noise.measured.unwrap().truth + 3.0 * noise.measured.unwrap().tolerance;
         let bad_card = score::score(&ds, &bad, 0.99).unwrap();
         assert_eq!(
             check(&bad_card, &format!("{key}.noise_std.y")).status,
@@ -151,9 +153,19 @@ fn own_estimates_pass_on_the_thesis_presets_and_fail_three_tolerances_off() {
             let pose = card
                 .checks
                 .iter()
-                .find(|c| c.check.ends_with(".theta_deg") && c.status == Status::Pass)
+                .find(|c| {
+                    matches!(
+                        c.check.part,
+                        Part::Pose {
+                            angle: PoseAngle::Theta,
+                            ..
+                        }
+                    ) && c.status == Status::Pass
+                })
                 .unwrap();
-            let segment: u64 = pose.check.split('.').nth(2).unwrap().parse().unwrap();
+            let Part::Pose { segment, .. } = pose.check.part else {
+                unreachable!("an orientation check is on a pose")
+            };
             let mut bad = own.clone();
             let s = sensor_mut(&mut bad, key);
             let p = s
@@ -163,9 +175,12 @@ fn own_estimates_pass_on_the_thesis_presets_and_fail_three_tolerances_off() {
                 .iter_mut()
                 .find(|p| p.segment == segment)
                 .unwrap();
-            p.theta_deg = pose.truth.unwrap() + 3.0 * pose.tolerance.unwrap();
+            p.theta_deg = pose.measured.unwrap().truth + 3.0 * pose.measured.unwrap().tolerance;
             let bad_card = score::score(&ds, &bad, 0.99).unwrap();
-            assert_eq!(check(&bad_card, &pose.check).status, Status::Fail);
+            assert_eq!(
+                check(&bad_card, &pose.check.to_string()).status,
+                Status::Fail
+            );
         }
     }
 }
@@ -187,8 +202,9 @@ fn a_full_calibration_passes_and_each_parameter_three_tolerances_off_fails() {
         );
         // The same rotation judged as a Horn estimate: Horn converges elsewhere here.
         let mis = check(&card, &format!("{key}.misalignment"))
-            .tolerance
-            .unwrap();
+            .measured
+            .unwrap()
+            .tolerance;
         let mut bad = est.clone();
         let s = sensor_mut(&mut bad, key);
         s.misalignment_quat = Some(turned(s.misalignment_quat.unwrap(), 3.0 * mis));
@@ -210,14 +226,14 @@ fn a_full_calibration_passes_and_each_parameter_three_tolerances_off_fails() {
                 _ => s.nonorthogonality_rad.as_mut(),
             }
             .unwrap();
-            slot[idx] = c.truth.unwrap() - 3.0 * c.tolerance.unwrap();
+            slot[idx] = c.measured.unwrap().truth - 3.0 * c.measured.unwrap().tolerance;
             let bad_card = score::score(&ds, &bad, 0.99).unwrap();
             assert_eq!(
-                check(&bad_card, &c.check).status,
+                check(&bad_card, &c.check.to_string()).status,
                 Status::Fail,
                 "{name} {q}"
             );
-            assert_eq!(bad_card.count(Status::Fail), 1, "{name} {q}");
+            assert_eq!(bad_card.count(Tally::Fail), 1, "{name} {q}");
         }
     }
 }
@@ -245,8 +261,9 @@ fn cli_exit_codes_name_the_failed_check_and_the_bad_field() {
 
     let card = score::score(&ds, &own, 0.99).unwrap();
     let tol = check(&card, "accelerometer.misalignment")
-        .tolerance
-        .unwrap();
+        .measured
+        .unwrap()
+        .tolerance;
     let mut bad = own.clone();
     let s = sensor_mut(&mut bad, "accelerometer");
     s.misalignment_quat = Some(turned(s.misalignment_quat.unwrap(), 3.0 * tol));
@@ -378,7 +395,7 @@ fn skipped_quantities_are_listed_and_do_not_change_the_exit_code() {
     // Skipped checks do not change a failure either; and an empty estimate makes none.
     let card = score::score(&ds, &score::parse_estimate("{}").unwrap(), 0.99).unwrap();
     assert!(card.passed());
-    assert_eq!(card.count(Status::Skipped), card.checks.len());
+    assert_eq!(card.count(Tally::Skipped), card.checks.len());
 }
 
 #[test]

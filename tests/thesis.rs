@@ -29,7 +29,7 @@ fn size_and_power(preset_name: &str, seeds: std::ops::Range<u64>) -> (usize, usi
         let mis = v
             .checks
             .iter()
-            .find(|c| c.check.ends_with(".misalignment"))
+            .find(|c| c.check.quantity == imubench::validate::Quantity::Misalignment)
             .unwrap();
         // Turn the injected R_SA by 3 tolerances about an axis that changes with the seed.
         let key = if preset_name.contains("gyro") {
@@ -39,7 +39,8 @@ fn size_and_power(preset_name: &str, seeds: std::ops::Range<u64>) -> (usize, usi
         };
         let truth = ds.manifest.truth.as_mut().unwrap().get_mut(key).unwrap();
         let axis = nalgebra::Unit::new_normalize(Vector3::new(1.0, (seed % 7) as f64 - 3.0, 2.0));
-        let turn = UnitQuaternion::from_axis_angle(&axis, (3.0 * mis.tolerance).to_radians());
+        let turn =
+            UnitQuaternion::from_axis_angle(&axis, (3.0 * mis.numbers().tolerance).to_radians());
         truth.misalignment_quat =
             quat_to_wxyz(&(turn * quat_from_wxyz(truth.misalignment_quat).unwrap()));
         let bad = imubench::analysis::analyze(&ds, 0.99).unwrap();
@@ -48,9 +49,9 @@ fn size_and_power(preset_name: &str, seeds: std::ops::Range<u64>) -> (usize, usi
             .unwrap()
             .checks
             .into_iter()
-            .find(|c| c.check.ends_with(".misalignment"))
+            .find(|c| c.check.quantity == imubench::validate::Quantity::Misalignment)
             .unwrap();
-        perturbed_fail += (!bad_mis.pass) as usize;
+        perturbed_fail += (!bad_mis.passed()) as usize;
     }
     (pass, perturbed_fail, n)
 }
@@ -132,7 +133,11 @@ fn a_single_static_hold_makes_horn_not_applicable_not_a_failure() {
             .contains("not applicable")
     );
     let v = rep.validation.unwrap();
-    assert!(v.checks.iter().all(|c| !c.check.ends_with(".misalignment")));
+    assert!(
+        v.checks
+            .iter()
+            .all(|c| c.check.quantity != imubench::validate::Quantity::Misalignment)
+    );
     assert!(v.passed(), "{:?}", v.checks);
 }
 

@@ -103,10 +103,13 @@ pub fn analyze_dir(dir: &Path, confidence: f64) -> anyhow::Result<Report> {
 fn outcome(report: &Report) -> CmdResult {
     match &report.validation {
         Some(v) if !v.passed() => {
-            for c in v.checks.iter().filter(|c| !c.pass) {
+            for c in v.checks.iter().filter(|c| !c.passed()) {
                 eprintln!(
                     "check failed: {}: estimate {:.6e}, truth {:.6e}, tolerance {:.3e}",
-                    c.check, c.estimate, c.truth, c.tolerance
+                    c.check,
+                    c.numbers().estimate,
+                    c.numbers().truth,
+                    c.numbers().tolerance
                 );
             }
             Err(Failure::Checks)
@@ -182,14 +185,14 @@ pub fn validate(args: &ValidateArgs) -> CmdResult {
         for c in report.validation.iter().flat_map(|v| v.checks.iter()) {
             println!(
                 "{} {}: {} estimate {:.6e} truth {:.6e} tolerance {:.3e}",
-                if c.pass { "pass" } else { "FAIL" },
+                if c.passed() { "pass" } else { "FAIL" },
                 loaded.scenario.name,
                 c.check,
-                c.estimate,
-                c.truth,
-                c.tolerance
+                c.numbers().estimate,
+                c.numbers().truth,
+                c.numbers().tolerance
             );
-            failed |= !c.pass;
+            failed |= !c.passed();
         }
     }
     if failed { Err(Failure::Checks) } else { Ok(()) }

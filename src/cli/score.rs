@@ -2,7 +2,7 @@
 
 use super::{CmdResult, Failure};
 use crate::dataset::read;
-use crate::score::{self, Status};
+use crate::score::{self, Tally};
 use crate::validate::DEFAULT_CONFIDENCE;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
@@ -61,9 +61,9 @@ pub fn run(args: &ScoreArgs) -> CmdResult {
     };
     print!("{out}");
     let (pass, fail, skip) = (
-        card.count(Status::Pass),
-        card.count(Status::Fail),
-        card.count(Status::Skipped),
+        card.count(Tally::Pass),
+        card.count(Tally::Fail),
+        card.count(Tally::Skipped),
     );
     eprintln!(
         "score: {} checks made: {pass} passed, {fail} failed; {skip} skipped (run confidence {}, per check {:.6})",

@@ -266,7 +266,7 @@ fn validation(out: &mut String, report: &Report) {
             let _ = writeln!(
                 out,
                 "<h2>Validation ({} of {} checks pass; run confidence {}, per check {:.6})</h2>",
-                v.checks.iter().filter(|c| c.pass).count(),
+                v.checks.iter().filter(|c| c.passed()).count(),
                 v.checks.len(),
                 v.confidence,
                 v.per_check_confidence
@@ -279,12 +279,12 @@ fn validation(out: &mut String, report: &Report) {
                 let _ = writeln!(
                     out,
                     "<tr><td class=\"label\">{}</td><td>{:.6e}</td><td>{:.6e}</td><td>{:.3e}</td><td class=\"{}\">{}</td><td class=\"note\">{}</td></tr>",
-                    escape(&c.check),
-                    c.estimate,
-                    c.truth,
-                    c.tolerance,
-                    if c.pass { "pass" } else { "fail" },
-                    if c.pass { "pass" } else { "FAIL" },
+                    escape(&c.check.to_string()),
+                    c.numbers().estimate,
+                    c.numbers().truth,
+                    c.numbers().tolerance,
+                    if c.passed() { "pass" } else { "fail" },
+                    if c.passed() { "pass" } else { "FAIL" },
                     escape(&c.note)
                 );
             }

@@ -256,7 +256,7 @@ pub fn to_markdown(report: &Report) -> String {
             let _ = writeln!(
                 out,
                 "## Validation ({} of {} checks pass; run confidence {}, per check {:.6})\n",
-                v.checks.iter().filter(|c| c.pass).count(),
+                v.checks.iter().filter(|c| c.passed()).count(),
                 v.checks.len(),
                 v.confidence,
                 v.per_check_confidence
@@ -270,10 +270,10 @@ pub fn to_markdown(report: &Report) -> String {
                     out,
                     "| {} | {:.6e} | {:.6e} | {:.3e} | {} |",
                     c.check,
-                    c.estimate,
-                    c.truth,
-                    c.tolerance,
-                    if c.pass { "pass" } else { "FAIL" }
+                    c.numbers().estimate,
+                    c.numbers().truth,
+                    c.numbers().tolerance,
+                    if c.passed() { "pass" } else { "FAIL" }
                 );
             }
         }

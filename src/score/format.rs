@@ -1,6 +1,6 @@
 //! The three outputs of `imubench score`: text (one line per check), JSON and JUnit XML.
 
-use super::{Scorecard, Status};
+use super::{Scorecard, Tally};
 
 fn xml_escape(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
@@ -25,18 +25,18 @@ impl Scorecard {
     pub fn to_text(&self) -> String {
         let mut s = String::new();
         for c in &self.checks {
-            match (c.status, c.estimate, c.truth, c.tolerance) {
-                (Status::Skipped, ..) => s.push_str(&format!("skip {}: {}\n", c.check, c.note)),
-                (status, Some(e), Some(t), Some(tol)) => s.push_str(&format!(
-                    "{} {}: estimate {e:.6e} truth {t:.6e} tolerance {tol:.3e}\n",
-                    if status == Status::Pass {
-                        "pass"
-                    } else {
-                        "FAIL"
-                    },
-                    c.check
+            match (Tally::of(&c.status), c.measured) {
+                (Tally::Skipped, _) | (_, None) => {
+                    s.push_str(&format!("skip {}: {}\n", c.check, c.note))
+                }
+                (tally, Some(m)) => s.push_str(&format!(
+                    "{} {}: estimate {:.6e} truth {:.6e} tolerance {:.3e}\n",
+                    if tally == Tally::Pass { "pass" } else { "FAIL" },
+                    c.check,
+                    m.estimate,
+                    m.truth,
+                    m.tolerance
                 )),
-                _ => s.push_str(&format!("skip {}: {}\n", c.check, c.note)),
             }
         }
         s
@@ -57,7 +57,7 @@ impl Scorecard {
     /// JUnit XML: one `<testsuite>` named `suite`, one `<testcase>` per check (classname
     /// the sensor), `<failure>` for a failed check, `<skipped/>` for a skipped one.
     pub fn to_junit(&self, suite: &str) -> String {
-        let (fail, skip) = (self.count(Status::Fail), self.count(Status::Skipped));
+        let (fail, skip) = (self.count(Tally::Fail), self.count(Tally::Skipped));
         let n = self.checks.len();
         let mut s = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
         s.push_str(&format!(
@@ -72,30 +72,32 @@ impl Scorecard {
             self.confidence, self.per_check_confidence
         ));
         for c in &self.checks {
-            let class = c.check.split('.').next().unwrap_or("");
             s.push_str(&format!(
                 "    <testcase classname=\"imubench.{}\" name=\"{}\"",
-                xml_escape(class),
-                xml_escape(&c.check)
+                xml_escape(c.check.sensor.key()),
+                xml_escape(&c.check.to_string())
             ));
-            let detail = match (c.estimate, c.truth, c.tolerance) {
-                (Some(e), Some(t), Some(tol)) => format!(
-                    "estimate {e:e}, truth {t:e}, |difference| {:e}, tolerance {tol:e}",
-                    (e - t).abs()
+            let detail = match c.measured {
+                Some(m) => format!(
+                    "estimate {:e}, truth {:e}, |difference| {:e}, tolerance {:e}",
+                    m.estimate,
+                    m.truth,
+                    (m.estimate - m.truth).abs(),
+                    m.tolerance
                 ),
-                _ => String::new(),
+                None => String::new(),
             };
-            match c.status {
-                Status::Pass => s.push_str(&format!(
+            match Tally::of(&c.status) {
+                Tally::Pass => s.push_str(&format!(
                     ">\n      <system-out>{}</system-out>\n    </testcase>\n",
                     xml_escape(&format!("{detail}\n{}", c.note))
                 )),
-                Status::Fail => s.push_str(&format!(
+                Tally::Fail => s.push_str(&format!(
                     ">\n      <failure message=\"{}\" type=\"tolerance\">{}</failure>\n    </testcase>\n",
                     xml_escape(&detail),
                     xml_escape(&c.note)
                 )),
-                Status::Skipped => s.push_str(&format!(
+                Tally::Skipped => s.push_str(&format!(
                     ">\n      <skipped message=\"{}\"/>\n    </testcase>\n",
                     xml_escape(&c.note)
                 )),

@@ -48,7 +48,7 @@
 //! let est = score::Estimate::from_report(&own);
 //! let card = score::score(&ds, &est, 0.99).unwrap();
 //! assert!(card.passed(), "{}", card.to_text());
-//! assert!(card.checks.iter().any(|c| c.check == "accelerometer.misalignment"));
+//! assert!(card.checks.iter().any(|c| c.check.to_string() == "accelerometer.misalignment"));
 //!
 //! // Or from the file format.
 //! let bad = score::parse_estimate(r#"{"accelerometer": {"misalignment_quat": [1, 0, 0, 0]}}"#).unwrap();
@@ -64,14 +64,14 @@ pub use estimate::{
 };
 
 use crate::dataset::read::{Dataset, SensorData};
-use crate::estimate::tilt;
 use crate::frames::quat_from_wxyz;
 use crate::scenario::SensorKind;
 use crate::sensor::SensorTruth;
 use crate::validate::calibration::Converged;
-use crate::validate::{AXES, Pending, Prediction, sidak, skew};
-use nalgebra::{Matrix3, Vector3};
+use crate::validate::{Check, CheckId, Estimator, Item, Part, Prediction, Quantity, Status};
 use serde::Serialize;
+
+pub use crate::validate::orientation::MAX_LINEAR_SD_DEG;
 
 /// Why scoring could not start: exit 2 on the command line.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -89,10 +89,11 @@ pub enum ScoreError {
     Confidence(f64),
 }
 
-/// The outcome of one check.
+/// How `score` counts a check: made and passed, made and failed, or not made (not
+/// applicable, or skipped: both are `skipped` in its outputs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
-pub enum Status {
+pub enum Tally {
     /// `|estimate - truth| <= tolerance`.
     Pass,
     /// `|estimate - truth| > tolerance`.
@@ -101,21 +102,15 @@ pub enum Status {
     Skipped,
 }
 
-/// One check of an external estimate.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ScoreCheck {
-    /// Dotted name, e.g. `accelerometer.noise_std.x`.
-    pub check: String,
-    /// Pass, fail or skipped.
-    pub status: Status,
-    /// The estimate (for rotations: its angle from the reference rotation, degrees).
-    pub estimate: Option<f64>,
-    /// What a correct estimator converges to (for rotations: 0).
-    pub truth: Option<f64>,
-    /// Allowed `|estimate - truth|`.
-    pub tolerance: Option<f64>,
-    /// How the truth and tolerance were obtained, or why the check is skipped.
-    pub note: String,
+impl Tally {
+    /// How `status` is counted.
+    pub fn of(status: &Status) -> Tally {
+        match status {
+            Status::Pass => Tally::Pass,
+            Status::Fail => Tally::Fail,
+            Status::NotApplicable(_) | Status::Skipped(_) => Tally::Skipped,
+        }
+    }
 }
 
 /// Every check of one estimate.
@@ -125,33 +120,53 @@ pub struct Scorecard {
     pub confidence: f64,
     /// Confidence of each check made (Sidak over the checks made).
     pub per_check_confidence: f64,
-    /// The checks, skipped ones included.
-    pub checks: Vec<ScoreCheck>,
+    /// The checks, skipped ones included (`{check, status, estimate, truth, tolerance,
+    /// note}` each).
+    #[serde(serialize_with = "serialize_score_checks")]
+    pub checks: Vec<Check>,
+}
+
+fn serialize_score_checks<S: serde::Serializer>(checks: &[Check], s: S) -> Result<S::Ok, S::Error> {
+    #[derive(Serialize)]
+    struct Line<'a> {
+        check: &'a CheckId,
+        status: Tally,
+        estimate: Option<f64>,
+        truth: Option<f64>,
+        tolerance: Option<f64>,
+        note: &'a str,
+    }
+    s.collect_seq(checks.iter().map(|c| Line {
+        check: &c.check,
+        status: Tally::of(&c.status),
+        estimate: c.measured.map(|m| m.estimate),
+        truth: c.measured.map(|m| m.truth),
+        tolerance: c.measured.map(|m| m.tolerance),
+        note: &c.note,
+    }))
 }
 
 impl Scorecard {
     /// True if no check failed (skipped ones do not count).
     pub fn passed(&self) -> bool {
-        !self.checks.iter().any(|c| c.status == Status::Fail)
+        !self.checks.iter().any(Check::failed)
     }
 
-    /// How many checks have `status`.
-    pub fn count(&self, status: Status) -> usize {
-        self.checks.iter().filter(|c| c.status == status).count()
+    /// How many checks count as `tally`.
+    pub fn count(&self, tally: Tally) -> usize {
+        self.checks
+            .iter()
+            .filter(|c| Tally::of(&c.status) == tally)
+            .count()
     }
 }
 
-/// A check in the making: measured (its tolerance waits for the Sidak count) or skipped.
-enum Item {
-    Made(Pending),
-    Skipped { check: String, note: String },
+fn skipped(id: CheckId, note: impl Into<String>) -> Item {
+    Item::not_made(id, Status::Skipped(note.into()))
 }
 
-fn skipped(check: String, note: impl Into<String>) -> Item {
-    Item::Skipped {
-        check,
-        note: note.into(),
-    }
+fn not_applicable(id: CheckId, why: impl Into<String>) -> Item {
+    Item::not_made(id, Status::NotApplicable(why.into()))
 }
 
 /// Scores `estimate` against the truth of `dataset` at run confidence `confidence`.
@@ -209,35 +224,10 @@ pub fn score(
             est.is_none(),
         )?);
     }
-    let made = items.iter().filter(|i| matches!(i, Item::Made(_))).count();
-    let (p, z, sqrt_chi2) = sidak(confidence, made);
-    let checks = items
-        .into_iter()
-        .map(|i| match i {
-            Item::Made(pending) => {
-                let c = pending.finish(z, sqrt_chi2);
-                ScoreCheck {
-                    check: c.check,
-                    status: if c.pass { Status::Pass } else { Status::Fail },
-                    estimate: Some(c.estimate),
-                    truth: Some(c.truth),
-                    tolerance: Some(c.tolerance),
-                    note: c.note,
-                }
-            }
-            Item::Skipped { check, note } => ScoreCheck {
-                check,
-                status: Status::Skipped,
-                estimate: None,
-                truth: None,
-                tolerance: None,
-                note,
-            },
-        })
-        .collect();
+    let (sidak, checks) = crate::validate::check::finish(confidence, items);
     Ok(Scorecard {
         confidence,
-        per_check_confidence: p,
+        per_check_confidence: sidak.per_check_confidence,
         checks,
     })
 }
@@ -253,7 +243,7 @@ fn sensor_items(
     sensor_absent: bool,
 ) -> Result<Vec<Item>, ScoreError> {
     let key = data.kind.key();
-    let name = |q: &str| format!("{key}.{q}");
+    let name = |q: Quantity| CheckId::new(data.kind, Estimator::Thesis, q, Part::Whole);
     let left_out = if sensor_absent {
         format!("{NOT_IN_ESTIMATE} (no `{key}` entry)")
     } else {
@@ -263,10 +253,11 @@ fn sensor_items(
     if data.segments.is_empty() {
         let why = "not applicable: no steady segment with used rows in this dataset";
         for q in QUANTITIES {
-            items.push(skipped(
-                name(q),
-                if est.has(q) { why } else { left_out.as_str() },
-            ));
+            items.push(if est.has(q) {
+                not_applicable(name(q), why)
+            } else {
+                skipped(name(q), left_out.as_str())
+            });
         }
         return Ok(items);
     }
@@ -274,53 +265,45 @@ fn sensor_items(
     let affine = Converged::new(&pred, 0, None);
 
     // Misalignment.
+    let misalignment = name(Quantity::Misalignment);
     match est.misalignment_quat.and_then(quat_from_wxyz) {
-        None => items.push(skipped(name("misalignment"), left_out.as_str())),
+        None => items.push(skipped(misalignment, left_out.as_str())),
         Some(q) => match est.misalignment_kind.unwrap_or_default() {
             MisalignmentKind::Horn => match pred.horn_misalignment(&q) {
                 Some(p) => items.push(Item::Made(p)),
-                None => items.push(skipped(
-                    name("misalignment"),
+                None => items.push(not_applicable(
+                    misalignment,
                     "not applicable: Horn's rotation is not determined by these segments (all of them point one way)",
                 )),
             },
             MisalignmentKind::FullCalibration => match &affine {
                 Ok(a) => items.push(Item::Made(a.misalignment(
-                    format!("{key}.misalignment"),
+                    Estimator::Thesis,
                     &q,
                     &pred,
                     "full_calibration",
                 ))),
-                Err(why) => items.push(skipped(name("misalignment"), why.clone())),
+                Err(why) => items.push(not_applicable(misalignment, why.to_string())),
             },
         },
     }
     // Scale, non-orthogonality, bias: the affine calibration.
-    for (q, value, offset, labels) in [
-        ("scale", est.scale, 3, AXES),
-        (
-            "nonorthogonality_rad",
-            est.nonorthogonality_rad,
-            6,
-            ["a", "b", "c"],
-        ),
-        ("bias", est.bias, 9, AXES),
+    for (q, value) in [
+        (Quantity::Scale, est.scale),
+        (Quantity::NonorthogonalityRad, est.nonorthogonality_rad),
+        (Quantity::Bias, est.bias),
     ] {
         match (value, &affine) {
             (None, _) => items.push(skipped(name(q), left_out.as_str())),
-            (Some(_), Err(why)) => items.push(skipped(name(q), why.clone())),
+            (Some(_), Err(why)) => items.push(not_applicable(name(q), why.to_string())),
             (Some(v), Ok(a)) => {
-                let injected = match q {
-                    "scale" => truth.scale,
-                    "bias" => truth.bias,
-                    _ => truth.nonorthogonality_rad,
-                };
                 for j in 0..3 {
                     items.push(Item::Made(a.parameter(
-                        format!("{key}.{q}.{}", labels[j]),
+                        Estimator::Thesis,
+                        q,
+                        j,
                         v[j],
-                        offset + j,
-                        injected[j],
+                        truth,
                     )));
                 }
             }
@@ -328,10 +311,10 @@ fn sensor_items(
     }
     // Noise (Eq. 3.1).
     match est.noise_std {
-        None => items.push(skipped(name("noise_std"), left_out.as_str())),
+        None => items.push(skipped(name(Quantity::NoiseStd), left_out.as_str())),
         Some(v) => {
-            let n: f64 = pred.counts.iter().sum();
-            let k = pred.counts.len() as f64;
+            let n: f64 = pred.segment_counts().iter().sum();
+            let k = pred.segment_counts().len() as f64;
             let note = format!(
                 "Eq. 3.1 predicted from exact quantized-Gaussian moments per segment (plus half the settling residual's bound): deviations from each segment's mean over all N = {n} used samples of k = {k} segments, divided by N (an estimator dividing by N - k reads sqrt(N/(N-k)) = {:.5} times higher); after quantization, so not the manifest's pre-quantization noise_std {:?}; tolerance z(p) * sampling sd + half that bound",
                 (n / (n - k).max(1.0)).sqrt(),
@@ -343,7 +326,7 @@ fn sensor_items(
     // Quantities without an estimator-independent tolerance.
     for (q, given, why) in [
         (
-            "random_walk",
+            Quantity::RandomWalk,
             est.random_walk.is_some(),
             format!(
                 "no tolerance derived: a random-walk estimate's error depends on the method (Allan-deviation cluster times, fit range), which the file does not state; injected {:?}",
@@ -351,7 +334,7 @@ fn sensor_items(
             ),
         ),
         (
-            "bias_instability",
+            Quantity::BiasInstability,
             est.bias_instability.is_some(),
             format!(
                 "no tolerance derived: a Gauss-Markov estimate's error depends on the method and needs recordings many correlation times long; injected {:?}",
@@ -359,7 +342,7 @@ fn sensor_items(
             ),
         ),
         (
-            "bias_field",
+            Quantity::BiasField,
             est.bias_field.is_some(),
             format!(
                 "no tolerance derived yet: the field's coefficients depend on the joint model fitted with them (degree, whether b0, scale and rotation are fitted together), which this version does not define; injected degree {}",
@@ -367,7 +350,7 @@ fn sensor_items(
             ),
         ),
         (
-            "g_sensitivity",
+            Quantity::GSensitivity,
             est.g_sensitivity.is_some(),
             format!(
                 "no tolerance derived: g-sensitivity needs a joint model of rate and acceleration that this version does not define; injected {:?}",
@@ -378,10 +361,11 @@ fn sensor_items(
         items.push(skipped(name(q), if given { why } else { left_out.clone() }));
     }
     // Orientation.
+    let orientation = name(Quantity::Orientation);
     match &est.orientation {
-        None => items.push(skipped(name("orientation"), left_out.as_str())),
-        Some(_) if data.kind != SensorKind::Accelerometer => items.push(skipped(
-            name("orientation"),
+        None => items.push(skipped(orientation, left_out.as_str())),
+        Some(_) if data.kind != SensorKind::Accelerometer => items.push(not_applicable(
+            orientation,
             "not applicable: orientation from gravity is an accelerometer estimate",
         )),
         Some(poses) => items.extend(orientation_items(data, &pred, poses)?),
@@ -389,48 +373,38 @@ fn sensor_items(
     Ok(items)
 }
 
-/// The quantity keys of a sensor entry, in the order checks are listed.
-const QUANTITIES: [&str; 10] = [
-    "misalignment",
-    "scale",
-    "nonorthogonality_rad",
-    "bias",
-    "noise_std",
-    "random_walk",
-    "bias_instability",
-    "bias_field",
-    "g_sensitivity",
-    "orientation",
+/// The quantities of a sensor entry, in the order checks are listed.
+const QUANTITIES: [Quantity; 10] = [
+    Quantity::Misalignment,
+    Quantity::Scale,
+    Quantity::NonorthogonalityRad,
+    Quantity::Bias,
+    Quantity::NoiseStd,
+    Quantity::RandomWalk,
+    Quantity::BiasInstability,
+    Quantity::BiasField,
+    Quantity::GSensitivity,
+    Quantity::Orientation,
 ];
 
 impl SensorEstimate {
-    fn has(&self, q: &str) -> bool {
+    fn has(&self, q: Quantity) -> bool {
         match q {
-            "misalignment" => self.misalignment_quat.is_some(),
-            "scale" => self.scale.is_some(),
-            "nonorthogonality_rad" => self.nonorthogonality_rad.is_some(),
-            "bias" => self.bias.is_some(),
-            "noise_std" => self.noise_std.is_some(),
-            "random_walk" => self.random_walk.is_some(),
-            "bias_instability" => self.bias_instability.is_some(),
-            "bias_field" => self.bias_field.is_some(),
-            "g_sensitivity" => self.g_sensitivity.is_some(),
+            Quantity::Misalignment => self.misalignment_quat.is_some(),
+            Quantity::Scale => self.scale.is_some(),
+            Quantity::NonorthogonalityRad => self.nonorthogonality_rad.is_some(),
+            Quantity::Bias => self.bias.is_some(),
+            Quantity::NoiseStd => self.noise_std.is_some(),
+            Quantity::RandomWalk => self.random_walk.is_some(),
+            Quantity::BiasInstability => self.bias_instability.is_some(),
+            Quantity::BiasField => self.bias_field.is_some(),
+            Quantity::GSensitivity => self.g_sensitivity.is_some(),
             _ => self.orientation.is_some(),
         }
     }
 }
 
-/// `(phi, theta)` of a gravity reading with psi fixed, the equivalent pair nearest `near`.
-fn tilt_near(g: &Vector3<f64>, psi_deg: f64, near: (f64, f64)) -> Option<(f64, f64)> {
-    let t = tilt::tilt_from_gravity(g, psi_deg)?;
-    t.observable
-        .then(|| tilt::nearest_equivalent(t.phi_deg, t.theta_deg, near.0, near.1))
-}
-
-/// Largest linearised sd of phi or theta (degrees) for which an orientation check is made:
-/// beyond it the tilt map is too curved over the spread of the mean.
-pub const MAX_LINEAR_SD_DEG: f64 = 1.0;
-
+/// Each pose of the estimate against the static segment it names.
 fn orientation_items(
     data: &SensorData,
     pred: &Prediction,
@@ -453,131 +427,25 @@ fn orientation_items(
             }
             .into());
         };
-        let seg = &data.segments[index];
-        let name = |q: &str| format!("{key}.orientation.{}.{q}", pose.segment);
-        let skip_both = |items: &mut Vec<Item>, why: &str| {
-            for q in ["phi_deg", "theta_deg"] {
-                items.push(skipped(name(q), why));
-            }
-        };
-        let Some(r_conv) = pred.converged else {
-            skip_both(
-                &mut items,
-                "not applicable: Horn's rotation is not determined by these segments",
-            );
-            continue;
-        };
-        let cmd = (seg.phi_deg, seg.theta_deg);
-        let cmd_g = tilt::gravity_in_arm(seg.phi_deg, seg.psi_deg, seg.theta_deg);
-        if cmd_g.x.hypot(cmd_g.y) < 1e-6 {
-            skip_both(
-                &mut items,
-                "not applicable: the commanded gravity is along +z_A (theta = 0 or phi = +-90), where (phi, theta) is not determined",
-            );
-            continue;
-        }
-        let inv = r_conv.inverse();
-        let m = pred.pred_means[index];
-        let g = inv * m;
-        let Some(conv) = tilt_near(&g, seg.psi_deg, cmd) else {
-            skip_both(
-                &mut items,
-                "not applicable: the re-aligned mean is along +z_A",
-            );
-            continue;
-        };
-        // Covariance of the re-aligned mean, in A. Per sensor axis j the converter passes
-        // an input offset with an effective gain k_j (k_j^2 = the offset part of the
-        // mean's variance in the quadrature over the offset's variance; about 1 unless
-        // the noise is far below one LSB). The offsets: the arm's per-pose rotation of the
-        // input (repeatability, settling) with its full covariance
-        // rot_var (|t|^2 I - t t^T) in A, turned into S by R_SA, and the drift. Plus the
-        // white (quantized) noise of the mean, var / n, and Horn's error (left
-        // perturbation delta: g_hat = R^-1 m + R^-1 [m]x delta).
-        let p = &pred.pred[index];
-        let r_inv = inv.to_rotation_matrix().into_inner();
-        let n = pred.counts[index];
-        let gain = Matrix3::from_diagonal(&Vector3::from_fn(|j, _| {
-            let offset_var = (p.var_of_mean[j] - p.var[j] / n).max(0.0);
-            if p.r_var[j] > 0.0 {
-                (offset_var / p.r_var[j]).sqrt().max(1.0)
-            } else {
-                1.0
-            }
-        }));
-        let r_sa = pred.injected.to_rotation_matrix().into_inner();
-        let t = pred.truths[index];
-        let rot_a = p.rot_var * (Matrix3::identity() * t.norm_squared() - t * t.transpose());
-        let offset_s =
-            gain * (r_sa * rot_a * r_sa.transpose() + Matrix3::from_diagonal(&p.drift_var)) * gain;
-        let s = Matrix3::from_diagonal(&(p.var / n)) + offset_s;
-        let a = r_inv * skew(&m);
-        let cov_g = r_inv * s * r_inv.transpose() + a * pred.horn_cov * a.transpose();
-        // Linearisation only holds well away from the unobservable point.
-        let tilt_rad = g.x.hypot(g.y).atan2(g.z);
-        if cov_g.trace().sqrt() > 0.1 * tilt_rad {
-            skip_both(
-                &mut items,
-                "not applicable: the noise of the mean is not small against its tilt from +z_A, so no linear tolerance holds",
-            );
-            continue;
-        }
-        let mut jac = [[0.0; 3]; 2];
-        let h = 1e-7;
-        let mut ok = true;
-        for k in 0..3 {
-            let mut e = Vector3::zeros();
-            e[k] = h;
-            match (
-                tilt_near(&(g + e), seg.psi_deg, conv),
-                tilt_near(&(g - e), seg.psi_deg, conv),
-            ) {
-                (Some(u), Some(d)) => {
-                    jac[0][k] = (u.0 - d.0) / (2.0 * h);
-                    jac[1][k] = (u.1 - d.1) / (2.0 * h);
+        match pred.orientation(index, &data.segments[index], (pose.phi_deg, pose.theta_deg)) {
+            Ok(checks) => items.extend(checks.map(Item::Made)),
+            Err(why) => {
+                for angle in [
+                    crate::validate::PoseAngle::Phi,
+                    crate::validate::PoseAngle::Theta,
+                ] {
+                    let id = CheckId::new(
+                        data.kind,
+                        Estimator::Thesis,
+                        Quantity::Orientation,
+                        Part::Pose {
+                            segment: pose.segment,
+                            angle,
+                        },
+                    );
+                    items.push(not_applicable(id, why.0.clone()));
                 }
-                _ => ok = false,
             }
-        }
-        if !ok {
-            skip_both(&mut items, "not applicable: tilt not differentiable here");
-            continue;
-        }
-        let sds: [f64; 2] = std::array::from_fn(|row| {
-            let jv = Vector3::from(jac[row]);
-            (jv.transpose() * cov_g * jv)[(0, 0)].max(0.0).sqrt()
-        });
-        if sds[0].max(sds[1]) > MAX_LINEAR_SD_DEG {
-            skip_both(
-                &mut items,
-                &format!(
-                    "not applicable: near the unobservable point (sd through the tilt Jacobian {:.3} / {:.3} deg, above {MAX_LINEAR_SD_DEG} deg), where (phi, theta) is too nonlinear in the mean for a linear tolerance",
-                    sds[0], sds[1]
-                ),
-            );
-            continue;
-        }
-        let (est_phi, est_theta) =
-            tilt::nearest_equivalent(pose.phi_deg, pose.theta_deg, conv.0, conv.1);
-        for (q, e, c, row) in [
-            ("phi_deg", est_phi, conv.0, 0),
-            ("theta_deg", est_theta, conv.1, 1),
-        ] {
-            let sd = sds[row];
-            let commanded = if row == 0 { cmd.0 } else { cmd.1 };
-            items.push(Item::Made(Pending {
-                check: name(q),
-                estimate: e,
-                truth: c,
-                normal_sd: sd,
-                chi3_sd: 0.0,
-                bound: 0.0,
-                chi1_var: 0.0,
-                note: format!(
-                    "from the pose's predicted mean re-aligned by the rotation Horn converges to, psi as commanded (of the equivalent pairs the nearest); commanded {commanded}, so the bias moves it by {:.4} deg; tolerance z(p) * sd of the mean's noise and Horn's error through the tilt Jacobian",
-                    c - commanded
-                ),
-            }));
         }
     }
     Ok(items)

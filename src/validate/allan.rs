@@ -58,7 +58,7 @@
 //! log-normal interval `[R e^(-z s), R e^(z s)]` widened by the reading's bias.
 
 use super::quantized::{HERMITE7, moments};
-use super::{AXES, Check};
+use super::{Axis, CheckId, Estimator, Measurement, Part, Quantity, Tolerance};
 use crate::estimate::allan::{self as est, AllanReport, AxisCurve};
 use crate::estimate::benchmark::Benchmark;
 use crate::frames::Vec3;
@@ -322,46 +322,6 @@ pub fn predicted_curve(noise: &AxisNoise, curve: &AxisCurve, samples: usize) -> 
         .collect()
 }
 
-/// A check of this module before the run's confidence is known.
-pub(crate) struct Proto {
-    pub(crate) check: String,
-    pub(crate) estimate: f64,
-    pub(crate) truth: f64,
-    /// Normal sd (`log == false`) or log-sd of the reading (`log == true`).
-    pub(crate) sd: f64,
-    pub(crate) log: bool,
-    /// The reading applied to the prediction (for `log`).
-    pub(crate) reading: f64,
-    /// A fixed part of the tolerance.
-    pub(crate) bound: f64,
-    pub(crate) note: String,
-}
-
-impl Proto {
-    pub(crate) fn finish(self, z: f64) -> Check {
-        // The log-normal interval [R e^(-z s), R e^(z s)] about the predicted reading R: the
-        // side the estimate lies on sets the spread.
-        let spread = if self.log {
-            if self.estimate >= self.reading {
-                self.reading * (z * self.sd).exp_m1()
-            } else {
-                -self.reading * (-z * self.sd).exp_m1()
-            }
-        } else {
-            z * self.sd
-        };
-        let tolerance = spread + self.bound;
-        Check {
-            pass: (self.estimate - self.truth).abs() <= tolerance,
-            check: self.check,
-            estimate: self.estimate,
-            truth: self.truth,
-            tolerance,
-            note: self.note,
-        }
-    }
-}
-
 /// Smallest tau, in output-filter time constants (all sections), with a per-tau check:
 /// the predicted AVAR has the filter's correlation ([`avar_filtered_white`]), but the
 /// band's degrees of freedom are those of uncorrelated noise, which shorter taus would
@@ -376,8 +336,8 @@ pub(crate) fn allan_checks(
     truth: &SensorTruth,
     allan: &AllanReport,
     stretch: &Stretch,
-) -> Vec<Proto> {
-    let key = kind.key();
+) -> Vec<Measurement> {
+    let id = |quantity: Quantity, part: Part| CheckId::new(kind, Estimator::Allan, quantity, part);
     let noise = axis_noise(kind, truth, stretch);
     let mut out = Vec::new();
     for (j, curve) in [&allan.x, &allan.y, &allan.z].into_iter().enumerate() {
@@ -385,7 +345,7 @@ pub(crate) fn allan_checks(
         if !nz.linear {
             continue;
         }
-        let axis = AXES[j];
+        let axis = Axis::of(j);
         let pred = predicted_curve(nz, curve, allan.samples);
         for (i, (tau, adev)) in curve.tau_s.iter().zip(&curve.adev).enumerate() {
             let (p, edf) = pred[i];
@@ -395,14 +355,11 @@ pub(crate) fn allan_checks(
                 continue;
             }
             let v = 2.0 / (9.0 * edf);
-            out.push(Proto {
-                check: format!("{key}.allan.adev.{axis}.tau_{tau}"),
+            out.push(Measurement {
+                id: id(Quantity::Adev, Part::Tau(axis, *tau)),
                 estimate: (adev / p).powf(2.0 / 3.0),
                 truth: 1.0 - v,
-                sd: v.sqrt(),
-                log: false,
-                reading: 0.0,
-                bound: 0.0,
+                tolerance: Tolerance::normal(v.sqrt()),
                 note: format!(
                     "(AVAR / predicted AVAR)^(1/3) at tau = {tau} s: measured ADEV {adev:.6e}, predicted {p:.6e} (white {:.4e}, random walk {:.4e}, Gauss-Markov {:.4e} per sample^2 as AVAR), edf {edf:.1} (mixed, conservative); Wilson-Hilferty: ~ N(1 - 2/(9 edf), 2/(9 edf))",
                     predicted_avar_terms(nz, ((tau * nz.rate_hz).round() as usize).max(1))[0],
@@ -420,14 +377,15 @@ pub(crate) fn allan_checks(
             curve.white_noise_density,
             est::read_white(&curve.tau_s, &padev, &sel.white),
         ) {
-            out.push(Proto {
-                check: format!("{key}.allan.white_noise_density.{axis}"),
+            out.push(Measurement {
+                id: id(Quantity::WhiteNoiseDensity, Part::Axis(axis)),
                 estimate: e,
                 truth: injected_nd,
-                sd: mean_sd(&sel.white),
-                log: true,
-                reading: r,
-                bound: (r - injected_nd).abs(),
+                tolerance: Tolerance::LogNormal {
+                    reading: r,
+                    log_sd: mean_sd(&sel.white),
+                    bound: (r - injected_nd).abs(),
+                },
                 note: format!(
                     "injected sigma / sqrt(rate); the same reading on the predicted curve gives {r:.6e} (quantization and drift leakage: the bound); log-sd the mean of 1/sqrt(2 edf) over the {} points read",
                     sel.white.len()
@@ -438,14 +396,15 @@ pub(crate) fn allan_checks(
             curve.random_walk,
             est::read_random_walk(&curve.tau_s, &padev, &sel.random_walk),
         ) {
-            out.push(Proto {
-                check: format!("{key}.allan.random_walk.{axis}"),
+            out.push(Measurement {
+                id: id(Quantity::RandomWalk, Part::Axis(axis)),
                 estimate: e,
                 truth: nz.random_walk,
-                sd: mean_sd(&sel.random_walk),
-                log: true,
-                reading: r,
-                bound: (r - nz.random_walk).abs(),
+                tolerance: Tolerance::LogNormal {
+                    reading: r,
+                    log_sd: mean_sd(&sel.random_walk),
+                    bound: (r - nz.random_walk).abs(),
+                },
                 note: format!(
                     "injected K; the same reading on the predicted curve gives {r:.6e} (white and Gauss-Markov leakage: the bound); log-sd the mean of 1/sqrt(2 edf) over the {} points read",
                     sel.random_walk.len()
@@ -462,14 +421,15 @@ pub(crate) fn allan_checks(
                 .map(|&i| log_sd(i).powi(2))
                 .sum::<f64>()
                 .sqrt();
-            out.push(Proto {
-                check: format!("{key}.allan.bias_instability.{axis}"),
+            out.push(Measurement {
+                id: id(Quantity::BiasInstability, Part::Axis(axis)),
                 estimate: e,
                 truth: nz.gm_std,
-                sd: rss,
-                log: true,
-                reading: r,
-                bound: (r - nz.gm_std).abs(),
+                tolerance: Tolerance::LogNormal {
+                    reading: r,
+                    log_sd: rss,
+                    bound: (r - nz.gm_std).abs(),
+                },
                 note: format!(
                     "injected Gauss-Markov std; the flat part's minimum / 0.664 on the predicted curve gives {r:.6e} (the flicker convention against a Gauss-Markov bump plus the other terms: the bound); log-sd the root-sum-square of 1/sqrt(2 edf) over the {} flat points",
                     sel.flat.len()

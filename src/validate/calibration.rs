@@ -20,10 +20,14 @@
 //! | `bias_field_rms.<axis>` | `z(p)` times the delta-method sd; only where the converged RMS is at least [`RMS_CHECK_MIN_SD`] sds (below that the RMS of a noisy vector is biased up and not normal) |
 //! | `residual_bias_rms.<axis>` | predicted `sum_i (r_i^2 + V_i (1 - h_ii))` over segments, `r_i` the converged fit's residual, `h_ii` the leverage; `z(p)` times the delta-method sd |
 
-use super::{AXES, DriftAcross, Pending, Prediction};
+use super::{
+    Angle, Axis, CheckId, DriftAcross, Estimator, Measurement, Part, Prediction, Quantity,
+    Tolerance,
+};
 use crate::estimate::calibration::{self, LinearFit, decompose};
 use crate::estimate::horn;
 use crate::frames::quat_to_wxyz;
+use crate::scenario::SensorKind;
 use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, UnitQuaternion};
 
 /// Most segments for which the drift's covariance across segments is used (O(n^2)).
@@ -36,8 +40,25 @@ pub const MAX_SEGMENTS_DENSE_RESIDUAL: usize = 1000;
 /// Converged RMS over its sd below which no RMS check is made.
 pub const RMS_CHECK_MIN_SD: f64 = 10.0;
 
+/// Why the converged calibration is not determined.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CalibrationError {
+    /// The least-squares fit on the predicted means is not determined (the estimator's
+    /// reason, "not applicable: ...").
+    #[error("{0}")]
+    Fit(String),
+    /// The converged fit is not `D T R_SA` (a reflection, a singular matrix).
+    #[error("not applicable: decomposition failed")]
+    Decomposition,
+    /// The decomposition fails within a numerical step of the converged fit.
+    #[error("not applicable: decomposition failed near the fit")]
+    DecompositionNearFit,
+}
+
 /// The calibration a correct estimator converges to, with its error covariance.
-pub(crate) struct Converged {
+pub struct Converged {
+    /// The sensor.
+    sensor: SensorKind,
     pub(crate) fit: LinearFit,
     /// `[rotation vector of R R_conv^T (0), s, abc, b]`.
     pub(crate) values: [f64; 12],
@@ -111,12 +132,13 @@ fn derived(theta: &[f64; 12], r_ref: &Matrix3<f64>) -> Option<[f64; 12]> {
 
 impl Converged {
     /// The converged fit of bias-field `degree` (0: affine only) on the prediction.
-    pub(crate) fn new(
+    pub fn new(
         pred: &Prediction,
         degree: usize,
         accel: Option<&[nalgebra::Vector3<f64>]>,
-    ) -> Result<Converged, String> {
-        let fit = calibration::fit(&pred.truths, accel, &pred.pred_means, degree)?;
+    ) -> Result<Converged, CalibrationError> {
+        let fit = calibration::fit(&pred.truths, accel, &pred.pred_means, degree)
+            .map_err(CalibrationError::Fit)?;
         let p = fit.parameters();
         // Drift shared by segments: its independent share of each mean's variance is
         // replaced by the full covariance across segments (through the converter's
@@ -154,7 +176,7 @@ impl Converged {
             }
         }
         let r_conv = fit.r_sa;
-        let values = derived(&affine, &r_conv).ok_or("not applicable: decomposition failed")?;
+        let values = derived(&affine, &r_conv).ok_or(CalibrationError::Decomposition)?;
         let mut jac = nalgebra::SMatrix::<f64, 12, 12>::zeros();
         for k in 0..12 {
             let h = 1e-6 * affine[k].abs().max(1.0);
@@ -163,7 +185,7 @@ impl Converged {
             down[k] -= h;
             let (fu, fd) = derived(&up, &r_conv)
                 .zip(derived(&down, &r_conv))
-                .ok_or("not applicable: decomposition failed near the fit")?;
+                .ok_or(CalibrationError::DecompositionNearFit)?;
             for i in 0..12 {
                 jac[(i, k)] = (fu[i] - fd[i]) / (2.0 * h);
             }
@@ -177,6 +199,7 @@ impl Converged {
             }
         }
         Ok(Converged {
+            sensor: pred.kind,
             r_conv: UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r_conv)),
             values,
             cov: jac * cov12 * jac.transpose(),
@@ -187,24 +210,27 @@ impl Converged {
         })
     }
 
-    /// A rotation estimate against the converged `R_SA`; `what` names the estimator.
-    pub(crate) fn misalignment(
+    /// The id of `estimator`'s check on `quantity`, `part`.
+    fn id(&self, estimator: Estimator, quantity: Quantity, part: Part) -> CheckId {
+        CheckId::new(self.sensor, estimator, quantity, part)
+    }
+
+    /// A rotation estimate (of `estimator`) against the converged `R_SA`; `what` names
+    /// the estimator in the note.
+    pub fn misalignment(
         &self,
-        check: String,
+        estimator: Estimator,
         est: &UnitQuaternion<f64>,
         pred: &Prediction,
         what: &str,
-    ) -> Pending {
+    ) -> Measurement {
         let c_rot = self.cov.fixed_view::<3, 3>(0, 0).into_owned();
         let sd = c_rot.symmetric_eigenvalues().max().max(0.0).sqrt();
-        Pending {
-            check,
+        Measurement {
+            id: self.id(estimator, Quantity::Misalignment, Part::Whole),
             estimate: horn::angle_between(est, &self.r_conv).to_degrees(),
             truth: 0.0,
-            normal_sd: 0.0,
-            chi3_sd: sd.to_degrees(),
-            bound: 0.0,
-            chi1_var: 0.0,
+            tolerance: Tolerance::rotation(sd.to_degrees()),
             note: format!(
                 "{what}: angle (deg) between the estimate {:?} and the R_SA that the least-squares calibration ({}) converges to on these segments, {:?}; that rotation is {:.4} deg from the injected R_SA {:?}; tolerance sqrt(chi2_3(p) lambda_max(C)), C the fit's covariance from the noise of the segment means, propagated through the decomposition (linearised, axes independent: an approximation)",
                 quat_to_wxyz(est),
@@ -227,23 +253,30 @@ impl Converged {
         }
     }
 
-    /// Derived value `index` (3..12: s, abc, b) against its converged value.
-    pub(crate) fn parameter(
+    /// `estimator`'s estimate of parameter `quantity` (scale, non-orthogonality or bias)
+    /// element `j` against its converged value.
+    pub fn parameter(
         &self,
-        check: String,
+        estimator: Estimator,
+        quantity: Quantity,
+        j: usize,
         estimate: f64,
-        index: usize,
-        injected: f64,
-    ) -> Pending {
+        injected: &crate::sensor::SensorTruth,
+    ) -> Measurement {
+        let (offset, part, inj) = match quantity {
+            Quantity::Scale => (3, Part::Axis(Axis::of(j)), injected.scale),
+            Quantity::NonorthogonalityRad => {
+                (6, Part::Angle(Angle::ALL[j]), injected.nonorthogonality_rad)
+            }
+            _ => (9, Part::Axis(Axis::of(j)), injected.bias),
+        };
+        let (index, injected) = (offset + j, inj[j]);
         let truth = self.values[index];
-        Pending {
-            check,
+        Measurement {
+            id: self.id(estimator, quantity, part),
             estimate,
             truth,
-            normal_sd: self.cov[(index, index)].max(0.0).sqrt(),
-            chi3_sd: 0.0,
-            bound: 0.0,
-            chi1_var: 0.0,
+            tolerance: Tolerance::normal(self.cov[(index, index)].max(0.0).sqrt()),
             note: format!(
                 "what the least-squares calibration ({}, ordinary least squares per axis on the segment means) converges to on these segments; injected {injected:e} (the difference, {:.3e}, is what the terms the model leaves out and quantization pull the fit by); tolerance z(p) * delta-method sd from the noise of the segment means",
                 self.model(),
@@ -255,31 +288,20 @@ impl Converged {
     /// The three checks of scale, non-orthogonality and bias, each per axis.
     pub(crate) fn parameters(
         &self,
-        prefix: &str,
+        estimator: Estimator,
         scale: [f64; 3],
         nonorthogonality_rad: [f64; 3],
         bias: [f64; 3],
         injected: &crate::sensor::SensorTruth,
-    ) -> Vec<Pending> {
+    ) -> Vec<Measurement> {
         let mut out = Vec::new();
-        for (q, value, offset, labels, inj) in [
-            ("scale", scale, 3, AXES, injected.scale),
-            (
-                "nonorthogonality_rad",
-                nonorthogonality_rad,
-                6,
-                ["a", "b", "c"],
-                injected.nonorthogonality_rad,
-            ),
-            ("bias", bias, 9, AXES, injected.bias),
+        for (q, value) in [
+            (Quantity::Scale, scale),
+            (Quantity::NonorthogonalityRad, nonorthogonality_rad),
+            (Quantity::Bias, bias),
         ] {
             for j in 0..3 {
-                out.push(self.parameter(
-                    format!("{prefix}.{q}.{}", labels[j]),
-                    value[j],
-                    offset + j,
-                    inj[j],
-                ));
+                out.push(self.parameter(estimator, q, j, value[j], injected));
             }
         }
         out
@@ -288,10 +310,9 @@ impl Converged {
     /// The fitted field's coefficients and RMS per axis against the converged ones.
     pub(crate) fn bias_field(
         &self,
-        prefix: &str,
         coefficients: &[Vec<f64>; 3],
         injected: &crate::sensor::BiasFieldTruth,
-    ) -> Vec<Pending> {
+    ) -> Vec<Measurement> {
         let mut out = Vec::new();
         let o = self.fit.field_offset();
         let n = self.fit.parameters() - o;
@@ -316,14 +337,11 @@ impl Converged {
             let d = &est - &conv;
             let d2 = d.dot(&chol.solve(&d));
             let nf = n as f64;
-            out.push(Pending {
-                check: format!("{prefix}.bias_field.{}", AXES[j]),
+            out.push(Measurement {
+                id: self.id(Estimator::Calibration, Quantity::BiasField, Part::Whole).axis(j),
                 estimate: (d2 / nf).cbrt(),
                 truth: 1.0 - 2.0 / (9.0 * nf),
-                normal_sd: (2.0 / (9.0 * nf)).sqrt(),
-                chi3_sd: 0.0,
-                bound: 0.0,
-                chi1_var: 0.0,
+                tolerance: Tolerance::normal((2.0 / (9.0 * nf)).sqrt()),
                 note: format!(
                     "the {n} coefficients (degrees 2..{}) against those the fit converges to, as one statistic: d^2 = {d2:.3} is the Mahalanobis distance under the fit's covariance, chi-square with {n} degrees of freedom, checked as the Wilson-Hilferty normal (d^2/n)^(1/3) ~ N(1 - 2/(9n), 2/(9n)); injected degree {} with RMS {injected_rms:e}",
                     self.fit.degree, injected.degree
@@ -335,14 +353,13 @@ impl Converged {
                 let g = &conv / conv_rms;
                 let sd = (g.transpose() * &c * &g)[(0, 0)].max(0.0).sqrt();
                 if conv_rms >= RMS_CHECK_MIN_SD * c.trace().max(0.0).sqrt() {
-                    out.push(Pending {
-                        check: format!("{prefix}.bias_field_rms.{}", AXES[j]),
+                    out.push(Measurement {
+                        id: self
+                            .id(Estimator::Calibration, Quantity::BiasFieldRms, Part::Whole)
+                            .axis(j),
                         estimate: est_rms,
                         truth: conv_rms,
-                        normal_sd: sd,
-                        chi3_sd: 0.0,
-                        bound: 0.0,
-                        chi1_var: 0.0,
+                        tolerance: Tolerance::normal(sd),
                         note: format!(
                             "RMS over the sphere of the fitted field (root-sum-square of its coefficients) against the converged fit's; injected {injected_rms:e}; tolerance z(p) * delta-method sd"
                         ),
@@ -359,10 +376,9 @@ impl Converged {
     /// that angle times |G|, second order).
     pub(crate) fn g_sensitivity(
         &self,
-        prefix: &str,
         est: &[[f64; 3]; 3],
         injected: &[[f64; 3]; 3],
-    ) -> Vec<Pending> {
+    ) -> Vec<Measurement> {
         let Some(conv) = self.fit.g_sensitivity_s() else {
             return Vec::new();
         };
@@ -372,14 +388,15 @@ impl Converged {
             let c_a = Matrix3::from_fn(|a, b| self.cov_theta[j][(4 + a, 4 + b)]);
             let c_s = r * c_a * r.transpose();
             for k in 0..3 {
-                out.push(Pending {
-                    check: format!("{prefix}.g_sensitivity.{}{}", AXES[j], AXES[k]),
+                out.push(Measurement {
+                    id: self.id(
+                        Estimator::Calibration,
+                        Quantity::GSensitivity,
+                        Part::Element(Axis::of(j), Axis::of(k)),
+                    ),
                     estimate: est[j][k],
                     truth: conv[(j, k)],
-                    normal_sd: c_s[(k, k)].max(0.0).sqrt(),
-                    chi3_sd: 0.0,
-                    bound: 0.0,
-                    chi1_var: 0.0,
+                    tolerance: Tolerance::normal(c_s[(k, k)].max(0.0).sqrt()),
                     note: format!(
                         "g-sensitivity (row: sensor axis, column: acceleration in S), unit per g, fitted jointly with the calibration against the accelerometer's mean reading per segment, against what that fit converges to; injected {:e}; tolerance z(p) * sd",
                         injected[j][k]
@@ -391,12 +408,7 @@ impl Converged {
     }
 
     /// The residual RMS per axis after the calibration.
-    pub(crate) fn residual_rms(
-        &self,
-        prefix: &str,
-        est: [f64; 3],
-        pred: &Prediction,
-    ) -> Vec<Pending> {
+    pub(crate) fn residual_rms(&self, est: [f64; 3], pred: &Prediction) -> Vec<Measurement> {
         let nseg = pred.pred.len() as f64;
         let p = self.fit.parameters() as f64;
         let across = pred.drift_across.as_ref().filter(|_| self.across);
@@ -444,14 +456,13 @@ impl Converged {
                 }
                 let want = (s / nseg).sqrt();
                 let sd = var_s.sqrt() / nseg / (2.0 * want.max(f64::MIN_POSITIVE));
-                Pending {
-                    check: format!("{prefix}.residual_bias_rms.{}", AXES[j]),
+                Measurement {
+                    id: self
+                        .id(Estimator::Calibration, Quantity::ResidualBiasRms, Part::Whole)
+                        .axis(j),
                     estimate: est[j],
                     truth: want,
-                    normal_sd: sd,
-                    chi3_sd: 0.0,
-                    bound: 0.0,
-                    chi1_var: 0.0,
+                    tolerance: Tolerance::normal(sd),
                     note: format!(
                         "RMS over the {nseg} segments of mean_meas minus the calibrated model, predicted as the converged fit's residual plus each mean's noise times (1 - leverage) ({p} parameters per axis), and the drift shared by segments as tr(C) - tr(H C); tolerance z(p) * delta-method sd"
                     ),

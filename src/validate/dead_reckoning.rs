@@ -21,9 +21,10 @@
 //! walk), is not Gaussian and wraps, so it is reported with its predicted rms growth (the
 //! figure) but not checked.
 
-use super::AXES;
-use super::allan::{AxisNoise, Proto};
+use super::allan::AxisNoise;
+use super::{CheckId, Estimator, Measurement, Part, Quantity, Tolerance};
 use crate::estimate::dead_reckoning::DeadReckoning;
+use crate::scenario::SensorKind;
 
 /// The predicted mean and variance (deg, deg^2) of the per-axis integral after `n`
 /// samples, the stretch starting after `k0` samples of random walk.
@@ -71,7 +72,7 @@ pub fn predicted_growth(noise: &[AxisNoise; 3], t_s: f64, k0: u64) -> [f64; 5] {
 
 /// The drift checks: the end-of-stretch integral per axis against its predicted normal
 /// distribution. None where the converter is not linear in the drift.
-pub(crate) fn drift_checks(noise: &[AxisNoise; 3], dr: &DeadReckoning) -> Vec<Proto> {
+pub(crate) fn drift_checks(noise: &[AxisNoise; 3], dr: &DeadReckoning) -> Vec<Measurement> {
     let Some(end) = dr.horizons.last() else {
         return Vec::new();
     };
@@ -81,14 +82,17 @@ pub(crate) fn drift_checks(noise: &[AxisNoise; 3], dr: &DeadReckoning) -> Vec<Pr
             continue;
         }
         let (mean, var, parts) = integrated_moments(nz, dr.samples, dr.first_row);
-        out.push(Proto {
-            check: format!("gyroscope.dead_reckoning.integrated_angle.{}", AXES[j]),
+        out.push(Measurement {
+            id: CheckId::new(
+                SensorKind::Gyroscope,
+                Estimator::DeadReckoning,
+                Quantity::IntegratedAngle,
+                Part::Whole,
+            )
+            .axis(j),
             estimate: end.integrated_deg[j],
             truth: mean,
-            sd: var.sqrt(),
-            log: false,
-            reading: 0.0,
-            bound: 0.0,
+            tolerance: Tolerance::normal(var.sqrt()),
             note: format!(
                 "integral of the rate over the {:.1} s static stretch (deg; to first order the attitude error's rotation vector): mean = expected output bias x T, sd from white (quantized) {:.4e}, random walk {:.4e}, Gauss-Markov {:.4e} deg; tolerance z(p) sd",
                 dr.duration_s,

@@ -24,9 +24,16 @@
 //! run with probability at least `c`.
 
 pub mod allan;
-pub(crate) mod calibration;
+pub mod calibration;
+pub mod check;
 pub mod dead_reckoning;
+pub mod orientation;
 pub mod quantized;
+
+pub use check::{
+    Angle, Axis, Check, CheckId, Estimator, Item, Measured, Measurement, Part, PoseAngle, Quantity,
+    Sidak, Status, Tolerance,
+};
 
 use crate::dataset::read::SensorData;
 use crate::estimate::benchmark::Benchmark;
@@ -42,23 +49,6 @@ use std::collections::BTreeMap;
 /// Default confidence of a whole run.
 pub const DEFAULT_CONFIDENCE: f64 = 0.99;
 
-/// One validation entry.
-#[derive(Debug, Clone, Serialize)]
-pub struct Check {
-    /// Dotted name, e.g. `accelerometer.noise_std.x`.
-    pub check: String,
-    /// The estimate (for rotations: its angle from the converged rotation, degrees).
-    pub estimate: f64,
-    /// What a correct estimator converges to (for rotations: 0).
-    pub truth: f64,
-    /// Allowed |estimate - truth|.
-    pub tolerance: f64,
-    /// Whether |estimate - truth| <= tolerance.
-    pub pass: bool,
-    /// How the truth and tolerance were obtained.
-    pub note: String,
-}
-
 /// All checks of a run.
 #[derive(Debug, Clone, Serialize)]
 pub struct Validation {
@@ -66,14 +56,15 @@ pub struct Validation {
     pub confidence: f64,
     /// Confidence of each check (Sidak).
     pub per_check_confidence: f64,
-    /// The checks.
+    /// The checks (`{check, estimate, truth, tolerance, pass, note}` each).
+    #[serde(serialize_with = "check::serialize_validation_checks")]
     pub checks: Vec<Check>,
 }
 
 impl Validation {
     /// True if every check passed.
     pub fn passed(&self) -> bool {
-        self.checks.iter().all(|c| c.pass)
+        self.checks.iter().all(Check::passed)
     }
 }
 
@@ -454,55 +445,12 @@ pub(crate) fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }
 
-pub(crate) const AXES: [&str; 3] = ["x", "y", "z"];
-
-/// A check before its confidence is known: its tolerance is
-/// `z(p) * normal_sd + sqrt(chi2_3(p)) * chi3_sd + bound`, fixed once all checks of the run are
-/// counted (Sidak needs the count).
-pub(crate) struct Pending {
-    pub(crate) check: String,
-    pub(crate) estimate: f64,
-    pub(crate) truth: f64,
-    pub(crate) normal_sd: f64,
-    pub(crate) chi3_sd: f64,
-    /// A fixed part of the tolerance (a bound, not a spread).
-    pub(crate) bound: f64,
-    /// The scale of a chi-square term with one degree of freedom in the estimate (its
-    /// deviation from its mean, `scale (chi2_1 - 1)`, reaches `(z(p)^2 - 1) scale`).
-    pub(crate) chi1_var: f64,
-    pub(crate) note: String,
-}
-
-impl Pending {
-    pub(crate) fn finish(self, z: f64, sqrt_chi2: f64) -> Check {
-        let tolerance = z * self.normal_sd
-            + sqrt_chi2 * self.chi3_sd
-            + self.bound
-            + (z * z - 1.0).max(0.0) * self.chi1_var;
-        Check {
-            pass: (self.estimate - self.truth).abs() <= tolerance,
-            check: self.check,
-            estimate: self.estimate,
-            truth: self.truth,
-            tolerance,
-            note: self.note,
-        }
-    }
-}
-
-/// Sidak over `m` checks at run confidence `c`: `(p, z(p), sqrt(chi2_3(p)))` with
-/// `p = c^(1/m)`.
-pub(crate) fn sidak(confidence: f64, m: usize) -> (f64, f64, f64) {
-    let p = confidence.powf(1.0 / m.max(1) as f64);
-    (p, z_two_sided(p), chi2_3_quantile(p).sqrt())
-}
-
 /// What a correct estimator converges to on one sensor's (steady) segments, given the
 /// manifest's truth, and the spread of what it sees: the shared ground of every check,
 /// whoever made the estimate (imubench's own [`validate`] and [`crate::score`]).
 #[derive(Clone)]
-pub(crate) struct Prediction {
-    pub(crate) key: &'static str,
+pub struct Prediction {
+    pub(crate) kind: SensorKind,
     pub(crate) pred: Vec<Predicted>,
     pub(crate) truths: Vec<Vector3<f64>>,
     pub(crate) pred_means: Vec<Vector3<f64>>,
@@ -578,7 +526,9 @@ impl DriftAcross {
 }
 
 impl Prediction {
-    pub(crate) fn new(
+    /// What a correct estimator converges to on `data`'s segments (steady ones) of sensor
+    /// `kind`, given its injected `truth` and the manifest's scenario.
+    pub fn new(
         kind: SensorKind,
         data: &SensorData,
         truth: &SensorTruth,
@@ -616,7 +566,7 @@ impl Prediction {
             horn_sd_rad = lambda_max.sqrt();
         }
         Prediction {
-            key: kind.key(),
+            kind,
             pred,
             truths,
             pred_means,
@@ -629,6 +579,11 @@ impl Prediction {
             physics,
             drift_across: DriftAcross::of(truth, data, scenario),
         }
+    }
+
+    /// Used samples of each segment, in the prediction's order.
+    pub fn segment_counts(&self) -> &[f64] {
+        &self.counts
     }
 
     /// The same prediction restricted to the segments at positions `keep` (Horn's
@@ -650,16 +605,18 @@ impl Prediction {
 
     /// A Horn-type misalignment estimate against the rotation Horn converges to; `None`
     /// when that rotation is not determined.
-    pub(crate) fn horn_misalignment(&self, est: &UnitQuaternion<f64>) -> Option<Pending> {
+    pub fn horn_misalignment(&self, est: &UnitQuaternion<f64>) -> Option<Measurement> {
         let r_conv = self.converged?;
-        Some(Pending {
-            check: format!("{}.misalignment", self.key),
+        Some(Measurement {
+            id: CheckId::new(
+                self.kind,
+                Estimator::Thesis,
+                Quantity::Misalignment,
+                Part::Whole,
+            ),
             estimate: horn::angle_between(est, &r_conv).to_degrees(),
             truth: 0.0,
-            normal_sd: 0.0,
-            chi3_sd: self.horn_sd_rad.to_degrees(),
-            bound: 0.0,
-            chi1_var: 0.0,
+            tolerance: Tolerance::rotation(self.horn_sd_rad.to_degrees()),
             note: format!(
                 "angle (deg) between Horn's estimate {:?} and the rotation it converges to {:?}; that rotation is {:.4} deg from the injected R_SA {:?} (Horn absorbs the rotation-like part of bias, bias field and non-orthogonality on this grid)",
                 quat_to_wxyz(est),
@@ -673,7 +630,7 @@ impl Prediction {
     /// Noise (Eq. 3.1) per axis. The settling residual adds between 0 and its bound of
     /// variance inside the window: the truth is the middle, the half-width a fixed part of
     /// the tolerance.
-    pub(crate) fn noise_std(&self, est: [f64; 3], note: &str) -> Vec<Pending> {
+    pub fn noise_std(&self, est: [f64; 3], note: &str) -> Vec<Measurement> {
         let total: f64 = self.counts.iter().sum();
         let mut checks = Vec::new();
         for j in 0..3 {
@@ -694,20 +651,28 @@ impl Prediction {
                 var_v.sqrt() / total,
             );
             let want = 0.5 * (lo + hi);
-            checks.push(Pending {
-                check: format!("{}.noise_std.{}", self.key, AXES[j]),
+            checks.push(Measurement {
+                id: CheckId::new(
+                    self.kind,
+                    Estimator::Thesis,
+                    Quantity::NoiseStd,
+                    Part::Whole,
+                )
+                .axis(j),
                 estimate: est[j],
                 truth: want,
-                // The delta method: sd(sqrt V) = sd(V) / (2 sqrt V).
-                normal_sd: if want > 0.0 { sd_v / (2.0 * want) } else { 0.0 },
-                chi3_sd: 0.0,
-                bound: 0.5 * (hi - lo),
-                // A weighted sum of chi2_1 terms has its upper quantile below that of
-                // one chi2_1 with the summed weight (conservative across segments).
-                chi1_var: if want > 0.0 {
-                    chi1 / total / (2.0 * want)
-                } else {
-                    0.0
+                tolerance: Tolerance::Gaussian {
+                    // The delta method: sd(sqrt V) = sd(V) / (2 sqrt V).
+                    normal_sd: if want > 0.0 { sd_v / (2.0 * want) } else { 0.0 },
+                    chi3_sd: 0.0,
+                    bound: 0.5 * (hi - lo),
+                    // A weighted sum of chi2_1 terms has its upper quantile below that of
+                    // one chi2_1 with the summed weight (conservative across segments).
+                    chi1_scale: if want > 0.0 {
+                        chi1 / total / (2.0 * want)
+                    } else {
+                        0.0
+                    },
                 },
                 note: note.to_string(),
             });
@@ -717,7 +682,7 @@ impl Prediction {
 
     /// Bias RMS after mean removal (Tables 3.2, 3.4) per axis; `horn_sd_rad` is the
     /// spread of the re-aligning rotation (0 when the estimator has none).
-    fn bias_rms_after_mean_removal(&self, est: [f64; 3], horn_sd_rad: f64) -> Vec<Pending> {
+    fn bias_rms_after_mean_removal(&self, est: [f64; 3], horn_sd_rad: f64) -> Vec<Measurement> {
         let mut checks = Vec::new();
         let Some(r_conv) = self.converged else {
             return checks;
@@ -751,15 +716,23 @@ impl Prediction {
             }
             let want = (ms / nseg).sqrt();
             let sd = var_ms.sqrt() / nseg / (2.0 * want.max(f64::MIN_POSITIVE));
-            checks.push(Pending {
-                check: format!("{}.bias_rms.after_mean_removal.{}", self.key, AXES[j]),
+            checks.push(Measurement {
+                id: CheckId::new(
+                    self.kind,
+                    Estimator::Thesis,
+                    Quantity::BiasRmsAfterMeanRemoval,
+                    Part::Whole,
+                )
+                .axis(j),
                 estimate: est[j],
                 truth: want,
-                normal_sd: sd,
-                // Horn's own error moves each re-aligned mean by up to its bound times |t|.
-                chi3_sd: horn_sd_rad * max_t,
-                bound: 0.0,
-                chi1_var: 0.0,
+                tolerance: Tolerance::Gaussian {
+                    normal_sd: sd,
+                    // Horn's own error moves each re-aligned mean by up to its bound times |t|.
+                    chi3_sd: horn_sd_rad * max_t,
+                    bound: 0.0,
+                    chi1_scale: 0.0,
+                },
                 note: "predicted from the re-aligned predicted means plus the noise of each mean; tolerance z(p) * delta-method sd + Horn's tolerance * |true|".into(),
             });
         }
@@ -777,7 +750,7 @@ fn sensor_checks(
     bench: &Benchmark,
     truth: &SensorTruth,
     scenario: &serde_json::Value,
-) -> Vec<Pending> {
+) -> Vec<Measurement> {
     let prediction = Prediction::new(kind, data, truth, scenario);
     let mut checks = Vec::new();
     let est = bench.misalignment_quat.and_then(quat_from_wxyz);
@@ -819,7 +792,7 @@ fn calibration_checks(
     cal: &crate::estimate::calibration::Calibration,
     truth: &SensorTruth,
     accel: Option<&[Vector3<f64>]>,
-) -> Vec<Pending> {
+) -> Vec<Measurement> {
     let degree = cal.bias_field.as_ref().map_or(0, |f| f.degree);
     let sub;
     let prediction = if cal.used.len() == prediction.pred.len() {
@@ -831,30 +804,24 @@ fn calibration_checks(
     let Ok(conv) = calibration::Converged::new(prediction, degree, accel) else {
         return Vec::new();
     };
-    let prefix = format!("{}.calibration", prediction.key);
     let mut checks = Vec::new();
     if let Some(q) = quat_from_wxyz(cal.misalignment_quat) {
-        checks.push(conv.misalignment(
-            format!("{prefix}.misalignment"),
-            &q,
-            prediction,
-            "full calibration",
-        ));
+        checks.push(conv.misalignment(Estimator::Calibration, &q, prediction, "full calibration"));
     }
     checks.extend(conv.parameters(
-        &prefix,
+        Estimator::Calibration,
         cal.scale,
         cal.nonorthogonality_rad,
         cal.bias,
         truth,
     ));
     if let Some(f) = &cal.bias_field {
-        checks.extend(conv.bias_field(&prefix, &f.coefficients, &truth.bias_field));
+        checks.extend(conv.bias_field(&f.coefficients, &truth.bias_field));
     }
     if let Some(g) = &cal.g_sensitivity {
-        checks.extend(conv.g_sensitivity(&prefix, g, &truth.g_sensitivity));
+        checks.extend(conv.g_sensitivity(g, &truth.g_sensitivity));
     }
-    checks.extend(conv.residual_rms(&prefix, cal.residual_bias_rms, prediction));
+    checks.extend(conv.residual_rms(cal.residual_bias_rms, prediction));
     checks
 }
 
@@ -872,23 +839,18 @@ pub fn validate(
     benches: &[(SensorData, Benchmark)],
     confidence: f64,
 ) -> Validation {
-    let mut pending = Vec::new();
+    let mut made = Vec::new();
     for (data, bench) in benches {
         if let Some(t) = truth.get(data.kind.key()) {
-            pending.extend(sensor_checks(data.kind, data, bench, t, scenario));
+            made.extend(sensor_checks(data.kind, data, bench, t, scenario));
         }
     }
-    let extra = long_stretch_checks(truth, scenario, benches);
+    made.extend(long_stretch_checks(truth, scenario, benches));
     // Sidak over the checks actually made.
-    let (p, z, sqrt_chi2) = sidak(confidence, pending.len() + extra.len());
-    let mut checks: Vec<Check> = pending
-        .into_iter()
-        .map(|c| c.finish(z, sqrt_chi2))
-        .collect();
-    checks.extend(extra.into_iter().map(|c| c.finish(z)));
+    let (sidak, checks) = check::finish(confidence, made.into_iter().map(Item::Made).collect());
     Validation {
         confidence,
-        per_check_confidence: p,
+        per_check_confidence: sidak.per_check_confidence,
         checks,
     }
 }
@@ -899,7 +861,7 @@ fn long_stretch_checks(
     truth: &BTreeMap<String, SensorTruth>,
     scenario: &serde_json::Value,
     benches: &[(SensorData, Benchmark)],
-) -> Vec<allan::Proto> {
+) -> Vec<Measurement> {
     let mut out = Vec::new();
     for (data, bench) in benches {
         let Some(t) = truth.get(data.kind.key()) else {

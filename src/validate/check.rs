@@ -1,0 +1,510 @@
+//! The one check type of imubench's own validation ([`super::validate`]) and of `score`:
+//! a typed id ([`CheckId`]), a tolerance derived before the run's confidence is known
+//! ([`Tolerance`], on a [`Measurement`]), and the outcome ([`Status`]) once the Sidak
+//! correction over the checks made fixes the per-check confidence ([`Sidak`]).
+
+use crate::scenario::SensorKind;
+use serde::Serialize;
+use std::fmt;
+
+/// A sensor axis (of S, or of A where the quantity lives there).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Axis {
+    /// x.
+    X,
+    /// y.
+    Y,
+    /// z.
+    Z,
+}
+
+impl Axis {
+    /// x, y, z in index order.
+    pub const ALL: [Axis; 3] = [Axis::X, Axis::Y, Axis::Z];
+
+    /// The axis of index `j` (0, 1, 2).
+    pub fn of(j: usize) -> Axis {
+        Axis::ALL[j]
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Axis::X => "x",
+            Axis::Y => "y",
+            Axis::Z => "z",
+        }
+    }
+}
+
+/// The three non-orthogonality angles `[a, b, c]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Angle {
+    /// a.
+    A,
+    /// b.
+    B,
+    /// c.
+    C,
+}
+
+impl Angle {
+    /// a, b, c in index order.
+    pub const ALL: [Angle; 3] = [Angle::A, Angle::B, Angle::C];
+}
+
+/// Which estimator a check is about: the thesis' (no prefix in the dotted name) or one
+/// beyond it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Estimator {
+    /// The thesis benchmark, or an external estimate scored against the same truth.
+    Thesis,
+    /// The full calibration (`calibration.`).
+    Calibration,
+    /// The Allan deviation of a long static stretch (`allan.`).
+    Allan,
+    /// The gyroscope's dead reckoning (`dead_reckoning.`).
+    DeadReckoning,
+}
+
+/// The estimated quantity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Quantity {
+    /// `misalignment`: a rotation's angle from the converged one.
+    Misalignment,
+    /// `scale`.
+    Scale,
+    /// `nonorthogonality_rad`.
+    NonorthogonalityRad,
+    /// `bias`.
+    Bias,
+    /// `noise_std` (Eq. 3.1).
+    NoiseStd,
+    /// `bias_rms.after_mean_removal` (Tables 3.2, 3.4).
+    BiasRmsAfterMeanRemoval,
+    /// `random_walk`.
+    RandomWalk,
+    /// `bias_instability`.
+    BiasInstability,
+    /// `bias_field`: the field's coefficients as one statistic.
+    BiasField,
+    /// `bias_field_rms`.
+    BiasFieldRms,
+    /// `g_sensitivity`.
+    GSensitivity,
+    /// `residual_bias_rms`.
+    ResidualBiasRms,
+    /// `orientation`: a pose's `(phi, theta)` from gravity.
+    Orientation,
+    /// `adev`: the Allan deviation at one tau.
+    Adev,
+    /// `white_noise_density`.
+    WhiteNoiseDensity,
+    /// `integrated_angle`: the rate's integral over the stretch.
+    IntegratedAngle,
+}
+
+impl Quantity {
+    fn name(self) -> &'static str {
+        match self {
+            Quantity::Misalignment => "misalignment",
+            Quantity::Scale => "scale",
+            Quantity::NonorthogonalityRad => "nonorthogonality_rad",
+            Quantity::Bias => "bias",
+            Quantity::NoiseStd => "noise_std",
+            Quantity::BiasRmsAfterMeanRemoval => "bias_rms.after_mean_removal",
+            Quantity::RandomWalk => "random_walk",
+            Quantity::BiasInstability => "bias_instability",
+            Quantity::BiasField => "bias_field",
+            Quantity::BiasFieldRms => "bias_field_rms",
+            Quantity::GSensitivity => "g_sensitivity",
+            Quantity::ResidualBiasRms => "residual_bias_rms",
+            Quantity::Orientation => "orientation",
+            Quantity::Adev => "adev",
+            Quantity::WhiteNoiseDensity => "white_noise_density",
+            Quantity::IntegratedAngle => "integrated_angle",
+        }
+    }
+}
+
+/// One of a pose's two orientation angles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PoseAngle {
+    /// `phi_deg`.
+    Phi,
+    /// `theta_deg`.
+    Theta,
+}
+
+/// Which element of a quantity a check is on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Part {
+    /// The quantity as a whole (a rotation; or a quantity `score` skips).
+    Whole,
+    /// One axis.
+    Axis(Axis),
+    /// One non-orthogonality angle.
+    Angle(Angle),
+    /// One matrix element: row (sensor axis), column.
+    Element(Axis, Axis),
+    /// One axis at one averaging time, seconds.
+    Tau(Axis, f64),
+    /// One angle of the pose of segment `segment`.
+    Pose {
+        /// Segment index.
+        segment: u64,
+        /// Which angle.
+        angle: PoseAngle,
+    },
+}
+
+/// A check's identity. Renders (and serialises) as the dotted name of `report.json` and
+/// `score`'s outputs, e.g. `accelerometer.noise_std.x`,
+/// `gyroscope.allan.adev.z.tau_16`, `accelerometer.calibration.g_sensitivity.xy`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CheckId {
+    /// The sensor.
+    pub sensor: SensorKind,
+    /// The estimator.
+    pub estimator: Estimator,
+    /// The quantity.
+    pub quantity: Quantity,
+    /// Its element.
+    pub part: Part,
+}
+
+impl CheckId {
+    /// A check id.
+    pub fn new(sensor: SensorKind, estimator: Estimator, quantity: Quantity, part: Part) -> Self {
+        CheckId {
+            sensor,
+            estimator,
+            quantity,
+            part,
+        }
+    }
+
+    /// The same id on another part.
+    pub fn with(self, part: Part) -> Self {
+        CheckId { part, ..self }
+    }
+
+    /// The same id on axis `j`.
+    pub fn axis(self, j: usize) -> Self {
+        self.with(Part::Axis(Axis::of(j)))
+    }
+}
+
+impl fmt::Display for CheckId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let prefix = match self.estimator {
+            Estimator::Thesis => "",
+            Estimator::Calibration => "calibration.",
+            Estimator::Allan => "allan.",
+            Estimator::DeadReckoning => "dead_reckoning.",
+        };
+        write!(f, "{}.{prefix}{}", self.sensor.key(), self.quantity.name())?;
+        match self.part {
+            Part::Whole => Ok(()),
+            Part::Axis(a) => write!(f, ".{}", a.name()),
+            Part::Angle(a) => write!(f, ".{}", ["a", "b", "c"][a as usize]),
+            Part::Element(j, k) => write!(f, ".{}{}", j.name(), k.name()),
+            Part::Tau(a, tau) => write!(f, ".{}.tau_{tau}", a.name()),
+            Part::Pose { segment, angle } => write!(
+                f,
+                ".{segment}.{}",
+                match angle {
+                    PoseAngle::Phi => "phi_deg",
+                    PoseAngle::Theta => "theta_deg",
+                }
+            ),
+        }
+    }
+}
+
+impl Serialize for CheckId {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+/// How a check's tolerance follows from the per-check confidence p, fixed before p is
+/// known (Sidak needs the count of checks).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Tolerance {
+    /// `z(p) normal_sd + sqrt(chi2_3(p)) chi3_sd + bound + (z(p)^2 - 1)+ chi1_scale`: a
+    /// normal spread, a rotation's spread (chi-square with three degrees of freedom), a
+    /// fixed bound (not a spread), and the scale of a chi-square term with one degree of
+    /// freedom in the estimate (its deviation from its mean, `scale (chi2_1 - 1)`, reaches
+    /// `(z(p)^2 - 1) scale`).
+    Gaussian {
+        /// Normal sd.
+        normal_sd: f64,
+        /// Sd of each component of a small rotation.
+        chi3_sd: f64,
+        /// A fixed part.
+        bound: f64,
+        /// Scale of a chi-square term with one degree of freedom.
+        chi1_scale: f64,
+    },
+    /// The log-normal interval `[R e^(-z s), R e^(z s)]` about the predicted reading R
+    /// (the side the estimate lies on sets the spread), widened by `bound`.
+    LogNormal {
+        /// R.
+        reading: f64,
+        /// s, the log-sd of the reading.
+        log_sd: f64,
+        /// A fixed part.
+        bound: f64,
+    },
+}
+
+impl Tolerance {
+    /// `z(p) sd`.
+    pub fn normal(sd: f64) -> Tolerance {
+        Tolerance::Gaussian {
+            normal_sd: sd,
+            chi3_sd: 0.0,
+            bound: 0.0,
+            chi1_scale: 0.0,
+        }
+    }
+
+    /// `sqrt(chi2_3(p)) sd`: a rotation's angle, `sd` that of each component.
+    pub fn rotation(sd: f64) -> Tolerance {
+        Tolerance::Gaussian {
+            normal_sd: 0.0,
+            chi3_sd: sd,
+            bound: 0.0,
+            chi1_scale: 0.0,
+        }
+    }
+
+    /// The allowed `|estimate - truth|` at `sidak`'s per-check confidence.
+    pub fn width(&self, estimate: f64, sidak: &Sidak) -> f64 {
+        let z = sidak.z;
+        match *self {
+            Tolerance::Gaussian {
+                normal_sd,
+                chi3_sd,
+                bound,
+                chi1_scale,
+            } => {
+                z * normal_sd
+                    + sidak.sqrt_chi2_3 * chi3_sd
+                    + bound
+                    + (z * z - 1.0).max(0.0) * chi1_scale
+            }
+            Tolerance::LogNormal {
+                reading,
+                log_sd,
+                bound,
+            } => {
+                let spread = if estimate >= reading {
+                    reading * (z * log_sd).exp_m1()
+                } else {
+                    -reading * (-z * log_sd).exp_m1()
+                };
+                spread + bound
+            }
+        }
+    }
+}
+
+/// The Sidak correction over `m` checks at run confidence `c`: each check uses
+/// `p = c^(1/m)`, so a correct estimator passes a whole run with probability at least c.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sidak {
+    /// p.
+    pub per_check_confidence: f64,
+    /// `z(p)`, the two-sided normal quantile.
+    pub z: f64,
+    /// `sqrt(chi2_3(p))`.
+    pub sqrt_chi2_3: f64,
+}
+
+impl Sidak {
+    /// Over `checks` checks (at least one) at run confidence `confidence`.
+    pub fn over(confidence: f64, checks: usize) -> Sidak {
+        let p = confidence.powf(1.0 / checks.max(1) as f64);
+        Sidak {
+            per_check_confidence: p,
+            z: super::z_two_sided(p),
+            sqrt_chi2_3: super::chi2_3_quantile(p).sqrt(),
+        }
+    }
+}
+
+/// A check before the run's confidence is known: an estimate, what a correct estimator
+/// converges to, and how the tolerance is derived.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Measurement {
+    /// Which check.
+    pub id: CheckId,
+    /// The estimate (for rotations: its angle from the converged rotation, degrees).
+    pub estimate: f64,
+    /// What a correct estimator converges to (for rotations: 0).
+    pub truth: f64,
+    /// How the tolerance follows from the confidence.
+    pub tolerance: Tolerance,
+    /// How the truth and tolerance were obtained.
+    pub note: String,
+}
+
+impl Measurement {
+    /// The check at `sidak`'s per-check confidence.
+    pub fn finish(self, sidak: &Sidak) -> Check {
+        let tolerance = self.tolerance.width(self.estimate, sidak);
+        let pass = (self.estimate - self.truth).abs() <= tolerance;
+        Check {
+            check: self.id,
+            status: if pass { Status::Pass } else { Status::Fail },
+            measured: Some(Measured {
+                estimate: self.estimate,
+                truth: self.truth,
+                tolerance,
+            }),
+            note: self.note,
+        }
+    }
+}
+
+/// The outcome of a check.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Status {
+    /// `|estimate - truth| <= tolerance`.
+    Pass,
+    /// `|estimate - truth| > tolerance`.
+    Fail,
+    /// Not checked: the data do not determine the quantity, or no linear tolerance holds
+    /// there (the reason, as the note reads).
+    NotApplicable(String),
+    /// Not checked: left out of the estimate, or no tolerance derived for it (the reason).
+    Skipped(String),
+}
+
+impl Status {
+    /// The reason of a check not made.
+    pub fn reason(&self) -> Option<&str> {
+        match self {
+            Status::NotApplicable(r) | Status::Skipped(r) => Some(r),
+            Status::Pass | Status::Fail => None,
+        }
+    }
+}
+
+/// A measured check's numbers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measured {
+    /// The estimate.
+    pub estimate: f64,
+    /// What a correct estimator converges to.
+    pub truth: f64,
+    /// Allowed `|estimate - truth|`.
+    pub tolerance: f64,
+}
+
+impl Measured {
+    /// What a table prints for a check not made (imubench's own validation lists only
+    /// checks it made; `score` lists the others with their reason).
+    pub const NOT_MADE: Measured = Measured {
+        estimate: f64::NAN,
+        truth: f64::NAN,
+        tolerance: f64::NAN,
+    };
+}
+
+/// One check: made (pass or fail, with its numbers) or not made (with the reason).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Check {
+    /// Which check.
+    pub check: CheckId,
+    /// Its outcome.
+    pub status: Status,
+    /// Its numbers, for a check made.
+    pub measured: Option<Measured>,
+    /// How the truth and tolerance were obtained (a check made), or why it was not.
+    pub note: String,
+}
+
+impl Check {
+    /// A check not made, with `status`'s reason as its note.
+    pub fn not_made(id: CheckId, status: Status) -> Check {
+        Check {
+            check: id,
+            note: status.reason().unwrap_or_default().to_string(),
+            status,
+            measured: None,
+        }
+    }
+
+    /// True if the check was made and passed.
+    pub fn passed(&self) -> bool {
+        self.status == Status::Pass
+    }
+
+    /// True if the check was made and failed.
+    pub fn failed(&self) -> bool {
+        self.status == Status::Fail
+    }
+
+    /// Its numbers, [`Measured::NOT_MADE`] for a check not made.
+    pub fn numbers(&self) -> Measured {
+        self.measured.unwrap_or(Measured::NOT_MADE)
+    }
+}
+
+/// A check as one line of `report.json`'s `validation.checks`:
+/// `{check, estimate, truth, tolerance, pass, note}`.
+pub(crate) fn serialize_validation_checks<S: serde::Serializer>(
+    checks: &[Check],
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    #[derive(Serialize)]
+    struct Line<'a> {
+        check: &'a CheckId,
+        estimate: Option<f64>,
+        truth: Option<f64>,
+        tolerance: Option<f64>,
+        pass: bool,
+        note: &'a str,
+    }
+    s.collect_seq(checks.iter().map(|c| Line {
+        check: &c.check,
+        estimate: c.measured.map(|m| m.estimate),
+        truth: c.measured.map(|m| m.truth),
+        tolerance: c.measured.map(|m| m.tolerance),
+        pass: c.passed(),
+        note: &c.note,
+    }))
+}
+
+/// A check in the making: measured (its tolerance waits for the Sidak count) or not made.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Item {
+    /// Measured.
+    Made(Measurement),
+    /// Not made, with the reason.
+    NotMade(Check),
+}
+
+impl Item {
+    /// A check not made because `status` (not applicable, skipped) says so.
+    pub fn not_made(id: CheckId, status: Status) -> Item {
+        Item::NotMade(Check::not_made(id, status))
+    }
+}
+
+/// The checks, in order, with the Sidak correction over those made at run confidence
+/// `confidence`.
+pub fn finish(confidence: f64, items: Vec<Item>) -> (Sidak, Vec<Check>) {
+    let made = items.iter().filter(|i| matches!(i, Item::Made(_))).count();
+    let sidak = Sidak::over(confidence, made);
+    let checks = items
+        .into_iter()
+        .map(|i| match i {
+            Item::Made(m) => m.finish(&sidak),
+            Item::NotMade(c) => c,
+        })
+        .collect();
+    (sidak, checks)
+}
