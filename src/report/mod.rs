@@ -50,27 +50,24 @@ pub fn imu_yaml(report: &Report, gravity_mps2: f64) -> Option<String> {
         rate = Some(a.rate_hz);
         let axes =
             |f: fn(&crate::estimate::allan::AxisCurve) -> Option<f64>| [f(&a.x), f(&a.y), f(&a.z)];
-        match rms(axes(|c| c.white_noise_density)) {
-            Some(n) => {
-                let _ = writeln!(out, "{name}_noise_density: {}  # [{nd_unit}]", n * to_si);
-            }
-            None => {
-                let _ = writeln!(
-                    out,
-                    "# {name}_noise_density: not identified (no slope -1/2 part on some axis)"
-                );
-            }
-        }
-        match rms(axes(|c| c.random_walk)) {
-            Some(k) => {
-                let _ = writeln!(out, "{name}_random_walk: {}  # [{rw_unit}]", k * to_si);
-            }
-            None => {
-                let _ = writeln!(
-                    out,
-                    "# {name}_random_walk: not identified (no slope +1/2 part on some axis: record longer)"
-                );
-            }
+        for (term, value, unit, why) in [
+            (
+                "noise_density",
+                rms(axes(|c| c.white_noise_density)),
+                nd_unit,
+                "no slope -1/2 part on some axis",
+            ),
+            (
+                "random_walk",
+                rms(axes(|c| c.random_walk)),
+                rw_unit,
+                "no slope +1/2 part on some axis: record longer",
+            ),
+        ] {
+            let _ = match value {
+                Some(v) => writeln!(out, "{name}_{term}: {}  # [{unit}]", v * to_si),
+                None => writeln!(out, "# {name}_{term}: not identified ({why})"),
+            };
         }
     }
     let rate = rate?;

@@ -67,7 +67,6 @@ use crate::dataset::read::{Dataset, SensorData};
 use crate::frames::quat_from_wxyz;
 use crate::scenario::SensorKind;
 use crate::sensor::SensorTruth;
-use crate::validate::calibration::Converged;
 use crate::validate::{Check, CheckId, Estimator, Item, Part, Prediction, Quantity, Status};
 use serde::Serialize;
 
@@ -262,7 +261,7 @@ fn sensor_items(
         return Ok(items);
     }
     let pred = Prediction::new(data.kind, data, truth, scenario);
-    let affine = Converged::new(&pred, 0, None);
+    let affine = pred.affine_calibration();
 
     // Misalignment.
     let misalignment = name(Quantity::Misalignment);

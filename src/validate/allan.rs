@@ -322,6 +322,29 @@ pub fn predicted_curve(noise: &AxisNoise, curve: &AxisCurve, samples: usize) -> 
         .collect()
 }
 
+/// An identified noise term against the injected one: the log-normal interval about
+/// `reading` (the same reading applied to the predicted curve, with its log-sd), widened by
+/// how far that reading is from the injected value.
+fn identified(
+    id: CheckId,
+    estimate: f64,
+    injected: f64,
+    (reading, log_sd): (f64, f64),
+    note: String,
+) -> Measurement {
+    Measurement {
+        id,
+        estimate,
+        truth: injected,
+        tolerance: Tolerance::LogNormal {
+            reading,
+            log_sd,
+            bound: (reading - injected).abs(),
+        },
+        note,
+    }
+}
+
 /// Smallest tau, in output-filter time constants (all sections), with a per-tau check:
 /// the predicted AVAR has the filter's correlation ([`avar_filtered_white`]), but the
 /// band's degrees of freedom are those of uncorrelated noise, which shorter taus would
@@ -355,6 +378,7 @@ pub(crate) fn allan_checks(
                 continue;
             }
             let v = 2.0 / (9.0 * edf);
+            let terms = predicted_avar_terms(nz, ((tau * nz.rate_hz).round() as usize).max(1));
             out.push(Measurement {
                 id: id(Quantity::Adev, Part::Tau(axis, *tau)),
                 estimate: (adev / p).powf(2.0 / 3.0),
@@ -362,9 +386,7 @@ pub(crate) fn allan_checks(
                 tolerance: Tolerance::normal(v.sqrt()),
                 note: format!(
                     "(AVAR / predicted AVAR)^(1/3) at tau = {tau} s: measured ADEV {adev:.6e}, predicted {p:.6e} (white {:.4e}, random walk {:.4e}, Gauss-Markov {:.4e} per sample^2 as AVAR), edf {edf:.1} (mixed, conservative); Wilson-Hilferty: ~ N(1 - 2/(9 edf), 2/(9 edf))",
-                    predicted_avar_terms(nz, ((tau * nz.rate_hz).round() as usize).max(1))[0],
-                    predicted_avar_terms(nz, ((tau * nz.rate_hz).round() as usize).max(1))[1],
-                    predicted_avar_terms(nz, ((tau * nz.rate_hz).round() as usize).max(1))[2],
+                    terms[0], terms[1], terms[2],
                 ),
             });
         }
@@ -373,43 +395,40 @@ pub(crate) fn allan_checks(
         let sel = est::selections(&curve.tau_s, &curve.adev);
         let injected_nd = nz.sigma / nz.rate_hz.sqrt();
         let mean_sd = |s: &[usize]| s.iter().map(|&i| log_sd(i)).sum::<f64>() / s.len() as f64;
-        if let (Some(e), Some(r)) = (
-            curve.white_noise_density,
-            est::read_white(&curve.tau_s, &padev, &sel.white),
-        ) {
-            out.push(Measurement {
-                id: id(Quantity::WhiteNoiseDensity, Part::Axis(axis)),
-                estimate: e,
-                truth: injected_nd,
-                tolerance: Tolerance::LogNormal {
-                    reading: r,
-                    log_sd: mean_sd(&sel.white),
-                    bound: (r - injected_nd).abs(),
-                },
-                note: format!(
-                    "injected sigma / sqrt(rate); the same reading on the predicted curve gives {r:.6e} (quantization and drift leakage: the bound); log-sd the mean of 1/sqrt(2 edf) over the {} points read",
-                    sel.white.len()
-                ),
-            });
-        }
-        if let (Some(e), Some(r)) = (
-            curve.random_walk,
-            est::read_random_walk(&curve.tau_s, &padev, &sel.random_walk),
-        ) {
-            out.push(Measurement {
-                id: id(Quantity::RandomWalk, Part::Axis(axis)),
-                estimate: e,
-                truth: nz.random_walk,
-                tolerance: Tolerance::LogNormal {
-                    reading: r,
-                    log_sd: mean_sd(&sel.random_walk),
-                    bound: (r - nz.random_walk).abs(),
-                },
-                note: format!(
-                    "injected K; the same reading on the predicted curve gives {r:.6e} (white and Gauss-Markov leakage: the bound); log-sd the mean of 1/sqrt(2 edf) over the {} points read",
-                    sel.random_walk.len()
-                ),
-            });
+        // The two terms read off a straight part of the curve: the mean log-sd of the
+        // points read.
+        for (quantity, estimate, reading, injected, points, what, leakage) in [
+            (
+                Quantity::WhiteNoiseDensity,
+                curve.white_noise_density,
+                est::read_white(&curve.tau_s, &padev, &sel.white),
+                injected_nd,
+                &sel.white,
+                "injected sigma / sqrt(rate)",
+                "quantization and drift leakage",
+            ),
+            (
+                Quantity::RandomWalk,
+                curve.random_walk,
+                est::read_random_walk(&curve.tau_s, &padev, &sel.random_walk),
+                nz.random_walk,
+                &sel.random_walk,
+                "injected K",
+                "white and Gauss-Markov leakage",
+            ),
+        ] {
+            if let (Some(e), Some(r)) = (estimate, reading) {
+                out.push(identified(
+                    id(quantity, Part::Axis(axis)),
+                    e,
+                    injected,
+                    (r, mean_sd(points)),
+                    format!(
+                        "{what}; the same reading on the predicted curve gives {r:.6e} ({leakage}: the bound); log-sd the mean of 1/sqrt(2 edf) over the {} points read",
+                        points.len()
+                    ),
+                ));
+            }
         }
         if let (Some(e), Some(r)) = (
             curve.bias_instability,
@@ -421,20 +440,16 @@ pub(crate) fn allan_checks(
                 .map(|&i| log_sd(i).powi(2))
                 .sum::<f64>()
                 .sqrt();
-            out.push(Measurement {
-                id: id(Quantity::BiasInstability, Part::Axis(axis)),
-                estimate: e,
-                truth: nz.gm_std,
-                tolerance: Tolerance::LogNormal {
-                    reading: r,
-                    log_sd: rss,
-                    bound: (r - nz.gm_std).abs(),
-                },
-                note: format!(
+            out.push(identified(
+                id(Quantity::BiasInstability, Part::Axis(axis)),
+                e,
+                nz.gm_std,
+                (r, rss),
+                format!(
                     "injected Gauss-Markov std; the flat part's minimum / 0.664 on the predicted curve gives {r:.6e} (the flicker convention against a Gauss-Markov bump plus the other terms: the bound); log-sd the root-sum-square of 1/sqrt(2 edf) over the {} flat points",
                     sel.flat.len()
                 ),
-            });
+            ));
         }
     }
     out

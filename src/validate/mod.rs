@@ -464,7 +464,8 @@ pub struct Prediction {
     pub(crate) truth_quat: [f64; 4],
     /// Used samples per segment.
     pub(crate) counts: Vec<f64>,
-    /// Physics terms (issue 7): `None` when off, `Some(true)` when predicted,
+    /// The optional physics terms (lever arm, Earth rate, temperature, low-pass, time
+    /// offset): `None` when off, `Some(true)` when predicted,
     /// `Some(false)` when on but the manifest's scenario could not be re-read to predict them.
     pub(crate) physics: Option<bool>,
     /// The drift's covariance across segments, where there is drift and the scenario
@@ -579,6 +580,18 @@ impl Prediction {
             physics,
             drift_across: DriftAcross::of(truth, data, scenario),
         }
+    }
+
+    /// What the affine least-squares calibration (no bias field, no g-sensitivity)
+    /// converges to on these segments, with its covariance: the reference of an external
+    /// scale, non-orthogonality, bias or full-calibration rotation.
+    ///
+    /// # Errors
+    /// [`calibration::CalibrationError`] when the segments do not determine it.
+    pub fn affine_calibration(
+        &self,
+    ) -> Result<calibration::Converged, calibration::CalibrationError> {
+        calibration::Converged::new(self, 0, None)
     }
 
     /// Used samples of each segment, in the prediction's order.
