@@ -508,3 +508,130 @@ pub fn finish(confidence: f64, items: Vec<Item>) -> (Sidak, Vec<Check>) {
         .collect();
     (sidak, checks)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ids_render_to_the_dotted_names_of_report_json() {
+        let id = |e, q, p| CheckId::new(SensorKind::Accelerometer, e, q, p);
+        let gyro = |e, q, p| CheckId::new(SensorKind::Gyroscope, e, q, p);
+        for (got, want) in [
+            (
+                id(Estimator::Thesis, Quantity::Misalignment, Part::Whole),
+                "accelerometer.misalignment",
+            ),
+            (
+                id(
+                    Estimator::Thesis,
+                    Quantity::BiasRmsAfterMeanRemoval,
+                    Part::Whole,
+                )
+                .axis(2),
+                "accelerometer.bias_rms.after_mean_removal.z",
+            ),
+            (
+                id(
+                    Estimator::Calibration,
+                    Quantity::NonorthogonalityRad,
+                    Part::Angle(Angle::B),
+                ),
+                "accelerometer.calibration.nonorthogonality_rad.b",
+            ),
+            (
+                gyro(
+                    Estimator::Calibration,
+                    Quantity::GSensitivity,
+                    Part::Element(Axis::X, Axis::Y),
+                ),
+                "gyroscope.calibration.g_sensitivity.xy",
+            ),
+            (
+                gyro(Estimator::Allan, Quantity::Adev, Part::Tau(Axis::Z, 0.25)),
+                "gyroscope.allan.adev.z.tau_0.25",
+            ),
+            (
+                gyro(Estimator::Allan, Quantity::Adev, Part::Tau(Axis::X, 16.0)),
+                "gyroscope.allan.adev.x.tau_16",
+            ),
+            (
+                gyro(
+                    Estimator::DeadReckoning,
+                    Quantity::IntegratedAngle,
+                    Part::Whole,
+                )
+                .axis(1),
+                "gyroscope.dead_reckoning.integrated_angle.y",
+            ),
+            (
+                id(
+                    Estimator::Thesis,
+                    Quantity::Orientation,
+                    Part::Pose {
+                        segment: 17,
+                        angle: PoseAngle::Theta,
+                    },
+                ),
+                "accelerometer.orientation.17.theta_deg",
+            ),
+        ] {
+            assert_eq!(got.to_string(), want);
+            assert_eq!(serde_json::to_value(got).unwrap(), want);
+        }
+    }
+
+    #[test]
+    fn a_gaussian_tolerance_adds_its_parts_and_a_log_normal_one_takes_the_estimates_side() {
+        let sidak = Sidak::over(0.99, 10);
+        let z = sidak.z;
+        // A normal sd with a bound is exactly z sd + bound (the zero parts add nothing).
+        let t = Tolerance::Gaussian {
+            normal_sd: 0.3,
+            chi3_sd: 0.0,
+            bound: 0.125,
+            chi1_scale: 0.0,
+        };
+        assert_eq!(t.width(0.0, &sidak), z * 0.3 + 0.125);
+        let r = Tolerance::rotation(0.2).width(0.0, &sidak);
+        assert_eq!(r, sidak.sqrt_chi2_3 * 0.2);
+        let l = Tolerance::LogNormal {
+            reading: 2.0,
+            log_sd: 0.1,
+            bound: 0.0,
+        };
+        let (above, below) = (l.width(3.0, &sidak), l.width(1.0, &sidak));
+        assert!((above - 2.0 * ((z * 0.1).exp() - 1.0)).abs() < 1e-12);
+        assert!((below - 2.0 * (1.0 - (-z * 0.1).exp())).abs() < 1e-12);
+        assert!(above > below);
+    }
+
+    #[test]
+    fn sidak_counts_only_the_checks_made() {
+        let id = CheckId::new(
+            SensorKind::Accelerometer,
+            Estimator::Thesis,
+            Quantity::NoiseStd,
+            Part::Whole,
+        );
+        let made = |estimate: f64| {
+            Item::Made(Measurement {
+                id: id.axis(0),
+                estimate,
+                truth: 1.0,
+                tolerance: Tolerance::normal(0.1),
+                note: String::new(),
+            })
+        };
+        let items = vec![
+            made(1.01),
+            Item::not_made(id, Status::Skipped("not in the estimate".into())),
+            made(5.0),
+        ];
+        let (sidak, checks) = finish(0.99, items);
+        assert_eq!(sidak, Sidak::over(0.99, 2));
+        assert!(checks[0].passed() && checks[2].failed());
+        assert_eq!(checks[1].note, "not in the estimate");
+        assert!(checks[1].measured.is_none() && !checks[1].passed() && !checks[1].failed());
+    }
+}
