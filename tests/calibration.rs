@@ -43,7 +43,7 @@ fn every_term_dataset(dir: &std::path::Path, seed: u64) -> read::Dataset {
 fn check<'a>(v: &'a imubench::validate::Validation, name: &str) -> &'a imubench::validate::Check {
     v.checks
         .iter()
-        .find(|c| c.check == name)
+        .find(|c| c.check.to_string() == name)
         .unwrap_or_else(|| panic!("no check {name}"))
 }
 
@@ -51,7 +51,7 @@ fn check<'a>(v: &'a imubench::validate::Validation, name: &str) -> &'a imubench:
 fn every_calibration_term_is_recovered_within_its_tolerance() {
     let tmp = tempfile::tempdir().unwrap();
     let ds = every_term_dataset(tmp.path(), 11);
-    let rep = report::build(&ds, 0.99).unwrap();
+    let rep = imubench::analysis::analyze(&ds, 0.99).unwrap();
     let acc = rep.accelerometer.as_ref().unwrap();
     let cal = acc.calibration.as_ref().unwrap();
     let truth = &ds.manifest.truth.as_ref().unwrap()["accelerometer"];
@@ -59,15 +59,18 @@ fn every_calibration_term_is_recovered_within_its_tolerance() {
     assert!(
         v.passed(),
         "{:#?}",
-        v.checks.iter().filter(|c| !c.pass).collect::<Vec<_>>()
+        v.checks.iter().filter(|c| !c.passed()).collect::<Vec<_>>()
     );
     // One check per parameter: rotation, 9 of scale / non-orthogonality / bias, 3 field
     // coefficient vectors, 3 field RMS (all well above their sd here), 3 residual RMS.
-    let names: Vec<&str> = v
+    let names: Vec<String> = v
         .checks
         .iter()
-        .map(|c| c.check.as_str())
-        .filter(|c| c.starts_with("accelerometer.calibration."))
+        .filter(|c| {
+            c.check.sensor == imubench::scenario::SensorKind::Accelerometer
+                && c.check.estimator == imubench::validate::Estimator::Calibration
+        })
+        .map(|c| c.check.to_string())
         .collect();
     assert_eq!(names.len(), 1 + 9 + 3 + 3 + 3, "{names:?}");
     // Against the injected values directly, with the check's own tolerance plus what the
@@ -76,11 +79,13 @@ fn every_calibration_term_is_recovered_within_its_tolerance() {
         let axis = ["x", "y", "z"][j];
         let c = check(v, &format!("accelerometer.calibration.scale.{axis}"));
         assert!(
-            (cal.scale[j] - truth.scale[j]).abs() <= c.tolerance + (c.truth - truth.scale[j]).abs()
+            (cal.scale[j] - truth.scale[j]).abs()
+                <= c.numbers().tolerance + (c.numbers().truth - truth.scale[j]).abs()
         );
         let c = check(v, &format!("accelerometer.calibration.bias.{axis}"));
         assert!(
-            (cal.bias[j] - truth.bias[j]).abs() <= c.tolerance + (c.truth - truth.bias[j]).abs()
+            (cal.bias[j] - truth.bias[j]).abs()
+                <= c.numbers().tolerance + (c.numbers().truth - truth.bias[j]).abs()
         );
         let field = cal.bias_field.as_ref().unwrap();
         let injected_rms: f64 = truth.bias_field.coefficients[j]
@@ -93,7 +98,8 @@ fn every_calibration_term_is_recovered_within_its_tolerance() {
             &format!("accelerometer.calibration.bias_field_rms.{axis}"),
         );
         assert!(
-            (field.rms[j] - injected_rms).abs() <= c.tolerance + (c.truth - injected_rms).abs()
+            (field.rms[j] - injected_rms).abs()
+                <= c.numbers().tolerance + (c.numbers().truth - injected_rms).abs()
         );
         // The injected degree is 3, the fit's 4 (chosen from the segments alone): the
         // degree-3 coefficients are recovered, the degree-4 ones are near zero.
@@ -109,7 +115,7 @@ fn every_calibration_term_is_recovered_within_its_tolerance() {
         assert!(cal.residual_bias_rms[j] * 10.0 < acc.bias_rms.after_mean_removal[j]);
     }
     let c = check(v, "accelerometer.calibration.misalignment");
-    assert!(c.estimate <= c.tolerance);
+    assert!(c.numbers().estimate <= c.numbers().tolerance);
     assert!(
         cal.horn_difference_deg.unwrap() > 0.05,
         "Horn absorbs part of the field here"
@@ -131,7 +137,7 @@ fn after_moving(
             .get_mut("accelerometer")
             .unwrap(),
     );
-    let rep = report::build(&ds, 0.99).unwrap();
+    let rep = imubench::analysis::analyze(&ds, 0.99).unwrap();
     check(rep.validation.as_ref().unwrap(), name).clone()
 }
 
@@ -139,7 +145,7 @@ fn after_moving(
 fn a_truth_moved_by_a_few_tolerances_fails_the_check_that_names_it() {
     let tmp = tempfile::tempdir().unwrap();
     let ds = every_term_dataset(tmp.path(), 12);
-    let rep = report::build(&ds, 0.99).unwrap();
+    let rep = imubench::analysis::analyze(&ds, 0.99).unwrap();
     let v = rep.validation.as_ref().unwrap();
     for (name, j, param) in [
         ("accelerometer.calibration.scale.y", 1, "scale"),
@@ -147,21 +153,21 @@ fn a_truth_moved_by_a_few_tolerances_fails_the_check_that_names_it() {
         ("accelerometer.calibration.bias.z", 2, "bias"),
     ] {
         let c = check(v, name);
-        assert!(c.pass, "{name} passes with the written truth");
+        assert!(c.passed(), "{name} passes with the written truth");
         // 3 tolerances: the converged value follows the injected one one to one.
-        let step = 3.0 * c.tolerance;
+        let step = 3.0 * c.numbers().tolerance;
         let moved = after_moving(&ds, name, |t| match param {
             "scale" => t.scale[j] += step,
             "abc" => t.nonorthogonality_rad[j] += step,
             _ => t.bias[j] += step,
         });
-        assert!(!moved.pass, "{name}: {moved:?}");
+        assert!(!moved.passed(), "{name}: {moved:?}");
     }
     // The field: one coefficient moved by 2 mg (the coefficients' sd is about 0.1 mg).
     let name = "accelerometer.calibration.bias_field.x";
-    assert!(check(v, name).pass);
+    assert!(check(v, name).passed());
     let moved = after_moving(&ds, name, |t| t.bias_field.coefficients[0][2] += 0.002);
-    assert!(!moved.pass, "{moved:?}");
+    assert!(!moved.passed(), "{moved:?}");
     // A field left out of the truth fails the coefficients. The residual check does not
     // see it (the fit takes the field out either way): it sees the noise of the means.
     let name = "accelerometer.calibration.bias_field.y";
@@ -170,11 +176,11 @@ fn a_truth_moved_by_a_few_tolerances_fails_the_check_that_names_it() {
             .iter_mut()
             .for_each(|c| *c = 0.0)
     });
-    assert!(!moved.pass, "{moved:?}");
+    assert!(!moved.passed(), "{moved:?}");
     let name = "accelerometer.calibration.residual_bias_rms.y";
-    assert!(check(v, name).pass);
+    assert!(check(v, name).passed());
     let moved = after_moving(&ds, name, |t| t.noise_std[1] *= 0.6);
-    assert!(!moved.pass, "{moved:?}");
+    assert!(!moved.passed(), "{moved:?}");
 }
 
 #[test]
@@ -184,7 +190,8 @@ fn calibration_checks_pass_at_the_stated_rate_over_seeds() {
     let tmp = tempfile::tempdir().unwrap();
     let failed: Vec<u64> = (200..212)
         .filter(|&seed| {
-            let rep = report::build(&every_term_dataset(tmp.path(), seed), 0.99).unwrap();
+            let rep =
+                imubench::analysis::analyze(&every_term_dataset(tmp.path(), seed), 0.99).unwrap();
             !rep.validation.unwrap().passed()
         })
         .collect();
@@ -195,7 +202,7 @@ fn calibration_checks_pass_at_the_stated_rate_over_seeds() {
 fn the_report_shows_the_calibration_beside_horn() {
     let tmp = tempfile::tempdir().unwrap();
     let ds = every_term_dataset(tmp.path(), 11);
-    let rep = report::build(&ds, 0.99).unwrap();
+    let rep = imubench::analysis::analyze(&ds, 0.99).unwrap();
     let md = report::markdown::to_markdown(&rep);
     assert!(md.contains("Full calibration"), "{md}");
     assert!(md.contains("after full calibration"), "{md}");
@@ -254,14 +261,14 @@ fn gyroscope_g_sensitivity_is_recovered_against_the_riding_accelerometer() {
     let out = tmp.path().join("g");
     pipeline::write_dataset(&load(GYRO_G, &[]), &out).unwrap();
     let ds = read::read_dataset(&out).unwrap();
-    let rep = report::build(&ds, 0.99).unwrap();
+    let rep = imubench::analysis::analyze(&ds, 0.99).unwrap();
     let v = rep.validation.as_ref().unwrap();
     // The converged truth is the chain averaged over each rotation's window (the gravity
     // turns): with it every check passes, Horn's included.
     assert!(
         v.passed(),
         "{:#?}",
-        v.checks.iter().filter(|c| !c.pass).collect::<Vec<_>>()
+        v.checks.iter().filter(|c| !c.passed()).collect::<Vec<_>>()
     );
     let cal = rep
         .gyroscope
@@ -283,7 +290,8 @@ fn gyroscope_g_sensitivity_is_recovered_against_the_riding_accelerometer() {
             );
             let c = check(v, &name);
             assert!(
-                (g[j][k] - injected[j][k]).abs() <= c.tolerance + (c.truth - injected[j][k]).abs(),
+                (g[j][k] - injected[j][k]).abs()
+                    <= c.numbers().tolerance + (c.numbers().truth - injected[j][k]).abs(),
                 "{name}"
             );
         }
@@ -297,19 +305,19 @@ fn gyroscope_g_sensitivity_is_recovered_against_the_riding_accelerometer() {
         .get_mut("gyroscope")
         .unwrap()
         .g_sensitivity = [[0.0; 3]; 3];
-    let rep = report::build(&bad, 0.99).unwrap();
+    let rep = imubench::analysis::analyze(&bad, 0.99).unwrap();
     assert!(
         !check(
             rep.validation.as_ref().unwrap(),
             "gyroscope.calibration.g_sensitivity.yy"
         )
-        .pass
+        .passed()
     );
     // Without the accelerometer the g-sensitivity is not fitted, and the report says why.
     let alone = tmp.path().join("alone");
     let text = GYRO_G.split("[accelerometer]").next().unwrap();
     pipeline::write_dataset(&load(text, &[]), &alone).unwrap();
-    let rep = report::build(&read::read_dataset(&alone).unwrap(), 0.99).unwrap();
+    let rep = imubench::analysis::analyze(&read::read_dataset(&alone).unwrap(), 0.99).unwrap();
     let cal = rep.gyroscope.unwrap().calibration.unwrap();
     assert!(cal.g_sensitivity.is_none());
     assert!(

@@ -5,7 +5,7 @@ use crate::common::*;
 use imubench::dataset::read;
 use imubench::frames::{quat_from_wxyz, quat_to_wxyz};
 use imubench::pipeline;
-use imubench::report;
+
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// Generates a preset with `seed` into a temp dir and reads it back.
@@ -23,14 +23,14 @@ fn size_and_power(preset_name: &str, seeds: std::ops::Range<u64>) -> (usize, usi
     let (mut pass, mut perturbed_fail, mut n) = (0, 0, 0);
     for seed in seeds {
         let mut ds = dataset_for(preset_name, seed, tmp.path());
-        let rep = report::build(&ds, 0.99).unwrap();
+        let rep = imubench::analysis::analyze(&ds, 0.99).unwrap();
         let v = rep.validation.as_ref().unwrap();
         pass += v.passed() as usize;
         n += 1;
         let mis = v
             .checks
             .iter()
-            .find(|c| c.check.ends_with(".misalignment"))
+            .find(|c| c.check.quantity == imubench::validate::Quantity::Misalignment)
             .unwrap();
         // Turn the injected R_SA by 3 tolerances about an axis that changes with the seed.
         let key = if preset_name.contains("gyro") {
@@ -40,18 +40,19 @@ fn size_and_power(preset_name: &str, seeds: std::ops::Range<u64>) -> (usize, usi
         };
         let truth = ds.manifest.truth.as_mut().unwrap().get_mut(key).unwrap();
         let axis = nalgebra::Unit::new_normalize(Vector3::new(1.0, (seed % 7) as f64 - 3.0, 2.0));
-        let turn = UnitQuaternion::from_axis_angle(&axis, (3.0 * mis.tolerance).to_radians());
+        let turn =
+            UnitQuaternion::from_axis_angle(&axis, (3.0 * mis.numbers().tolerance).to_radians());
         truth.misalignment_quat =
             quat_to_wxyz(&(turn * quat_from_wxyz(truth.misalignment_quat).unwrap()));
-        let bad = report::build(&ds, 0.99).unwrap();
+        let bad = imubench::analysis::analyze(&ds, 0.99).unwrap();
         let bad_mis = bad
             .validation
             .unwrap()
             .checks
             .into_iter()
-            .find(|c| c.check.ends_with(".misalignment"))
+            .find(|c| c.check.quantity == imubench::validate::Quantity::Misalignment)
             .unwrap();
-        perturbed_fail += (!bad_mis.pass) as usize;
+        perturbed_fail += (!bad_mis.passed()) as usize;
     }
     (pass, perturbed_fail, n)
 }
@@ -124,7 +125,7 @@ fn a_single_static_hold_makes_horn_not_applicable_not_a_failure() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("one");
     pipeline::write_dataset(&load(&text, &[]), &out).unwrap();
-    let rep = report::build(&read::read_dataset(&out).unwrap(), 0.99).unwrap();
+    let rep = imubench::analysis::analyze(&read::read_dataset(&out).unwrap(), 0.99).unwrap();
     let acc = rep.accelerometer.unwrap();
     assert!(acc.misalignment_quat.is_none());
     assert!(
@@ -133,7 +134,11 @@ fn a_single_static_hold_makes_horn_not_applicable_not_a_failure() {
             .contains("not applicable")
     );
     let v = rep.validation.unwrap();
-    assert!(v.checks.iter().all(|c| !c.check.ends_with(".misalignment")));
+    assert!(
+        v.checks
+            .iter()
+            .all(|c| c.check.quantity != imubench::validate::Quantity::Misalignment)
+    );
     assert!(v.passed(), "{:?}", v.checks);
 }
 
@@ -147,7 +152,7 @@ const TABLE_3_4_AFTER_IPHONE4: [f64; 3] = [0.14, 0.12, 0.17];
 fn gyro_preset_reproduces_tables_3_3_and_3_4_and_the_realignment_ratio() {
     let tmp = tempfile::tempdir().unwrap();
     let ds = dataset_for("thesis-iphone4-gyro", 4200, tmp.path());
-    let rep = report::build(&ds, 0.99).unwrap();
+    let rep = imubench::analysis::analyze(&ds, 0.99).unwrap();
     let g = rep.gyroscope.as_ref().unwrap();
     for j in 0..3 {
         // Noise within 10%, bias RMS within 15% of the published entries (issue criteria).
@@ -168,7 +173,7 @@ fn gyro_preset_reproduces_tables_3_3_and_3_4_and_the_realignment_ratio() {
     let loaded = load(&preset("thesis-iphone4-gyro"), &["gyroscope.scale_ppm=0.0"]);
     let out = tmp.path().join("noscale");
     pipeline::write_dataset(&loaded, &out).unwrap();
-    let off = report::build(&read::read_dataset(&out).unwrap(), 0.99)
+    let off = imubench::analysis::analyze(&read::read_dataset(&out).unwrap(), 0.99)
         .unwrap()
         .gyroscope
         .unwrap();
@@ -253,7 +258,7 @@ fn accelerometer_presets_reproduce_tables_3_1_3_2_and_fig_3_5() {
         ("thesis-iphone4-accel", 2012, &IPHONE4_ACCEL),
         ("thesis-n97-accel", 97, &N97_ACCEL),
     ] {
-        let rep = report::build(&dataset_for(name, seed, tmp.path()), 0.99).unwrap();
+        let rep = imubench::analysis::analyze(&dataset_for(name, seed, tmp.path()), 0.99).unwrap();
         let a = rep.accelerometer.as_ref().unwrap();
         reproduces(a, published).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(
@@ -275,7 +280,7 @@ fn accelerometer_presets_reproduce_tables_3_1_3_2_and_fig_3_5() {
     );
     let out = tmp.path().join("nofield");
     pipeline::write_dataset(&loaded, &out).unwrap();
-    let off = report::build(&read::read_dataset(&out).unwrap(), 0.99).unwrap();
+    let off = imubench::analysis::analyze(&read::read_dataset(&out).unwrap(), 0.99).unwrap();
     assert!(reproduces(off.accelerometer.as_ref().unwrap(), &IPHONE4_ACCEL).is_err());
 }
 
@@ -297,7 +302,7 @@ fn segments_whose_true_input_varies_in_the_window_are_left_out() {
     );
     let out = tmp.path().join("g");
     pipeline::write_dataset(&loaded, &out).unwrap();
-    let rep = report::build(&read::read_dataset(&out).unwrap(), 0.99).unwrap();
+    let rep = imubench::analysis::analyze(&read::read_dataset(&out).unwrap(), 0.99).unwrap();
     let (a, g) = (
         rep.accelerometer.as_ref().unwrap(),
         rep.gyroscope.as_ref().unwrap(),
@@ -311,7 +316,7 @@ fn segments_whose_true_input_varies_in_the_window_are_left_out() {
     // Power: without the filter the accelerometer's "noise" is the motion, hundreds of mg.
     let ds = read::read_dataset(&out).unwrap();
     let all = &ds.sensors[0];
-    let raw = imubench::estimate::benchmark::benchmark(all, "g", None, 0, None).unwrap();
+    let raw = imubench::estimate::benchmark::benchmark(all, "g", None, 0).unwrap();
     assert!(
         raw.noise_std.iter().any(|s| *s > 0.1),
         "{:?}",

@@ -72,7 +72,7 @@ fn write_figures(dir: &Path, figs: &[figures::Figure]) -> anyhow::Result<()> {
 /// `report.md`, `figures/*.svg` and `report.html` (never the dataset's own files).
 pub fn analyze_dir(dir: &Path, confidence: f64) -> anyhow::Result<Report> {
     let ds = read::read_dataset(dir)?;
-    let report = report::build(&ds, confidence).map_err(anyhow::Error::msg)?;
+    let report = crate::analysis::analyze(&ds, confidence)?;
     atomic::write_file(&dir.join("report.json"), &report::to_json(&report))?;
     atomic::write_file(
         &dir.join("report.md"),
@@ -97,10 +97,13 @@ pub fn analyze_dir(dir: &Path, confidence: f64) -> anyhow::Result<Report> {
 fn outcome(report: &Report) -> CmdResult {
     match &report.validation {
         Some(v) if !v.passed() => {
-            for c in v.checks.iter().filter(|c| !c.pass) {
+            for c in v.checks.iter().filter(|c| !c.passed()) {
                 eprintln!(
                     "check failed: {}: estimate {:.6e}, truth {:.6e}, tolerance {:.3e}",
-                    c.check, c.estimate, c.truth, c.tolerance
+                    c.check,
+                    c.numbers().estimate,
+                    c.numbers().truth,
+                    c.numbers().tolerance
                 );
             }
             Err(Failure::Checks)
@@ -168,20 +171,22 @@ pub fn validate(args: &ValidateArgs) -> CmdResult {
         pipeline::write_dataset(&loaded, &tmp)?;
         let result = read::read_dataset(&tmp)
             .map_err(anyhow::Error::from)
-            .and_then(|ds| report::build(&ds, args.confidence).map_err(anyhow::Error::msg));
+            .and_then(|ds| {
+                crate::analysis::analyze(&ds, args.confidence).map_err(anyhow::Error::from)
+            });
         let _ = std::fs::remove_dir_all(&tmp);
         let report = result?;
         for c in report.validation.iter().flat_map(|v| v.checks.iter()) {
             println!(
                 "{} {}: {} estimate {:.6e} truth {:.6e} tolerance {:.3e}",
-                if c.pass { "pass" } else { "FAIL" },
+                if c.passed() { "pass" } else { "FAIL" },
                 loaded.scenario.name,
                 c.check,
-                c.estimate,
-                c.truth,
-                c.tolerance
+                c.numbers().estimate,
+                c.numbers().truth,
+                c.numbers().tolerance
             );
-            failed |= !c.pass;
+            failed |= !c.passed();
         }
     }
     if failed { Err(Failure::Checks) } else { Ok(()) }
