@@ -168,7 +168,7 @@ const BAD_SCENARIOS: &[BadScenario] = &[
         "unknown protocol",
         "protocol = \"static_grid\"",
         "protocol = \"zigzag\"",
-        &["arm.protocol", "zigzag"],
+        &["unknown variant", "zigzag", "static_grid"],
     ),
     bad(
         "key of another protocol",
@@ -216,7 +216,7 @@ const BAD_SCENARIOS: &[BadScenario] = &[
         "unknown rounding",
         "rounding = \"nearest\"",
         "rounding = \"up\"",
-        &["accelerometer.rounding", "truncate"],
+        &["unknown variant", "up", "truncate"],
     ),
     // A trailing comment swallows the rest of the preset's own line.
     bad(

@@ -3,6 +3,7 @@
 //! [`super::validate`] turns it into a [`super::Scenario`] and writes the defaults it
 //! chose back into it, so the manifest records the fully resolved scenario.
 
+use super::spec::{Protocol, Rounding};
 use serde::{Deserialize, Serialize};
 
 /// A whole scenario file.
@@ -139,7 +140,7 @@ pub enum RawAxes {
 #[serde(deny_unknown_fields)]
 pub struct RawArm {
     /// `"static_grid"`, `"rate_grid"` or `"segments"`.
-    pub protocol: String,
+    pub protocol: Protocol,
     /// Elevation of the rotation axis, degrees (grids).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub phi_deg: Option<RawGrid>,
@@ -203,12 +204,35 @@ pub struct RawPose {
     pub theta_deg: f64,
 }
 
+/// What one `[[arm.segments]]` entry does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SegmentKind {
+    /// Stay at a pose.
+    Hold,
+    /// Rotate at a constant rate about a fixed axis.
+    Rotation,
+    /// Move from one pose to another.
+    Slew,
+}
+
+impl SegmentKind {
+    /// The scenario spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            SegmentKind::Hold => "hold",
+            SegmentKind::Rotation => "rotation",
+            SegmentKind::Slew => "slew",
+        }
+    }
+}
+
 /// One `[[arm.segments]]` entry.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawSegment {
     /// `"hold"`, `"rotation"` or `"slew"`.
-    pub kind: String,
+    pub kind: SegmentKind,
     /// Length of the segment, seconds.
     pub duration_s: f64,
     /// Hold pose / rotation axis elevation / slew start, degrees.
@@ -294,7 +318,7 @@ pub struct RawAccelerometer {
     pub rate_hz: f64,
     /// `"nearest"` (default) or `"truncate"`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rounding: Option<String>,
+    pub rounding: Option<Rounding>,
     /// White-noise std per sample, milli-g.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub noise_std_mg: Option<RawAxes>,
@@ -357,7 +381,7 @@ pub struct RawGyroscope {
     pub rate_hz: f64,
     /// `"nearest"` (default) or `"truncate"`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rounding: Option<String>,
+    pub rounding: Option<Rounding>,
     /// White-noise std per sample, deg/s.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub noise_std_dps: Option<RawAxes>,

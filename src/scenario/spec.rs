@@ -1,8 +1,12 @@
 //! The validated scenario: numbers in the units the simulator computes in (g or deg/s for
 //! sensor values, radians for angles, nanoseconds for time), every value checked.
 
-/// Which sensor a spec, stream or file belongs to.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+use serde::{Deserialize, Serialize};
+
+/// Which sensor a spec, stream or file belongs to. Serialized as its manifest key
+/// (`"accelerometer"` / `"gyroscope"`); [`sensor_unit`] writes it as its unit instead.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum SensorKind {
     /// Accelerometer: values in g.
     Accelerometer,
@@ -20,6 +24,10 @@ impl SensorKind {
             SensorKind::Gyroscope => "deg/s",
         }
     }
+    /// The kind whose unit is `unit` (`"g"` or `"deg/s"`).
+    pub fn from_unit(unit: &str) -> Option<SensorKind> {
+        SensorKind::ALL.into_iter().find(|k| k.unit() == unit)
+    }
     /// The manifest / report key (`"accelerometer"` or `"gyroscope"`).
     pub fn key(self) -> &'static str {
         match self {
@@ -36,8 +44,32 @@ impl SensorKind {
     }
 }
 
+/// A [`SensorKind`] written as its unit (`"g"` / `"deg/s"`), for
+/// `#[serde(with = "crate::scenario::sensor_unit")]` on a field that names a sensor by
+/// the unit of its values (the manifest's `truth.*.unit`, the report's `unit`).
+pub mod sensor_unit {
+    use super::SensorKind;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    /// Writes the kind's unit.
+    pub fn serialize<S: Serializer>(kind: &SensorKind, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(kind.unit())
+    }
+
+    /// Reads a unit back into its kind; any other string is an error.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<SensorKind, D::Error> {
+        let unit = String::deserialize(d)?;
+        SensorKind::from_unit(&unit).ok_or_else(|| {
+            serde::de::Error::custom(format!(
+                "unknown unit {unit:?}, expected \"g\" or \"deg/s\""
+            ))
+        })
+    }
+}
+
 /// How the converter maps a value to an integer count.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Rounding {
     /// Round to the nearest count (ties away from zero).
     Nearest,
@@ -244,7 +276,8 @@ impl Segment {
 }
 
 /// The arm protocol a scenario uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Protocol {
     /// The thesis' accelerometer protocol.
     StaticGrid,

@@ -184,28 +184,16 @@ fn unused(field: &str, present: bool, protocol: &str) -> Result<()> {
 }
 
 fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
-    let protocol = match raw.protocol.as_str() {
-        "static_grid" => Protocol::StaticGrid,
-        "rate_grid" => Protocol::RateGrid,
-        "segments" => Protocol::Segments,
-        other => {
-            return fail(
-                "arm.protocol",
-                format!(
-                    "\"{other}\" is not a protocol: use \"static_grid\", \"rate_grid\" or \"segments\""
-                ),
-            );
-        }
-    };
-    let name = raw.protocol.clone();
+    let protocol = raw.protocol;
+    let name = protocol.name();
     let mut segments = Vec::new();
     match protocol {
         Protocol::StaticGrid => {
-            unused("arm.rates_dps", raw.rates_dps.is_some(), &name)?;
-            unused("arm.rotation_s", raw.rotation_s.is_some(), &name)?;
-            unused("arm.discard_s", raw.discard_s.is_some(), &name)?;
-            unused("arm.ramp_s", raw.ramp_s.is_some(), &name)?;
-            unused("arm.segments", raw.segments.is_some(), &name)?;
+            unused("arm.rates_dps", raw.rates_dps.is_some(), name)?;
+            unused("arm.rotation_s", raw.rotation_s.is_some(), name)?;
+            unused("arm.discard_s", raw.discard_s.is_some(), name)?;
+            unused("arm.ramp_s", raw.ramp_s.is_some(), name)?;
+            unused("arm.segments", raw.segments.is_some(), name)?;
             let phis = grid("arm.phi_deg", &raw.phi_deg)?;
             raw.psi_deg.get_or_insert(RawGrid::One(0.0));
             let psis = grid("arm.psi_deg", &raw.psi_deg)?;
@@ -231,10 +219,10 @@ fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
             }
         }
         Protocol::RateGrid => {
-            unused("arm.theta_deg", raw.theta_deg.is_some(), &name)?;
-            unused("arm.hold_s", raw.hold_s.is_some(), &name)?;
-            unused("arm.acquire_s", raw.acquire_s.is_some(), &name)?;
-            unused("arm.segments", raw.segments.is_some(), &name)?;
+            unused("arm.theta_deg", raw.theta_deg.is_some(), name)?;
+            unused("arm.hold_s", raw.hold_s.is_some(), name)?;
+            unused("arm.acquire_s", raw.acquire_s.is_some(), name)?;
+            unused("arm.segments", raw.segments.is_some(), name)?;
             let phis = grid("arm.phi_deg", &raw.phi_deg)?;
             let psis = grid("arm.psi_deg", &raw.psi_deg)?;
             let rates = grid("arm.rates_dps", &raw.rates_dps)?;
@@ -296,7 +284,7 @@ fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
                 ("arm.discard_s", raw.discard_s.is_some()),
                 ("arm.ramp_s", raw.ramp_s.is_some()),
             ] {
-                unused(key, present, &name)?;
+                unused(key, present, name)?;
             }
             let list = match raw.segments.as_mut() {
                 Some(l) if !l.is_empty() => l,
@@ -350,7 +338,10 @@ fn validate_segment(prefix: &str, s: &mut RawSegment) -> Result<Segment> {
     let require = |v: Option<f64>, k: &str| -> Result<f64> {
         match v {
             Some(x) => Ok(x),
-            None => fail(&f(k), format!("is required by a \"{}\" segment", s.kind)),
+            None => fail(
+                &f(k),
+                format!("is required by a \"{}\" segment", s.kind.name()),
+            ),
         }
     };
     let here = |s: &RawSegment| -> Result<Pose> {
@@ -361,14 +352,14 @@ fn validate_segment(prefix: &str, s: &mut RawSegment) -> Result<Segment> {
             require(s.theta_deg, "theta_deg")?,
         )
     };
-    let motion = match s.kind.as_str() {
-        "hold" => {
+    let motion = match s.kind {
+        SegmentKind::Hold => {
             unused(&f("rate_dps"), s.rate_dps.is_some(), "hold")?;
             unused(&f("ramp_s"), s.ramp_s.is_some(), "hold")?;
             unused(&f("to"), s.to.is_some(), "hold")?;
             Motion::Hold(here(s)?)
         }
-        "rotation" => {
+        SegmentKind::Rotation => {
             unused(&f("to"), s.to.is_some(), "rotation")?;
             let start = pose(
                 prefix,
@@ -390,7 +381,7 @@ fn validate_segment(prefix: &str, s: &mut RawSegment) -> Result<Segment> {
                 ramp_s,
             }
         }
-        "slew" => {
+        SegmentKind::Slew => {
             unused(&f("rate_dps"), s.rate_dps.is_some(), "slew")?;
             unused(&f("ramp_s"), s.ramp_s.is_some(), "slew")?;
             let from = here(s)?;
@@ -404,14 +395,6 @@ fn validate_segment(prefix: &str, s: &mut RawSegment) -> Result<Segment> {
                 }
             };
             Motion::Slew { from, to }
-        }
-        other => {
-            return fail(
-                &f("kind"),
-                format!(
-                    "\"{other}\" is not a segment kind: use \"hold\", \"rotation\" or \"slew\""
-                ),
-            );
         }
     };
     Ok(Segment {
@@ -436,7 +419,7 @@ struct CommonSensor<'a> {
     range: f64,
     bits: i64,
     rate_hz: f64,
-    rounding: &'a mut Option<String>,
+    rounding: &'a mut Option<Rounding>,
     noise_std: (&'static str, &'a Option<RawAxes>, f64),
     noise_density: (&'static str, &'a Option<RawAxes>, f64),
     bias: (&'static str, &'a Option<RawAxes>, f64),
@@ -471,16 +454,7 @@ fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
             format!("{rate_hz} is out of range: allowed up to 1e6 Hz"),
         );
     }
-    let rounding = match c.rounding.get_or_insert_with(|| "nearest".into()).as_str() {
-        "nearest" => Rounding::Nearest,
-        "truncate" => Rounding::Truncate,
-        other => {
-            return fail(
-                &f("rounding"),
-                format!("\"{other}\": use \"nearest\" or \"truncate\""),
-            );
-        }
-    };
+    let rounding = *c.rounding.get_or_insert(Rounding::Nearest);
     let noise_std = match (c.noise_std.1, c.noise_density.1) {
         (Some(_), Some(_)) => {
             return fail(
