@@ -7,6 +7,7 @@
 use crate::common::*;
 use imubench::dataset::{self, read};
 use imubench::report::{self, Report};
+use imubench::scenario::SensorKind;
 use imubench::validate::Check;
 
 /// static-6h's error model on a shorter hold at a lower rate.
@@ -106,7 +107,7 @@ fn a_wrong_noise_density_or_random_walk_fails() {
     let perturbed = |f: &dyn Fn(&mut imubench::sensor::SensorTruth)| {
         let mut d = ds.clone();
         let t = d.manifest.truth.as_mut().unwrap();
-        f(t.get_mut("gyroscope").unwrap());
+        f(t.get_mut(&SensorKind::Gyroscope).unwrap());
         build(&d)
     };
     let nd = perturbed(&|t| t.noise_std = t.noise_std.map(|s| 1.2 * s));
@@ -166,7 +167,7 @@ fn monte_carlo_pass_rate_of_the_allan_checks() {
         }
         let mut d = ds.clone();
         let t = d.manifest.truth.as_mut().unwrap();
-        let a = t.get_mut("accelerometer").unwrap();
+        let a = t.get_mut(&SensorKind::Accelerometer).unwrap();
         a.noise_std = a.noise_std.map(|s| 1.2 * s);
         if !failed(&build(&d), "accelerometer.allan.").is_empty() {
             power += 1;

@@ -180,7 +180,7 @@ const BAD_SCENARIOS: &[BadScenario] = &[
         "negative seed",
         "seed = 2012",
         "seed = -1",
-        &["scenario.seed", ">= 0"],
+        &["invalid value", "-1", "expected u64"],
     ),
     bad(
         "name with a slash",
@@ -498,6 +498,21 @@ const BAD_DATASETS: &[BadDataset] = &[
         what: "manifest with an unknown sensor",
         edit: |d| edit_manifest(d, |m| m["files"]["magnetometer"] = "mag.csv".into()),
         needles: &["manifest.json", "magnetometer"],
+    },
+    BadDataset {
+        what: "manifest scenario out of range",
+        edit: |d| edit_manifest(d, |m| m["scenario"]["arm"]["hold_s"] = (-1.0).into()),
+        needles: &["manifest.json", "scenario.arm.hold_s", "> 0"],
+    },
+    BadDataset {
+        what: "manifest scenario with an unknown protocol",
+        edit: |d| edit_manifest(d, |m| m["scenario"]["arm"]["protocol"] = "zigzag".into()),
+        needles: &["manifest.json", "scenario.arm.protocol", "zigzag"],
+    },
+    BadDataset {
+        what: "manifest without a scenario",
+        edit: |d| edit_manifest(d, |m| m["scenario"] = serde_json::Value::Null),
+        needles: &["manifest.json", "scenario"],
     },
 ];
 

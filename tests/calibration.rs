@@ -5,6 +5,7 @@
 use crate::common::*;
 use imubench::dataset::{self, read};
 use imubench::report;
+use imubench::scenario::SensorKind;
 
 /// A static grid with every calibration term: a 40-degree mount, scale, non-orthogonality,
 /// bias, a degree-3 bias field, 14-bit converter, noise well above the LSB.
@@ -53,7 +54,7 @@ fn every_calibration_term_is_recovered_within_its_tolerance() {
     let rep = report::build(&ds, 0.99).unwrap();
     let acc = rep.accelerometer.as_ref().unwrap();
     let cal = acc.calibration.as_ref().unwrap();
-    let truth = &ds.manifest.truth.as_ref().unwrap()["accelerometer"];
+    let truth = &ds.manifest.truth.as_ref().unwrap()[&SensorKind::Accelerometer];
     let v = rep.validation.as_ref().unwrap();
     assert!(
         v.passed(),
@@ -127,7 +128,7 @@ fn after_moving(
             .truth
             .as_mut()
             .unwrap()
-            .get_mut("accelerometer")
+            .get_mut(&SensorKind::Accelerometer)
             .unwrap(),
     );
     let rep = report::build(&ds, 0.99).unwrap();
@@ -272,7 +273,7 @@ fn gyroscope_g_sensitivity_is_recovered_against_the_riding_accelerometer() {
     let g = cal
         .g_sensitivity
         .expect("fitted with the accelerometer riding along");
-    let injected = ds.manifest.truth.as_ref().unwrap()["gyroscope"].g_sensitivity;
+    let injected = ds.manifest.truth.as_ref().unwrap()[&SensorKind::Gyroscope].g_sensitivity;
     for j in 0..3 {
         for k in 0..3 {
             let name = format!(
@@ -293,7 +294,7 @@ fn gyroscope_g_sensitivity_is_recovered_against_the_riding_accelerometer() {
         .truth
         .as_mut()
         .unwrap()
-        .get_mut("gyroscope")
+        .get_mut(&SensorKind::Gyroscope)
         .unwrap()
         .g_sensitivity = [[0.0; 3]; 3];
     let rep = report::build(&bad, 0.99).unwrap();

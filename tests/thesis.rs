@@ -5,6 +5,7 @@ use crate::common::*;
 use imubench::dataset::{self, read};
 use imubench::frames::{quat_from_wxyz, quat_to_wxyz};
 use imubench::report;
+use imubench::scenario::SensorKind;
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// Generates a preset with `seed` into a temp dir and reads it back.
@@ -33,11 +34,11 @@ fn size_and_power(preset_name: &str, seeds: std::ops::Range<u64>) -> (usize, usi
             .unwrap();
         // Turn the injected R_SA by 3 tolerances about an axis that changes with the seed.
         let key = if preset_name.contains("gyro") {
-            "gyroscope"
+            SensorKind::Gyroscope
         } else {
-            "accelerometer"
+            SensorKind::Accelerometer
         };
-        let truth = ds.manifest.truth.as_mut().unwrap().get_mut(key).unwrap();
+        let truth = ds.manifest.truth.as_mut().unwrap().get_mut(&key).unwrap();
         let axis = nalgebra::Unit::new_normalize(Vector3::new(1.0, (seed % 7) as f64 - 3.0, 2.0));
         let turn = UnitQuaternion::from_axis_angle(&axis, (3.0 * mis.tolerance).to_radians());
         truth.misalignment_quat =

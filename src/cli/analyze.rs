@@ -91,10 +91,7 @@ pub fn analyze_dir(dir: &Path, confidence: f64) -> anyhow::Result<Report> {
         html::to_html(&report, &figs).as_bytes(),
     )?;
     // Kalibr's IMU file, where a sensor holds ten minutes of one static stretch.
-    let gravity = ds.manifest.scenario["scenario"]["gravity_mps2"]
-        .as_f64()
-        .unwrap_or(9.80665);
-    if let Some(yaml) = report::imu_yaml(&report, gravity) {
+    if let Some(yaml) = report::imu_yaml(&report, ds.scenario.gravity_mps2) {
         write_atomic(&dir.join("imu.yaml"), yaml.as_bytes())?;
     }
     Ok(report)

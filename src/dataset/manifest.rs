@@ -1,6 +1,8 @@
 //! `manifest.json`: what a dataset is, how it was made, and (for a synthetic dataset) the
 //! exact truth of every injected error.
 
+use crate::scenario::validate::FieldError;
+use crate::scenario::{RawScenario, Scenario, SensorKind};
 use crate::sensor::SensorTruth;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -16,8 +18,9 @@ pub struct Manifest {
     pub format_version: u32,
     /// The imubench version that wrote it (or the recorder's name for a recording).
     pub imubench_version: String,
-    /// The fully resolved scenario.
-    pub scenario: serde_json::Value,
+    /// The fully resolved scenario (a recording gives at least its protocol and sensors).
+    #[serde(serialize_with = "keys_sorted")]
+    pub scenario: RawScenario,
     /// The seed of every random stream.
     pub seed: u64,
     /// True when every error term was switched off (`--ideal`).
@@ -25,11 +28,33 @@ pub struct Manifest {
     pub ideal: bool,
     /// Sensor -> file name (`accelerometer` -> `accel.csv`, `gyroscope` -> `gyro.csv`).
     #[serde(default)]
-    pub files: BTreeMap<String, String>,
+    pub files: BTreeMap<SensorKind, String>,
     /// Sensor -> number of rows in its file.
     #[serde(default)]
-    pub samples: BTreeMap<String, u64>,
+    pub samples: BTreeMap<SensorKind, u64>,
     /// Sensor -> injected parameters; absent for a recording.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub truth: Option<BTreeMap<String, SensorTruth>>,
+    pub truth: Option<BTreeMap<SensorKind, SensorTruth>>,
+}
+
+impl Manifest {
+    /// The scenario through the same validation a scenario file takes, made ideal when
+    /// the dataset was generated with `--ideal` (as generation did before simulating).
+    pub fn validated_scenario(&self) -> Result<Scenario, FieldError> {
+        let mut raw = self.scenario.clone();
+        let scenario = crate::scenario::validate::validate(&mut raw)?;
+        Ok(if self.ideal {
+            scenario.ideal()
+        } else {
+            scenario
+        })
+    }
+}
+
+/// Writes the scenario with every table's keys in alphabetical order, as format version 1
+/// has always written it (through a JSON tree), not in the raw mirror's field order.
+fn keys_sorted<S: serde::Serializer>(raw: &RawScenario, s: S) -> Result<S::Ok, S::Error> {
+    serde_json::to_value(raw)
+        .map_err(serde::ser::Error::custom)?
+        .serialize(s)
 }

@@ -35,10 +35,9 @@ pub fn manifest_of(loaded: &Loaded) -> (Manifest, BTreeMap<SensorKind, SensorTru
         .sensors()
         .map(|s| (s.kind, SensorTruth::resolve(s, scn.seed)))
         .collect();
-    let mut resolved = serde_json::to_value(&loaded.resolved).unwrap_or(serde_json::Value::Null);
-    if let Some(meta) = resolved.get_mut("scenario").and_then(|m| m.as_object_mut()) {
-        meta.insert("seed".into(), serde_json::Value::from(scn.seed));
-    }
+    let mut resolved = loaded.resolved.clone();
+    // A sweep trial runs the resolved scenario under its own seed.
+    resolved.scenario.seed = scn.seed;
     let manifest = Manifest {
         format_version: FORMAT_VERSION,
         imubench_version: env!("CARGO_PKG_VERSION").to_string(),
@@ -47,15 +46,10 @@ pub fn manifest_of(loaded: &Loaded) -> (Manifest, BTreeMap<SensorKind, SensorTru
         ideal: scn.ideal,
         files: truths
             .keys()
-            .map(|k| (k.key().to_string(), k.file_name().to_string()))
+            .map(|k| (*k, k.file_name().to_string()))
             .collect(),
         samples: BTreeMap::new(),
-        truth: Some(
-            truths
-                .iter()
-                .map(|(k, t)| (k.key().to_string(), t.clone()))
-                .collect(),
-        ),
+        truth: Some(truths.clone()),
     };
     (manifest, truths)
 }
@@ -146,7 +140,7 @@ pub fn write_into_with_progress(
     let mut rows = BTreeMap::new();
     for c in counts {
         let (kind, n) = c?;
-        manifest.samples.insert(kind.key().to_string(), n);
+        manifest.samples.insert(kind, n);
         rows.insert(kind, (n, scn.arm.segments.len()));
     }
     if scn.euroc {
@@ -184,12 +178,13 @@ pub fn simulate_in_memory(loaded: &Loaded) -> read::Dataset {
             Ok(())
         })
         .unwrap_or_else(|never| match never {});
-        manifest.samples.insert(kind.key().to_string(), n);
+        manifest.samples.insert(*kind, n);
         sensors.push(acc.finish(*kind));
     }
     read::Dataset {
         dir: std::path::PathBuf::new(),
         manifest,
+        scenario: scn.clone(),
         sensors,
     }
 }

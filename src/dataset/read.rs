@@ -3,7 +3,7 @@
 
 use super::csv::HEADER;
 use super::manifest::Manifest;
-use crate::scenario::SensorKind;
+use crate::scenario::{Scenario, SensorKind};
 use nalgebra::Vector3;
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
@@ -110,8 +110,27 @@ pub struct Dataset {
     pub dir: PathBuf,
     /// The manifest.
     pub manifest: Manifest,
+    /// The manifest's scenario, validated (and made ideal for an `--ideal` dataset, as
+    /// generation did).
+    pub scenario: Scenario,
     /// The sensors present, accelerometer first.
     pub sensors: Vec<SensorData>,
+}
+
+impl Dataset {
+    /// A sensor's output data rate: its truth's, or for a recording its scenario's.
+    pub fn rate_hz(&self, kind: SensorKind) -> Option<f64> {
+        rate_hz(&self.manifest, &self.scenario, kind)
+    }
+}
+
+fn rate_hz(manifest: &Manifest, scenario: &Scenario, kind: SensorKind) -> Option<f64> {
+    manifest
+        .truth
+        .as_ref()
+        .and_then(|t| t.get(&kind))
+        .map(|t| t.rate_hz)
+        .or_else(|| scenario.sensor(kind).map(|s| s.rate_hz))
 }
 
 /// Reads and checks a dataset directory.
@@ -129,47 +148,31 @@ pub fn read_dataset(dir: &Path) -> Result<Dataset, DatasetError> {
             format!("not a valid manifest: field `{field}`: {}", e.inner()),
         )
     })?;
+    let scenario = manifest
+        .validated_scenario()
+        .map_err(|e| err(&mpath, None, format!("scenario.{}: {}", e.field, e.message)))?;
     if manifest.files.is_empty() {
         return Err(err(&mpath, None, "`files` names no sensor file"));
     }
     let mut sensors = Vec::new();
-    for kind in SensorKind::ALL {
-        if let Some(name) = manifest.files.get(kind.key()) {
-            if name.contains('/') || name.contains("..") {
-                return Err(err(
-                    &mpath,
-                    None,
-                    format!(
-                        "files.{}: {name:?} must be a file name inside the dataset",
-                        kind.key()
-                    ),
-                ));
-            }
-            // Ten minutes of one steady segment make an Allan record (where the rate is known).
-            let rate = manifest
-                .truth
-                .as_ref()
-                .and_then(|t| t.get(kind.key()))
-                .map(|t| t.rate_hz)
-                .or_else(|| manifest.scenario[kind.key()]["rate_hz"].as_f64());
-            let keep = rate.map(|r| (ALLAN_MIN_S * r).ceil() as u64);
-            let path = dir.join(name);
-            let file = std::fs::File::open(&path)
-                .map_err(|e| err(&path, None, format!("cannot open: {e}")))?;
-            let reader = std::io::BufReader::with_capacity(1 << 20, file);
-            sensors.push(read_sensor_keeping(reader, &path, kind, keep)?);
+    for (&kind, name) in &manifest.files {
+        if name.contains('/') || name.contains("..") {
+            return Err(err(
+                &mpath,
+                None,
+                format!(
+                    "files.{}: {name:?} must be a file name inside the dataset",
+                    kind.key()
+                ),
+            ));
         }
-    }
-    if let Some(unknown) = manifest
-        .files
-        .keys()
-        .find(|k| !SensorKind::ALL.iter().any(|s| s.key() == k.as_str()))
-    {
-        return Err(err(
-            &mpath,
-            None,
-            format!("files: unknown sensor {unknown:?} (use accelerometer or gyroscope)"),
-        ));
+        // Ten minutes of one steady segment make an Allan record (where the rate is known).
+        let keep = rate_hz(&manifest, &scenario, kind).map(|r| (ALLAN_MIN_S * r).ceil() as u64);
+        let path = dir.join(name);
+        let file = std::fs::File::open(&path)
+            .map_err(|e| err(&path, None, format!("cannot open: {e}")))?;
+        let reader = std::io::BufReader::with_capacity(1 << 20, file);
+        sensors.push(read_sensor_keeping(reader, &path, kind, keep)?);
     }
     if let Some(truth) = &manifest.truth {
         for k in truth.keys() {
@@ -177,7 +180,7 @@ pub fn read_dataset(dir: &Path) -> Result<Dataset, DatasetError> {
                 return Err(err(
                     &mpath,
                     None,
-                    format!("truth.{k}: no file for this sensor in `files`"),
+                    format!("truth.{}: no file for this sensor in `files`", k.key()),
                 ));
             }
         }
@@ -185,6 +188,7 @@ pub fn read_dataset(dir: &Path) -> Result<Dataset, DatasetError> {
     Ok(Dataset {
         dir: dir.to_path_buf(),
         manifest,
+        scenario,
         sensors,
     })
 }

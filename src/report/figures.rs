@@ -55,10 +55,10 @@ const MISSING: RGBColor = RGBColor(225, 225, 225);
 /// Every figure for a report: the accelerometer's and the gyroscope's, in page order.
 /// `truth` is the manifest's `truth` (sensor key -> injected parameters), if any: with it
 /// the accelerometer also gets the injected-versus-recovered bias figure.
-pub fn figures(report: &Report, truth: Option<&BTreeMap<String, SensorTruth>>) -> Vec<Figure> {
+pub fn figures(report: &Report, truth: Option<&BTreeMap<SensorKind, SensorTruth>>) -> Vec<Figure> {
     let mut out = Vec::new();
     let name = report.scenario.as_str();
-    let truth_of = |k: SensorKind| truth.and_then(|t| t.get(k.key()));
+    let truth_of = |k: SensorKind| truth.and_then(|t| t.get(&k));
     if let Some(b) = &report.accelerometer {
         let k = SensorKind::Accelerometer;
         out.extend(bias_histograms(name, k, b));

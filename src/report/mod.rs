@@ -183,7 +183,7 @@ pub fn build(dataset: &crate::dataset::read::Dataset, confidence: f64) -> Result
     let mut benches = Vec::new();
     let mut not_applicable = Vec::new();
     for data in &dataset.sensors {
-        let t = truth.and_then(|t| t.get(data.kind.key()));
+        let t = truth.and_then(|t| t.get(&data.kind));
         let unit = t
             .map(|t| t.unit.clone())
             .unwrap_or_else(|| data.kind.unit().to_string());
@@ -205,9 +205,7 @@ pub fn build(dataset: &crate::dataset::read::Dataset, confidence: f64) -> Result
             riding,
         ) {
             Ok(mut b) => {
-                let rate = t
-                    .map(|t| t.rate_hz)
-                    .or_else(|| m.scenario[data.kind.key()]["rate_hz"].as_f64());
+                let rate = dataset.rate_hz(data.kind);
                 if let (Some(rec), Some(rate)) = (&data.longest_static, rate) {
                     b.allan = Some(crate::estimate::allan::allan_report(
                         rec.segment,
@@ -226,19 +224,18 @@ pub fn build(dataset: &crate::dataset::read::Dataset, confidence: f64) -> Result
     let validation = m
         .truth
         .as_ref()
-        .map(|t| crate::validate::validate(t, &m.scenario, &benches, confidence));
+        .map(|t| crate::validate::validate(t, &dataset.scenario, &benches, confidence));
     let take = |k: SensorKind| {
         benches
             .iter()
             .find(|(data, _)| data.kind == k)
             .map(|(_, b)| b.clone())
     };
-    let meta = &m.scenario["scenario"];
     Ok(Report {
         report_version: 1,
         imubench_version: env!("CARGO_PKG_VERSION").to_string(),
-        scenario: meta["name"].as_str().unwrap_or("").to_string(),
-        description: meta["description"].as_str().unwrap_or("").to_string(),
+        scenario: dataset.scenario.name.clone(),
+        description: dataset.scenario.description.clone(),
         seed: m.seed,
         accelerometer: take(SensorKind::Accelerometer),
         gyroscope: take(SensorKind::Gyroscope),
@@ -261,7 +258,6 @@ fn dead_reckoning(
         return None;
     }
     let g = crate::estimate::tilt::gravity_in_arm(seg.phi_deg, seg.psi_deg, seg.theta_deg);
-    let m = &dataset.manifest;
     let accel = dataset
         .sensors
         .iter()
@@ -272,12 +268,7 @@ fn dead_reckoning(
                 .as_ref()
                 .filter(|r| r.segment == rec.segment)?;
             let s = d.segments.iter().find(|s| s.segment == rec.segment)?;
-            let rate = m
-                .truth
-                .as_ref()
-                .and_then(|t| t.get(SensorKind::Accelerometer.key()))
-                .map(|t| t.rate_hz)
-                .or_else(|| m.scenario[SensorKind::Accelerometer.key()]["rate_hz"].as_f64())?;
+            let rate = dataset.rate_hz(SensorKind::Accelerometer)?;
             Some((r.samples.as_slice(), rate, s.mean_true))
         });
     crate::estimate::dead_reckoning::dead_reckoning(

@@ -7,7 +7,7 @@ use super::spec::{Protocol, Rounding};
 use serde::{Deserialize, Serialize};
 
 /// A whole scenario file.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawScenario {
     /// `[scenario]`: name, description, seed.
@@ -34,7 +34,7 @@ pub struct RawScenario {
 }
 
 /// `[sweep]` (see `crate::sweep`).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawSweep {
     /// The varied keys, in order (the first is the x axis of the plots).
@@ -49,7 +49,7 @@ pub struct RawSweep {
 }
 
 /// One `[[sweep.vary]]` entry (or `vary = [{ path = ..., values = ... }]`).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawVary {
     /// Dotted path as `--set` takes it, e.g. `accelerometer.bits`.
@@ -60,7 +60,7 @@ pub struct RawVary {
 }
 
 /// The values of a varied key.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(untagged)]
 pub enum RawVaryValues {
     /// A string in the `--vary` syntax.
@@ -70,7 +70,7 @@ pub enum RawVaryValues {
 }
 
 /// `[temperature]`: a piecewise-linear profile (one point: constant; two: a ramp).
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawTemperature {
     /// Reference temperature of the bias and scale values, deg C (default 25).
@@ -81,7 +81,7 @@ pub struct RawTemperature {
 }
 
 /// One point of the temperature profile.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawTemperaturePoint {
     /// Time from the start, seconds.
@@ -91,7 +91,7 @@ pub struct RawTemperaturePoint {
 }
 
 /// `[scenario]`.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawMeta {
     /// Name of the experiment; also the default output directory `runs/<name>/`.
@@ -99,15 +99,15 @@ pub struct RawMeta {
     /// One line on what the scenario is.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub description: Option<String>,
-    /// Seed of every random stream.
-    pub seed: i64,
+    /// Seed of every random stream (a negative one is a type error).
+    pub seed: u64,
     /// Standard gravity used to convert g to m/s^2 (default 9.80665).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gravity_mps2: Option<f64>,
 }
 
 /// A grid axis: one number, a list, or an evenly spaced range with both ends included.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(untagged)]
 pub enum RawGrid {
     /// A single value.
@@ -126,7 +126,7 @@ pub enum RawGrid {
 }
 
 /// A per-axis quantity: one number for all three axes, or `[x, y, z]`.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(untagged)]
 pub enum RawAxes {
     /// The same value on x, y and z.
@@ -136,7 +136,7 @@ pub enum RawAxes {
 }
 
 /// `[arm]`. Which keys apply depends on `protocol`; the validator rejects the others.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawArm {
     /// `"static_grid"`, `"rate_grid"` or `"segments"`.
@@ -180,7 +180,7 @@ pub struct RawArm {
 }
 
 /// `arm.settling`: `amplitude_deg * exp(-t / decay_s) * sin(2 pi frequency_hz t)`.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawSettling {
     /// Initial amplitude of the angular oscillation, degrees.
@@ -192,7 +192,7 @@ pub struct RawSettling {
 }
 
 /// A pose: axis elevation and azimuth, rotation angle (degrees).
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawPose {
     /// Axis elevation, degrees.
@@ -228,7 +228,7 @@ impl SegmentKind {
 }
 
 /// One `[[arm.segments]]` entry.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawSegment {
     /// `"hold"`, `"rotation"` or `"slew"`.
@@ -259,7 +259,7 @@ pub struct RawSegment {
 }
 
 /// `accelerometer.bias_field`.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawAccelBiasField {
     /// Highest spherical-harmonic degree L (2..=8).
@@ -273,7 +273,7 @@ pub struct RawAccelBiasField {
 }
 
 /// `gyroscope.bias_field`.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawGyroBiasField {
     /// Highest spherical-harmonic degree L (2..=8).
@@ -287,7 +287,7 @@ pub struct RawGyroBiasField {
 }
 
 /// `accelerometer.bias_instability`.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawAccelBiasInstability {
     /// Stationary std of the Gauss-Markov bias, milli-g.
@@ -297,7 +297,7 @@ pub struct RawAccelBiasInstability {
 }
 
 /// `gyroscope.bias_instability`.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawGyroBiasInstability {
     /// Stationary std of the Gauss-Markov bias, deg/s.
@@ -307,7 +307,7 @@ pub struct RawGyroBiasInstability {
 }
 
 /// `[accelerometer]`; values in the units their names carry.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawAccelerometer {
     /// Full scale, +-g.
@@ -370,7 +370,7 @@ pub struct RawAccelerometer {
 }
 
 /// `[gyroscope]`; values in the units their names carry.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawGyroscope {
     /// Full scale, +-deg/s.
@@ -436,7 +436,7 @@ pub struct RawGyroscope {
 }
 
 /// `[output]`.
-#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawOutput {
     /// Also write `euroc/imu0/data.csv` (as `--euroc`).

@@ -777,12 +777,6 @@ pub fn validate(raw: &mut RawScenario) -> Result<Scenario> {
             ),
         );
     }
-    if raw.scenario.seed < 0 {
-        return fail(
-            "scenario.seed",
-            format!("{} is out of range: must be >= 0", raw.scenario.seed),
-        );
-    }
     let gravity_mps2 = within(
         "scenario.gravity_mps2",
         *raw.scenario.gravity_mps2.get_or_insert(9.80665),
@@ -822,7 +816,7 @@ pub fn validate(raw: &mut RawScenario) -> Result<Scenario> {
     Ok(Scenario {
         name,
         description: raw.scenario.description.clone().unwrap_or_default(),
-        seed: raw.scenario.seed as u64,
+        seed: raw.scenario.seed,
         gravity_mps2,
         arm,
         accelerometer,

@@ -174,7 +174,9 @@ pub fn score(
     let truth = dataset.manifest.truth.as_ref().ok_or(ScoreError::NoTruth)?;
     estimate.check()?;
     for (key, _) in estimate.sensors() {
-        if !truth.contains_key(key) || !dataset.sensors.iter().any(|s| s.kind.key() == key) {
+        if !truth.keys().any(|k| k.key() == key)
+            || !dataset.sensors.iter().any(|s| s.kind.key() == key)
+        {
             return Err(EstimateError {
                 field: key.into(),
                 message: format!("the dataset has no {key} (with truth) to score against"),
@@ -186,7 +188,9 @@ pub fn score(
     let mut items = Vec::new();
     for data in &dataset.sensors {
         let key = data.kind.key();
-        let Some(t) = truth.get(key) else { continue };
+        let Some(t) = truth.get(&data.kind) else {
+            continue;
+        };
         let est = match data.kind {
             SensorKind::Accelerometer => estimate.accelerometer.as_ref(),
             SensorKind::Gyroscope => estimate.gyroscope.as_ref(),
@@ -204,7 +208,7 @@ pub fn score(
         items.extend(sensor_items(
             &steady,
             t,
-            &dataset.manifest.scenario,
+            &dataset.scenario,
             est.unwrap_or(&empty),
             est.is_none(),
         )?);
@@ -248,7 +252,7 @@ const NOT_IN_ESTIMATE: &str = "not in the estimate";
 fn sensor_items(
     data: &SensorData,
     truth: &SensorTruth,
-    scenario: &serde_json::Value,
+    scenario: &crate::scenario::Scenario,
     est: &SensorEstimate,
     sensor_absent: bool,
 ) -> Result<Vec<Item>, ScoreError> {

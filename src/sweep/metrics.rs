@@ -235,7 +235,7 @@ fn sorted_abs(values: impl Iterator<Item = f64>) -> Vec<f64> {
 pub fn extract(
     metrics: &[Metric],
     report: &Report,
-    truth: Option<&BTreeMap<String, SensorTruth>>,
+    truth: Option<&BTreeMap<SensorKind, SensorTruth>>,
 ) -> Vec<f64> {
     let mut out = Vec::new();
     let bench = |k: SensorKind| match k {
@@ -247,7 +247,7 @@ pub fn extract(
         .into_iter()
         .filter(|k| {
             bench(*k).is_some()
-                || truth.is_some_and(|t| t.contains_key(k.key()))
+                || truth.is_some_and(|t| t.contains_key(k))
                 || report
                     .not_applicable
                     .iter()
@@ -311,7 +311,7 @@ pub fn extract(
                     match m {
                         Metric::Misalignment => {
                             let injected = truth
-                                .and_then(|t| t.get(k.key()))
+                                .and_then(|t| t.get(k))
                                 .and_then(|t| quat_from_wxyz(t.misalignment_quat));
                             let est = b.and_then(|b| b.misalignment_quat).and_then(quat_from_wxyz);
                             out.push(match (est, injected) {

@@ -32,7 +32,7 @@ use crate::dataset::read::SensorData;
 use crate::estimate::benchmark::Benchmark;
 use crate::estimate::horn;
 use crate::frames::{Arm, Vec3, quat_from_wxyz, quat_to_wxyz};
-use crate::scenario::SensorKind;
+use crate::scenario::{Scenario, SensorKind};
 use crate::sensor::{Inputs, SensorModel, SensorTruth};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use quantized::{HERMITE7, moments};
@@ -102,50 +102,36 @@ pub fn chi2_3_quantile(p: f64) -> f64 {
     bisect(cdf, p, 0.0, 1e4)
 }
 
-/// The arm's imperfections as the validation sees them (from the manifest's resolved
+/// The arm's imperfections as the validation sees them (from the dataset's validated
 /// scenario): repeatability, and the settling oscillation at each window's start.
-struct ArmErrors {
+struct ArmErrors<'a> {
     repeatability_rad: f64,
-    /// `(amplitude_rad, frequency_hz, decay_s)`.
-    settling: Option<(f64, f64, f64)>,
-    scenario: serde_json::Value,
+    settling: Option<crate::scenario::Settling>,
+    segments: &'a [crate::scenario::Segment],
 }
 
-impl ArmErrors {
-    fn of(scenario: &serde_json::Value) -> ArmErrors {
-        let arm = &scenario["arm"];
-        let settling = arm.get("settling").filter(|s| s.is_object()).map(|s| {
-            (
-                s["amplitude_deg"].as_f64().unwrap_or(0.0).to_radians(),
-                s["frequency_hz"].as_f64().unwrap_or(0.0),
-                s["decay_s"].as_f64().unwrap_or(1.0),
-            )
-        });
+impl<'a> ArmErrors<'a> {
+    fn of(scenario: &'a Scenario) -> ArmErrors<'a> {
         ArmErrors {
-            repeatability_rad: arm["repeatability_deg"]
-                .as_f64()
-                .unwrap_or(0.0)
-                .to_radians(),
-            settling,
-            scenario: scenario.clone(),
+            repeatability_rad: scenario.arm.repeatability_rad,
+            settling: scenario.arm.settling,
+            segments: &scenario.arm.segments,
         }
     }
 
     /// Amplitudes of the settling angle (rad) and rate (deg/s) at the start of segment
     /// `index`'s window: bounds of what is left of the oscillation inside the window.
     fn settling_at(&self, index: u64) -> (f64, f64) {
-        let Some((a, f, tau)) = self.settling else {
+        let Some(s) = self.settling else {
             return (0.0, 0.0);
         };
-        let arm = &self.scenario["arm"];
-        let start = arm["acquire_s"][0]
-            .as_f64()
-            .or(arm["discard_s"].as_f64())
-            .or(arm["segments"][index as usize]["acquire_s"][0].as_f64())
-            .unwrap_or(0.0);
-        let env = a * (-start / tau).exp();
-        let w = 2.0 * std::f64::consts::PI * f;
-        (env, (env * (w + 1.0 / tau)).to_degrees())
+        let start_s = self
+            .segments
+            .get(index as usize)
+            .map_or(0.0, |seg| seg.acquire_ns[0] as f64 / 1e9);
+        let env = s.amplitude_rad * (-start_s / s.decay_s).exp();
+        let w = 2.0 * std::f64::consts::PI * s.frequency_hz;
+        (env, (env * (w + 1.0 / s.decay_s)).to_degrees())
     }
 }
 
@@ -181,26 +167,18 @@ pub(crate) struct Predicted {
     pub(crate) square_sum_factor: f64,
 }
 
-/// The manifest's resolved scenario read back into a validated [`crate::scenario::Scenario`]
-/// (for the commanded motion and the segments' times); `None` when it does not validate.
-fn resolved_scenario(scenario: &serde_json::Value) -> Option<crate::scenario::Scenario> {
-    let mut raw: crate::scenario::RawScenario = serde_json::from_value(scenario.clone()).ok()?;
-    crate::scenario::validate::validate(&mut raw).ok()
-}
-
 /// The physics terms (issue 7) as the prediction needs them: the resolved scenario (for
 /// the commanded motion and time of every used sample) and the stage of the generator.
-pub(crate) struct PhysicsContext {
-    scenario: crate::scenario::Scenario,
+pub(crate) struct PhysicsContext<'a> {
+    scenario: &'a Scenario,
     bounds: Vec<i64>,
     stage: crate::physics::Stage,
     lever_arm_norm_m: f64,
 }
 
-impl PhysicsContext {
+impl<'a> PhysicsContext<'a> {
     /// `None` when every physics term is off and nothing else needs the window's own
-    /// samples, or when the manifest's scenario does not validate (then the physics terms
-    /// are not predicted, and the checks say so by failing).
+    /// samples.
     ///
     /// A gyroscope with g-sensitivity or a bias field needs them too: during a rotation
     /// the gravity both act on turns, so the segment's mean is the chain averaged over the
@@ -209,15 +187,14 @@ impl PhysicsContext {
     fn of(
         kind: SensorKind,
         truth: &SensorTruth,
-        scenario: &serde_json::Value,
-    ) -> Option<PhysicsContext> {
+        scenario: &'a Scenario,
+    ) -> Option<PhysicsContext<'a>> {
         let gravity_dependent = kind == SensorKind::Gyroscope
             && (truth.bias_field.degree >= 2
                 || truth.g_sensitivity.iter().flatten().any(|v| *v != 0.0));
         if !crate::physics::any_on(truth) && !gravity_dependent {
             return None;
         }
-        let scenario = resolved_scenario(scenario)?;
         let stage = crate::physics::Stage::including_off(kind, truth, scenario.gravity_mps2);
         Some(PhysicsContext {
             bounds: scenario.arm.boundaries_ns(),
@@ -390,9 +367,11 @@ fn predict(
             // (alpha_s + omega_s^2 + 2 |omega| omega_s) |r| / g with the oscillation's rate
             // and angular-acceleration bounds omega_s, alpha_s = omega_s (2 pi f + 1/tau).
             let lever_settle_g = match (phys, arm.settling) {
-                (Some(c), Some((_, f, tau))) if c.lever_arm_norm_m > 0.0 => {
+                (Some(c), Some(settling)) if c.lever_arm_norm_m > 0.0 => {
                     let ws = settle_dps.to_radians();
-                    let alpha = ws * (2.0 * std::f64::consts::PI * f + 1.0 / tau);
+                    let alpha = ws
+                        * (2.0 * std::f64::consts::PI * settling.frequency_hz
+                            + 1.0 / settling.decay_s);
                     let w = s.rate_dps.to_radians().abs();
                     (alpha + ws * ws + 2.0 * w * ws) * c.lever_arm_norm_m / c.scenario.gravity_mps2
                 }
@@ -516,9 +495,9 @@ pub(crate) struct Prediction {
     pub(crate) truth_quat: [f64; 4],
     /// Used samples per segment.
     pub(crate) counts: Vec<f64>,
-    /// Physics terms (issue 7): `None` when off, `Some(true)` when predicted,
-    /// `Some(false)` when on but the manifest's scenario could not be re-read to predict them.
-    pub(crate) physics: Option<bool>,
+    /// True when a physics term is on (the prediction then includes it: a dataset's
+    /// scenario always validates, so its motion and times are known).
+    pub(crate) physics: bool,
     /// The drift's covariance across segments, where there is drift and the scenario
     /// gives the segments' times.
     pub(crate) drift_across: Option<DriftAcross>,
@@ -538,7 +517,7 @@ pub(crate) struct DriftAcross {
 }
 
 impl DriftAcross {
-    fn of(truth: &SensorTruth, data: &SensorData, scenario: &serde_json::Value) -> Option<Self> {
+    fn of(truth: &SensorTruth, data: &SensorData, scn: &Scenario) -> Option<Self> {
         let terms: [(f64, f64, f64); 3] = std::array::from_fn(|j| {
             (
                 truth.random_walk[j],
@@ -549,7 +528,6 @@ impl DriftAcross {
         if terms.iter().all(|(k, q, _)| *k == 0.0 && *q == 0.0) {
             return None;
         }
-        let scn = resolved_scenario(scenario)?;
         let bounds = scn.arm.boundaries_ns();
         let t_s = data
             .segments
@@ -582,11 +560,11 @@ impl Prediction {
         kind: SensorKind,
         data: &SensorData,
         truth: &SensorTruth,
-        scenario: &serde_json::Value,
+        scenario: &Scenario,
     ) -> Prediction {
         let duration_s = data.rows as f64 / truth.rate_hz;
         let phys = PhysicsContext::of(kind, truth, scenario);
-        let physics = crate::physics::any_on(truth).then_some(phys.is_some());
+        let physics = crate::physics::any_on(truth);
         let pred = predict(
             data,
             truth,
@@ -776,7 +754,7 @@ fn sensor_checks(
     data: &SensorData,
     bench: &Benchmark,
     truth: &SensorTruth,
-    scenario: &serde_json::Value,
+    scenario: &Scenario,
 ) -> Vec<Pending> {
     let prediction = Prediction::new(kind, data, truth, scenario);
     let mut checks = Vec::new();
@@ -801,13 +779,9 @@ fn sensor_checks(
             cal.accel_regressors.as_deref(),
         ));
     }
-    if let Some(predicted) = prediction.physics {
+    if prediction.physics {
         for c in &mut checks {
-            c.note.push_str(if predicted {
-                PHYSICS_NOTE
-            } else {
-                PHYSICS_NOT_PREDICTED
-            });
+            c.note.push_str(PHYSICS_NOTE);
         }
     }
     checks
@@ -861,20 +835,17 @@ fn calibration_checks(
 /// Appended to every check's note when a physics term is on.
 pub(crate) const PHYSICS_NOTE: &str = "; physics terms on: the truth is the chain averaged over each window's own samples at the commanded motion and time (lever arm, Earth rate, temperature and a time offset reaching across a segment boundary are part of what the per-segment bias and Horn converge to: these estimators cannot separate them from the sensor's bias), and Eq. 3.1 measures the noise after the output low-pass filter (sigma^2 times its closed-form variance ratio, with the dof lost to its correlation), not the white noise before it";
 
-/// Appended when a physics term is on but could not be predicted.
-pub(crate) const PHYSICS_NOT_PREDICTED: &str = "; physics terms on but NOT predicted: the manifest's scenario did not validate, so lever arm, Earth rate, temperature, low-pass and time offset are missing from this truth";
-
 /// Validates each sensor's benchmark (with the steady segments it was computed on)
 /// against the manifest's truth.
 pub fn validate(
-    truth: &BTreeMap<String, SensorTruth>,
-    scenario: &serde_json::Value,
+    truth: &BTreeMap<SensorKind, SensorTruth>,
+    scenario: &Scenario,
     benches: &[(SensorData, Benchmark)],
     confidence: f64,
 ) -> Validation {
     let mut pending = Vec::new();
     for (data, bench) in benches {
-        if let Some(t) = truth.get(data.kind.key()) {
+        if let Some(t) = truth.get(&data.kind) {
             pending.extend(sensor_checks(data.kind, data, bench, t, scenario));
         }
     }
@@ -896,13 +867,13 @@ pub fn validate(
 /// The checks on a long static stretch ([`allan`], [`dead_reckoning`]), for every sensor
 /// with truth and such a stretch.
 fn long_stretch_checks(
-    truth: &BTreeMap<String, SensorTruth>,
-    scenario: &serde_json::Value,
+    truth: &BTreeMap<SensorKind, SensorTruth>,
+    scenario: &Scenario,
     benches: &[(SensorData, Benchmark)],
 ) -> Vec<allan::Proto> {
     let mut out = Vec::new();
     for (data, bench) in benches {
-        let Some(t) = truth.get(data.kind.key()) else {
+        let Some(t) = truth.get(&data.kind) else {
             continue;
         };
         // Physics terms move the stretch's level (Earth rate, temperature): the chain
