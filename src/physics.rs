@@ -248,8 +248,7 @@ impl Stage {
     /// the validation's averages of the chain over a window.
     pub fn including_off(kind: SensorKind, t: &SensorTruth, gravity_mps2: f64) -> Stage {
         let nz = |v: [f64; 3]| v.iter().any(|x| *x != 0.0).then(|| Vector3::from(v));
-        let r_sa = crate::frames::quat_from_wxyz(t.misalignment_quat)
-            .unwrap_or_else(UnitQuaternion::identity);
+        let r_sa = t.r_sa();
         Stage {
             kind,
             lever_arm_m: nz(t.lever_arm_m).filter(|_| kind == SensorKind::Accelerometer),

@@ -510,6 +510,100 @@ const BAD_DATASETS: &[BadDataset] = &[
         needles: &["manifest.json", "scenario.arm.protocol", "zigzag"],
     },
     BadDataset {
+        what: "truth misalignment not a unit quaternion",
+        edit: |d| {
+            edit_manifest(d, |m| {
+                m["truth"]["accelerometer"]["misalignment_quat"] =
+                    serde_json::json!([1.0, 0.1, 0.0, 0.0])
+            })
+        },
+        needles: &[
+            "manifest.json",
+            "truth.accelerometer.misalignment_quat",
+            "unit quaternion",
+        ],
+    },
+    BadDataset {
+        what: "truth lsb of zero",
+        edit: |d| edit_manifest(d, |m| m["truth"]["accelerometer"]["lsb"] = 0.0.into()),
+        needles: &["manifest.json", "truth.accelerometer.lsb", "must be > 0"],
+    },
+    BadDataset {
+        what: "truth rate of zero",
+        edit: |d| edit_manifest(d, |m| m["truth"]["accelerometer"]["rate_hz"] = 0.0.into()),
+        needles: &[
+            "manifest.json",
+            "truth.accelerometer.rate_hz",
+            "must be > 0",
+        ],
+    },
+    BadDataset {
+        what: "truth negative noise std",
+        edit: |d| {
+            edit_manifest(d, |m| {
+                m["truth"]["accelerometer"]["noise_std"] = serde_json::json!([0.001, -0.001, 0.0])
+            })
+        },
+        needles: &["manifest.json", "truth.accelerometer.noise_std.1", ">= 0"],
+    },
+    BadDataset {
+        what: "truth negative bias instability std",
+        edit: |d| {
+            edit_manifest(d, |m| {
+                m["truth"]["accelerometer"]["bias_instability"]["std"] =
+                    serde_json::json!([0.0, 0.0, -1.0])
+            })
+        },
+        needles: &[
+            "manifest.json",
+            "truth.accelerometer.bias_instability.std.2",
+            ">= 0",
+        ],
+    },
+    BadDataset {
+        what: "truth bias field with too few coefficients",
+        edit: |d| {
+            edit_manifest(d, |m| {
+                m["truth"]["accelerometer"]["bias_field"] = serde_json::json!({
+                    "degree": 2,
+                    "coefficients": [[0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0], [0.0]]
+                })
+            })
+        },
+        needles: &[
+            "manifest.json",
+            "truth.accelerometer.bias_field.coefficients.2",
+            "needs 5",
+        ],
+    },
+    BadDataset {
+        what: "truth bias field degree out of range",
+        edit: |d| {
+            edit_manifest(d, |m| {
+                m["truth"]["accelerometer"]["bias_field"]["degree"] = 9.into()
+            })
+        },
+        needles: &[
+            "manifest.json",
+            "truth.accelerometer.bias_field.degree",
+            "2..=8",
+        ],
+    },
+    BadDataset {
+        what: "truth unknown rounding",
+        edit: |d| edit_manifest(d, |m| m["truth"]["accelerometer"]["rounding"] = "up".into()),
+        needles: &[
+            "manifest.json",
+            "truth.accelerometer.rounding",
+            "unknown variant",
+        ],
+    },
+    BadDataset {
+        what: "truth unit of the other sensor",
+        edit: |d| edit_manifest(d, |m| m["truth"]["accelerometer"]["unit"] = "deg/s".into()),
+        needles: &["manifest.json", "truth.accelerometer.unit", "deg/s"],
+    },
+    BadDataset {
         what: "manifest without a scenario",
         edit: |d| edit_manifest(d, |m| m["scenario"] = serde_json::Value::Null),
         needles: &["manifest.json", "scenario"],

@@ -175,6 +175,15 @@ pub fn read_dataset(dir: &Path) -> Result<Dataset, DatasetError> {
         sensors.push(read_sensor_keeping(reader, &path, kind, keep)?);
     }
     if let Some(truth) = &manifest.truth {
+        for (kind, t) in truth {
+            t.check(*kind).map_err(|e| {
+                err(
+                    &mpath,
+                    None,
+                    format!("truth.{}.{}: {}", kind.key(), e.field, e.message),
+                )
+            })?;
+        }
         for k in truth.keys() {
             if !manifest.files.contains_key(k) {
                 return Err(err(

@@ -13,7 +13,7 @@
 
 use super::Report;
 use crate::estimate::benchmark::{Benchmark, MIN_ABS_THETA_DEG, PoseOrientation, SegmentBias};
-use crate::frames::{Vec3, quat_from_wxyz};
+use crate::frames::Vec3;
 use crate::scenario::SensorKind;
 use crate::sensor::{Inputs, SensorModel, SensorTruth};
 use nalgebra::Vector3;
@@ -1121,8 +1121,7 @@ pub fn injected_vs_recovered(scenario: &str, b: &Benchmark, truth: &SensorTruth)
 /// `R_SA^T y(g_A) - g_A` per segment, in the truth's unit (`y` the deterministic chain).
 fn injected_errors(segs: &[SegmentBias], truth: &SensorTruth) -> Vec<[f64; 3]> {
     let model = SensorModel::new(SensorKind::Accelerometer, truth);
-    let r_sa =
-        quat_from_wxyz(truth.misalignment_quat).unwrap_or_else(nalgebra::UnitQuaternion::identity);
+    let r_sa = truth.r_sa();
     let mut scratch = Vec::new();
     segs.iter()
         .map(|s| {

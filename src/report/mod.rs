@@ -184,9 +184,8 @@ pub fn build(dataset: &crate::dataset::read::Dataset, confidence: f64) -> Result
     let mut not_applicable = Vec::new();
     for data in &dataset.sensors {
         let t = truth.and_then(|t| t.get(&data.kind));
-        let unit = t
-            .map(|t| t.unit.clone())
-            .unwrap_or_else(|| data.kind.unit().to_string());
+        // The manifest's truth names the same sensor (checked on reading).
+        let unit = data.kind.unit();
         let (steady, left_out) = data.steady();
         // A gyroscope's g-sensitivity is fitted against the accelerometer on the same arm.
         let riding = (data.kind == SensorKind::Gyroscope)
@@ -199,7 +198,7 @@ pub fn build(dataset: &crate::dataset::read::Dataset, confidence: f64) -> Result
             .flatten();
         match crate::estimate::benchmark::benchmark(
             &steady,
-            &unit,
+            unit,
             t.map(|t| t.lsb),
             left_out,
             riding,

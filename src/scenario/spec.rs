@@ -5,13 +5,25 @@ use serde::{Deserialize, Serialize};
 
 /// Which sensor a spec, stream or file belongs to. Serialized as its manifest key
 /// (`"accelerometer"` / `"gyroscope"`); [`sensor_unit`] writes it as its unit instead.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SensorKind {
     /// Accelerometer: values in g.
     Accelerometer,
     /// Gyroscope: values in deg/s.
     Gyroscope,
+}
+
+/// Read from a string (not serde's enum access), so that a map keyed by sensor names
+/// the key in the error paths `serde_path_to_error` gives (`truth.gyroscope.lsb`).
+impl<'de> Deserialize<'de> for SensorKind {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let key = String::deserialize(d)?;
+        SensorKind::ALL
+            .into_iter()
+            .find(|k| k.key() == key)
+            .ok_or_else(|| serde::de::Error::unknown_variant(&key, &["accelerometer", "gyroscope"]))
+    }
 }
 
 impl SensorKind {

@@ -17,14 +17,14 @@ pub struct FieldError {
 
 type Result<T> = std::result::Result<T, FieldError>;
 
-fn fail<T>(field: &str, message: impl Into<String>) -> Result<T> {
+pub(crate) fn fail<T>(field: &str, message: impl Into<String>) -> Result<T> {
     Err(FieldError {
         field: field.to_string(),
         message: message.into(),
     })
 }
 
-fn finite(field: &str, v: f64) -> Result<f64> {
+pub(crate) fn finite(field: &str, v: f64) -> Result<f64> {
     if v.is_finite() {
         Ok(v)
     } else {
@@ -32,7 +32,7 @@ fn finite(field: &str, v: f64) -> Result<f64> {
     }
 }
 
-fn positive(field: &str, v: f64) -> Result<f64> {
+pub(crate) fn positive(field: &str, v: f64) -> Result<f64> {
     finite(field, v)?;
     if v > 0.0 {
         Ok(v)
@@ -41,7 +41,7 @@ fn positive(field: &str, v: f64) -> Result<f64> {
     }
 }
 
-fn non_negative(field: &str, v: f64) -> Result<f64> {
+pub(crate) fn non_negative(field: &str, v: f64) -> Result<f64> {
     finite(field, v)?;
     if v >= 0.0 {
         Ok(v)

@@ -196,11 +196,11 @@ pub fn score(
             SensorKind::Gyroscope => estimate.gyroscope.as_ref(),
         };
         if let Some(unit) = est.and_then(|e| e.unit.as_ref())
-            && *unit != t.unit
+            && *unit != t.kind.unit()
         {
             return Err(EstimateError {
                 field: format!("{key}.unit"),
-                message: format!("{unit:?}, but the manifest's unit is {:?}", t.unit),
+                message: format!("{unit:?}, but the manifest's unit is {:?}", t.kind.unit()),
             }
             .into());
         }

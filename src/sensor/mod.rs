@@ -16,7 +16,8 @@ pub mod drift;
 
 use crate::frames::{Arm, Rot, Sensor, Vec3, quat_to_wxyz};
 use crate::rng::{self, Source, Term};
-use crate::scenario::{BiasFieldSource, SensorKind, SensorSpec};
+use crate::scenario::validate::{FieldError, fail, finite, non_negative, positive};
+use crate::scenario::{BiasFieldSource, Rounding, SensorKind, SensorSpec};
 use adc::Adc;
 use nalgebra::{Matrix3, Vector3};
 use rand_distr::{Distribution, StandardNormal};
@@ -47,8 +48,10 @@ pub struct BiasFieldTruth {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SensorTruth {
-    /// `"g"` or `"deg/s"`: the unit of every value here and of the CSV values.
-    pub unit: String,
+    /// The sensor, written as the unit of every value here and of the CSV values
+    /// (`"g"` or `"deg/s"`).
+    #[serde(rename = "unit", with = "crate::scenario::sensor_unit")]
+    pub kind: SensorKind,
     /// `R_SA` (A -> S) as `[w, x, y, z]`.
     pub misalignment_quat: [f64; 4],
     /// Scale-factor errors `s` (dimensionless; `D = diag(1 + s)`).
@@ -78,7 +81,7 @@ pub struct SensorTruth {
     /// Output data rate, Hz.
     pub rate_hz: f64,
     /// `"nearest"` or `"truncate"`.
-    pub rounding: String,
+    pub rounding: Rounding,
     /// Lever arm `r` of the accelerometer from the centre of rotation, in A, metres
     /// (physics, issue 7). Written only when on; a manifest without it reads as zeros.
     #[serde(default, skip_serializing_if = "is_zero3")]
@@ -152,7 +155,7 @@ impl SensorTruth {
             }
         });
         SensorTruth {
-            unit: spec.kind.unit().to_string(),
+            kind: spec.kind,
             misalignment_quat: quat_to_wxyz(&r_sa.q),
             scale: spec.scale,
             nonorthogonality_rad: spec.nonorthogonality_rad,
@@ -170,7 +173,7 @@ impl SensorTruth {
             range: spec.range,
             bits: spec.bits,
             rate_hz: spec.rate_hz,
-            rounding: spec.rounding.name().to_string(),
+            rounding: spec.rounding,
             lever_arm_m: spec.physics.lever_arm_m,
             earth_rate_w: spec
                 .physics
@@ -201,6 +204,107 @@ impl SensorTruth {
                 .lowpass
                 .map(|l| crate::physics::LowpassTruth::resolve(l.cutoff_hz, l.order, spec.rate_hz)),
         }
+    }
+}
+
+/// How far from 1 the norm of a manifest's misalignment quaternion may be.
+pub const UNIT_QUATERNION_TOLERANCE: f64 = 1e-9;
+
+impl SensorTruth {
+    /// `R_SA` (A -> S). A truth read from a manifest has passed [`SensorTruth::check`]
+    /// (a unit quaternion to [`UNIT_QUATERNION_TOLERANCE`]); one from
+    /// [`SensorTruth::resolve`] is built from a rotation.
+    pub fn r_sa(&self) -> nalgebra::UnitQuaternion<f64> {
+        let [w, x, y, z] = self.misalignment_quat;
+        nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z))
+    }
+
+    /// Range-checks every field as the scenario's validation checks its source: the
+    /// truth of sensor `kind` as a manifest gives it. Field paths are relative to the
+    /// truth entry (`lsb`, `bias_field.coefficients.0`).
+    pub fn check(&self, kind: SensorKind) -> Result<(), FieldError> {
+        if self.kind != kind {
+            return fail(
+                "unit",
+                format!(
+                    "{:?} is the {}'s unit: the {} reads in {:?}",
+                    self.kind.unit(),
+                    self.kind.key(),
+                    kind.key(),
+                    kind.unit()
+                ),
+            );
+        }
+        let q = self.misalignment_quat;
+        for (i, v) in q.iter().enumerate() {
+            finite(&format!("misalignment_quat.{i}"), *v)?;
+        }
+        let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if (norm - 1.0).abs() > UNIT_QUATERNION_TOLERANCE {
+            return fail(
+                "misalignment_quat",
+                format!(
+                    "has norm {norm}: must be a unit quaternion [w, x, y, z] (to {UNIT_QUATERNION_TOLERANCE})"
+                ),
+            );
+        }
+        positive("lsb", self.lsb)?;
+        positive("range", self.range)?;
+        positive("rate_hz", self.rate_hz)?;
+        if !(2..=32).contains(&self.bits) {
+            return fail(
+                "bits",
+                format!("{} is out of range: allowed 2..=32", self.bits),
+            );
+        }
+        let each = |field: &str, v: &[f64], check: fn(&str, f64) -> Result<f64, FieldError>| {
+            v.iter()
+                .enumerate()
+                .try_for_each(|(i, x)| check(&format!("{field}.{i}"), *x).map(|_| ()))
+        };
+        each("noise_std", &self.noise_std, non_negative)?;
+        each("random_walk", &self.random_walk, non_negative)?;
+        each(
+            "bias_instability.std",
+            &self.bias_instability.std,
+            non_negative,
+        )?;
+        each(
+            "bias_instability.correlation_time_s",
+            &self.bias_instability.correlation_time_s,
+            non_negative,
+        )?;
+        non_negative("time_jitter_ns", self.time_jitter_ns)?;
+        each("scale", &self.scale, finite)?;
+        each("nonorthogonality_rad", &self.nonorthogonality_rad, finite)?;
+        each("bias", &self.bias, finite)?;
+        for (i, row) in self.g_sensitivity.iter().enumerate() {
+            each(&format!("g_sensitivity.{i}"), row, finite)?;
+        }
+        each("lever_arm_m", &self.lever_arm_m, finite)?;
+        each("earth_rate_w", &self.earth_rate_w, finite)?;
+        let degree = self.bias_field.degree;
+        if degree != 0 && !(2..=bias_field::MAX_DEGREE).contains(&degree) {
+            return fail(
+                "bias_field.degree",
+                format!(
+                    "{degree} is out of range: 0 (no field) or 2..={}",
+                    bias_field::MAX_DEGREE
+                ),
+            );
+        }
+        let n = bias_field::harmonic_count(degree);
+        for (i, row) in self.bias_field.coefficients.iter().enumerate() {
+            let field = format!("bias_field.coefficients.{i}");
+            if row.len() != n {
+                return fail(
+                    &field,
+                    format!("has {} coefficients: degree {degree} needs {n}", row.len()),
+                );
+            }
+            each(&field, row, finite)?;
+        }
+        Ok(())
     }
 }
 
@@ -261,18 +365,12 @@ pub struct SensorModel {
 impl SensorModel {
     /// Builds the chain from a resolved truth.
     pub fn new(kind: SensorKind, t: &SensorTruth) -> SensorModel {
-        let q = crate::frames::quat_from_wxyz(t.misalignment_quat)
-            .unwrap_or_else(nalgebra::UnitQuaternion::identity);
+        let q = t.r_sa();
         let d = Matrix3::from_diagonal(&Vector3::new(
             1.0 + t.scale[0],
             1.0 + t.scale[1],
             1.0 + t.scale[2],
         ));
-        let rounding = if t.rounding == "truncate" {
-            crate::scenario::Rounding::Truncate
-        } else {
-            crate::scenario::Rounding::Nearest
-        };
         SensorModel {
             kind,
             r_sa: Rot::from_quat(q),
@@ -295,7 +393,7 @@ impl SensorModel {
                     }
                 }),
             ),
-            adc: Adc::new(t.range, t.bits, rounding),
+            adc: Adc::new(t.range, t.bits, t.rounding),
             rate_hz: t.rate_hz,
             time_jitter_ns: t.time_jitter_ns,
             source: match kind {

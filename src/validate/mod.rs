@@ -265,7 +265,7 @@ fn predict(
     phys: Option<&PhysicsContext>,
 ) -> Vec<Predicted> {
     let model = SensorModel::new(kind, truth);
-    let r_sa = quat_from_wxyz(truth.misalignment_quat).unwrap_or_else(UnitQuaternion::identity);
+    let r_sa = truth.r_sa();
     let mut scratch = Vec::new();
     let drift_var: [f64; 3] = std::array::from_fn(|j| {
         truth.bias_instability.std[j].powi(2) + truth.random_walk[j].powi(2) * duration_s / 2.0
@@ -575,8 +575,7 @@ impl Prediction {
         );
         let truths: Vec<Vector3<f64>> = data.segments.iter().map(|s| s.mean_true).collect();
         let pred_means: Vec<Vector3<f64>> = pred.iter().map(|p| p.mean).collect();
-        let injected =
-            quat_from_wxyz(truth.misalignment_quat).unwrap_or_else(UnitQuaternion::identity);
+        let injected = truth.r_sa();
         let converged = horn::horn(&truths, &pred_means).ok();
         let mut horn_cov = Matrix3::zeros();
         let mut horn_sd_rad = 0.0;
