@@ -114,7 +114,7 @@ fn evaluate_simulated(loaded: &scenario::Loaded, truth: &SensorTruth) -> Benchma
         segments,
         longest_static: None,
     };
-    benchmark(&data, "g", None, 0, None).unwrap()
+    benchmark(&data, SensorKind::Accelerometer, None, 0, None).unwrap()
 }
 
 /// The benchmark of the noise-free per-pose means.
@@ -156,7 +156,7 @@ fn evaluate(loaded: &scenario::Loaded, truth: &SensorTruth) -> Benchmark {
         segments,
         longest_static: None,
     };
-    benchmark(&data, "g", None, 0, None).unwrap()
+    benchmark(&data, SensorKind::Accelerometer, None, 0, None).unwrap()
 }
 
 fn loss(b: &Benchmark, t: &Target, mean_noise_mg: [f64; 3]) -> f64 {

@@ -38,7 +38,13 @@ pub fn dataset_bytes(data: &[u8]) {
         return;
     };
     let (steady, left_out) = d.steady();
-    let _ = crate::estimate::benchmark::benchmark(&steady, "g", Some(1e-3), left_out, None);
+    let _ = crate::estimate::benchmark::benchmark(
+        &steady,
+        SensorKind::Accelerometer,
+        Some(1e-3),
+        left_out,
+        None,
+    );
 }
 
 /// Any f64 bit patterns (NaN and infinities included) into Horn, the tilt estimator,

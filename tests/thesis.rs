@@ -311,7 +311,9 @@ fn segments_whose_true_input_varies_in_the_window_are_left_out() {
     // Power: without the filter the accelerometer's "noise" is the motion, hundreds of mg.
     let ds = read::read_dataset(&out).unwrap();
     let all = &ds.sensors[0];
-    let raw = imubench::estimate::benchmark::benchmark(all, "g", None, 0, None).unwrap();
+    let raw =
+        imubench::estimate::benchmark::benchmark(all, SensorKind::Accelerometer, None, 0, None)
+            .unwrap();
     assert!(
         raw.noise_std.iter().any(|s| *s > 0.1),
         "{:?}",

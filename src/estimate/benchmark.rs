@@ -6,6 +6,7 @@
 use super::{horn, stats, tilt};
 use crate::dataset::read::SensorData;
 use crate::frames::quat_to_wxyz;
+use crate::scenario::SensorKind;
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
 
@@ -111,8 +112,12 @@ pub struct SegmentBias {
 /// The thesis' benchmark of one sensor.
 #[derive(Debug, Clone, Serialize)]
 pub struct Benchmark {
-    /// The unit of every value.
-    pub unit: String,
+    /// The sensor, written as the unit of every value (`"unit": "g"` or `"deg/s"`).
+    #[serde(
+        rename = "unit",
+        serialize_with = "crate::scenario::sensor_unit::serialize"
+    )]
+    pub kind: SensorKind,
     /// Steady segments benchmarked (used rows, constant true input).
     pub segments: usize,
     /// Segments left out because their true input varies inside the acquisition window
@@ -171,7 +176,7 @@ fn rms(values: impl Iterator<Item = f64>) -> f64 {
 /// is recorded in the result. Fails only when there is no segment to benchmark.
 pub fn benchmark(
     data: &SensorData,
-    unit: &str,
+    kind: SensorKind,
     lsb: Option<f64>,
     segments_not_steady: usize,
     riding_accelerometer: Option<&SensorData>,
@@ -215,7 +220,10 @@ pub fn benchmark(
     let realignment_ratio = r_sa
         .map(|_| mean_sq(&bias_rms.before_realignment) / mean_sq(&bias_rms.before_mean_removal));
     let corr = stats::bias_axis_correlations(&biases);
-    let orientation = if unit == "g" && segs.iter().all(|s| s.rate_dps == 0.0) && r_sa.is_some() {
+    let orientation = if kind == SensorKind::Accelerometer
+        && segs.iter().all(|s| s.rate_dps == 0.0)
+        && r_sa.is_some()
+    {
         orientation(data, &biases)
     } else {
         None
@@ -224,7 +232,7 @@ pub fn benchmark(
     // rotation about the vertical adds the lever arm's centripetal term, which the model
     // does not have); a gyroscope on all its steady segments.
     let used: Vec<usize> = (0..segs.len())
-        .filter(|&i| unit != "g" || segs[i].rate_dps == 0.0)
+        .filter(|&i| kind != SensorKind::Accelerometer || segs[i].rate_dps == 0.0)
         .collect();
     let pick = |v: &[Vector3<f64>]| used.iter().map(|&i| v[i]).collect::<Vec<_>>();
     let accel = riding_accelerometer
@@ -233,7 +241,7 @@ pub fn benchmark(
     let (calibration, calibration_not_applicable) = match super::calibration::calibrate(
         &pick(&truths),
         &pick(&means),
-        unit == "g",
+        kind == SensorKind::Accelerometer,
         accel.as_deref(),
         r_sa.as_ref(),
     ) {
@@ -244,7 +252,7 @@ pub fn benchmark(
         Err(why) => (None, Some(why)),
     };
     Ok(Benchmark {
-        unit: unit.to_string(),
+        kind,
         calibration,
         calibration_not_applicable,
         segments: segs.len(),

@@ -99,16 +99,16 @@ struct Units {
 }
 
 fn units(kind: SensorKind, b: &Benchmark) -> Units {
-    let (bias, k, digits) = if b.unit == "g" {
+    let (bias, k, digits) = if b.kind == SensorKind::Accelerometer {
         ("milli-g".to_string(), 1e3, 2)
     } else {
-        (b.unit.clone(), 1.0, 3)
+        (b.kind.unit().to_string(), 1.0, 3)
     };
     Units {
         sensor: kind.key(),
         bias,
         k,
-        input: b.unit.clone(),
+        input: b.kind.unit().to_string(),
         digits,
     }
 }
@@ -1056,7 +1056,10 @@ pub fn residual_rotation(scenario: &str, b: &Benchmark) -> Option<Figure> {
 /// `R_SA^T y(g_A) - g_A`. Recovered: Eq. 3.2 after re-alignment by Horn's estimate.
 pub fn injected_vs_recovered(scenario: &str, b: &Benchmark, truth: &SensorTruth) -> Option<Figure> {
     let segs = &b.per_segment;
-    if segs.is_empty() || b.unit != "g" || segs.iter().any(|s| s.rate_dps != 0.0) {
+    if segs.is_empty()
+        || b.kind != SensorKind::Accelerometer
+        || segs.iter().any(|s| s.rate_dps != 0.0)
+    {
         return None;
     }
     let injected = injected_errors(segs, truth);
@@ -1173,9 +1176,9 @@ mod tests {
         );
     }
 
-    fn empty_benchmark(unit: &str) -> Benchmark {
+    fn empty_benchmark(kind: SensorKind) -> Benchmark {
         Benchmark {
-            unit: unit.into(),
+            kind,
             segments: 0,
             segments_not_steady: 0,
             allan: None,
@@ -1216,8 +1219,8 @@ mod tests {
             scenario: "empty".into(),
             description: String::new(),
             seed: 0,
-            accelerometer: Some(empty_benchmark("g")),
-            gyroscope: Some(empty_benchmark("deg/s")),
+            accelerometer: Some(empty_benchmark(SensorKind::Accelerometer)),
+            gyroscope: Some(empty_benchmark(SensorKind::Gyroscope)),
             not_applicable: Vec::new(),
             validation: None,
         };
@@ -1226,7 +1229,7 @@ mod tests {
 
     #[test]
     fn one_segment_draws_well_formed_figures() {
-        let mut b = empty_benchmark("g");
+        let mut b = empty_benchmark(SensorKind::Accelerometer);
         b.segments = 1;
         b.per_segment.push(SegmentBias {
             segment: 0,

@@ -96,12 +96,12 @@ fn pair(
 }
 
 fn sensor(out: &mut String, title: &str, b: &Benchmark, fig: Option<&ThesisFigures>) {
-    let (unit, k, digits) = if b.unit == "g" {
+    let (unit, k, digits) = if b.kind == crate::scenario::SensorKind::Accelerometer {
         ("milli-g", 1e3, 2)
     } else {
         ("deg/s", 1.0, 3)
     };
-    let tables = if b.unit == "g" {
+    let tables = if b.kind == crate::scenario::SensorKind::Accelerometer {
         ("3.1", "3.2")
     } else {
         ("3.3", "3.4")

@@ -35,7 +35,7 @@ fn pair(
 }
 
 fn sensor(out: &mut String, title: &str, b: &Benchmark, fig: Option<&ThesisFigures>) {
-    let (unit, k, digits) = if b.unit == "g" {
+    let (unit, k, digits) = if b.kind == crate::scenario::SensorKind::Accelerometer {
         ("milli-g", 1e3, 2)
     } else {
         ("deg/s", 1.0, 3)
@@ -65,7 +65,7 @@ fn sensor(out: &mut String, title: &str, b: &Benchmark, fig: Option<&ThesisFigur
             b.segments, b.segments_not_steady
         );
     }
-    let table = if b.unit == "g" {
+    let table = if b.kind == crate::scenario::SensorKind::Accelerometer {
         ("3.1", "3.2")
     } else {
         ("3.3", "3.4")

@@ -111,7 +111,7 @@ pub(crate) struct CalibrationTable {
 
 pub(crate) fn calibration_table(b: &Benchmark) -> Option<CalibrationTable> {
     let c = b.calibration.as_ref()?;
-    let (unit, k, digits) = if b.unit == "g" {
+    let (unit, k, digits) = if b.kind == crate::scenario::SensorKind::Accelerometer {
         ("milli-g", 1e3, 3)
     } else {
         ("deg/s", 1.0, 4)
@@ -184,8 +184,6 @@ pub fn build(dataset: &crate::dataset::read::Dataset, confidence: f64) -> Result
     let mut not_applicable = Vec::new();
     for data in &dataset.sensors {
         let t = truth.and_then(|t| t.get(&data.kind));
-        // The manifest's truth names the same sensor (checked on reading).
-        let unit = data.kind.unit();
         let (steady, left_out) = data.steady();
         // A gyroscope's g-sensitivity is fitted against the accelerometer on the same arm.
         let riding = (data.kind == SensorKind::Gyroscope)
@@ -198,7 +196,7 @@ pub fn build(dataset: &crate::dataset::read::Dataset, confidence: f64) -> Result
             .flatten();
         match crate::estimate::benchmark::benchmark(
             &steady,
-            unit,
+            data.kind,
             t.map(|t| t.lsb),
             left_out,
             riding,

@@ -244,7 +244,7 @@ impl SensorEstimate {
     /// imubench's own thesis estimates of one sensor.
     pub fn from_benchmark(b: &Benchmark) -> SensorEstimate {
         SensorEstimate {
-            unit: Some(b.unit.clone()),
+            unit: Some(b.kind.unit().to_string()),
             misalignment_quat: b.misalignment_quat,
             misalignment_kind: b.misalignment_quat.map(|_| MisalignmentKind::Horn),
             noise_std: Some(b.noise_std),
