@@ -3,7 +3,7 @@
 //! [`super::validate`] turns it into a [`super::Scenario`] and writes the defaults it
 //! chose back into it, so the manifest records the fully resolved scenario.
 
-use super::spec::{Protocol, Rounding};
+use super::spec::{Protocol, Rounding, SensorKind};
 use serde::{Deserialize, Serialize};
 
 /// A whole scenario file.
@@ -258,181 +258,266 @@ pub struct RawSegment {
     pub to: Option<RawPose>,
 }
 
-/// `accelerometer.bias_field`.
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct RawAccelBiasField {
-    /// Highest spherical-harmonic degree L (2..=8).
+/// A per-sensor quantity as [`super::validate`] reads it: its key in the sensor's table,
+/// the raw value, and the factor from the key's unit to the sensor's (g or deg/s).
+#[derive(Debug)]
+pub struct Keyed<'a, T> {
+    /// Key in the sensor's table, e.g. `noise_std_mg`.
+    pub key: &'static str,
+    /// The value as written.
+    pub value: &'a T,
+    /// Multiplies the written value into the sensor's unit.
+    pub unit: f64,
+}
+
+/// A bias field as [`super::validate`] reads it.
+#[derive(Debug)]
+pub struct BiasFieldParts<'a> {
+    /// Highest spherical-harmonic degree L.
     pub degree: i64,
-    /// Target RMS over the sphere per axis, milli-g (coefficients drawn from the seed).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rms_mg: Option<RawAxes>,
-    /// Explicit coefficients per axis, milli-g, `(L+1)^2 - 4` each.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub coefficients_mg: Option<Vec<Vec<f64>>>,
+    /// Target RMS per axis.
+    pub rms: Keyed<'a, Option<RawAxes>>,
+    /// Explicit coefficients per axis.
+    pub coefficients: Keyed<'a, Option<Vec<Vec<f64>>>>,
 }
 
-/// `gyroscope.bias_field`.
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct RawGyroBiasField {
-    /// Highest spherical-harmonic degree L (2..=8).
-    pub degree: i64,
-    /// Target RMS over the sphere per axis, deg/s.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rms_dps: Option<RawAxes>,
-    /// Explicit coefficients per axis, deg/s, `(L+1)^2 - 4` each.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub coefficients_dps: Option<Vec<Vec<f64>>>,
-}
-
-/// `accelerometer.bias_instability`.
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct RawAccelBiasInstability {
-    /// Stationary std of the Gauss-Markov bias, milli-g.
-    pub std_mg: RawAxes,
-    /// Correlation time, seconds.
-    pub correlation_time_s: RawAxes,
-}
-
-/// `gyroscope.bias_instability`.
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct RawGyroBiasInstability {
-    /// Stationary std of the Gauss-Markov bias, deg/s.
-    pub std_dps: RawAxes,
-    /// Correlation time, seconds.
-    pub correlation_time_s: RawAxes,
-}
-
-/// `[accelerometer]`; values in the units their names carry.
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct RawAccelerometer {
-    /// Full scale, +-g.
-    pub range_g: f64,
+/// The keys both sensor tables share, borrowed for [`super::validate`]; defaults chosen
+/// there are written back through the `&mut` ones.
+#[derive(Debug)]
+pub struct SensorParts<'a> {
+    /// `accelerometer` or `gyroscope`: the prefix of every field path.
+    pub prefix: &'static str,
+    /// The sensor.
+    pub kind: SensorKind,
+    /// Full scale.
+    pub range: Keyed<'a, f64>,
     /// Converter resolution, bits.
     pub bits: i64,
     /// Output data rate, Hz.
     pub rate_hz: f64,
-    /// `"nearest"` (default) or `"truncate"`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rounding: Option<Rounding>,
-    /// White-noise std per sample, milli-g.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub noise_std_mg: Option<RawAxes>,
-    /// White-noise density, micro-g per sqrt(Hz).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub noise_density_ug_rthz: Option<RawAxes>,
-    /// Constant bias, milli-g.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub bias_mg: Option<RawAxes>,
+    /// Rounding mode (default written back).
+    pub rounding: &'a mut Option<Rounding>,
+    /// White-noise std per sample.
+    pub noise_std: Keyed<'a, Option<RawAxes>>,
+    /// White-noise density (its unit factor is per sqrt(Hz)).
+    pub noise_density: Keyed<'a, Option<RawAxes>>,
+    /// Constant bias.
+    pub bias: Keyed<'a, Option<RawAxes>>,
     /// Scale-factor error, ppm.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub scale_ppm: Option<RawAxes>,
-    /// Mounting misalignment `R_SA` as a rotation vector, degrees.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub misalignment_deg: Option<RawAxes>,
-    /// Non-orthogonality angles `[a, b, c]`, degrees.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub nonorthogonality_deg: Option<RawAxes>,
+    pub scale_ppm: &'a Option<RawAxes>,
+    /// Mounting misalignment, degrees.
+    pub misalignment_deg: &'a Option<RawAxes>,
+    /// Non-orthogonality, degrees.
+    pub nonorthogonality_deg: &'a Option<RawAxes>,
+    /// Bias random walk.
+    pub random_walk: Keyed<'a, Option<RawAxes>>,
+    /// Gauss-Markov std (keyed inside `bias_instability`) and correlation time.
+    pub bias_instability: Option<(Keyed<'a, RawAxes>, &'a RawAxes)>,
     /// Orientation-dependent bias.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub bias_field: Option<RawAccelBiasField>,
-    /// Bias random walk K, micro-g per sqrt(s).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub random_walk_ug_rths: Option<RawAxes>,
-    /// Gauss-Markov bias instability.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub bias_instability: Option<RawAccelBiasInstability>,
-    /// Std of the time-stamp jitter, nanoseconds.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub time_jitter_ns: Option<f64>,
-    /// Output low-pass filter's -3 dB frequency, Hz (physics).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub lowpass_cutoff_hz: Option<f64>,
-    /// Output low-pass filter's order, 1 or 2 (default 1).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub lowpass_order: Option<i64>,
-    /// The sample stamped `t_k` measures the motion at `t_k + time_offset_ms`, ms (physics).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub time_offset_ms: Option<f64>,
-    /// Scale-factor change per kelvin, ppm/K (physics; needs `[temperature]`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub temperature_scale_ppm_per_k: Option<RawAxes>,
-    /// Bias change per kelvin, milli-g/K (physics; needs `[temperature]`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub temperature_bias_mg_per_k: Option<RawAxes>,
-    /// Offset of the accelerometer from the centre of rotation, in A, millimetres (physics).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub lever_arm_mm: Option<RawAxes>,
+    pub bias_field: Option<BiasFieldParts<'a>>,
+    /// Time-stamp jitter, ns (default written back).
+    pub time_jitter_ns: &'a mut Option<f64>,
+    /// Low-pass cutoff, Hz.
+    pub lowpass_cutoff_hz: &'a Option<f64>,
+    /// Low-pass order (default written back).
+    pub lowpass_order: &'a mut Option<i64>,
+    /// Time offset, ms.
+    pub time_offset_ms: &'a Option<f64>,
+    /// Bias change per kelvin.
+    pub temperature_bias: Keyed<'a, Option<RawAxes>>,
+    /// Scale change per kelvin, ppm/K.
+    pub temperature_scale_ppm_per_k: &'a Option<RawAxes>,
 }
 
-/// `[gyroscope]`; values in the units their names carry.
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct RawGyroscope {
-    /// Full scale, +-deg/s.
-    pub range_dps: f64,
-    /// Converter resolution, bits.
-    pub bits: i64,
-    /// Output data rate, Hz.
-    pub rate_hz: f64,
-    /// `"nearest"` (default) or `"truncate"`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rounding: Option<Rounding>,
-    /// White-noise std per sample, deg/s.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub noise_std_dps: Option<RawAxes>,
-    /// White-noise density, milli-deg/s per sqrt(Hz).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub noise_density_mdps_rthz: Option<RawAxes>,
-    /// Constant bias, deg/s.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub bias_dps: Option<RawAxes>,
-    /// Scale-factor error, ppm.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub scale_ppm: Option<RawAxes>,
-    /// Mounting misalignment `R_SA` as a rotation vector, degrees.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub misalignment_deg: Option<RawAxes>,
-    /// Non-orthogonality angles `[a, b, c]`, degrees.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub nonorthogonality_deg: Option<RawAxes>,
-    /// Orientation-dependent bias.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub bias_field: Option<RawGyroBiasField>,
-    /// g-sensitivity, deg/s per g, 3x3 (rows: gyro axes; columns: acceleration axes in S).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub g_sensitivity_dps_per_g: Option<Vec<Vec<f64>>>,
-    /// Bias random walk K, deg/s per sqrt(s).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub random_walk_dps_rths: Option<RawAxes>,
-    /// Gauss-Markov bias instability.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub bias_instability: Option<RawGyroBiasInstability>,
-    /// Std of the time-stamp jitter, nanoseconds.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub time_jitter_ns: Option<f64>,
-    /// Output low-pass filter's -3 dB frequency, Hz (physics).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub lowpass_cutoff_hz: Option<f64>,
-    /// Output low-pass filter's order, 1 or 2 (default 1).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub lowpass_order: Option<i64>,
-    /// The sample stamped `t_k` measures the motion at `t_k + time_offset_ms`, ms (physics).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub time_offset_ms: Option<f64>,
-    /// Scale-factor change per kelvin, ppm/K (physics; needs `[temperature]`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub temperature_scale_ppm_per_k: Option<RawAxes>,
-    /// Bias change per kelvin, deg/s/K (physics; needs `[temperature]`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub temperature_bias_dps_per_k: Option<RawAxes>,
-    /// Latitude of the lab: the gyroscope sees the Earth's rotation there, degrees (physics).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub earth_latitude_deg: Option<f64>,
+/// One sensor's table, its `bias_field` and `bias_instability` sub-tables, and its
+/// [`SensorParts`], from one field list: the two sensors differ only in the names (and
+/// units) of their unit-carrying keys and in a few keys of their own. (serde's `flatten`
+/// would share the list but does not combine with `deny_unknown_fields`.)
+macro_rules! raw_sensor {
+    (
+        $(#[$doc:meta])*
+        $name:ident, $bias_field:ident, $bias_instability:ident {
+            kind: $kind:expr,
+            unit: $unit:literal,
+            range: $range:literal,
+            noise_std: ($noise_std:literal, $noise_std_unit:expr),
+            noise_density: ($noise_density:literal, $noise_density_unit:expr),
+            bias: ($bias:literal, $bias_unit:expr),
+            random_walk: ($random_walk:literal, $random_walk_unit:expr),
+            bias_instability_std: ($bi_std:literal, $bi_std_unit:expr),
+            bias_field: ($rms:literal, $coefficients:literal, $bias_field_unit:expr),
+            temperature_bias: ($temperature_bias:literal, $temperature_bias_unit:expr),
+        }
+        own { $( $(#[$own_doc:meta])* $own:ident: $own_ty:ty, )* }
+    ) => {
+        #[doc = concat!("`", $unit, ".bias_field`.")]
+        #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+        #[serde(deny_unknown_fields)]
+        pub struct $bias_field {
+            /// Highest spherical-harmonic degree L (2..=8).
+            pub degree: i64,
+            /// Target RMS over the sphere per axis (coefficients drawn from the seed).
+            #[serde(rename = $rms, default, skip_serializing_if = "Option::is_none")]
+            pub rms: Option<RawAxes>,
+            /// Explicit coefficients per axis, `(L+1)^2 - 4` each.
+            #[serde(rename = $coefficients, default, skip_serializing_if = "Option::is_none")]
+            pub coefficients: Option<Vec<Vec<f64>>>,
+        }
+
+        #[doc = concat!("`", $unit, ".bias_instability`.")]
+        #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+        #[serde(deny_unknown_fields)]
+        pub struct $bias_instability {
+            /// Stationary std of the Gauss-Markov bias.
+            #[serde(rename = $bi_std)]
+            pub std: RawAxes,
+            /// Correlation time, seconds.
+            pub correlation_time_s: RawAxes,
+        }
+
+        $(#[$doc])*
+        #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+        #[serde(deny_unknown_fields)]
+        pub struct $name {
+            /// Full scale, +- the key's unit.
+            #[serde(rename = $range)]
+            pub range: f64,
+            /// Converter resolution, bits.
+            pub bits: i64,
+            /// Output data rate, Hz.
+            pub rate_hz: f64,
+            /// `"nearest"` (default) or `"truncate"`.
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub rounding: Option<Rounding>,
+            /// White-noise std per sample.
+            #[serde(rename = $noise_std, default, skip_serializing_if = "Option::is_none")]
+            pub noise_std: Option<RawAxes>,
+            /// White-noise density, per sqrt(Hz).
+            #[serde(rename = $noise_density, default, skip_serializing_if = "Option::is_none")]
+            pub noise_density: Option<RawAxes>,
+            /// Constant bias.
+            #[serde(rename = $bias, default, skip_serializing_if = "Option::is_none")]
+            pub bias: Option<RawAxes>,
+            /// Scale-factor error, ppm.
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub scale_ppm: Option<RawAxes>,
+            /// Mounting misalignment `R_SA` as a rotation vector, degrees.
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub misalignment_deg: Option<RawAxes>,
+            /// Non-orthogonality angles `[a, b, c]`, degrees.
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub nonorthogonality_deg: Option<RawAxes>,
+            /// Orientation-dependent bias.
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub bias_field: Option<$bias_field>,
+            /// Bias random walk K, per sqrt(s).
+            #[serde(rename = $random_walk, default, skip_serializing_if = "Option::is_none")]
+            pub random_walk: Option<RawAxes>,
+            /// Gauss-Markov bias instability.
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub bias_instability: Option<$bias_instability>,
+            /// Std of the time-stamp jitter, nanoseconds.
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub time_jitter_ns: Option<f64>,
+            /// Output low-pass filter's -3 dB frequency, Hz (physics).
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub lowpass_cutoff_hz: Option<f64>,
+            /// Output low-pass filter's order, 1 or 2 (default 1).
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub lowpass_order: Option<i64>,
+            /// The sample stamped `t_k` measures the motion at `t_k + time_offset_ms`, ms (physics).
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub time_offset_ms: Option<f64>,
+            /// Scale-factor change per kelvin, ppm/K (physics; needs `[temperature]`).
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub temperature_scale_ppm_per_k: Option<RawAxes>,
+            /// Bias change per kelvin (physics; needs `[temperature]`).
+            #[serde(rename = $temperature_bias, default, skip_serializing_if = "Option::is_none")]
+            pub temperature_bias_per_k: Option<RawAxes>,
+            $(
+                $(#[$own_doc])*
+                #[serde(default, skip_serializing_if = "Option::is_none")]
+                pub $own: Option<$own_ty>,
+            )*
+        }
+
+        impl $name {
+            /// The shared keys, for the one validation of both sensors.
+            pub fn parts(&mut self) -> SensorParts<'_> {
+                SensorParts {
+                    prefix: $unit,
+                    kind: $kind,
+                    range: Keyed { key: $range, value: &self.range, unit: 1.0 },
+                    bits: self.bits,
+                    rate_hz: self.rate_hz,
+                    rounding: &mut self.rounding,
+                    noise_std: Keyed { key: $noise_std, value: &self.noise_std, unit: $noise_std_unit },
+                    noise_density: Keyed { key: $noise_density, value: &self.noise_density, unit: $noise_density_unit },
+                    bias: Keyed { key: $bias, value: &self.bias, unit: $bias_unit },
+                    scale_ppm: &self.scale_ppm,
+                    misalignment_deg: &self.misalignment_deg,
+                    nonorthogonality_deg: &self.nonorthogonality_deg,
+                    random_walk: Keyed { key: $random_walk, value: &self.random_walk, unit: $random_walk_unit },
+                    bias_instability: self.bias_instability.as_ref().map(|b| {
+                        (Keyed { key: $bi_std, value: &b.std, unit: $bi_std_unit }, &b.correlation_time_s)
+                    }),
+                    bias_field: self.bias_field.as_ref().map(|b| BiasFieldParts {
+                        degree: b.degree,
+                        rms: Keyed { key: $rms, value: &b.rms, unit: $bias_field_unit },
+                        coefficients: Keyed { key: $coefficients, value: &b.coefficients, unit: $bias_field_unit },
+                    }),
+                    time_jitter_ns: &mut self.time_jitter_ns,
+                    lowpass_cutoff_hz: &self.lowpass_cutoff_hz,
+                    lowpass_order: &mut self.lowpass_order,
+                    time_offset_ms: &self.time_offset_ms,
+                    temperature_bias: Keyed { key: $temperature_bias, value: &self.temperature_bias_per_k, unit: $temperature_bias_unit },
+                    temperature_scale_ppm_per_k: &self.temperature_scale_ppm_per_k,
+                }
+            }
+        }
+    };
+}
+
+raw_sensor! {
+    /// `[accelerometer]`; values in the units their keys carry (g, milli-g, micro-g).
+    RawAccelerometer, RawAccelBiasField, RawAccelBiasInstability {
+        kind: SensorKind::Accelerometer,
+        unit: "accelerometer",
+        range: "range_g",
+        noise_std: ("noise_std_mg", 1e-3),
+        noise_density: ("noise_density_ug_rthz", 1e-6),
+        bias: ("bias_mg", 1e-3),
+        random_walk: ("random_walk_ug_rths", 1e-6),
+        bias_instability_std: ("std_mg", 1e-3),
+        bias_field: ("rms_mg", "coefficients_mg", 1e-3),
+        temperature_bias: ("temperature_bias_mg_per_k", 1e-3),
+    }
+    own {
+        /// Offset of the accelerometer from the centre of rotation, in A, millimetres (physics).
+        lever_arm_mm: RawAxes,
+    }
+}
+
+raw_sensor! {
+    /// `[gyroscope]`; values in the units their keys carry (deg/s, milli-deg/s).
+    RawGyroscope, RawGyroBiasField, RawGyroBiasInstability {
+        kind: SensorKind::Gyroscope,
+        unit: "gyroscope",
+        range: "range_dps",
+        noise_std: ("noise_std_dps", 1.0),
+        noise_density: ("noise_density_mdps_rthz", 1e-3),
+        bias: ("bias_dps", 1.0),
+        random_walk: ("random_walk_dps_rths", 1.0),
+        bias_instability_std: ("std_dps", 1.0),
+        bias_field: ("rms_dps", "coefficients_dps", 1.0),
+        temperature_bias: ("temperature_bias_dps_per_k", 1.0),
+    }
+    own {
+        /// g-sensitivity, deg/s per g, 3x3 (rows: gyro axes; columns: acceleration axes in S).
+        g_sensitivity_dps_per_g: Vec<Vec<f64>>,
+        /// Latitude of the lab: the gyroscope sees the Earth's rotation there, degrees (physics).
+        earth_latitude_deg: f64,
+    }
 }
 
 /// `[output]`.

@@ -404,43 +404,11 @@ fn validate_segment(prefix: &str, s: &mut RawSegment) -> Result<Segment> {
     })
 }
 
-/// A bias field's keys: degree, (rms key, rms), (coefficients key, coefficients), unit.
-struct BiasFieldKeys<'a> {
-    degree: i64,
-    rms: (&'static str, &'a Option<RawAxes>),
-    coefficients: (&'static str, &'a Option<Vec<Vec<f64>>>),
-    unit: f64,
-}
-
-/// The parts common to both sensors, in the sensor's unit.
-struct CommonSensor<'a> {
-    prefix: &'static str,
-    kind: SensorKind,
-    range: f64,
-    bits: i64,
-    rate_hz: f64,
-    rounding: &'a mut Option<Rounding>,
-    noise_std: (&'static str, &'a Option<RawAxes>, f64),
-    noise_density: (&'static str, &'a Option<RawAxes>, f64),
-    bias: (&'static str, &'a Option<RawAxes>, f64),
-    scale_ppm: &'a Option<RawAxes>,
-    misalignment_deg: &'a Option<RawAxes>,
-    nonorthogonality_deg: &'a Option<RawAxes>,
-    random_walk: (&'static str, &'a Option<RawAxes>, f64),
-    bias_instability: Option<(&'static str, &'a RawAxes, f64, &'a RawAxes)>,
-    bias_field: Option<BiasFieldKeys<'a>>,
-    time_jitter_ns: &'a mut Option<f64>,
-    lowpass_cutoff_hz: &'a Option<f64>,
-    lowpass_order: &'a mut Option<i64>,
-    time_offset_ms: &'a Option<f64>,
-    /// (bias key, bias per K, unit, scale ppm per K).
-    temperature: (&'static str, &'a Option<RawAxes>, f64, &'a Option<RawAxes>),
-}
-
-fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
+/// The checks both sensors share, on the keys of either table.
+fn validate_sensor(c: SensorParts<'_>) -> Result<SensorSpec> {
     let p = c.prefix;
     let f = |k: &str| format!("{p}.{k}");
-    let range = positive(&f(range_key), c.range)?;
+    let range = positive(&f(c.range.key), *c.range.value)?;
     if !(2..=32).contains(&c.bits) {
         return fail(
             &f("bits"),
@@ -455,28 +423,27 @@ fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
         );
     }
     let rounding = *c.rounding.get_or_insert(Rounding::Nearest);
-    let noise_std = match (c.noise_std.1, c.noise_density.1) {
+    let noise_std = match (c.noise_std.value, c.noise_density.value) {
         (Some(_), Some(_)) => {
             return fail(
-                &f(c.noise_density.0),
+                &f(c.noise_density.key),
                 format!(
                     "give either {} or {}, not both",
-                    c.noise_std.0, c.noise_density.0
+                    c.noise_std.key, c.noise_density.key
                 ),
             );
         }
-        (Some(_), None) => {
-            axes(&f(c.noise_std.0), c.noise_std.1, non_negative)?.map(|v| v * c.noise_std.2)
-        }
-        (None, Some(_)) => axes(&f(c.noise_density.0), c.noise_density.1, non_negative)?
-            .map(|v| v * c.noise_density.2 * rate_hz.sqrt()),
+        (Some(_), None) => axes(&f(c.noise_std.key), c.noise_std.value, non_negative)?
+            .map(|v| v * c.noise_std.unit),
+        (None, Some(_)) => axes(&f(c.noise_density.key), c.noise_density.value, non_negative)?
+            .map(|v| v * c.noise_density.unit * rate_hz.sqrt()),
         (None, None) => [0.0; 3],
     };
-    let bias = axes(&f(c.bias.0), c.bias.1, any_finite)?.map(|v| v * c.bias.2);
+    let bias = axes(&f(c.bias.key), c.bias.value, any_finite)?.map(|v| v * c.bias.unit);
     for (i, b) in bias.iter().enumerate() {
         if b.abs() >= range {
             return fail(
-                &format!("{}.{i}", f(c.bias.0)),
+                &format!("{}.{i}", f(c.bias.key)),
                 "exceeds the full-scale range",
             );
         }
@@ -498,17 +465,17 @@ fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
         |k, v| within(k, v, -30.0, 30.0),
     )?
     .map(f64::to_radians);
-    let random_walk =
-        axes(&f(c.random_walk.0), c.random_walk.1, non_negative)?.map(|v| v * c.random_walk.2);
+    let random_walk = axes(&f(c.random_walk.key), c.random_walk.value, non_negative)?
+        .map(|v| v * c.random_walk.unit);
     let (bi_std, bi_tau) = match c.bias_instability {
         None => ([0.0; 3], [0.0; 3]),
-        Some((std_key, std, unit, tau)) => {
+        Some((std, tau)) => {
             let std = axes(
-                &f(&format!("bias_instability.{std_key}")),
-                &Some(std.clone()),
+                &f(&format!("bias_instability.{}", std.key)),
+                &Some(std.value.clone()),
                 non_negative,
             )?
-            .map(|v| v * unit);
+            .map(|v| v * std.unit);
             let tau = axes(
                 &f("bias_instability.correlation_time_s"),
                 &Some(tau.clone()),
@@ -519,12 +486,13 @@ fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
     };
     let bias_field = match c.bias_field {
         None => None,
-        Some(BiasFieldKeys {
+        Some(BiasFieldParts {
             degree,
-            rms: (rms_key, rms),
-            coefficients: (coef_key, coef),
-            unit,
+            rms,
+            coefficients,
         }) => {
+            let (rms_key, rms, unit) = (rms.key, rms.value, rms.unit);
+            let (coef_key, coef) = (coefficients.key, coefficients.value);
             if !(2..=MAX_DEGREE as i64).contains(&degree) {
                 return fail(
                     &f("bias_field.degree"),
@@ -617,11 +585,13 @@ fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
             })
         }
     };
-    let (tb_key, tb, tb_unit, ts) = c.temperature;
-    let temperature_bias_per_k = axes(&f(tb_key), tb, any_finite)?.map(|v| v * tb_unit);
-    let temperature_scale_per_k = axes(&f("temperature_scale_ppm_per_k"), ts, |k, v| {
-        within(k, v, -10_000.0, 10_000.0)
-    })?
+    let tb = c.temperature_bias;
+    let temperature_bias_per_k = axes(&f(tb.key), tb.value, any_finite)?.map(|v| v * tb.unit);
+    let temperature_scale_per_k = axes(
+        &f("temperature_scale_ppm_per_k"),
+        c.temperature_scale_ppm_per_k,
+        |k, v| within(k, v, -10_000.0, 10_000.0),
+    )?
     .map(|v| v * 1e-6);
     let time_offset_ms = match c.time_offset_ms {
         Some(ms) => within(&f("time_offset_ms"), *ms, -1000.0, 1000.0)?,
@@ -655,45 +625,7 @@ fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
 }
 
 fn validate_accelerometer(a: &mut RawAccelerometer) -> Result<SensorSpec> {
-    let bf = a.bias_field.as_ref();
-    let mut spec = validate_sensor(
-        CommonSensor {
-            prefix: "accelerometer",
-            kind: SensorKind::Accelerometer,
-            range: a.range_g,
-            bits: a.bits,
-            rate_hz: a.rate_hz,
-            rounding: &mut a.rounding,
-            noise_std: ("noise_std_mg", &a.noise_std_mg, 1e-3),
-            noise_density: ("noise_density_ug_rthz", &a.noise_density_ug_rthz, 1e-6),
-            bias: ("bias_mg", &a.bias_mg, 1e-3),
-            scale_ppm: &a.scale_ppm,
-            misalignment_deg: &a.misalignment_deg,
-            nonorthogonality_deg: &a.nonorthogonality_deg,
-            random_walk: ("random_walk_ug_rths", &a.random_walk_ug_rths, 1e-6),
-            bias_instability: a
-                .bias_instability
-                .as_ref()
-                .map(|b| ("std_mg", &b.std_mg, 1e-3, &b.correlation_time_s)),
-            bias_field: bf.map(|b| BiasFieldKeys {
-                degree: b.degree,
-                rms: ("rms_mg", &b.rms_mg),
-                coefficients: ("coefficients_mg", &b.coefficients_mg),
-                unit: 1e-3,
-            }),
-            time_jitter_ns: &mut a.time_jitter_ns,
-            lowpass_cutoff_hz: &a.lowpass_cutoff_hz,
-            lowpass_order: &mut a.lowpass_order,
-            time_offset_ms: &a.time_offset_ms,
-            temperature: (
-                "temperature_bias_mg_per_k",
-                &a.temperature_bias_mg_per_k,
-                1e-3,
-                &a.temperature_scale_ppm_per_k,
-            ),
-        },
-        "range_g",
-    )?;
+    let mut spec = validate_sensor(a.parts())?;
     spec.physics.lever_arm_m = axes("accelerometer.lever_arm_mm", &a.lever_arm_mm, |k, v| {
         within(k, v, -5000.0, 5000.0)
     })?
@@ -702,45 +634,7 @@ fn validate_accelerometer(a: &mut RawAccelerometer) -> Result<SensorSpec> {
 }
 
 fn validate_gyroscope(g: &mut RawGyroscope) -> Result<SensorSpec> {
-    let bf = g.bias_field.as_ref();
-    let mut spec = validate_sensor(
-        CommonSensor {
-            prefix: "gyroscope",
-            kind: SensorKind::Gyroscope,
-            range: g.range_dps,
-            bits: g.bits,
-            rate_hz: g.rate_hz,
-            rounding: &mut g.rounding,
-            noise_std: ("noise_std_dps", &g.noise_std_dps, 1.0),
-            noise_density: ("noise_density_mdps_rthz", &g.noise_density_mdps_rthz, 1e-3),
-            bias: ("bias_dps", &g.bias_dps, 1.0),
-            scale_ppm: &g.scale_ppm,
-            misalignment_deg: &g.misalignment_deg,
-            nonorthogonality_deg: &g.nonorthogonality_deg,
-            random_walk: ("random_walk_dps_rths", &g.random_walk_dps_rths, 1.0),
-            bias_instability: g
-                .bias_instability
-                .as_ref()
-                .map(|b| ("std_dps", &b.std_dps, 1.0, &b.correlation_time_s)),
-            bias_field: bf.map(|b| BiasFieldKeys {
-                degree: b.degree,
-                rms: ("rms_dps", &b.rms_dps),
-                coefficients: ("coefficients_dps", &b.coefficients_dps),
-                unit: 1.0,
-            }),
-            time_jitter_ns: &mut g.time_jitter_ns,
-            lowpass_cutoff_hz: &g.lowpass_cutoff_hz,
-            lowpass_order: &mut g.lowpass_order,
-            time_offset_ms: &g.time_offset_ms,
-            temperature: (
-                "temperature_bias_dps_per_k",
-                &g.temperature_bias_dps_per_k,
-                1.0,
-                &g.temperature_scale_ppm_per_k,
-            ),
-        },
-        "range_dps",
-    )?;
+    let mut spec = validate_sensor(g.parts())?;
     if let Some(lat) = g.earth_latitude_deg {
         spec.physics.earth_latitude_deg =
             Some(within("gyroscope.earth_latitude_deg", lat, -90.0, 90.0)?);
