@@ -94,19 +94,18 @@ pub fn analyze(dataset: &Dataset, confidence: f64) -> Result<Analysis, AnalysisE
     let validation = m
         .truth
         .as_ref()
-        .map(|t| crate::validate::validate(t, &m.scenario, &benches, confidence));
+        .map(|t| crate::validate::validate(t, &dataset.scenario, &benches, confidence));
     let take = |k: SensorKind| {
         benches
             .iter()
             .find(|(data, _)| data.kind == k)
             .map(|(_, b)| b.clone())
     };
-    let meta = &m.scenario["scenario"];
     Ok(Analysis {
         report_version: REPORT_VERSION,
         imubench_version: env!("CARGO_PKG_VERSION").to_string(),
-        scenario: meta["name"].as_str().unwrap_or("").to_string(),
-        description: meta["description"].as_str().unwrap_or("").to_string(),
+        scenario: dataset.scenario.name.clone(),
+        description: dataset.scenario.description.clone(),
         seed: m.seed,
         accelerometer: take(SensorKind::Accelerometer),
         gyroscope: take(SensorKind::Gyroscope),
@@ -125,10 +124,7 @@ fn analyze_sensor(
     left_out: usize,
 ) -> Result<Benchmark, benchmark::BenchmarkError> {
     let truth = sensor_truth(dataset, data.kind);
-    let unit = truth
-        .map(|t| t.unit.clone())
-        .unwrap_or_else(|| data.kind.unit().to_string());
-    let mut b = benchmark::benchmark(steady, &unit, truth.map(|t| t.lsb), left_out)?;
+    let mut b = benchmark::benchmark(steady, data.kind, truth.map(|t| t.lsb), left_out)?;
     // A gyroscope's g-sensitivity is fitted against the accelerometer on the same arm.
     let riding = (data.kind == SensorKind::Gyroscope)
         .then(|| sensor(dataset, SensorKind::Accelerometer))
@@ -137,7 +133,7 @@ fn analyze_sensor(
         Ok(c) => b.calibration = Some(c),
         Err(why) => b.calibration_not_applicable = Some(why.to_string()),
     }
-    if let (Some(rec), Some(rate)) = (&data.longest_static, rate_hz(dataset, data.kind)) {
+    if let (Some(rec), Some(rate)) = (&data.longest_static, dataset.rate_hz(data.kind)) {
         b.allan = Some(allan::allan_report(rec.segment, &rec.samples, rate));
         if data.kind == SensorKind::Gyroscope {
             b.dead_reckoning = gyro_dead_reckoning(dataset, &b, rec, rate);
@@ -188,14 +184,7 @@ fn sensor(dataset: &Dataset, kind: SensorKind) -> Option<&SensorData> {
 }
 
 fn sensor_truth(dataset: &Dataset, kind: SensorKind) -> Option<&crate::sensor::SensorTruth> {
-    dataset.manifest.truth.as_ref()?.get(kind.key())
-}
-
-/// A sensor's sample rate: the truth's, else the manifest's scenario's.
-fn rate_hz(dataset: &Dataset, kind: SensorKind) -> Option<f64> {
-    sensor_truth(dataset, kind)
-        .map(|t| t.rate_hz)
-        .or_else(|| dataset.manifest.scenario[kind.key()]["rate_hz"].as_f64())
+    dataset.manifest.truth.as_ref()?.get(&kind)
 }
 
 /// Dead reckoning on the gyroscope's long stretch where it is static (zero true rate),
@@ -217,7 +206,7 @@ fn gyro_dead_reckoning(
             .as_ref()
             .filter(|r| r.segment == rec.segment)?;
         let s = d.segments.iter().find(|s| s.segment == rec.segment)?;
-        let rate = rate_hz(dataset, SensorKind::Accelerometer)?;
+        let rate = dataset.rate_hz(SensorKind::Accelerometer)?;
         Some((r.samples.as_slice(), rate, s.mean_true))
     });
     dead_reckoning::dead_reckoning(rec.segment, rec.first_row, &rec.samples, rate, g, accel)

@@ -38,7 +38,14 @@ pub fn dataset_bytes(data: &[u8]) {
         return;
     };
     let (steady, left_out) = d.steady();
-    if crate::estimate::benchmark::benchmark(&steady, "g", Some(1e-3), left_out).is_ok() {
+    if crate::estimate::benchmark::benchmark(
+        &steady,
+        SensorKind::Accelerometer,
+        Some(1e-3),
+        left_out,
+    )
+    .is_ok()
+    {
         let _ = crate::analysis::full_calibration(SensorKind::Accelerometer, &steady, None);
     }
 }

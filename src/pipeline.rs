@@ -89,7 +89,7 @@ pub fn write_into_with_progress(
     let mut rows = BTreeMap::new();
     for c in counts {
         let (kind, n) = c?;
-        manifest.samples.insert(kind.key().to_string(), n);
+        manifest.samples.insert(kind, n);
         rows.insert(kind, (n, scn.arm.segments.len()));
     }
     if scn.euroc {
@@ -124,12 +124,13 @@ pub fn simulate_in_memory(loaded: &Loaded) -> read::Dataset {
             Ok(())
         })
         .unwrap_or_else(|never| match never {});
-        manifest.samples.insert(kind.key().to_string(), n);
+        manifest.samples.insert(*kind, n);
         sensors.push(acc.finish(*kind));
     }
     read::Dataset {
         dir: std::path::PathBuf::new(),
         manifest,
+        scenario: scn.clone(),
         sensors,
     }
 }

@@ -5,7 +5,7 @@ use crate::common::*;
 use imubench::dataset::read;
 use imubench::frames::{quat_from_wxyz, quat_to_wxyz};
 use imubench::pipeline;
-
+use imubench::scenario::SensorKind;
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// Generates a preset with `seed` into a temp dir and reads it back.
@@ -34,11 +34,11 @@ fn size_and_power(preset_name: &str, seeds: std::ops::Range<u64>) -> (usize, usi
             .unwrap();
         // Turn the injected R_SA by 3 tolerances about an axis that changes with the seed.
         let key = if preset_name.contains("gyro") {
-            "gyroscope"
+            SensorKind::Gyroscope
         } else {
-            "accelerometer"
+            SensorKind::Accelerometer
         };
-        let truth = ds.manifest.truth.as_mut().unwrap().get_mut(key).unwrap();
+        let truth = ds.manifest.truth.as_mut().unwrap().get_mut(&key).unwrap();
         let axis = nalgebra::Unit::new_normalize(Vector3::new(1.0, (seed % 7) as f64 - 3.0, 2.0));
         let turn =
             UnitQuaternion::from_axis_angle(&axis, (3.0 * mis.numbers().tolerance).to_radians());
@@ -316,7 +316,8 @@ fn segments_whose_true_input_varies_in_the_window_are_left_out() {
     // Power: without the filter the accelerometer's "noise" is the motion, hundreds of mg.
     let ds = read::read_dataset(&out).unwrap();
     let all = &ds.sensors[0];
-    let raw = imubench::estimate::benchmark::benchmark(all, "g", None, 0).unwrap();
+    let raw =
+        imubench::estimate::benchmark::benchmark(all, SensorKind::Accelerometer, None, 0).unwrap();
     assert!(
         raw.noise_std.iter().any(|s| *s > 0.1),
         "{:?}",

@@ -25,10 +25,9 @@ pub fn manifest_of(loaded: &Loaded) -> (Manifest, BTreeMap<SensorKind, SensorTru
         .sensors()
         .map(|s| (s.kind, SensorTruth::resolve(s, scn.seed)))
         .collect();
-    let mut resolved = serde_json::to_value(&loaded.resolved).unwrap_or(serde_json::Value::Null);
-    if let Some(meta) = resolved.get_mut("scenario").and_then(|m| m.as_object_mut()) {
-        meta.insert("seed".into(), serde_json::Value::from(scn.seed));
-    }
+    let mut resolved = loaded.resolved.clone();
+    // A sweep trial runs the resolved scenario under its own seed.
+    resolved.scenario.seed = scn.seed;
     let manifest = Manifest {
         format_version: FORMAT_VERSION,
         imubench_version: env!("CARGO_PKG_VERSION").to_string(),
@@ -37,15 +36,10 @@ pub fn manifest_of(loaded: &Loaded) -> (Manifest, BTreeMap<SensorKind, SensorTru
         ideal: scn.ideal,
         files: truths
             .keys()
-            .map(|k| (k.key().to_string(), k.file_name().to_string()))
+            .map(|k| (*k, k.file_name().to_string()))
             .collect(),
         samples: BTreeMap::new(),
-        truth: Some(
-            truths
-                .iter()
-                .map(|(k, t)| (k.key().to_string(), t.clone()))
-                .collect(),
-        ),
+        truth: Some(truths.clone()),
     };
     (manifest, truths)
 }

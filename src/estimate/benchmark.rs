@@ -6,6 +6,7 @@
 use super::{horn, stats, tilt};
 use crate::dataset::read::SensorData;
 use crate::frames::quat_to_wxyz;
+use crate::scenario::SensorKind;
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
 
@@ -111,8 +112,12 @@ pub struct SegmentBias {
 /// The thesis' benchmark of one sensor.
 #[derive(Debug, Clone, Serialize)]
 pub struct Benchmark {
-    /// The unit of every value.
-    pub unit: String,
+    /// The sensor, written as the unit of every value (`"unit": "g"` or `"deg/s"`).
+    #[serde(
+        rename = "unit",
+        serialize_with = "crate::scenario::sensor_unit::serialize"
+    )]
+    pub kind: SensorKind,
     /// Steady segments benchmarked (used rows, constant true input).
     pub segments: usize,
     /// Segments left out because their true input varies inside the acquisition window
@@ -193,7 +198,7 @@ pub enum BenchmarkError {
 /// by [`crate::analysis`].
 pub fn benchmark(
     data: &SensorData,
-    unit: &str,
+    kind: SensorKind,
     lsb: Option<f64>,
     segments_not_steady: usize,
 ) -> Result<Benchmark, BenchmarkError> {
@@ -236,13 +241,16 @@ pub fn benchmark(
     let realignment_ratio = r_sa
         .map(|_| mean_sq(&bias_rms.before_realignment) / mean_sq(&bias_rms.before_mean_removal));
     let corr = stats::bias_axis_correlations(&biases);
-    let orientation = if unit == "g" && segs.iter().all(|s| s.rate_dps == 0.0) && r_sa.is_some() {
+    let orientation = if kind == SensorKind::Accelerometer
+        && segs.iter().all(|s| s.rate_dps == 0.0)
+        && r_sa.is_some()
+    {
         orientation(data, &biases)
     } else {
         None
     };
     Ok(Benchmark {
-        unit: unit.to_string(),
+        kind,
         calibration: None,
         calibration_not_applicable: None,
         segments: segs.len(),

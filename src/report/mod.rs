@@ -87,7 +87,7 @@ pub(crate) struct CalibrationTable {
 
 pub(crate) fn calibration_table(b: &Benchmark) -> Option<CalibrationTable> {
     let c = b.calibration.as_ref()?;
-    let (unit, k, digits) = if b.unit == "g" {
+    let (unit, k, digits) = if b.kind == crate::scenario::SensorKind::Accelerometer {
         ("milli-g", 1e3, 3)
     } else {
         ("deg/s", 1.0, 4)

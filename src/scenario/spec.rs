@@ -1,13 +1,29 @@
 //! The validated scenario: numbers in the units the simulator computes in (g or deg/s for
 //! sensor values, radians for angles, nanoseconds for time), every value checked.
 
-/// Which sensor a spec, stream or file belongs to.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+use serde::{Deserialize, Serialize};
+
+/// Which sensor a spec, stream or file belongs to. Serialized as its manifest key
+/// (`"accelerometer"` / `"gyroscope"`); [`sensor_unit`] writes it as its unit instead.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum SensorKind {
     /// Accelerometer: values in g.
     Accelerometer,
     /// Gyroscope: values in deg/s.
     Gyroscope,
+}
+
+/// Read from a string (not serde's enum access), so that a map keyed by sensor names
+/// the key in the error paths `serde_path_to_error` gives (`truth.gyroscope.lsb`).
+impl<'de> Deserialize<'de> for SensorKind {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let key = String::deserialize(d)?;
+        SensorKind::ALL
+            .into_iter()
+            .find(|k| k.key() == key)
+            .ok_or_else(|| serde::de::Error::unknown_variant(&key, &["accelerometer", "gyroscope"]))
+    }
 }
 
 impl SensorKind {
@@ -19,6 +35,10 @@ impl SensorKind {
             SensorKind::Accelerometer => "g",
             SensorKind::Gyroscope => "deg/s",
         }
+    }
+    /// The kind whose unit is `unit` (`"g"` or `"deg/s"`).
+    pub fn from_unit(unit: &str) -> Option<SensorKind> {
+        SensorKind::ALL.into_iter().find(|k| k.unit() == unit)
     }
     /// The manifest / report key (`"accelerometer"` or `"gyroscope"`).
     pub fn key(self) -> &'static str {
@@ -36,8 +56,32 @@ impl SensorKind {
     }
 }
 
+/// A [`SensorKind`] written as its unit (`"g"` / `"deg/s"`), for
+/// `#[serde(with = "crate::scenario::sensor_unit")]` on a field that names a sensor by
+/// the unit of its values (the manifest's `truth.*.unit`, the report's `unit`).
+pub mod sensor_unit {
+    use super::SensorKind;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    /// Writes the kind's unit.
+    pub fn serialize<S: Serializer>(kind: &SensorKind, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(kind.unit())
+    }
+
+    /// Reads a unit back into its kind; any other string is an error.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<SensorKind, D::Error> {
+        let unit = String::deserialize(d)?;
+        SensorKind::from_unit(&unit).ok_or_else(|| {
+            serde::de::Error::custom(format!(
+                "unknown unit {unit:?}, expected \"g\" or \"deg/s\""
+            ))
+        })
+    }
+}
+
 /// How the converter maps a value to an integer count.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Rounding {
     /// Round to the nearest count (ties away from zero).
     Nearest,
@@ -248,7 +292,8 @@ impl Segment {
 }
 
 /// The arm protocol a scenario uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Protocol {
     /// The thesis' accelerometer protocol.
     StaticGrid,

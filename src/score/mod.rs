@@ -188,7 +188,9 @@ pub fn score(
     let truth = dataset.manifest.truth.as_ref().ok_or(ScoreError::NoTruth)?;
     estimate.check()?;
     for (key, _) in estimate.sensors() {
-        if !truth.contains_key(key) || !dataset.sensors.iter().any(|s| s.kind.key() == key) {
+        if !truth.keys().any(|k| k.key() == key)
+            || !dataset.sensors.iter().any(|s| s.kind.key() == key)
+        {
             return Err(EstimateError {
                 field: key.into(),
                 message: format!("the dataset has no {key} (with truth) to score against"),
@@ -200,17 +202,19 @@ pub fn score(
     let mut items = Vec::new();
     for data in &dataset.sensors {
         let key = data.kind.key();
-        let Some(t) = truth.get(key) else { continue };
+        let Some(t) = truth.get(&data.kind) else {
+            continue;
+        };
         let est = match data.kind {
             SensorKind::Accelerometer => estimate.accelerometer.as_ref(),
             SensorKind::Gyroscope => estimate.gyroscope.as_ref(),
         };
         if let Some(unit) = est.and_then(|e| e.unit.as_ref())
-            && *unit != t.unit
+            && *unit != t.kind.unit()
         {
             return Err(EstimateError {
                 field: format!("{key}.unit"),
-                message: format!("{unit:?}, but the manifest's unit is {:?}", t.unit),
+                message: format!("{unit:?}, but the manifest's unit is {:?}", t.kind.unit()),
             }
             .into());
         }
@@ -218,7 +222,7 @@ pub fn score(
         items.extend(sensor_items(
             &steady,
             t,
-            &dataset.manifest.scenario,
+            &dataset.scenario,
             est.unwrap_or(&empty),
             est.is_none(),
         )?);
@@ -237,7 +241,7 @@ const NOT_IN_ESTIMATE: &str = "not in the estimate";
 fn sensor_items(
     data: &SensorData,
     truth: &SensorTruth,
-    scenario: &serde_json::Value,
+    scenario: &crate::scenario::Scenario,
     est: &SensorEstimate,
     sensor_absent: bool,
 ) -> Result<Vec<Item>, ScoreError> {
