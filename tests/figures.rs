@@ -309,3 +309,64 @@ fn a_long_static_stretch_gets_allan_and_dead_reckoning_figures() {
     }
     check_html(&out, figs.len(), "s11");
 }
+
+/// The headings of `report.md` (`##` sections and `###` tables) in `dir`, and the text of
+/// `report.html`'s `<h2>` and `<h3>` elements.
+fn headings(dir: &Path) -> (Vec<String>, Vec<String>) {
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    let md: Vec<String> = md
+        .lines()
+        .filter_map(|l| l.strip_prefix("### ").or_else(|| l.strip_prefix("## ")))
+        .map(str::to_string)
+        .collect();
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    let doc = roxmltree::Document::parse_with_options(
+        &html,
+        roxmltree::ParsingOptions {
+            allow_dtd: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let html = doc
+        .descendants()
+        .filter(|n| matches!(n.tag_name().name(), "h2" | "h3"))
+        .map(|n| {
+            n.descendants()
+                .filter(|t| t.is_text())
+                .filter_map(|t| t.text())
+                .collect::<String>()
+        })
+        .collect();
+    (md, html)
+}
+
+#[test]
+fn every_table_heading_of_report_md_is_in_report_html() {
+    let tmp = tempfile::tempdir().unwrap();
+    for preset in ["thesis-iphone4-accel", "every-term"] {
+        let out = tmp.path().join(preset);
+        let (code, _, stderr) = imubench(
+            &[
+                "run",
+                &preset_path(preset),
+                "--quiet",
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            tmp.path(),
+        );
+        assert_eq!(code, 0, "{preset}: {stderr}");
+        let (md, html) = headings(&out);
+        assert!(
+            md.iter().filter(|h| h.contains("Table 3.")).count() >= 2,
+            "{preset}: the thesis tables are missing from report.md: {md:?}"
+        );
+        for h in &md {
+            assert!(
+                html.contains(h),
+                "{preset}: {h:?} not in report.html {html:?}"
+            );
+        }
+    }
+}

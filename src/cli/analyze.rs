@@ -120,7 +120,7 @@ pub fn analyze(args: &AnalyzeArgs) -> CmdResult {
     check_confidence(args.confidence)?;
     let report = analyze_dir(&args.dir, args.confidence)?;
     if !args.quiet {
-        print!("{}", markdown::to_markdown(&report));
+        print!("{}", markdown::to_text(&report));
     }
     outcome(&report)
 }
@@ -141,7 +141,7 @@ pub fn run(args: &RunArgs) -> CmdResult {
     let report = analyze_dir(staged.path(), args.confidence)?;
     staged.commit()?;
     if !args.sim.quiet {
-        print!("{}", markdown::to_markdown(&report));
+        print!("{}", markdown::to_text(&report));
         println!("\nwrote {}", dest.display());
     }
     outcome(&report)

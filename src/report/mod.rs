@@ -6,6 +6,8 @@
 pub mod figures;
 pub mod html;
 pub mod markdown;
+pub mod sections;
+pub mod table;
 pub mod thesis;
 
 use crate::estimate::benchmark::Benchmark;
@@ -98,73 +100,6 @@ pub fn imu_yaml(report: &Report, gravity_mps2: f64) -> Option<String> {
     let rate = rate?;
     let _ = writeln!(out, "rostopic: /imu0\nupdate_rate: {rate}  # [Hz]");
     Some(out)
-}
-
-/// The full calibration as a table for `report.md` and `report.html`: a heading, a
-/// sentence, and rows of three values already in the table's unit with their digits.
-pub(crate) struct CalibrationTable {
-    pub(crate) heading: String,
-    pub(crate) intro: String,
-    pub(crate) columns: [&'static str; 3],
-    pub(crate) rows: Vec<(String, [f64; 3], usize)>,
-}
-
-pub(crate) fn calibration_table(b: &Benchmark) -> Option<CalibrationTable> {
-    let c = b.calibration.as_ref()?;
-    let (unit, k, digits) = if b.unit == "g" {
-        ("milli-g", 1e3, 3)
-    } else {
-        ("deg/s", 1.0, 4)
-    };
-    let q = c.misalignment_quat;
-    let mut intro = format!(
-        "Model: {}, over {} segments. R_SA: {:.4} deg, quaternion [w, x, y, z] = [{:.6}, {:.6}, {:.6}, {:.6}].",
-        c.model, c.segments, c.misalignment_angle_deg, q[0], q[1], q[2], q[3]
-    );
-    if let Some(d) = c.horn_difference_deg {
-        intro.push_str(&format!(
-            " Horn's rotation differs from it by {d:.4} deg: what the thesis' Horn-only step absorbs of scale, non-orthogonality, bias and bias field on this grid."
-        ));
-    }
-    if let Some(why) = &c.bias_field_not_fitted {
-        intro.push_str(&format!(" Bias field: {why}."));
-    }
-    let mut rows = vec![
-        (
-            "scale error s, ppm".to_string(),
-            c.scale.map(|v| v * 1e6),
-            1,
-        ),
-        (
-            "non-orthogonality [a, b, c], deg".to_string(),
-            c.nonorthogonality_rad.map(f64::to_degrees),
-            4,
-        ),
-        (format!("bias b0, {unit}"), c.bias.map(|v| v * k), digits),
-    ];
-    if let Some(f) = &c.bias_field {
-        rows.push((
-            format!("bias field RMS (degree 2..{}), {unit}", f.degree),
-            f.rms.map(|v| v * k),
-            digits,
-        ));
-    }
-    rows.push((
-        format!("bias RMS after full calibration, {unit}"),
-        c.residual_bias_rms.map(|v| v * k),
-        digits,
-    ));
-    rows.push((
-        format!("bias RMS after Horn and bias average subtraction, {unit}"),
-        b.bias_rms.after_mean_removal.map(|v| v * k),
-        digits,
-    ));
-    Some(CalibrationTable {
-        heading: "Full calibration (beyond the thesis)".into(),
-        intro,
-        columns: ["x", "y", "z"],
-        rows,
-    })
 }
 
 /// `report.json` bytes.

@@ -1,0 +1,410 @@
+//! The report's tables, built once from a [`Report`] for `report.md`, `report.html` and
+//! the terminal: the thesis' Tables 3.1-3.4 and Fig. 3.5 per sensor (the published values
+//! under the simulated ones for the thesis presets), the full calibration, the dead
+//! reckoning and the validation checks.
+//!
+//! Digits, one rule per quantity: sensor values (noise, bias, bias RMS) 3 decimals in
+//! milli-g and 4 in deg/s; angles 4 decimals in degrees, orientation errors 2;
+//! quaternions 6; scale errors 1 in ppm; correlations 3; check values in scientific
+//! notation, 6 digits (tolerance 3).
+
+use super::Report;
+use super::table::{Cell, Column, Row, Section, Table, Verdict};
+use super::thesis::{self, ThesisFigures};
+use crate::estimate::benchmark::Benchmark;
+use crate::scenario::SensorKind;
+use crate::validate::{Check, Validation};
+
+/// Whether a benchmark is an accelerometer's (its values are in g) rather than a
+/// gyroscope's (deg/s).
+pub(crate) fn is_accelerometer(b: &Benchmark) -> bool {
+    b.unit == "g"
+}
+
+/// The unit a sensor's tables show its values in.
+struct TableUnit {
+    /// Unit name.
+    name: &'static str,
+    /// Factor from the dataset unit.
+    per_dataset_unit: f64,
+    /// Decimals.
+    digits: usize,
+}
+
+impl TableUnit {
+    fn of(b: &Benchmark) -> TableUnit {
+        if is_accelerometer(b) {
+            TableUnit {
+                name: "milli-g",
+                per_dataset_unit: 1e3,
+                digits: 3,
+            }
+        } else {
+            TableUnit {
+                name: "deg/s",
+                per_dataset_unit: 1.0,
+                digits: 4,
+            }
+        }
+    }
+
+    /// A value in the dataset unit, in this unit with its digits.
+    fn show(&self, v: f64) -> String {
+        format!("{:.d$}", v * self.per_dataset_unit, d = self.digits)
+    }
+
+    /// A value already in this unit, with its digits (the thesis' published values).
+    fn show_published(&self, v: f64) -> String {
+        format!("{v:.d$}", d = self.digits)
+    }
+}
+
+/// A row of three values after a label.
+fn triple(label: String, v: [f64; 3], show: impl Fn(f64) -> String) -> [String; 4] {
+    [label, show(v[0]), show(v[1]), show(v[2])]
+}
+
+fn three_columns(names: [&str; 3]) -> Vec<Column> {
+    let mut c = vec![Column::label("")];
+    c.extend(names.map(Column::number));
+    c
+}
+
+/// The simulated row and, for a thesis preset, the published one under it.
+fn simulated_and_published(
+    t: &mut Table,
+    u: &TableUnit,
+    prefix: &str,
+    simulated: [f64; 3],
+    published: Option<(&str, [f64; 3])>,
+) {
+    t.rows.push(Row::computed(triple(
+        format!("{prefix}simulated"),
+        simulated,
+        |v| u.show(v),
+    )));
+    if let Some((device, v)) = published {
+        t.rows.push(Row::published(triple(
+            format!("{prefix}thesis ({device})"),
+            v,
+            |v| u.show_published(v),
+        )));
+    }
+}
+
+fn angle(v: f64) -> String {
+    format!("{v:.4}")
+}
+
+fn quaternion(q: [f64; 4]) -> String {
+    format!("[{:.6}, {:.6}, {:.6}, {:.6}]", q[0], q[1], q[2], q[3])
+}
+
+fn sensor(title: &str, b: &Benchmark, fig: Option<&ThesisFigures>) -> Section {
+    let u = TableUnit::of(b);
+    let (noise_table, bias_table) = if is_accelerometer(b) {
+        ("3.1", "3.2")
+    } else {
+        ("3.3", "3.4")
+    };
+    let mut notes = vec![if b.segments_not_steady > 0 {
+        format!(
+            "{} steady segments benchmarked; {} left out because their true input varies inside the window. Values in {}.",
+            b.segments, b.segments_not_steady, u.name
+        )
+    } else {
+        format!(
+            "{} segments with used samples; values in {}.",
+            b.segments, u.name
+        )
+    }];
+    match (&b.misalignment_quat, &b.misalignment_not_applicable) {
+        (Some(q), _) => notes.push(format!(
+            "Misalignment (Horn, estimate of R_SA): {} deg, quaternion [w, x, y, z] = {}",
+            angle(b.misalignment_angle_deg.unwrap_or(0.0)),
+            quaternion(*q)
+        )),
+        (None, Some(why)) => notes.push(format!("Misalignment: {why}")),
+        _ => {}
+    }
+    let published = |v: fn(&ThesisFigures) -> [f64; 3]| fig.map(|f| (f.device, v(f)));
+
+    let mut noise = Table::new(
+        "noise",
+        format!("Noise standard deviation (Table {noise_table}), {}", u.name),
+        three_columns(["σ_x", "σ_y", "σ_z"]),
+    );
+    simulated_and_published(&mut noise, &u, "", b.noise_std, published(|f| f.noise_std));
+    if let Some(q) = b.expected_quantization_std {
+        noise.notes.push(format!(
+            "Expected quantization noise LSB/√12: {} {}",
+            u.show(q),
+            u.name
+        ));
+    }
+
+    let mut bias = Table::new(
+        "bias-rms",
+        format!(
+            "RMS of the bias after re-alignment (Table {bias_table}), {}",
+            u.name
+        ),
+        three_columns(["e_x,RMS", "e_y,RMS", "e_z,RMS"]),
+    );
+    simulated_and_published(
+        &mut bias,
+        &u,
+        "before bias average subtraction: ",
+        b.bias_rms.before_mean_removal,
+        published(|f| f.bias_rms_before_mean_removal),
+    );
+    simulated_and_published(
+        &mut bias,
+        &u,
+        "after bias average subtraction: ",
+        b.bias_rms.after_mean_removal,
+        published(|f| f.bias_rms_after_mean_removal),
+    );
+    simulated_and_published(
+        &mut bias,
+        &u,
+        "before re-alignment: ",
+        b.bias_rms.before_realignment,
+        None,
+    );
+    if let Some(r) = b.realignment_ratio {
+        bias.notes.push(format!(
+            "Bias RMS before re-alignment / after: {r:.1} times"
+        ));
+    }
+    bias.notes.push(format!(
+        "Largest |bias| of a segment: {} {}",
+        u.show(b.max_abs_bias),
+        u.name
+    ));
+    let c = b.bias_axis_correlation;
+    let corr = |v: Option<f64>| v.map_or_else(|| "n/a".to_string(), |x| format!("{x:.3}"));
+    bias.notes.push(format!(
+        "Bias correlation between axes: xy {}, xz {}, yz {}",
+        corr(c[0]),
+        corr(c[1]),
+        corr(c[2])
+    ));
+
+    let mut tables = vec![noise, bias];
+    match (calibration(b, &u), &b.calibration_not_applicable) {
+        (Some(t), _) => tables.push(t),
+        (None, Some(why)) => notes.push(format!("Full calibration: {why}")),
+        (None, None) => {}
+    }
+    tables.extend(orientation(b, fig));
+    Section {
+        title: title.into(),
+        notes,
+        tables,
+    }
+}
+
+/// The full calibration (beyond the thesis): its model and rotation, then scale,
+/// non-orthogonality, bias, bias field and the residual bias beside Horn's.
+fn calibration(b: &Benchmark, u: &TableUnit) -> Option<Table> {
+    let c = b.calibration.as_ref()?;
+    let mut intro = format!(
+        "Model: {}, over {} segments. R_SA: {} deg, quaternion [w, x, y, z] = {}.",
+        c.model,
+        c.segments,
+        angle(c.misalignment_angle_deg),
+        quaternion(c.misalignment_quat)
+    );
+    if let Some(d) = c.horn_difference_deg {
+        intro.push_str(&format!(
+            " Horn's rotation differs from it by {} deg: what the thesis' Horn-only step absorbs of scale, non-orthogonality, bias and bias field on this grid.",
+            angle(d)
+        ));
+    }
+    if let Some(why) = &c.bias_field_not_fitted {
+        intro.push_str(&format!(" Bias field: {why}."));
+    }
+    let mut t = Table::new(
+        "calibration",
+        "Full calibration (beyond the thesis)",
+        three_columns(["x", "y", "z"]),
+    );
+    t.intro.push(intro);
+    let in_unit = |label: String, v: [f64; 3]| {
+        Row::computed(triple(format!("{label}, {}", u.name), v, |v| u.show(v)))
+    };
+    t.rows.push(Row::computed(triple(
+        "scale error s, ppm".into(),
+        c.scale,
+        |v| format!("{:.1}", v * 1e6),
+    )));
+    t.rows.push(Row::computed(triple(
+        "non-orthogonality [a, b, c], deg".into(),
+        c.nonorthogonality_rad,
+        |v| angle(v.to_degrees()),
+    )));
+    t.rows.push(in_unit("bias b0".into(), c.bias));
+    if let Some(f) = &c.bias_field {
+        t.rows.push(in_unit(
+            format!("bias field RMS (degree 2..{})", f.degree),
+            f.rms,
+        ));
+    }
+    t.rows.push(in_unit(
+        "bias RMS after full calibration".into(),
+        c.residual_bias_rms,
+    ));
+    t.rows.push(in_unit(
+        "bias RMS after Horn and bias average subtraction".into(),
+        b.bias_rms.after_mean_removal,
+    ));
+    Some(t)
+}
+
+/// The orientation error ranges from gravity (thesis Fig. 3.5).
+fn orientation(b: &Benchmark, fig: Option<&ThesisFigures>) -> Option<Table> {
+    let o = b.orientation.as_ref()?;
+    let mut t = Table::new(
+        "orientation",
+        format!(
+            "Orientation estimation error (Fig. 3.5), degrees, over {} poses with |θ| ≥ 30° (ψ = {} deg)",
+            o.poses_in_ranges, o.psi_deg
+        ),
+        vec![
+            Column::label(""),
+            Column::number("elevation φ"),
+            Column::number("rotation θ"),
+        ],
+    );
+    let range = |lo: f64, hi: f64| format!("{lo:.2} .. {hi:.2}");
+    if let (Some(e), Some(r)) = (o.elevation_error_deg, o.rotation_error_deg) {
+        t.rows.push(Row::computed([
+            "simulated".to_string(),
+            range(e.min, e.max),
+            range(r.min, r.max),
+        ]));
+    }
+    if let Some((f, (e, r))) = fig.and_then(|f| Some((f, f.orientation_error_deg?))) {
+        t.rows.push(Row::published([
+            format!("thesis ({})", f.device),
+            range(e[0], e[1]),
+            range(r[0], r[1]),
+        ]));
+    }
+    Some(t)
+}
+
+/// The gyroscope-only attitude drift on the static stretch (`gyroscope.dead_reckoning`).
+fn dead_reckoning(dr: &crate::estimate::dead_reckoning::DeadReckoning) -> Section {
+    let mut t = Table::new(
+        "dead-reckoning",
+        format!(
+            "Attitude error of the integrated gyroscope, segment {}, {:.1} s at {} Hz",
+            dr.segment, dr.duration_s, dr.rate_hz
+        ),
+        vec![
+            Column::number_in("t", "s"),
+            Column::number_in("error angle", "deg"),
+            Column::number_in("heading", "deg"),
+            Column::number_in("tilt", "deg"),
+            Column::number_in("accelerometer tilt", "deg"),
+        ],
+    );
+    t.intro.push(format!(
+        "Integration: {}. The accelerometer's tilt error is over the second before each time.",
+        dr.scheme
+    ));
+    for h in &dr.horizons {
+        t.rows.push(Row::computed([
+            format!("{:.1}", h.t_s),
+            angle(h.angle_deg),
+            angle(h.heading_deg),
+            angle(h.tilt_deg),
+            h.accel_tilt_deg.map_or("-".to_string(), angle),
+        ]));
+    }
+    Section {
+        title: "Dead reckoning (gyroscope only)".into(),
+        notes: Vec::new(),
+        tables: vec![t],
+    }
+}
+
+/// A validation check's row, and whether it passed: every page reads checks here.
+fn check_row(c: &Check) -> (Row, bool) {
+    let verdict = Cell {
+        text: if c.pass { "pass" } else { "FAIL" }.into(),
+        verdict: if c.pass { Verdict::Pass } else { Verdict::Fail },
+    };
+    let row = Row::computed([
+        Cell::from(c.check.as_str()),
+        Cell::from(format!("{:.6e}", c.estimate)),
+        Cell::from(format!("{:.6e}", c.truth)),
+        Cell::from(format!("{:.3e}", c.tolerance)),
+        verdict,
+        Cell::from(c.note.as_str()),
+    ]);
+    (row, c.pass)
+}
+
+fn validation(v: Option<&Validation>) -> Section {
+    let Some(v) = v else {
+        return Section {
+            title: "Validation".into(),
+            notes: vec!["A recording (no truth in the manifest): benchmark tables only.".into()],
+            tables: Vec::new(),
+        };
+    };
+    let mut t = Table::new(
+        "validation",
+        "Checks against the injected truth",
+        vec![
+            Column::label("check"),
+            Column::number("estimate"),
+            Column::number("truth"),
+            Column::number("tolerance"),
+            Column::number("result"),
+            Column::prose("how the truth and tolerance were obtained"),
+        ],
+    );
+    let mut passed = 0;
+    for c in &v.checks {
+        let (row, pass) = check_row(c);
+        t.rows.push(row);
+        passed += pass as usize;
+    }
+    Section {
+        title: format!(
+            "Validation ({passed} of {} checks pass; run confidence {}, per check {:.6})",
+            v.checks.len(),
+            v.confidence,
+            v.per_check_confidence
+        ),
+        notes: Vec::new(),
+        tables: vec![t],
+    }
+}
+
+/// The report's sections, in page order.
+pub fn sections(report: &Report) -> Vec<Section> {
+    let fig = thesis::figures(&report.scenario);
+    let of = |kind: SensorKind| fig.as_ref().filter(|f| f.sensor == kind);
+    let mut out = Vec::new();
+    if let Some(b) = &report.accelerometer {
+        out.push(sensor("Accelerometer", b, of(SensorKind::Accelerometer)));
+    }
+    if let Some(b) = &report.gyroscope {
+        out.push(sensor("Gyroscope", b, of(SensorKind::Gyroscope)));
+        out.extend(b.dead_reckoning.as_ref().map(dead_reckoning));
+    }
+    if !report.not_applicable.is_empty() {
+        out.push(Section {
+            title: "Not applicable".into(),
+            notes: report.not_applicable.clone(),
+            tables: Vec::new(),
+        });
+    }
+    out.push(validation(report.validation.as_ref()));
+    out
+}
