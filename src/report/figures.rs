@@ -98,6 +98,11 @@ struct Units {
     digits: usize,
 }
 
+/// A benchmark's segments and plotting units; `None` when it has no segment to plot.
+fn segments_and_units(kind: SensorKind, b: &Benchmark) -> Option<(&[SegmentBias], Units)> {
+    (!b.per_segment.is_empty()).then(|| (b.per_segment.as_slice(), units(kind, b)))
+}
+
 fn units(kind: SensorKind, b: &Benchmark) -> Units {
     let (bias, k, digits) = if b.unit == "g" {
         ("milli-g".to_string(), 1e3, 2)
@@ -443,6 +448,33 @@ struct Cell {
     v: f64,
 }
 
+/// One panel of a row of three scatter plots.
+struct Scatter {
+    title: String,
+    points: Vec<(f64, f64)>,
+    xlabel: String,
+    ylabel: String,
+}
+
+/// Three scatter panels side by side on shared spans (one per axis or axis pair).
+fn three_scatters(title: &str, panels: [Scatter; 3], xspan: Span, yspan: Span) -> String {
+    render((WIDTH, 480), title, |body| {
+        for (p, a) in panels.iter().zip(body.split_evenly((1, 3)).iter()) {
+            scatter_panel(
+                a,
+                &p.title,
+                &p.points,
+                xspan,
+                yspan,
+                &p.xlabel,
+                &p.ylabel,
+                &[],
+            )?;
+        }
+        Ok(())
+    })
+}
+
 /// Distinct sorted values.
 fn distinct(values: impl Iterator<Item = f64>) -> Vec<f64> {
     let mut v: Vec<f64> = values.filter(|v| v.is_finite()).collect();
@@ -633,19 +665,55 @@ fn maps_with_bar(
     colour_bar(&bar, cmap, span, bar_label, MAP_TOP, MAP_BOTTOM)
 }
 
+/// Rows of three bias maps (one per axis) over elevation and `xlabel`, 300 pixels a row,
+/// on one diverging colour scale with its bar.
+fn bias_map_rows(
+    title: &str,
+    rows: usize,
+    panels: &[(String, Vec<Cell>)],
+    xlabel: &str,
+    span: Span,
+    u: &Units,
+) -> String {
+    render((WIDTH, 70 + rows as u32 * 300), title, |body| {
+        maps_with_bar(
+            body,
+            (rows, 3),
+            panels,
+            (xlabel, "elevation φ, deg"),
+            Cmap::Diverging,
+            span,
+            &format!("bias, {}", u.bias),
+        )
+    })
+}
+
+/// The legend of a chart's labelled series, in the figures' style.
+fn draw_legend<'a, 'b: 'a, CT: plotters::coord::CoordTranslate>(
+    chart: &mut ChartContext<'a, SVGBackend<'b>, CT>,
+    font_size: u32,
+    position: SeriesLabelPosition,
+) -> Res {
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(200, 200, 200))
+        .label_font((FONT, font_size))
+        .position(position)
+        .draw()?;
+    Ok(())
+}
+
 // ---------------------------------------------------------------------------------------
 // Figures
 
 /// Histograms of the bias per axis (thesis Fig. 3.1 for the accelerometer, Fig. 3.7 for the
 /// gyroscope), one bin range across the three axes; the red line is the mean.
 pub fn bias_histograms(scenario: &str, kind: SensorKind, b: &Benchmark) -> Option<Figure> {
-    if b.per_segment.is_empty() {
-        return None;
-    }
-    let u = units(kind, b);
+    let (segs, u) = segments_and_units(kind, b)?;
     let values: Vec<Vec<f64>> = (0..3).map(|i| biases(b, i, u.k)).collect();
     let span = Span::of(values.iter().flatten().copied())?.padded(0.02);
-    let n = b.per_segment.len();
+    let n = segs.len();
     let bins = ((n as f64).sqrt().ceil() as usize).clamp(5, 40);
     let title = format!(
         "{scenario}: {} bias per segment, histogram per axis{}",
@@ -677,12 +745,8 @@ pub fn bias_histograms(scenario: &str, kind: SensorKind, b: &Benchmark) -> Optio
         "Bias of each of the {n} segments after re-alignment (Eq. 3.2), per axis, in {}; {bins} bins over one range for the three axes; the red line marks the mean (the average bias).",
         u.bias
     );
-    Some(figure(
-        format!("{}-bias-histograms", u.sensor),
-        title,
-        caption,
-        svg,
-    ))
+    let name = format!("{}-bias-histograms", u.sensor);
+    Some(figure(name, title, caption, svg))
 }
 
 /// The grid coordinate drawn across: theta where it varies (static grid), else psi.
@@ -699,11 +763,7 @@ fn across(segs: &[SegmentBias]) -> (&'static str, fn(&SegmentBias) -> f64) {
 /// across the axes (thesis Fig. 3.2). On a rate grid (gyroscope) one row per rate, over
 /// the rotation axes' elevation and azimuth.
 pub fn bias_maps(scenario: &str, kind: SensorKind, b: &Benchmark) -> Option<Figure> {
-    let segs = &b.per_segment;
-    if segs.is_empty() {
-        return None;
-    }
-    let u = units(kind, b);
+    let (segs, u) = segments_and_units(kind, b)?;
     let rates = distinct(segs.iter().map(|s| s.rate_dps));
     let (xlabel, xof) = across(segs);
     let span = Span::symmetric(segs.iter().flat_map(|s| s.bias.map(|v| v * u.k)));
@@ -741,18 +801,7 @@ pub fn bias_maps(scenario: &str, kind: SensorKind, b: &Benchmark) -> Option<Figu
             thesis_fig(kind, "3.2", "")
         )
     };
-    let height = 70 + rows as u32 * 300;
-    let svg = render((WIDTH, height), &title, |body| {
-        maps_with_bar(
-            body,
-            (rows, 3),
-            &panels,
-            (xlabel, "elevation φ, deg"),
-            Cmap::Diverging,
-            span,
-            &format!("bias, {}", u.bias),
-        )
-    });
+    let svg = bias_map_rows(&title, rows, &panels, xlabel, span, &u);
     let caption = format!(
         "Bias after re-alignment per {} and axis, in {}, one colour scale for all panels (±{:.d$}){}.",
         if rate_grid {
@@ -769,22 +818,14 @@ pub fn bias_maps(scenario: &str, kind: SensorKind, b: &Benchmark) -> Option<Figu
         },
         d = u.digits
     );
-    Some(figure(
-        format!("{}-bias-map", u.sensor),
-        title,
-        caption,
-        svg,
-    ))
+    let name = format!("{}-bias-map", u.sensor);
+    Some(figure(name, title, caption, svg))
 }
 
 /// Bias against the true input of the same axis: acceleration (thesis Fig. 3.3) or rate.
 /// For a gyroscope whose segments are all static there is nothing to plot against.
 pub fn bias_vs_true(scenario: &str, kind: SensorKind, b: &Benchmark) -> Option<Figure> {
-    let segs = &b.per_segment;
-    if segs.is_empty() {
-        return None;
-    }
-    let u = units(kind, b);
+    let (segs, u) = segments_and_units(kind, b)?;
     let gyro = kind == SensorKind::Gyroscope;
     if gyro && segs.iter().all(|s| s.rate_dps == 0.0) {
         return None;
@@ -801,48 +842,31 @@ pub fn bias_vs_true(scenario: &str, kind: SensorKind, b: &Benchmark) -> Option<F
         u.sensor,
         thesis_fig(kind, fig, "")
     );
-    let svg = render((WIDTH, 480), &title, |body| {
-        for (i, a) in body.split_evenly((1, 3)).iter().enumerate() {
-            let pts: Vec<(f64, f64)> = segs
-                .iter()
-                .map(|s| (s.mean_true[i], s.bias[i] * u.k))
-                .collect();
-            scatter_panel(
-                a,
-                &format!(
-                    "{} axis ({})",
-                    AXES[i],
-                    fmt_corr(b.bias_vs_true_correlation[i])
-                ),
-                &pts,
-                xspan,
-                yspan,
-                &format!("true {} {what}, {}", AXES[i], u.input),
-                &format!("{} bias, {}", AXES[i], u.bias),
-                &[],
-            )?;
-        }
-        Ok(())
+    let panels = std::array::from_fn(|i| Scatter {
+        title: format!(
+            "{} axis ({})",
+            AXES[i],
+            fmt_corr(b.bias_vs_true_correlation[i])
+        ),
+        points: segs
+            .iter()
+            .map(|s| (s.mean_true[i], s.bias[i] * u.k))
+            .collect(),
+        xlabel: format!("true {} {what}, {}", AXES[i], u.input),
+        ylabel: format!("{} bias, {}", AXES[i], u.bias),
     });
+    let svg = three_scatters(&title, panels, xspan, yspan);
     let caption = format!(
         "Each point a segment: its bias after re-alignment (in {}) against the true {what} on the same axis (in {}); r is the Pearson correlation.",
         u.bias, u.input
     );
-    Some(figure(
-        format!("{}-bias-vs-{what}", u.sensor),
-        title,
-        caption,
-        svg,
-    ))
+    let name = format!("{}-bias-vs-{what}", u.sensor);
+    Some(figure(name, title, caption, svg))
 }
 
 /// Bias of one axis against another's: XY, XZ, YZ (thesis Fig. 3.4), one scale for all.
 pub fn bias_axis_pairs(scenario: &str, kind: SensorKind, b: &Benchmark) -> Option<Figure> {
-    let segs = &b.per_segment;
-    if segs.is_empty() {
-        return None;
-    }
-    let u = units(kind, b);
+    let (segs, u) = segments_and_units(kind, b)?;
     let span = Span::symmetric(segs.iter().flat_map(|s| s.bias.map(|v| v * u.k))).padded(0.06);
     let title = format!(
         "{scenario}: {} bias of one axis vs another{}",
@@ -850,41 +874,30 @@ pub fn bias_axis_pairs(scenario: &str, kind: SensorKind, b: &Benchmark) -> Optio
         thesis_fig(kind, "3.4", "")
     );
     let pairs = [(0usize, 1usize), (0, 2), (1, 2)];
-    let svg = render((WIDTH, 480), &title, |body| {
-        for (p, a) in body.split_evenly((1, 3)).iter().enumerate() {
-            let (i, j) = pairs[p];
-            let pts: Vec<(f64, f64)> = segs
+    let panels = std::array::from_fn(|p| {
+        let (i, j) = pairs[p];
+        Scatter {
+            title: format!(
+                "{} vs {} ({})",
+                AXES[j],
+                AXES[i],
+                fmt_corr(b.bias_axis_correlation[p])
+            ),
+            points: segs
                 .iter()
                 .map(|s| (s.bias[i] * u.k, s.bias[j] * u.k))
-                .collect();
-            scatter_panel(
-                a,
-                &format!(
-                    "{} vs {} ({})",
-                    AXES[j],
-                    AXES[i],
-                    fmt_corr(b.bias_axis_correlation[p])
-                ),
-                &pts,
-                span,
-                span,
-                &format!("{} bias, {}", AXES[i], u.bias),
-                &format!("{} bias, {}", AXES[j], u.bias),
-                &[],
-            )?;
+                .collect(),
+            xlabel: format!("{} bias, {}", AXES[i], u.bias),
+            ylabel: format!("{} bias, {}", AXES[j], u.bias),
         }
-        Ok(())
     });
+    let svg = three_scatters(&title, panels, span, span);
     let caption = format!(
         "Each point a segment: the bias after re-alignment on one axis against another's, in {}; r is the Pearson correlation.",
         u.bias
     );
-    Some(figure(
-        format!("{}-bias-axis-pairs", u.sensor),
-        title,
-        caption,
-        svg,
-    ))
+    let name = format!("{}-bias-axis-pairs", u.sensor);
+    Some(figure(name, title, caption, svg))
 }
 
 fn pose_cells(poses: &[PoseOrientation], f: fn(&PoseOrientation) -> f64) -> Vec<Cell> {
@@ -989,12 +1002,8 @@ pub fn orientation_error(scenario: &str, b: &Benchmark) -> Option<Figure> {
         range(o.rotation_error_deg),
         clamp_note(o, b.segments)
     );
-    Some(figure(
-        "accelerometer-orientation-error".into(),
-        title,
-        caption,
-        svg,
-    ))
+    let name = "accelerometer-orientation-error".into();
+    Some(figure(name, title, caption, svg))
 }
 
 /// The residual rotation after rotating back by the inverse of the estimated one: its
@@ -1041,12 +1050,8 @@ pub fn residual_rotation(scenario: &str, b: &Benchmark) -> Option<Figure> {
         "The commanded pose rotated back by the inverse of the estimated one leaves a residual rotation: the elevation of its axis and its angle, degrees. {}",
         clamp_note(o, b.segments)
     );
-    Some(figure(
-        "accelerometer-residual-rotation".into(),
-        title,
-        caption,
-        svg,
-    ))
+    let name = "accelerometer-residual-rotation".into();
+    Some(figure(name, title, caption, svg))
 }
 
 /// The error the simulator injected at each pose beside the bias the benchmark recovered
@@ -1091,17 +1096,7 @@ pub fn injected_vs_recovered(scenario: &str, b: &Benchmark, truth: &SensorTruth)
         })
         .collect();
     let title = format!("{scenario}: accelerometer injected error vs recovered bias, per pose");
-    let svg = render((WIDTH, 70 + 2 * 300), &title, |body| {
-        maps_with_bar(
-            body,
-            (2, 3),
-            &panels,
-            (xlabel, "elevation φ, deg"),
-            Cmap::Diverging,
-            span,
-            &format!("bias, {}", u.bias),
-        )
-    });
+    let svg = bias_map_rows(&title, 2, &panels, xlabel, span, &u);
     let caption = format!(
         "Top: the error the simulator injected at each commanded pose (constant bias, bias field at the gravity direction, scale and non-orthogonality), rotated into the arm frame by the true misalignment, in {b}. Bottom: the bias the benchmark recovered (Eq. 3.2, re-aligned by Horn's estimate). One colour scale (±{:.2}). RMS of recovered minus injected: X {:.2}, Y {:.2}, Z {:.2} {b}: noise, quantization, arm repeatability and the part of the bias that Horn's rotation absorbs.",
         span.hi,
@@ -1110,12 +1105,8 @@ pub fn injected_vs_recovered(scenario: &str, b: &Benchmark, truth: &SensorTruth)
         diff_rms[2],
         b = u.bias
     );
-    Some(figure(
-        "accelerometer-injected-vs-recovered".into(),
-        title,
-        caption,
-        svg,
-    ))
+    let name = "accelerometer-injected-vs-recovered".into();
+    Some(figure(name, title, caption, svg))
 }
 
 /// `R_SA^T y(g_A) - g_A` per segment, in the truth's unit (`y` the deterministic chain).
@@ -1376,13 +1367,7 @@ pub fn sweep_plot(
             chart.draw_series(line.iter().map(|p| Circle::new(*p, 4, colour.filled())))?;
         }
         if legend {
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(200, 200, 200))
-                .label_font((FONT, LABEL_SIZE))
-                .position(SeriesLabelPosition::UpperRight)
-                .draw()?;
+            draw_legend(&mut chart, LABEL_SIZE, SeriesLabelPosition::UpperRight)?;
         }
         Ok(())
     })

@@ -40,6 +40,57 @@ fn log_tick(v: f64) -> String {
     }
 }
 
+/// The plotting context of a log-log chart.
+type LogLog<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<LogCoord<f64>, LogCoord<f64>>>;
+
+/// A log-log chart on `area` over `(x, y)` with the figures' mesh and tick style;
+/// `(margin, y_label_area)` in pixels, `(x_desc, y_desc)` the axis descriptions.
+fn log_log_chart<'a, 'b>(
+    area: &'a Area<'b>,
+    caption: &str,
+    (margin, y_label_area): (u32, u32),
+    (x, y): (Span, Span),
+    (x_desc, y_desc): (&str, &str),
+) -> Result<LogLog<'a, 'b>, Box<dyn std::error::Error>> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, (FONT, CAPTION_SIZE))
+        .margin(margin)
+        .x_label_area_size(56)
+        .y_label_area_size(y_label_area)
+        .build_cartesian_2d((x.lo..x.hi).log_scale(), (y.lo..y.hi).log_scale())?;
+    let fmt = |v: &f64| log_tick(*v);
+    chart
+        .configure_mesh()
+        .light_line_style(RGBColor(238, 238, 238))
+        .max_light_lines(3)
+        .bold_line_style(RGBColor(215, 215, 215))
+        .x_label_formatter(&fmt)
+        .y_label_formatter(&fmt)
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style((FONT, LABEL_SIZE))
+        .axis_desc_style((FONT, DESC_SIZE))
+        .draw()?;
+    Ok(chart)
+}
+
+/// An identified slope's line, thin and labelled in the legend.
+fn slope_line(
+    chart: &mut LogLog<'_, '_>,
+    line: Vec<(f64, f64)>,
+    colour: RGBColor,
+    label: String,
+) -> Res {
+    chart
+        .draw_series(std::iter::once(PathElement::new(
+            line,
+            colour.stroke_width(1),
+        )))?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(1)));
+    Ok(())
+}
+
 /// `<sensor>-allan-deviation.svg`: the overlapping ADEV per axis on log-log axes with its
 /// bounds, the curve predicted from the injected model (with truth), and the identified
 /// slope -1/2 (white noise) and +1/2 (random walk) lines.
@@ -89,51 +140,22 @@ pub fn allan_deviation(
     let svg = render((WIDTH, 520), &title, |body| {
         for (j, area) in body.split_evenly((1, 3)).iter().enumerate() {
             let c = curves[j];
-            let mut chart = ChartBuilder::on(area)
-                .caption(format!("{} axis", AXES[j]), (FONT, CAPTION_SIZE))
-                .margin(10)
-                .x_label_area_size(56)
-                .y_label_area_size(72)
-                .build_cartesian_2d(
-                    (xspan.lo..xspan.hi).log_scale(),
-                    (yspan.lo..yspan.hi).log_scale(),
-                )?;
-            let fmt = |v: &f64| log_tick(*v);
-            chart
-                .configure_mesh()
-                .light_line_style(RGBColor(238, 238, 238))
-                .max_light_lines(3)
-                .bold_line_style(RGBColor(215, 215, 215))
-                .x_label_formatter(&fmt)
-                .y_label_formatter(&fmt)
-                .x_desc("tau, s")
-                .y_desc(format!("ADEV, {}", u.bias))
-                .label_style((FONT, LABEL_SIZE))
-                .axis_desc_style((FONT, DESC_SIZE))
-                .draw()?;
+            let mut chart = log_log_chart(
+                area,
+                &format!("{} axis", AXES[j]),
+                (10, 72),
+                (xspan, yspan),
+                ("tau, s", &format!("ADEV, {}", u.bias)),
+            )?;
             if let Some(n) = c.white_noise_density {
                 let line = inside(xspan, yspan, |t| n * u.k / t.sqrt());
-                chart
-                    .draw_series(std::iter::once(PathElement::new(
-                        line,
-                        SLOPE_COLOUR.stroke_width(1),
-                    )))?
-                    .label(format!("slope -1/2: N = {:.3e}", n * u.k))
-                    .legend(|(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], SLOPE_COLOUR.stroke_width(1))
-                    });
+                let label = format!("slope -1/2: N = {:.3e}", n * u.k);
+                slope_line(&mut chart, line, SLOPE_COLOUR, label)?;
             }
             if let Some(k) = c.random_walk {
                 let line = inside(xspan, yspan, |t| k * u.k * (t / 3.0).sqrt());
-                chart
-                    .draw_series(std::iter::once(PathElement::new(
-                        line,
-                        MARK_COLOUR.stroke_width(1),
-                    )))?
-                    .label(format!("slope +1/2: K = {:.3e}", k * u.k))
-                    .legend(|(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], MARK_COLOUR.stroke_width(1))
-                    });
+                let label = format!("slope +1/2: K = {:.3e}", k * u.k);
+                slope_line(&mut chart, line, MARK_COLOUR, label)?;
             }
             if let Some(p) = predicted.as_ref().map(|p| &p[j]).filter(|p| !p.is_empty()) {
                 let line: Vec<(f64, f64)> =
@@ -167,13 +189,7 @@ pub fn allan_deviation(
                 )?
                 .label("measured (95% bounds)")
                 .legend(|(x, y)| Circle::new((x + 10, y), 4, POINT_COLOUR.filled()));
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(200, 200, 200))
-                .label_font((FONT, LABEL_SIZE - 4))
-                .position(SeriesLabelPosition::UpperRight)
-                .draw()?;
+            draw_legend(&mut chart, LABEL_SIZE - 4, SeriesLabelPosition::UpperRight)?;
         }
         Ok(())
     });
@@ -181,12 +197,8 @@ pub fn allan_deviation(
         "Overlapping Allan deviation of the longest static stretch, per axis, in {} (log-log), at octave averaging times, with 95% bounds (white-noise degrees of freedom); orange: the slope -1/2 line of the identified white-noise density N (N / sqrt(tau)); red: the slope +1/2 line of the identified random walk K (K sqrt(tau / 3)); green (with truth): the closed-form curve of the injected white noise (quantized), random walk and Gauss-Markov terms that the validation checks against.",
         u.bias
     );
-    Some(figure(
-        format!("{}-allan-deviation", u.sensor),
-        title,
-        caption,
-        svg,
-    ))
+    let name = format!("{}-allan-deviation", u.sensor);
+    Some(figure(name, title, caption, svg))
 }
 
 /// `gyroscope-dead-reckoning.svg`: the attitude error angle of the gyroscope-only
@@ -230,31 +242,16 @@ pub fn dead_reckoning(
         dr.segment, dr.duration_s
     );
     let svg = render((WIDTH, 600), &title, |body| {
-        let mut chart = ChartBuilder::on(body)
-            .caption(
-                "attitude from the gyroscope alone, started at the truth",
-                (FONT, CAPTION_SIZE),
-            )
-            .margin(12)
-            .x_label_area_size(56)
-            .y_label_area_size(80)
-            .build_cartesian_2d(
-                (xspan.lo..xspan.hi).log_scale(),
-                (yspan.lo..yspan.hi).log_scale(),
-            )?;
-        let fmt = |v: &f64| log_tick(*v);
-        chart
-            .configure_mesh()
-            .light_line_style(RGBColor(238, 238, 238))
-            .max_light_lines(3)
-            .bold_line_style(RGBColor(215, 215, 215))
-            .x_label_formatter(&fmt)
-            .y_label_formatter(&fmt)
-            .x_desc("time since the start of the stretch, s")
-            .y_desc("attitude error, deg")
-            .label_style((FONT, LABEL_SIZE))
-            .axis_desc_style((FONT, DESC_SIZE))
-            .draw()?;
+        let mut chart = log_log_chart(
+            body,
+            "attitude from the gyroscope alone, started at the truth",
+            (12, 80),
+            (xspan, yspan),
+            (
+                "time since the start of the stretch, s",
+                "attitude error, deg",
+            ),
+        )?;
         let terms: [(&str, usize, RGBColor); 5] = [
             ("predicted rms (all terms)", 4, PRED_COLOUR),
             ("bias |b| t", 0, RGBColor(90, 90, 90)),
@@ -313,13 +310,7 @@ pub fn dead_reckoning(
             )?
             .label("error angle (measured)")
             .legend(|(x, y)| Circle::new((x + 10, y), 3, POINT_COLOUR.filled()));
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(200, 200, 200))
-            .label_font((FONT, LABEL_SIZE))
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()?;
+        draw_legend(&mut chart, LABEL_SIZE, SeriesLabelPosition::UpperLeft)?;
         Ok(())
     });
     let end = dr.horizons.last()?;
@@ -334,10 +325,6 @@ pub fn dead_reckoning(
                 "{t:.4} deg"
             ))
     );
-    Some(figure(
-        "gyroscope-dead-reckoning".to_string(),
-        title,
-        caption,
-        svg,
-    ))
+    let name = "gyroscope-dead-reckoning".to_string();
+    Some(figure(name, title, caption, svg))
 }
