@@ -19,5 +19,6 @@ mod output_safety;
 mod physics;
 mod properties;
 mod score;
+mod stability;
 mod sweep;
 mod thesis;
