@@ -69,7 +69,7 @@ pub fn simulate<E>(
         model.has_noise(),
     );
     let mut scratch = Vec::new();
-    // Physics stage (issue 7): `None` unless a lever arm, Earth rate, temperature,
+    // Optional physics stage: `None` unless a lever arm, Earth rate, temperature,
     // low-pass or time-offset term is on, so the default path below is unchanged (with a
     // stage, the fixed-hold shortcut is off and every sample goes through the stage).
     let mut phys = crate::physics::Stage::new(kind, truth_params, scenario.gravity_mps2);

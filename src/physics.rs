@@ -1,4 +1,4 @@
-//! Optional physics beyond the thesis (issue 7), each term off by default:
+//! Optional physics beyond the thesis, each term off by default:
 //!
 //! - **lever arm** (accelerometer): the sensor sits at `r` (in A, metres) from the centre
 //!   of rotation, so a rotation adds the acceleration `a_A = alpha x r + omega x (omega x r)`

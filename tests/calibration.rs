@@ -1,4 +1,4 @@
-//! Full calibration (issue "Beyond the thesis"): every calibration term injected on a
+//! Full calibration (beyond the thesis): every calibration term injected on a
 //! static grid is recovered within its tolerance, and a truth moved by a few tolerances
 //! fails the check that names it.
 

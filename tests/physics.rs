@@ -1,4 +1,4 @@
-//! Physics terms beyond the thesis (issue 7): lever arm, Earth rate, temperature and the
+//! Physics terms beyond the thesis: lever arm, Earth rate, temperature and the
 //! output low-pass filter. Each term changes the output by the amount its formula says,
 //! the validation predicts it (a correct estimator passes) and needs it (dropping the
 //! term from the manifest's truth fails), and bad values are exit 2 naming the field.

@@ -149,7 +149,7 @@ fn gyro_preset_reproduces_tables_3_3_and_3_4_and_the_realignment_ratio() {
     let rep = report::build(&ds, 0.99).unwrap();
     let g = rep.gyroscope.as_ref().unwrap();
     for j in 0..3 {
-        // Noise within 10%, bias RMS within 15% of the published entries (issue criteria).
+        // Noise within 10%, bias RMS within 15% of the published entries (the presets' tuning targets).
         assert!(
             (g.noise_std[j] / TABLE_3_3_IPHONE4[j] - 1.0).abs() < 0.10,
             "noise {j}: {}",
@@ -203,7 +203,7 @@ fn within(got: f64, want: f64, rel: f64) -> bool {
     (got / want - 1.0).abs() <= rel
 }
 
-/// Every published figure the issue names, for one accelerometer preset's benchmark.
+/// Every published figure a thesis accelerometer preset is tuned to, for its benchmark.
 fn reproduces(b: &imubench::estimate::benchmark::Benchmark, p: &Published) -> Result<(), String> {
     for j in 0..3 {
         let (noise, before, after) = (

@@ -1,4 +1,4 @@
-//! The thesis' estimators (An 2012), as pure functions on slices.
+//! The thesis' estimators (An 2012), and those beyond it, as pure functions on slices.
 //!
 //! Frames and signs follow the crate conventions: W has Z down along gravity; a pose is
 //! `R_WA = Rot(u(phi, psi), theta)`; gravity seen in A is `g_A = R_WA^T e_z` (an ideal
@@ -17,6 +17,10 @@
 //! | [`tilt_from_gravity`], [`nearest_equivalent`] | Sec. 3.1.3, Fig. 3.5 | psi fixed |
 //! | [`residual_rotation`] | Fig. 3.6 | `R_est^T R_cmd` |
 //! | [`roll_pitch`] | Eq. 1.1 | as corrected by the SPEC |
+//! | [`benchmark::benchmark`] | Ch. 3 | all of the above on one sensor's segments |
+//! | [`calibration::calibrate`] | beyond the thesis | misalignment, scale, non-orthogonality, bias, bias field, g-sensitivity by linear least squares on the segment means |
+//! | [`allan::allan_report`] | beyond the thesis | overlapping Allan deviation of the longest static stretch, noise terms read off its slopes (Kalibr's `imu.yaml`) |
+//! | [`dead_reckoning::dead_reckoning`] | beyond the thesis | gyroscope-only attitude integrated with quaternions over a static stretch: error angle, heading and tilt drift |
 //!
 //! Where the printed thesis has slips, the SPEC's corrections are used:
 //! - Eq. 2.2 as printed fits the rotation taking measurements to truth (the inverse of

@@ -19,7 +19,7 @@ pub struct RawScenario {
     /// `[gyroscope]`, if simulated.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gyroscope: Option<RawGyroscope>,
-    /// `[temperature]`: the temperature profile over the run (physics, issue 7).
+    /// `[temperature]`: the temperature profile over the run (an optional physics term).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub temperature: Option<RawTemperature>,
     /// `[output]`: what to write besides the dataset.

@@ -130,7 +130,7 @@ pub struct LowpassSpec {
     pub order: u32,
 }
 
-/// One sensor's optional physics terms (issue 7); all off by default.
+/// One sensor's optional physics terms (beyond the thesis); all off by default.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct PhysicsSpec {
     /// Lever arm of the accelerometer from the centre of rotation, in A, metres.

@@ -80,7 +80,7 @@ pub struct SensorTruth {
     /// `"nearest"` or `"truncate"`.
     pub rounding: String,
     /// Lever arm `r` of the accelerometer from the centre of rotation, in A, metres
-    /// (physics, issue 7). Written only when on; a manifest without it reads as zeros.
+    /// (an optional physics term). Written only when on; a manifest without it reads as zeros.
     #[serde(default, skip_serializing_if = "is_zero3")]
     pub lever_arm_m: [f64; 3],
     /// Earth rotation rate `Omega_W` in W (X north, Y east, Z down), `unit` (gyroscope).

@@ -188,7 +188,7 @@ fn resolved_scenario(scenario: &serde_json::Value) -> Option<crate::scenario::Sc
     crate::scenario::validate::validate(&mut raw).ok()
 }
 
-/// The physics terms (issue 7) as the prediction needs them: the resolved scenario (for
+/// The optional physics terms as the prediction needs them: the resolved scenario (for
 /// the commanded motion and time of every used sample) and the stage of the generator.
 pub(crate) struct PhysicsContext {
     scenario: crate::scenario::Scenario,
@@ -516,7 +516,7 @@ pub(crate) struct Prediction {
     pub(crate) truth_quat: [f64; 4],
     /// Used samples per segment.
     pub(crate) counts: Vec<f64>,
-    /// Physics terms (issue 7): `None` when off, `Some(true)` when predicted,
+    /// Optional physics terms: `None` when off, `Some(true)` when predicted,
     /// `Some(false)` when on but the manifest's scenario could not be re-read to predict them.
     pub(crate) physics: Option<bool>,
     /// The drift's covariance across segments, where there is drift and the scenario
