@@ -35,6 +35,7 @@ td.label, th.label { text-align: left; }
 tr.thesis td { color: #555; font-style: italic; }
 td.pass { color: #0a6b2b; font-weight: bold; }
 td.fail { color: #b00020; font-weight: bold; }
+th.note { text-align: left; }
 td.note { text-align: left; font-size: 0.8em; color: #555; max-width: 520px; }
 p.meta { color: #555; }
 figure { margin: 1.4em 0; }

@@ -4,9 +4,9 @@
 //! reckoning and the validation checks.
 //!
 //! Digits, one rule per quantity: sensor values (noise, bias, bias RMS) 3 decimals in
-//! milli-g and 4 in deg/s; angles 4 decimals in degrees, orientation errors 2;
-//! quaternions 6; scale errors 1 in ppm; correlations 3; check values in scientific
-//! notation, 6 digits (tolerance 3).
+//! milli-g and 4 in deg/s; the thesis' published values as printed there; angles 4
+//! decimals in degrees, orientation errors 2; quaternions 6; scale errors 1 in ppm;
+//! correlations 3; check values in scientific notation, 6 digits (tolerance 3).
 
 use super::Report;
 use super::table::{Cell, Column, Row, Section, Table, Verdict};
@@ -52,11 +52,6 @@ impl TableUnit {
     fn show(&self, v: f64) -> String {
         format!("{:.d$}", v * self.per_dataset_unit, d = self.digits)
     }
-
-    /// A value already in this unit, with its digits (the thesis' published values).
-    fn show_published(&self, v: f64) -> String {
-        format!("{v:.d$}", d = self.digits)
-    }
 }
 
 /// A row of three values after a label.
@@ -87,9 +82,14 @@ fn simulated_and_published(
         t.rows.push(Row::published(triple(
             format!("{prefix}thesis ({device})"),
             v,
-            |v| u.show_published(v),
+            published_value,
         )));
     }
+}
+
+/// A value the thesis published, with the digits it was printed with (shortest form).
+fn published_value(v: f64) -> String {
+    format!("{v}")
 }
 
 fn angle(v: f64) -> String {
@@ -286,10 +286,12 @@ fn orientation(b: &Benchmark, fig: Option<&ThesisFigures>) -> Option<Table> {
         ]));
     }
     if let Some((f, (e, r))) = fig.and_then(|f| Some((f, f.orientation_error_deg?))) {
+        let range =
+            |[lo, hi]: [f64; 2]| format!("{} .. {}", published_value(lo), published_value(hi));
         t.rows.push(Row::published([
             format!("thesis ({})", f.device),
-            range(e[0], e[1]),
-            range(r[0], r[1]),
+            range(e),
+            range(r),
         ]));
     }
     Some(t)
