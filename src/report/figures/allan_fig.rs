@@ -74,8 +74,8 @@ fn log_log_chart<'a, 'b>(
     Ok(chart)
 }
 
-/// An identified slope's line, thin and labelled in the legend.
-fn slope_line(
+/// A thin line labelled in the legend (an identified slope, a predicted term).
+fn labelled_line(
     chart: &mut LogLog<'_, '_>,
     line: Vec<(f64, f64)>,
     colour: RGBColor,
@@ -150,12 +150,12 @@ pub fn allan_deviation(
             if let Some(n) = c.white_noise_density {
                 let line = inside(xspan, yspan, |t| n * u.k / t.sqrt());
                 let label = format!("slope -1/2: N = {:.3e}", n * u.k);
-                slope_line(&mut chart, line, SLOPE_COLOUR, label)?;
+                labelled_line(&mut chart, line, SLOPE_COLOUR, label)?;
             }
             if let Some(k) = c.random_walk {
                 let line = inside(xspan, yspan, |t| k * u.k * (t / 3.0).sqrt());
                 let label = format!("slope +1/2: K = {:.3e}", k * u.k);
-                slope_line(&mut chart, line, MARK_COLOUR, label)?;
+                labelled_line(&mut chart, line, MARK_COLOUR, label)?;
             }
             if let Some(p) = predicted.as_ref().map(|p| &p[j]).filter(|p| !p.is_empty()) {
                 let line: Vec<(f64, f64)> =
@@ -290,15 +290,7 @@ pub fn dead_reckoning(
                 .zip(v.iter().copied())
                 .filter(|p| within(p.1))
                 .collect();
-            chart
-                .draw_series(std::iter::once(PathElement::new(
-                    line,
-                    colour.stroke_width(1),
-                )))?
-                .label(label)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(1))
-                });
+            labelled_line(&mut chart, line, colour, label.to_string())?;
         }
         chart
             .draw_series(
