@@ -20,5 +20,6 @@ mod output_safety;
 mod physics;
 mod properties;
 mod score;
+mod stability;
 mod sweep;
 mod thesis;

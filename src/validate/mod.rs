@@ -158,7 +158,7 @@ pub(crate) struct Predicted {
     pub(crate) square_sum_factor: f64,
 }
 
-/// The physics terms (issue 7) as the prediction needs them: the resolved scenario (for
+/// The optional physics terms as the prediction needs them: the resolved scenario (for
 /// the commanded motion and time of every used sample) and the stage of the generator.
 pub(crate) struct PhysicsContext<'a> {
     scenario: &'a Scenario,
