@@ -29,7 +29,6 @@ pub fn moments(adc: &Adc, y: f64, sigma: f64) -> Moments {
             m4: 0.0,
         };
     }
-    let lsb = adc.lsb;
     // Count c covers inputs [lo(c), lo(c) + lsb) with lo = (c - 0.5) lsb (nearest) or c lsb (truncate).
     let offset = match adc.rounding {
         Rounding::Nearest => 0.5,
@@ -39,6 +38,24 @@ pub fn moments(adc: &Adc, y: f64, sigma: f64) -> Moments {
     let c_max = adc.count(adc.range);
     let lo_c = adc.count(y - 8.0 * sigma).max(c_min);
     let hi_c = adc.count(y + 8.0 * sigma).min(c_max);
+    if hi_c - lo_c >= MAX_SUMMED_LEVELS {
+        return wide_moments(adc, y, sigma, offset);
+    }
+    summed_moments(adc, y, sigma, offset, lo_c..=hi_c)
+}
+
+/// The moments summed level by level over `levels` (those within 8 sigma of `y`).
+fn summed_moments(
+    adc: &Adc,
+    y: f64,
+    sigma: f64,
+    offset: f64,
+    levels: std::ops::RangeInclusive<i64>,
+) -> Moments {
+    let lsb = adc.lsb;
+    let c_min = adc.count(-adc.range);
+    let c_max = adc.count(adc.range);
+    let (lo_c, hi_c) = (*levels.start(), *levels.end());
     let mut probs = Vec::with_capacity((hi_c - lo_c + 1) as usize);
     for c in lo_c..=hi_c {
         let lower = if c == c_min {
@@ -67,6 +84,75 @@ pub fn moments(adc: &Adc, y: f64, sigma: f64) -> Moments {
         .sum::<f64>()
         / total;
     Moments { mean, var, m4 }
+}
+
+/// The most output levels [`moments`] sums one by one. Beyond it sigma exceeds 256 LSB
+/// (4096 levels over 16 sigma), where the rounding error is uniform and independent of the
+/// input to within `exp(-2 pi^2 (sigma / lsb)^2)`, far below f64 resolution, so the closed
+/// form of [`wide_moments`] is as exact (within a few sigma of a rail, to `(lsb / sigma)^2`
+/// relative, below 2e-5) and its cost does not grow with `2^bits`.
+pub const MAX_SUMMED_LEVELS: i64 = 4096;
+
+/// Binomial coefficients `C(k, j)`, k < 5.
+const BINOMIAL: [[f64; 5]; 5] = [
+    [1.0, 0.0, 0.0, 0.0, 0.0],
+    [1.0, 1.0, 0.0, 0.0, 0.0],
+    [1.0, 2.0, 1.0, 0.0, 0.0],
+    [1.0, 3.0, 3.0, 1.0, 0.0],
+    [1.0, 4.0, 6.0, 4.0, 1.0],
+];
+
+/// `E[Z^k; alpha < Z < beta]`, `Z ~ N(0, 1)`, for k = 0..=4 (the truncated-normal recursion
+/// `M_k = (k - 1) M_{k-2} + alpha^(k-1) phi(alpha) - beta^(k-1) phi(beta)`).
+fn truncated_normal_moments(alpha: f64, beta: f64) -> [f64; 5] {
+    let pdf = |z: f64| (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt();
+    // z^k phi(z), zero where phi underflows (also for infinite z, where it would be NaN).
+    let edge = |z: f64, k: i32| {
+        let p = pdf(z);
+        if p == 0.0 { 0.0 } else { z.powi(k) * p }
+    };
+    let tail = |k: i32| edge(alpha, k) - edge(beta, k);
+    let mut m = [0.0; 5];
+    m[0] = normal_cdf(beta) - normal_cdf(alpha);
+    m[1] = tail(0);
+    for k in 2..5 {
+        m[k] = (k - 1) as f64 * m[k - 2] + tail(k as i32 - 1);
+    }
+    m
+}
+
+/// The moments of [`moments`] when sigma spans more than [`MAX_SUMMED_LEVELS`] levels:
+/// between the rails the output is the input plus an independent uniform rounding error;
+/// each rail holds the normal tail beyond its threshold.
+fn wide_moments(adc: &Adc, y: f64, sigma: f64, offset: f64) -> Moments {
+    let lsb = adc.lsb;
+    let (c_min, c_max) = (adc.count(-adc.range), adc.count(adc.range));
+    // Interior counts c_min + 1 ..= c_max - 1 take the inputs [alpha, beta) (standardised).
+    let alpha = ((c_min as f64 + 1.0 - offset) * lsb - y) / sigma;
+    let beta = ((c_max as f64 - offset) * lsb - y) / sigma;
+    let z = truncated_normal_moments(alpha, beta);
+    // The rounding error out - in is uniform on [u0, u0 + lsb].
+    let u0 = (offset - 1.0) * lsb;
+    let u = |m: i32| ((u0 + lsb).powi(m + 1) - u0.powi(m + 1)) / ((m + 1) as f64 * lsb);
+    // Raw moments of d = out - y, weighted by probability (not yet normalised).
+    let (p_lo, p_hi) = (normal_cdf(alpha), normal_cdf(-beta));
+    let (d_lo, d_hi) = (adc.value(c_min) - y, adc.value(c_max) - y);
+    let mut raw = [0.0; 5];
+    for (k, r) in raw.iter_mut().enumerate() {
+        let interior: f64 = (0..=k)
+            .map(|j| BINOMIAL[k][j] * sigma.powi(j as i32) * z[j] * u((k - j) as i32))
+            .sum();
+        *r = interior + p_lo * d_lo.powi(k as i32) + p_hi * d_hi.powi(k as i32);
+    }
+    let e = |k: usize| raw[k] / raw[0];
+    let m = e(1);
+    let var = e(2) - m * m;
+    let m4 = e(4) - 4.0 * m * e(3) + 6.0 * m * m * e(2) - 3.0 * m.powi(4);
+    Moments {
+        mean: y + m,
+        var: var.max(0.0),
+        m4: m4.max(0.0),
+    }
 }
 
 /// Gauss-Hermite nodes and weights (probabilists', normalised to sum 1) for averaging a
@@ -103,6 +189,44 @@ mod tests {
         // With sigma -> 0 the output is the plain quantized value.
         let m = moments(&adc, 0.3 + 0.2 * lsb, 1e-9 * lsb);
         assert!((m.mean - adc.value(adc.count(0.3 + 0.2 * lsb))).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_closed_form_matches_the_level_sum_where_both_apply() {
+        for rounding in [Rounding::Nearest, Rounding::Truncate] {
+            let adc = Adc::new(2.0, 18, rounding);
+            let offset = match rounding {
+                Rounding::Nearest => 0.5,
+                Rounding::Truncate => 0.0,
+            };
+            let sigma = 300.0 * adc.lsb;
+            // Mid-range, and close enough to the upper rail that it holds a share.
+            for y in [0.123_456, 2.0 - 2.0 * sigma] {
+                let levels = adc.count(y - 8.0 * sigma).max(adc.count(-2.0))
+                    ..=adc.count(y + 8.0 * sigma).min(adc.count(2.0));
+                let summed = summed_moments(&adc, y, sigma, offset, levels);
+                let wide = wide_moments(&adc, y, sigma, offset);
+                // Away from the rails the two agree to rounding; at a rail the uniform
+                // error is cut by the rail's threshold, an effect of order (lsb / sigma)^2.
+                let tol = if y < 1.0 { 1e-10 } else { 1e-5 };
+                assert!(
+                    (summed.mean - wide.mean).abs() < tol * sigma,
+                    "{rounding:?} {y}"
+                );
+                assert!(
+                    (summed.var / wide.var - 1.0).abs() < tol,
+                    "{rounding:?} {y}"
+                );
+                assert!(
+                    (summed.m4 / wide.m4 - 1.0).abs() < 10.0 * tol,
+                    "{rounding:?} {y}"
+                );
+            }
+        }
+        // 32 bits with a milli-g noise: 10^7 levels, answered without summing them.
+        let adc = Adc::new(2.0, 32, Rounding::Nearest);
+        let m = moments(&adc, 0.5, 1e-3);
+        assert!((m.var / (1e-6 + adc.lsb * adc.lsb / 12.0) - 1.0).abs() < 1e-9);
     }
 
     #[test]
