@@ -347,10 +347,31 @@ impl Scenario {
         }
     }
 
-    /// How many samples the scenario produces, all sensors together.
+    /// How many samples the scenario produces, all sensors together: the one count that
+    /// every sample cap (`generate`, `run`, `validate`, `sweep`) compares. It saturates:
+    /// a count too large for u64 reads as `u64::MAX`, over every cap, never as a small one.
     pub fn total_samples(&self) -> u64 {
-        let d = self.arm.duration_ns() as f64 * 1e-9;
-        self.sensors().map(|s| (d * s.rate_hz).ceil() as u64).sum()
+        self.sensors()
+            .map(|s| self.sensor_samples(s))
+            .fold(0, u64::saturating_add)
+    }
+
+    /// How many samples one sensor produces over the trajectory, `ceil(duration * rate)`.
+    /// The duration is summed in u128, so that no number of segments wraps it; an
+    /// unrepresentable product (NaN included) reads as `u64::MAX`.
+    pub fn sensor_samples(&self, sensor: &SensorSpec) -> u64 {
+        let duration_ns: u128 = self
+            .arm
+            .segments
+            .iter()
+            .map(|s| s.duration_ns.max(0) as u128)
+            .sum();
+        let n = (duration_ns as f64 * 1e-9 * sensor.rate_hz).ceil();
+        if n.is_nan() || n >= u64::MAX as f64 {
+            u64::MAX
+        } else {
+            n.max(0.0) as u64
+        }
     }
 
     /// Why the EuRoC file cannot be written for this scenario, if it cannot: it pairs the

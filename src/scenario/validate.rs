@@ -124,6 +124,65 @@ fn grid(field: &str, raw: &Option<RawGrid>) -> Result<Vec<f64>> {
     Ok(values)
 }
 
+/// Output data rates, Hz: from one sample per 1000 s (slow drift logging) to 1 MHz, far
+/// above any MEMS output data rate; the sample period (at most 1e12 ns) fits a time stamp.
+pub const RATE_HZ: (f64, f64) = (1e-3, 1e6);
+/// Length of one segment (a hold, a rotation, a slew), seconds: from one period of the
+/// fastest rate to [`MAX_TOTAL_DURATION_S`].
+pub const SEGMENT_DURATION_S: (f64, f64) = (1e-6, MAX_TOTAL_DURATION_S);
+/// The longest a whole scenario may last, seconds (about 3.2 years): nanosecond time
+/// stamps reach 1e17 at most, 92 times below `i64::MAX`, so no sum or sample time of a
+/// valid scenario overflows.
+pub const MAX_TOTAL_DURATION_S: f64 = 1e8;
+/// Accelerometer full scale, g: 1 milli-g to 100 000 g (shock sensors); beyond it the
+/// converter's LSB and readings would leave f64's useful range.
+pub const RANGE_G: (f64, f64) = (1e-3, 1e5);
+/// Gyroscope full scale, deg/s: 1 milli-deg/s to 1e6 deg/s (MEMS parts stop at 4000).
+pub const RANGE_DPS: (f64, f64) = (1e-3, 1e6);
+/// The largest arm rotation rate, deg/s (about 280 turns a second).
+pub const MAX_ARM_RATE_DPS: f64 = 1e5;
+/// Gauss-Markov correlation time, seconds: a microsecond to about 300 years.
+pub const CORRELATION_TIME_S: (f64, f64) = (1e-6, 1e10);
+/// Settling oscillation frequency, Hz.
+pub const SETTLING_FREQUENCY_HZ: (f64, f64) = (1e-3, 1e4);
+/// Settling decay time constant, seconds.
+pub const SETTLING_DECAY_S: (f64, f64) = (1e-6, MAX_TOTAL_DURATION_S);
+
+fn within_range(field: &str, v: f64, (lo, hi): (f64, f64)) -> Result<f64> {
+    within(field, v, lo, hi)
+}
+
+/// A noise, drift or bias-field magnitude: at least 0 and at most the full-scale range
+/// (a larger one only saturates the converter, and its squares overflow f64).
+fn at_most_range(field: &str, values: [f64; 3], range: f64) -> Result<[f64; 3]> {
+    for (i, v) in values.iter().enumerate() {
+        if v.abs() > range {
+            return fail(
+                &format!("{field}.{i}"),
+                format!("{v:e} (in the range's unit) is larger than the full-scale range {range}"),
+            );
+        }
+    }
+    Ok(values)
+}
+
+/// The whole trajectory's length must stay below [`MAX_TOTAL_DURATION_S`]; summed in
+/// i128, so that no count of segments can wrap the sum.
+fn check_total_duration(field: &str, segments: &[Segment]) -> Result<()> {
+    let total_ns: i128 = segments.iter().map(|s| s.duration_ns as i128).sum();
+    let max_ns = (MAX_TOTAL_DURATION_S * 1e9) as i128;
+    if total_ns > max_ns {
+        return fail(
+            field,
+            format!(
+                "the trajectory lasts {:e} s in total: at most {MAX_TOTAL_DURATION_S:e} s",
+                total_ns as f64 * 1e-9
+            ),
+        );
+    }
+    Ok(())
+}
+
 /// The most segments a scenario may have: beyond it the segment list alone would not fit
 /// in memory (and no arm protocol needs it).
 pub const MAX_SEGMENTS: usize = 1_000_000;
@@ -210,7 +269,11 @@ fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
             raw.psi_deg.get_or_insert(RawGrid::One(0.0));
             let psis = grid("arm.psi_deg", &raw.psi_deg)?;
             let thetas = grid("arm.theta_deg", &raw.theta_deg)?;
-            let hold_s = positive("arm.hold_s", *raw.hold_s.get_or_insert(3.0))?;
+            let hold_s = within_range(
+                "arm.hold_s",
+                *raw.hold_s.get_or_insert(3.0),
+                SEGMENT_DURATION_S,
+            )?;
             let acquire = window(
                 "arm.acquire_s",
                 raw.acquire_s.get_or_insert(vec![1.0, 2.0]),
@@ -240,14 +303,18 @@ fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
             let rates = grid("arm.rates_dps", &raw.rates_dps)?;
             check_segment_count("arm", phis.len() * psis.len() * rates.len())?;
             for (i, r) in rates.iter().enumerate() {
-                if r.is_nan() || *r <= 0.0 {
+                if r.is_nan() || *r <= 0.0 || *r > MAX_ARM_RATE_DPS {
                     return fail(
                         &format!("arm.rates_dps.{i}"),
-                        format!("{r} is out of range: must be > 0"),
+                        format!("{r} is out of range: must be > 0 and <= {MAX_ARM_RATE_DPS}"),
                     );
                 }
             }
-            let rotation_s = positive("arm.rotation_s", *raw.rotation_s.get_or_insert(12.0))?;
+            let rotation_s = within_range(
+                "arm.rotation_s",
+                *raw.rotation_s.get_or_insert(12.0),
+                SEGMENT_DURATION_S,
+            )?;
             let discard_s = non_negative("arm.discard_s", *raw.discard_s.get_or_insert(3.0))?;
             let ramp_s = non_negative("arm.ramp_s", *raw.ramp_s.get_or_insert(1.0))?;
             if 2.0 * discard_s >= rotation_s {
@@ -312,6 +379,12 @@ fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
             }
         }
     }
+    let total_key = match protocol {
+        Protocol::StaticGrid => "arm.hold_s",
+        Protocol::RateGrid => "arm.rotation_s",
+        Protocol::Segments => "arm.segments",
+    };
+    check_total_duration(total_key, &segments)?;
     let repeatability_deg = non_negative(
         "arm.repeatability_deg",
         *raw.repeatability_deg.get_or_insert(0.0),
@@ -327,8 +400,12 @@ fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
         Some(s) => Some(Settling {
             amplitude_rad: within("arm.settling.amplitude_deg", s.amplitude_deg, 0.0, 10.0)?
                 .to_radians(),
-            frequency_hz: positive("arm.settling.frequency_hz", s.frequency_hz)?,
-            decay_s: positive("arm.settling.decay_s", s.decay_s)?,
+            frequency_hz: within_range(
+                "arm.settling.frequency_hz",
+                s.frequency_hz,
+                SETTLING_FREQUENCY_HZ,
+            )?,
+            decay_s: within_range("arm.settling.decay_s", s.decay_s, SETTLING_DECAY_S)?,
         }),
     };
     Ok(ArmSpec {
@@ -341,7 +418,7 @@ fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
 
 fn validate_segment(prefix: &str, s: &mut RawSegment) -> Result<Segment> {
     let f = |k: &str| format!("{prefix}{k}");
-    let duration_s = positive(&f("duration_s"), s.duration_s)?;
+    let duration_s = within_range(&f("duration_s"), s.duration_s, SEGMENT_DURATION_S)?;
     let acquire = window(
         &f("acquire_s"),
         s.acquire_s.get_or_insert(vec![0.0, duration_s]),
@@ -376,7 +453,12 @@ fn validate_segment(prefix: &str, s: &mut RawSegment) -> Result<Segment> {
                 s.psi_deg.unwrap_or(0.0),
                 s.theta_deg.unwrap_or(0.0),
             )?;
-            let rate_dps = finite(&f("rate_dps"), require(s.rate_dps, "rate_dps")?)?;
+            let rate_dps = within(
+                &f("rate_dps"),
+                require(s.rate_dps, "rate_dps")?,
+                -MAX_ARM_RATE_DPS,
+                MAX_ARM_RATE_DPS,
+            )?;
             let ramp_s = non_negative(&f("ramp_s"), *s.ramp_s.get_or_insert(0.0))?;
             if 2.0 * ramp_s > duration_s {
                 return fail(
@@ -457,20 +539,21 @@ struct CommonSensor<'a> {
 fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
     let p = c.prefix;
     let f = |k: &str| format!("{p}.{k}");
-    let range = positive(&f(range_key), c.range)?;
+    let range = within_range(
+        &f(range_key),
+        c.range,
+        match c.kind {
+            SensorKind::Accelerometer => RANGE_G,
+            SensorKind::Gyroscope => RANGE_DPS,
+        },
+    )?;
     if !(2..=32).contains(&c.bits) {
         return fail(
             &f("bits"),
             format!("{} is out of range: allowed 2..=32", c.bits),
         );
     }
-    let rate_hz = positive(&f("rate_hz"), c.rate_hz)?;
-    if rate_hz > 1e6 {
-        return fail(
-            &f("rate_hz"),
-            format!("{rate_hz} is out of range: allowed up to 1e6 Hz"),
-        );
-    }
+    let rate_hz = within_range(&f("rate_hz"), c.rate_hz, RATE_HZ)?;
     let rounding = match c.rounding.get_or_insert_with(|| "nearest".into()).as_str() {
         "nearest" => Rounding::Nearest,
         "truncate" => Rounding::Truncate,
@@ -498,6 +581,12 @@ fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
             .map(|v| v * c.noise_density.2 * rate_hz.sqrt()),
         (None, None) => [0.0; 3],
     };
+    let noise_key = if c.noise_std.1.is_some() {
+        c.noise_std.0
+    } else {
+        c.noise_density.0
+    };
+    at_most_range(&f(noise_key), noise_std, range)?;
     let bias = axes(&f(c.bias.0), c.bias.1, any_finite)?.map(|v| v * c.bias.2);
     for (i, b) in bias.iter().enumerate() {
         if b.abs() >= range {
@@ -526,6 +615,8 @@ fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
     .map(f64::to_radians);
     let random_walk =
         axes(&f(c.random_walk.0), c.random_walk.1, non_negative)?.map(|v| v * c.random_walk.2);
+    // Per sqrt(second): a walk that crosses the full scale within a second is no bias.
+    at_most_range(&f(c.random_walk.0), random_walk, range)?;
     let (bi_std, bi_tau) = match c.bias_instability {
         None => ([0.0; 3], [0.0; 3]),
         Some((std_key, std, unit, tau)) => {
@@ -535,10 +626,11 @@ fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
                 non_negative,
             )?
             .map(|v| v * unit);
+            at_most_range(&f(&format!("bias_instability.{std_key}")), std, range)?;
             let tau = axes(
                 &f("bias_instability.correlation_time_s"),
                 &Some(tau.clone()),
-                positive,
+                |k, v| within_range(k, v, CORRELATION_TIME_S),
             )?;
             (std, tau)
         }
@@ -566,10 +658,11 @@ fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
                         format!("give exactly one of {rms_key} and {coef_key}"),
                     );
                 }
-                (Some(_), None) => BiasFieldSource::Rms(
-                    axes(&f(&format!("bias_field.{rms_key}")), rms, non_negative)?
-                        .map(|v| v * unit),
-                ),
+                (Some(_), None) => {
+                    let key = f(&format!("bias_field.{rms_key}"));
+                    let rms = axes(&key, rms, non_negative)?.map(|v| v * unit);
+                    BiasFieldSource::Rms(at_most_range(&key, rms, range)?)
+                }
                 (None, Some(rows)) => {
                     let key = f(&format!("bias_field.{coef_key}"));
                     if rows.len() != 3 {
@@ -590,7 +683,13 @@ fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
                             );
                         }
                         for (j, v) in row.iter().enumerate() {
-                            finite(&format!("{key}.{i}.{j}"), *v)?;
+                            let v = finite(&format!("{key}.{i}.{j}"), *v)?;
+                            if (v * unit).abs() > range {
+                                return fail(
+                                    &format!("{key}.{i}.{j}"),
+                                    "is larger than the full-scale range",
+                                );
+                            }
                         }
                         out[i] = row.iter().map(|v| v * unit).collect();
                     }
@@ -645,6 +744,8 @@ fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
     };
     let (tb_key, tb, tb_unit, ts) = c.temperature;
     let temperature_bias_per_k = axes(&f(tb_key), tb, any_finite)?.map(|v| v * tb_unit);
+    // Per kelvin: the full scale within one kelvin is already far beyond any part.
+    at_most_range(&f(tb_key), temperature_bias_per_k, range)?;
     let temperature_scale_per_k = axes(&f("temperature_scale_ppm_per_k"), ts, |k, v| {
         within(k, v, -10_000.0, 10_000.0)
     })?
@@ -781,7 +882,13 @@ fn validate_gyroscope(g: &mut RawGyroscope) -> Result<SensorSpec> {
         }
         for i in 0..3 {
             for j in 0..3 {
-                spec.g_sensitivity[i][j] = finite(&format!("{key}.{i}.{j}"), rows[i][j])?;
+                // Per g: a full scale's worth of rate per g is beyond any part.
+                spec.g_sensitivity[i][j] = within(
+                    &format!("{key}.{i}.{j}"),
+                    rows[i][j],
+                    -spec.range,
+                    spec.range,
+                )?;
             }
         }
     }
@@ -875,7 +982,12 @@ fn validate_temperature(t: &mut RawTemperature) -> Result<TemperatureSpec> {
     }
     let mut points: Vec<[f64; 2]> = Vec::with_capacity(t.points.len());
     for (i, p) in t.points.iter().enumerate() {
-        let t_s = non_negative(&format!("temperature.points.{i}.t_s"), p.t_s)?;
+        let t_s = within(
+            &format!("temperature.points.{i}.t_s"),
+            p.t_s,
+            0.0,
+            MAX_TOTAL_DURATION_S,
+        )?;
         let c = within(
             &format!("temperature.points.{i}.temp_c"),
             p.temp_c,
