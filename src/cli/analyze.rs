@@ -74,11 +74,34 @@ fn write_figures(dir: &Path, figs: &[figures::Figure]) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// A verdict needs data: refuses a dataset none of whose rows is used, and a validation
+/// that made no check (it would read "0 of 0 checks pass").
+fn require_usable(dir: &Path, ds: &read::Dataset, report: &Report) -> anyhow::Result<()> {
+    if ds.sensors.iter().all(|s| s.segments.is_empty()) {
+        anyhow::bail!(
+            "{}: no usable rows: no row has used = 1, so there is nothing to benchmark or validate",
+            dir.display()
+        );
+    }
+    if report
+        .validation
+        .as_ref()
+        .is_some_and(|v| v.checks.is_empty())
+    {
+        anyhow::bail!(
+            "{}: no usable rows for any check: the validation made no check, so it cannot pass",
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
 /// Benchmarks a dataset directory and (re)writes its report files: `report.json`,
 /// `report.md`, `figures/*.svg` and `report.html` (never the dataset's own files).
 pub fn analyze_dir(dir: &Path, confidence: f64) -> anyhow::Result<Report> {
     let ds = read::read_dataset(dir)?;
     let report = report::build(&ds, confidence).map_err(anyhow::Error::msg)?;
+    require_usable(dir, &ds, &report)?;
     write_atomic(&dir.join("report.json"), &report::to_json(&report))?;
     write_atomic(
         &dir.join("report.md"),
@@ -174,7 +197,11 @@ pub fn validate(args: &ValidateArgs) -> CmdResult {
         dataset::write_dataset(&loaded, &tmp)?;
         let result = read::read_dataset(&tmp)
             .map_err(anyhow::Error::from)
-            .and_then(|ds| report::build(&ds, args.confidence).map_err(anyhow::Error::msg));
+            .and_then(|ds| {
+                let report = report::build(&ds, args.confidence).map_err(anyhow::Error::msg)?;
+                require_usable(Path::new(&loaded.scenario.name), &ds, &report)?;
+                Ok(report)
+            });
         let _ = std::fs::remove_dir_all(&tmp);
         let report = result?;
         for c in report.validation.iter().flat_map(|v| v.checks.iter()) {

@@ -17,7 +17,7 @@ pub struct SimArgs {
     /// Output directory [default: runs/<scenario name>/, replacing an earlier imubench output there].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Override the scenario's seed.
+    /// Override the scenario's seed (any u64, as `trials.csv` of a sweep prints them).
     #[arg(long, value_name = "N")]
     pub seed: Option<u64>,
     /// Override a field: dotted PATH (numbers index arrays), TOML VALUE, e.g. accelerometer.bits=8.
@@ -54,26 +54,42 @@ pub struct GenerateArgs {
 /// Loads the scenario with `--set`, `--seed` and `--ideal` applied, and checks its size.
 pub fn load(args: &SimArgs) -> anyhow::Result<Loaded> {
     let (path, text) = presets::resolve(&args.scenario)?;
-    let mut sets = args.sets.clone();
+    let mut loaded = scenario::load_str(&text, &path, &args.sets)?;
+    // Set on the validated scenario, not through `--set scenario.seed`: a TOML integer
+    // stops at 2^63, and a sweep's trial seeds use all 64 bits.
     if let Some(seed) = args.seed {
-        sets.push(format!("scenario.seed={seed}"));
+        loaded.scenario.seed = seed;
     }
-    let mut loaded = scenario::load_str(&text, &path, &sets)?;
     if args.ideal {
         loaded.scenario = loaded.scenario.ideal();
     }
     if args.euroc {
         loaded.scenario.euroc = true;
     }
-    let n = loaded.scenario.total_samples();
-    if n > args.max_samples && !args.allow_large {
+    check_samples(
+        &path,
+        loaded.scenario.total_samples(),
+        args.max_samples,
+        args.allow_large,
+    )?;
+    Ok(loaded)
+}
+
+/// The sample cap: `samples` (of one scenario, or of a sweep's unit) above `max` needs
+/// `allow_large`. The count saturates, so an overflowing scenario is always over the cap.
+pub fn check_samples(
+    path: &std::path::Path,
+    samples: u64,
+    max: u64,
+    allow_large: bool,
+) -> anyhow::Result<()> {
+    if samples > max && !allow_large {
         anyhow::bail!(
-            "{}: the scenario produces {n} samples, more than {} (--max-samples); pass --allow-large to write it anyway",
+            "{}: the scenario produces {samples} samples, more than {max} (--max-samples); pass --allow-large to write it anyway",
             path.display(),
-            args.max_samples
         );
     }
-    Ok(loaded)
+    Ok(())
 }
 
 /// The output directory and whether it is the default one.

@@ -66,8 +66,36 @@ enum Command {
     Scenarios,
 }
 
-/// Runs the command line and returns the process exit code.
+/// True if a panic payload is the standard library's report of a write to a closed
+/// stdout or stderr (`println!` panics on EPIPE, since Rust ignores SIGPIPE).
+fn is_closed_pipe(payload: &(dyn std::any::Any + Send)) -> bool {
+    let text = payload
+        .downcast_ref::<String>()
+        .map(String::as_str)
+        .or_else(|| payload.downcast_ref::<&str>().copied())
+        .unwrap_or("");
+    (text.starts_with("failed printing to stdout") || text.starts_with("failed printing to stderr"))
+        && text.contains("Broken pipe")
+}
+
+/// Runs the command line and returns the process exit code. A closed output pipe
+/// (`imubench scenarios | head -1`) ends any command quietly with exit 0, as the reader
+/// asked for no more; staged outputs are cleaned up on the way out.
 pub fn main() -> ExitCode {
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if !is_closed_pipe(info.payload()) {
+            default_hook(info);
+        }
+    }));
+    match std::panic::catch_unwind(dispatch) {
+        Ok(code) => code,
+        Err(payload) if is_closed_pipe(payload.as_ref()) => ExitCode::SUCCESS,
+        Err(payload) => std::panic::resume_unwind(payload),
+    }
+}
+
+fn dispatch() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {

@@ -38,9 +38,57 @@ pub struct SweepArgs {
     /// Replace an existing output directory.
     #[arg(long)]
     pub force: bool,
+    /// Allow a setting of more than --max-samples samples, or a sweep of more than --max-total-samples.
+    #[arg(long)]
+    pub allow_large: bool,
+    /// The sample budget of one trial that needs --allow-large.
+    #[arg(long, value_name = "N", default_value_t = super::generate::DEFAULT_MAX_SAMPLES)]
+    pub max_samples: u64,
+    /// The sample budget of the whole sweep (this shard's trials) that needs --allow-large.
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_MAX_TOTAL_SAMPLES)]
+    pub max_total_samples: u64,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+/// The default sample budget of a whole sweep: twenty trials of the largest scenario
+/// `generate` writes without `--allow-large` (minutes of CPU, no disk: trials run in memory).
+pub const DEFAULT_MAX_TOTAL_SAMPLES: u64 = 20 * super::generate::DEFAULT_MAX_SAMPLES;
+
+/// The sample caps of a sweep: each trial under `max_samples`, all of this shard's trials
+/// together under `max_total_samples` (sums saturate), unless `--allow-large`.
+fn check_sweep_size(args: &SweepArgs, path: &std::path::Path, plan: &Plan) -> anyhow::Result<()> {
+    if args.allow_large {
+        return Ok(());
+    }
+    let per_setting: Vec<u64> = plan
+        .settings
+        .iter()
+        .map(|s| s.loaded.scenario.total_samples())
+        .collect();
+    for (setting, &n) in per_setting.iter().enumerate() {
+        if n > args.max_samples {
+            anyhow::bail!(
+                "{}: setting {setting}: one trial produces {n} samples, more than {} (--max-samples); pass --allow-large to run it anyway",
+                path.display(),
+                args.max_samples
+            );
+        }
+    }
+    let total = plan
+        .units()
+        .iter()
+        .map(|&(s, _)| per_setting[s])
+        .fold(0u64, u64::saturating_add);
+    if total > args.max_total_samples {
+        anyhow::bail!(
+            "{}: the sweep's trials produce {total} samples together, more than {} (--max-total-samples); pass --allow-large to run it anyway",
+            path.display(),
+            args.max_total_samples
+        );
+    }
+    Ok(())
 }
 
 /// `imubench merge` arguments.
@@ -97,12 +145,9 @@ pub fn run(args: &SweepArgs) -> CmdResult {
         .into());
     }
     let (path, text) = presets::resolve(&args.scenario)?;
-    let mut sets = args.sets.clone();
-    if let Some(seed) = args.seed {
-        sets.push(format!("scenario.seed={seed}"));
-    }
     let req = Request {
-        sets,
+        sets: args.sets.clone(),
+        seed: args.seed,
         vary: args
             .vary
             .iter()
@@ -114,6 +159,7 @@ pub fn run(args: &SweepArgs) -> CmdResult {
         confidence: args.confidence,
     };
     let plan = Plan::new(&text, &path, &req)?;
+    check_sweep_size(args, &path, &plan)?;
     let (dest, default_dir) = match &args.out {
         Some(d) => (d.clone(), false),
         None => (

@@ -316,8 +316,10 @@ pub fn value_indices(setting: usize, lens: &[usize]) -> Vec<usize> {
 /// What a sweep is asked to do, before it is checked.
 #[derive(Debug, Clone, Default)]
 pub struct Request {
-    /// `--set PATH=VALUE` overrides (with `--seed` already turned into `scenario.seed=N`).
+    /// `--set PATH=VALUE` overrides.
     pub sets: Vec<String>,
+    /// `--seed`: trial 0's seed, any u64 (set on the validated scenario, as `run --seed`).
+    pub seed: Option<u64>,
     /// `--vary` axes; when non-empty they replace the file's `[sweep] vary`.
     pub vary: Vec<Axis>,
     /// `--trials` (else `[sweep] trials`, else [`DEFAULT_TRIALS`]).
@@ -347,7 +349,10 @@ impl Plan {
     /// Checks a sweep request on scenario text (`path` names it in messages) and loads
     /// every setting.
     pub fn new(text: &str, path: &Path, req: &Request) -> Result<Plan, SweepError> {
-        let base = scenario::load_str(text, path, &req.sets)?;
+        let mut base = scenario::load_str(text, path, &req.sets)?;
+        if let Some(seed) = req.seed {
+            base.scenario.seed = seed;
+        }
         let file_sweep = base.resolved.sweep.clone();
         let axes = if !req.vary.is_empty() {
             req.vary.clone()
@@ -440,8 +445,11 @@ impl Plan {
                 .collect();
             let mut sets = req.sets.clone();
             sets.extend(assigned.iter().cloned());
-            let loaded = scenario::load_str(text, path, &sets)
+            let mut loaded = scenario::load_str(text, path, &sets)
                 .map_err(|e| input(format!("setting {index} ({}): {e}", assigned.join(", "))))?;
+            if let Some(seed) = req.seed {
+                loaded.scenario.seed = seed;
+            }
             if loaded.scenario.seed != base.scenario.seed {
                 return Err(input(format!(
                     "setting {index} ({}): changes the seed; trials vary the seed",
