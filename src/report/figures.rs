@@ -237,6 +237,42 @@ fn render(size: (u32, u32), title: &str, draw: impl FnOnce(&Area<'_>) -> Res) ->
     }
 }
 
+/// The largest magnitude an axis may reach, and the smallest width relative to its
+/// magnitude: beyond them the plotting library's tick search does not end (its step
+/// overflows, or rounds to nothing at the axis' magnitude). Real sensor data stays far
+/// inside; a figure of data outside is replaced by a note (see [`render`]).
+const MAX_AXIS_MAGNITUDE: f64 = 1e100;
+const MIN_AXIS_RELATIVE_WIDTH: f64 = 1e-9;
+
+/// `lo..hi` if a linear axis over it can be drawn, else the reason (the figure then
+/// shows it instead of a chart).
+fn drawable(lo: f64, hi: f64) -> Result<std::ops::Range<f64>, Box<dyn std::error::Error>> {
+    let magnitude = lo.abs().max(hi.abs());
+    if !(lo.is_finite() && hi.is_finite() && magnitude <= MAX_AXIS_MAGNITUDE) {
+        return Err(format!(
+            "values reach {magnitude:e}, beyond the {MAX_AXIS_MAGNITUDE:e} a figure axis draws"
+        )
+        .into());
+    }
+    if hi - lo <= MIN_AXIS_RELATIVE_WIDTH * magnitude {
+        return Err(format!("an axis from {lo:e} to {hi:e} has no width to draw").into());
+    }
+    Ok(lo..hi)
+}
+
+/// `lo..hi` if a logarithmic axis over it can be drawn (positive, and within
+/// `1 / MAX_AXIS_MAGNITUDE ..= MAX_AXIS_MAGNITUDE`), else the reason.
+fn drawable_log(lo: f64, hi: f64) -> Result<std::ops::Range<f64>, Box<dyn std::error::Error>> {
+    if lo < 1.0 / MAX_AXIS_MAGNITUDE || hi > MAX_AXIS_MAGNITUDE {
+        return Err(format!(
+            "values from {lo:e} to {hi:e} leave the {:e}..{MAX_AXIS_MAGNITUDE:e} a logarithmic axis draws",
+            1.0 / MAX_AXIS_MAGNITUDE
+        )
+        .into());
+    }
+    drawable(lo, hi)
+}
+
 /// A figure that could not be drawn says so.
 fn error_svg((w, h): (u32, u32), title: &str, message: &str) -> String {
     format!(
@@ -344,7 +380,7 @@ fn histogram_panel(
         .margin(10)
         .x_label_area_size(56)
         .y_label_area_size(64)
-        .build_cartesian_2d(span.lo..span.hi, 0.0..top)?;
+        .build_cartesian_2d(drawable(span.lo, span.hi)?, drawable(0.0, top)?)?;
     chart
         .configure_mesh()
         .disable_x_mesh()
@@ -394,7 +430,7 @@ fn scatter_panel(
         .margin(10)
         .x_label_area_size(56)
         .y_label_area_size(72)
-        .build_cartesian_2d(xspan.lo..xspan.hi, yspan.lo..yspan.hi)?;
+        .build_cartesian_2d(drawable(xspan.lo, xspan.hi)?, drawable(yspan.lo, yspan.hi)?)?;
     let (dx, dy) = (decimals(xspan), decimals(yspan));
     let xfmt = |v: &f64| tick(*v, dx);
     let yfmt = |v: &f64| tick(*v, dy);
@@ -535,7 +571,7 @@ fn map_panel(
         .margin(10)
         .x_label_area_size(56)
         .y_label_area_size(64)
-        .build_cartesian_2d(x0..x1, y0..y1)?;
+        .build_cartesian_2d(drawable(x0, x1)?, drawable(y0, y1)?)?;
     let (xs, ys) = (nice_step(x0, x1), nice_step(y0, y1));
     let xfmt = |v: &f64| format!("{v:.0}");
     chart
@@ -582,7 +618,7 @@ fn colour_bar(area: &Area<'_>, cmap: Cmap, span: Span, label: &str, top: u32, bo
         .margin_left(24)
         .margin_right(18)
         .y_label_area_size(76)
-        .build_cartesian_2d(0.0..1.0, span.lo..span.hi)?;
+        .build_cartesian_2d(0.0..1.0, drawable(span.lo, span.hi)?)?;
     let d = decimals(span);
     let yfmt = |v: &f64| tick(*v, d);
     chart
@@ -1309,7 +1345,7 @@ pub fn sweep_plot(
             .margin(12)
             .x_label_area_size(56)
             .y_label_area_size(96)
-            .build_cartesian_2d(xspan.lo..xspan.hi, yspan.lo..yspan.hi)?;
+            .build_cartesian_2d(drawable(xspan.lo, xspan.hi)?, drawable(yspan.lo, yspan.hi)?)?;
         let (dx, dy) = (decimals(xspan), decimals(yspan).max(1));
         let xfmt = |v: &f64| match ticks {
             Some(t) => {

@@ -95,8 +95,8 @@ pub fn allan_deviation(
                 .x_label_area_size(56)
                 .y_label_area_size(72)
                 .build_cartesian_2d(
-                    (xspan.lo..xspan.hi).log_scale(),
-                    (yspan.lo..yspan.hi).log_scale(),
+                    drawable_log(xspan.lo, xspan.hi)?.log_scale(),
+                    drawable_log(yspan.lo, yspan.hi)?.log_scale(),
                 )?;
             let fmt = |v: &f64| log_tick(*v);
             chart
@@ -239,8 +239,8 @@ pub fn dead_reckoning(
             .x_label_area_size(56)
             .y_label_area_size(80)
             .build_cartesian_2d(
-                (xspan.lo..xspan.hi).log_scale(),
-                (yspan.lo..yspan.hi).log_scale(),
+                drawable_log(xspan.lo, xspan.hi)?.log_scale(),
+                drawable_log(yspan.lo, yspan.hi)?.log_scale(),
             )?;
         let fmt = |v: &f64| log_tick(*v);
         chart
