@@ -541,7 +541,7 @@ fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
     let f = |k: &str| format!("{p}.{k}");
     let range = within_range(
         &f(range_key),
-        c.range,
+        positive(&f(range_key), c.range)?,
         match c.kind {
             SensorKind::Accelerometer => RANGE_G,
             SensorKind::Gyroscope => RANGE_DPS,
