@@ -15,6 +15,7 @@ mod figures;
 mod fuzz_regressions;
 mod golden;
 mod independent_reader;
+mod limits;
 mod output_safety;
 mod physics;
 mod properties;
