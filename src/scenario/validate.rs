@@ -148,8 +148,21 @@ pub const SETTLING_FREQUENCY_HZ: (f64, f64) = (1e-3, 1e4);
 /// Settling decay time constant, seconds.
 pub const SETTLING_DECAY_S: (f64, f64) = (1e-6, MAX_TOTAL_DURATION_S);
 
+/// `v` in `lo..=hi`; a range of positive quantities first says "must be > 0" of a value
+/// that is not.
 fn within_range(field: &str, v: f64, (lo, hi): (f64, f64)) -> Result<f64> {
-    within(field, v, lo, hi)
+    if lo > 0.0 {
+        positive(field, v)?;
+    }
+    finite(field, v)?;
+    if (lo..=hi).contains(&v) {
+        Ok(v)
+    } else {
+        fail(
+            field,
+            format!("{v:e} is out of range: allowed {lo:e}..={hi:e}"),
+        )
+    }
 }
 
 /// A noise, drift or bias-field magnitude: at least 0 and at most the full-scale range
@@ -541,7 +554,7 @@ fn validate_sensor(c: CommonSensor<'_>, range_key: &str) -> Result<SensorSpec> {
     let f = |k: &str| format!("{p}.{k}");
     let range = within_range(
         &f(range_key),
-        positive(&f(range_key), c.range)?,
+        c.range,
         match c.kind {
             SensorKind::Accelerometer => RANGE_G,
             SensorKind::Gyroscope => RANGE_DPS,
