@@ -39,29 +39,32 @@ enum Stdout {
 
 /// Runs the binary under `ulimit -v` and [`TIME_LIMIT`] (killed when it runs over).
 fn run_limited(args: &[&str], cwd: &Path, stdout: Stdout) -> Outcome {
-    let mut child = Command::new("sh")
+    let mut command = Command::new("sh");
+    command
         .arg("-c")
         .arg(format!("ulimit -v {MEMORY_LIMIT_KB} && exec \"$0\" \"$@\""))
         .arg(env!("CARGO_BIN_EXE_imubench"))
         .args(args)
         .current_dir(cwd)
         .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("sh runs");
-    let out_pipe = child.stdout.take().unwrap();
-    let out_reader = match stdout {
-        Stdout::Piped => Some(std::thread::spawn(move || {
-            let mut s = String::new();
-            let _ = { out_pipe }.read_to_string(&mut s);
-            s
-        })),
+        .stderr(Stdio::piped());
+    match stdout {
+        Stdout::Piped => command.stdout(Stdio::piped()),
         Stdout::Closed => {
-            drop(out_pipe);
-            None
+            // The reading end is closed before the child starts: its first write fails.
+            let (reader, writer) = std::io::pipe().expect("a pipe");
+            drop(reader);
+            command.stdout(writer)
         }
     };
+    let mut child = command.spawn().expect("sh runs");
+    let out_reader = child.stdout.take().map(|mut pipe| {
+        std::thread::spawn(move || {
+            let mut s = String::new();
+            let _ = pipe.read_to_string(&mut s);
+            s
+        })
+    });
     let mut err_pipe = child.stderr.take().unwrap();
     let err_reader = std::thread::spawn(move || {
         let mut s = String::new();
