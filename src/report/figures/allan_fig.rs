@@ -57,7 +57,10 @@ fn log_log_chart<'a, 'b>(
         .margin(margin)
         .x_label_area_size(56)
         .y_label_area_size(y_label_area)
-        .build_cartesian_2d((x.lo..x.hi).log_scale(), (y.lo..y.hi).log_scale())?;
+        .build_cartesian_2d(
+            drawable_log(x.lo, x.hi)?.log_scale(),
+            drawable_log(y.lo, y.hi)?.log_scale(),
+        )?;
     let fmt = |v: &f64| log_tick(*v);
     chart
         .configure_mesh()
