@@ -171,7 +171,9 @@ fn at_most_range(field: &str, values: [f64; 3], range: f64) -> Result<[f64; 3]> 
         if v.abs() > range {
             return fail(
                 &format!("{field}.{i}"),
-                format!("{v:e} (in the range's unit) is larger than the full-scale range {range}"),
+                format!(
+                    "is larger than the full-scale range: {v:e} against a range of {range} (both in g or deg/s)"
+                ),
             );
         }
     }
