@@ -49,9 +49,31 @@ pub struct Analysis {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gyroscope: Option<Benchmark>,
     /// Sensors the benchmark could not be run on, and why.
-    pub not_applicable: Vec<String>,
+    pub not_applicable: Vec<NotApplicable>,
     /// Validation against the truth (synthetic datasets); null for a recording.
     pub validation: Option<Validation>,
+}
+
+/// A sensor of the dataset the benchmark could not be run on (and so no estimator).
+/// Renders (and serialises) as `"<sensor>: <reason>"`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NotApplicable {
+    /// The sensor.
+    pub sensor: SensorKind,
+    /// Why.
+    pub reason: benchmark::BenchmarkError,
+}
+
+impl std::fmt::Display for NotApplicable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.sensor.key(), self.reason)
+    }
+}
+
+impl Serialize for NotApplicable {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
 }
 
 impl Analysis {
@@ -88,7 +110,10 @@ pub fn analyze(dataset: &Dataset, confidence: f64) -> Result<Analysis, AnalysisE
         let (steady, left_out) = data.steady();
         match analyze_sensor(dataset, data, &steady, left_out) {
             Ok(b) => benches.push((steady, b)),
-            Err(why) => not_applicable.push(format!("{}: {why}", data.kind.key())),
+            Err(reason) => not_applicable.push(NotApplicable {
+                sensor: data.kind,
+                reason,
+            }),
         }
     }
     let validation = m

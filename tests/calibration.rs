@@ -7,6 +7,7 @@ use imubench::dataset::read;
 use imubench::pipeline;
 use imubench::report;
 use imubench::scenario::SensorKind;
+use imubench::validate::check::{CheckId, Estimator, Quantity};
 
 /// A static grid with every calibration term: a 40-degree mount, scale, non-orthogonality,
 /// bias, a degree-3 bias field, 14-bit converter, noise well above the LSB.
@@ -353,28 +354,40 @@ fn the_every_term_preset_recovers_each_parameter_within_its_tolerance() {
         serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     let checks = report["validation"]["checks"].as_array().unwrap();
     assert!(checks.iter().all(|c| c["pass"] == true));
-    for family in [
-        "accelerometer.calibration.misalignment",
-        "accelerometer.calibration.scale.",
-        "accelerometer.calibration.nonorthogonality_rad.",
-        "accelerometer.calibration.bias.",
-        "accelerometer.calibration.bias_field.",
-        "gyroscope.calibration.misalignment",
-        "gyroscope.calibration.scale.",
-        "gyroscope.calibration.bias.",
-        "gyroscope.calibration.g_sensitivity.",
-        "accelerometer.noise_std.",
-        "gyroscope.noise_std.",
-        "accelerometer.allan.white_noise_density.",
-        "gyroscope.allan.white_noise_density.",
-        "gyroscope.allan.adev.",
-        "gyroscope.dead_reckoning.",
+    // Every name report.json holds parses back into the id that writes it.
+    let ids: Vec<CheckId> = checks
+        .iter()
+        .map(|c| {
+            let name = c["check"].as_str().unwrap();
+            let id: CheckId = name.parse().unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(id.to_string(), name);
+            id
+        })
+        .collect();
+    use Estimator::{Allan, Calibration, DeadReckoning, Thesis};
+    use SensorKind::{Accelerometer as A, Gyroscope as G};
+    for (sensor, estimator, quantity) in [
+        (A, Calibration, Quantity::Misalignment),
+        (A, Calibration, Quantity::Scale),
+        (A, Calibration, Quantity::NonorthogonalityRad),
+        (A, Calibration, Quantity::Bias),
+        (A, Calibration, Quantity::BiasField),
+        (G, Calibration, Quantity::Misalignment),
+        (G, Calibration, Quantity::Scale),
+        (G, Calibration, Quantity::Bias),
+        (G, Calibration, Quantity::GSensitivity),
+        (A, Thesis, Quantity::NoiseStd),
+        (G, Thesis, Quantity::NoiseStd),
+        (A, Allan, Quantity::WhiteNoiseDensity),
+        (G, Allan, Quantity::WhiteNoiseDensity),
+        (G, Allan, Quantity::Adev),
+        (G, DeadReckoning, Quantity::IntegratedAngle),
     ] {
         assert!(
-            checks
-                .iter()
-                .any(|c| c["check"].as_str().unwrap().starts_with(family)),
-            "no check {family}*"
+            ids.iter().any(|id| id.sensor == sensor
+                && id.estimator == estimator
+                && id.quantity == quantity),
+            "no check {sensor:?} {estimator:?} {quantity:?}"
         );
     }
     assert!(out.join("imu.yaml").exists());

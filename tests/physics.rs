@@ -6,6 +6,7 @@
 use crate::common::*;
 use imubench::scenario::SensorKind;
 use imubench::sensor::physics::{LowpassTruth, earth_rate_dps};
+use imubench::validate::check::{CheckId, Estimator, Quantity};
 use std::path::Path;
 
 /// One accelerometer, 32-bit (LSB 1e-9 g: quantization negligible), no error terms, on the
@@ -231,7 +232,7 @@ fn lowpass_lags_a_ramp_by_its_group_delay() {
 
 /// Runs `analyze` on a copy of `dir` whose manifest has `truth.<sensor>.<key>` removed;
 /// returns the exit code and the failed checks.
-fn analyze_without(dir: &Path, sensor: &str, key: &str, tmp: &Path) -> (i32, Vec<String>) {
+fn analyze_without(dir: &Path, sensor: &str, key: &str, tmp: &Path) -> (i32, Vec<CheckId>) {
     let copy = tmp.join(format!("drop-{sensor}-{key}"));
     std::fs::create_dir_all(&copy).unwrap();
     for f in ["manifest.json", "accel.csv", "gyro.csv"] {
@@ -254,9 +255,20 @@ fn analyze_without(dir: &Path, sensor: &str, key: &str, tmp: &Path) -> (i32, Vec
         .unwrap()
         .iter()
         .filter(|c| c["pass"] == false)
-        .map(|c| c["check"].as_str().unwrap().to_string())
+        .map(|c| {
+            let name = c["check"].as_str().unwrap();
+            name.parse().unwrap_or_else(|e| panic!("{e}"))
+        })
         .collect();
     (code, failed)
+}
+
+/// True if a check of the thesis benchmark on `quantity` of `sensor` (a manifest key, as
+/// [`analyze_without`] takes it) is among `failed`.
+fn failed_on(failed: &[CheckId], sensor: &str, quantity: Quantity) -> bool {
+    failed.iter().any(|c| {
+        c.sensor.key() == sensor && c.estimator == Estimator::Thesis && c.quantity == quantity
+    })
 }
 
 #[test]
@@ -286,15 +298,23 @@ fn physics_all_validates_and_each_accelerometer_and_lowpass_term_is_needed() {
     // Intact truth: analyze agrees.
     assert_eq!(analyze_without(&out, "", "", tmp.path()).0, 0);
     for (sensor, key, must_fail) in [
-        ("accelerometer", "lever_arm_m", "accelerometer.bias_rms"),
-        ("accelerometer", "temperature", "accelerometer.bias_rms"),
-        ("accelerometer", "lowpass", "accelerometer.noise_std"),
-        ("gyroscope", "lowpass", "gyroscope.noise_std"),
+        (
+            "accelerometer",
+            "lever_arm_m",
+            Quantity::BiasRmsAfterMeanRemoval,
+        ),
+        (
+            "accelerometer",
+            "temperature",
+            Quantity::BiasRmsAfterMeanRemoval,
+        ),
+        ("accelerometer", "lowpass", Quantity::NoiseStd),
+        ("gyroscope", "lowpass", Quantity::NoiseStd),
     ] {
         let (code, failed) = analyze_without(&out, sensor, key, tmp.path());
         assert_eq!(code, 1, "dropping {sensor}.{key} must fail validation");
         assert!(
-            failed.iter().any(|c| c.starts_with(must_fail)),
+            failed_on(&failed, sensor, must_fail),
             "dropping {sensor}.{key}: failed {failed:?}"
         );
     }
@@ -339,13 +359,13 @@ fn earth_rate_and_gyro_temperature_are_needed_by_the_validation() {
     // 10 deg/s rotations tilts the fit); without the temperature term bias_rms is 15.8 vs
     // 11.9 mdps (tolerance 1.6 mdps).
     for (key, must_fail) in [
-        ("earth_rate_w", "gyroscope.misalignment"),
-        ("temperature", "gyroscope.bias_rms.after_mean_removal"),
+        ("earth_rate_w", Quantity::Misalignment),
+        ("temperature", Quantity::BiasRmsAfterMeanRemoval),
     ] {
         let (code, failed) = analyze_without(&out, "gyroscope", key, tmp.path());
         assert_eq!(code, 1, "dropping gyroscope.{key} must fail");
         assert!(
-            failed.iter().any(|c| c.starts_with(must_fail)),
+            failed_on(&failed, "gyroscope", must_fail),
             "{key}: {failed:?}"
         );
     }
@@ -557,9 +577,7 @@ fn time_offset_across_a_segment_boundary_is_predicted_and_needed() {
     let (code, failed) = analyze_without(&out, "accelerometer", "time_offset_ns", tmp.path());
     assert_eq!(code, 1, "dropping the offset must fail: {failed:?}");
     assert!(
-        failed
-            .iter()
-            .any(|c| c.starts_with("accelerometer.bias_rms")),
+        failed_on(&failed, "accelerometer", Quantity::BiasRmsAfterMeanRemoval),
         "{failed:?}"
     );
 }

@@ -142,6 +142,34 @@ fn a_single_static_hold_makes_horn_not_applicable_not_a_failure() {
     assert!(v.passed(), "{:?}", v.checks);
 }
 
+#[test]
+fn a_sensor_without_a_steady_segment_is_named_not_applicable() {
+    // One rotation acquired over its ramps: the true rate varies inside the window.
+    let text = "[scenario]\nname = \"ramp\"\nseed = 3\n[arm]\nprotocol = \"segments\"\n\
+                [[arm.segments]]\nkind = \"rotation\"\nduration_s = 4.0\nphi_deg = 90.0\n\
+                psi_deg = 0.0\nrate_dps = 20.0\nramp_s = 1.0\nacquire_s = [0.0, 4.0]\n\
+                [gyroscope]\nrange_dps = 250.0\nbits = 16\nrate_hz = 50.0\n";
+    let ds = pipeline::simulate_in_memory(&load(text, &[]));
+    let rep = imubench::analysis::analyze(&ds, 0.99).unwrap();
+    assert!(rep.gyroscope.is_none());
+    assert_eq!(
+        rep.not_applicable,
+        [imubench::analysis::NotApplicable {
+            sensor: SensorKind::Gyroscope,
+            reason: imubench::estimate::benchmark::BenchmarkError::NoSteadySegment {
+                segments_not_steady: 1
+            },
+        }]
+    );
+    // report.json keeps the sentence.
+    assert_eq!(
+        serde_json::to_value(&rep).unwrap()["not_applicable"],
+        serde_json::json!([
+            "gyroscope: not applicable: no steady segment with used rows (1 segments have a true input that varies inside their window)"
+        ])
+    );
+}
+
 /// Published figures (An 2012), copied here so the tests do not need ../shared:
 /// Table 3.3 (deg/s) and Table 3.4 before / after mean removal (deg/s).
 const TABLE_3_3_IPHONE4: [f64; 3] = [0.3, 0.3, 0.4];

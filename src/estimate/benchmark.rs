@@ -172,7 +172,7 @@ fn rms(values: impl Iterator<Item = f64>) -> f64 {
 }
 
 /// Why a sensor's segments cannot be benchmarked at all.
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BenchmarkError {
     /// Every segment's true input varies inside its window (or none has used rows).
     #[error(

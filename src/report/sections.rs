@@ -405,7 +405,11 @@ pub fn sections(report: &Report) -> Vec<Section> {
     if !report.not_applicable.is_empty() {
         out.push(Section {
             title: "Not applicable".into(),
-            notes: report.not_applicable.clone(),
+            notes: report
+                .not_applicable
+                .iter()
+                .map(ToString::to_string)
+                .collect(),
             tables: Vec::new(),
         });
     }

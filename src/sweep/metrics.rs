@@ -245,10 +245,7 @@ pub fn extract(
         .filter(|k| {
             bench(*k).is_some()
                 || truth.is_some_and(|t| t.contains_key(k))
-                || report
-                    .not_applicable
-                    .iter()
-                    .any(|n| n.starts_with(&format!("{}:", k.key())))
+                || report.not_applicable.iter().any(|n| n.sensor == *k)
         })
         .collect();
     for m in metrics {

@@ -6,6 +6,7 @@
 use crate::scenario::SensorKind;
 use serde::Serialize;
 use std::fmt;
+use std::str::FromStr;
 
 /// A sensor axis (of S, or of A where the quantity lives there).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -104,6 +105,26 @@ pub enum Quantity {
 }
 
 impl Quantity {
+    /// Every quantity, in declaration order.
+    pub const ALL: [Quantity; 16] = [
+        Quantity::Misalignment,
+        Quantity::Scale,
+        Quantity::NonorthogonalityRad,
+        Quantity::Bias,
+        Quantity::NoiseStd,
+        Quantity::BiasRmsAfterMeanRemoval,
+        Quantity::RandomWalk,
+        Quantity::BiasInstability,
+        Quantity::BiasField,
+        Quantity::BiasFieldRms,
+        Quantity::GSensitivity,
+        Quantity::ResidualBiasRms,
+        Quantity::Orientation,
+        Quantity::Adev,
+        Quantity::WhiteNoiseDensity,
+        Quantity::IntegratedAngle,
+    ];
+
     fn name(self) -> &'static str {
         match self {
             Quantity::Misalignment => "misalignment",
@@ -196,13 +217,13 @@ impl CheckId {
 
 impl fmt::Display for CheckId {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let prefix = match self.estimator {
-            Estimator::Thesis => "",
-            Estimator::Calibration => "calibration.",
-            Estimator::Allan => "allan.",
-            Estimator::DeadReckoning => "dead_reckoning.",
-        };
-        write!(f, "{}.{prefix}{}", self.sensor.key(), self.quantity.name())?;
+        write!(
+            f,
+            "{}.{}{}",
+            self.sensor.key(),
+            self.estimator.prefix(),
+            self.quantity.name()
+        )?;
         match self.part {
             Part::Whole => Ok(()),
             Part::Axis(a) => write!(f, ".{}", a.name()),
@@ -218,6 +239,107 @@ impl fmt::Display for CheckId {
                 }
             ),
         }
+    }
+}
+
+/// A dotted check name that [`CheckId`]'s `Display` does not write.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("`{name}` is not a check name ({why})")]
+pub struct ParseCheckIdError {
+    /// The name as given.
+    pub name: String,
+    /// Which part did not parse.
+    pub why: &'static str,
+}
+
+impl Estimator {
+    /// The estimator's prefix in the dotted name (empty for the thesis').
+    fn prefix(self) -> &'static str {
+        match self {
+            Estimator::Thesis => "",
+            Estimator::Calibration => "calibration.",
+            Estimator::Allan => "allan.",
+            Estimator::DeadReckoning => "dead_reckoning.",
+        }
+    }
+}
+
+fn axis_named(s: &str) -> Option<Axis> {
+    Axis::ALL.into_iter().find(|a| a.name() == s)
+}
+
+/// The part after the quantity (without its leading dot; empty for [`Part::Whole`]).
+fn parse_part(rest: &str) -> Option<Part> {
+    if rest.is_empty() {
+        return Some(Part::Whole);
+    }
+    if let Some(a) = axis_named(rest) {
+        return Some(Part::Axis(a));
+    }
+    if let Some(i) = ["a", "b", "c"].iter().position(|n| *n == rest) {
+        return Some(Part::Angle(Angle::ALL[i]));
+    }
+    if let Some((head, tail)) = rest.split_once('.') {
+        if let (Some(a), Some(tau)) = (axis_named(head), tail.strip_prefix("tau_")) {
+            // `f64`'s Display is the shortest text that parses back to the same value.
+            return tau.parse().ok().map(|tau| Part::Tau(a, tau));
+        }
+        let angle = match tail {
+            "phi_deg" => PoseAngle::Phi,
+            "theta_deg" => PoseAngle::Theta,
+            _ => return None,
+        };
+        return head
+            .parse()
+            .ok()
+            .map(|segment| Part::Pose { segment, angle });
+    }
+    let mut letters = rest.chars().map(|c| axis_named(c.encode_utf8(&mut [0; 4])));
+    match (letters.next(), letters.next(), letters.next()) {
+        (Some(Some(j)), Some(Some(k)), None) => Some(Part::Element(j, k)),
+        _ => None,
+    }
+}
+
+/// Parses the dotted name `Display` writes back into the id (`report.json`'s `check`).
+impl FromStr for CheckId {
+    type Err = ParseCheckIdError;
+
+    fn from_str(name: &str) -> Result<Self, Self::Err> {
+        let fail = |why| ParseCheckIdError {
+            name: name.to_string(),
+            why,
+        };
+        let (sensor, rest) = name.split_once('.').ok_or_else(|| fail("no sensor"))?;
+        let sensor = SensorKind::ALL
+            .into_iter()
+            .find(|k| k.key() == sensor)
+            .ok_or_else(|| fail("unknown sensor"))?;
+        let (estimator, rest) = [
+            Estimator::Calibration,
+            Estimator::Allan,
+            Estimator::DeadReckoning,
+        ]
+        .into_iter()
+        .find_map(|e| rest.strip_prefix(e.prefix()).map(|r| (e, r)))
+        .unwrap_or((Estimator::Thesis, rest));
+        // The longest quantity name that ends at a dot or at the end: `bias` is a prefix
+        // of `bias_field`, and `bias_rms.after_mean_removal` holds a dot itself.
+        let (quantity, rest) = Quantity::ALL
+            .into_iter()
+            .filter_map(|q| {
+                let r = rest.strip_prefix(q.name())?;
+                (r.is_empty() || r.starts_with('.')).then_some((q, r))
+            })
+            .max_by_key(|(q, _)| q.name().len())
+            .ok_or_else(|| fail("unknown quantity"))?;
+        let part = match rest.strip_prefix('.') {
+            Some(r) if !r.is_empty() => parse_part(r),
+            Some(_) => None,
+            None => Some(Part::Whole),
+        }
+        .ok_or_else(|| fail("unknown element"))?;
+        Ok(CheckId::new(sensor, estimator, quantity, part))
     }
 }
 
@@ -578,6 +700,28 @@ mod tests {
         ] {
             assert_eq!(got.to_string(), want);
             assert_eq!(serde_json::to_value(got).unwrap(), want);
+            assert_eq!(want.parse::<CheckId>(), Ok(got), "{want}");
+        }
+    }
+
+    #[test]
+    fn names_display_does_not_write_are_refused() {
+        for bad in [
+            "",
+            "accelerometer",
+            "barometer.bias.x",
+            "accelerometer.bias_rms",
+            "accelerometer.bias.",
+            "accelerometer.bias.w",
+            "accelerometer.bias.xyz",
+            "gyroscope.allan.adev.x.tau_",
+            "gyroscope.allan.adev.x.tau_a",
+            "accelerometer.orientation.-1.phi_deg",
+            "accelerometer.orientation.3.psi_deg",
+            "accelerometer.calibration.",
+        ] {
+            let err = bad.parse::<CheckId>().expect_err(bad);
+            assert_eq!(err.name, bad);
         }
     }
 
