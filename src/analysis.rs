@@ -54,6 +54,16 @@ pub struct Analysis {
     pub validation: Option<Validation>,
 }
 
+impl Analysis {
+    /// The benchmark of sensor `kind`, if it has one.
+    pub fn benchmark(&self, kind: SensorKind) -> Option<&Benchmark> {
+        match kind {
+            SensorKind::Accelerometer => self.accelerometer.as_ref(),
+            SensorKind::Gyroscope => self.gyroscope.as_ref(),
+        }
+    }
+}
+
 /// A sensor of the dataset the benchmark could not be run on (and so no estimator).
 /// Renders (and serialises) as `"<sensor>: <reason>"`.
 #[derive(Debug, Clone, PartialEq)]
@@ -73,16 +83,6 @@ impl std::fmt::Display for NotApplicable {
 impl Serialize for NotApplicable {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         s.collect_str(self)
-    }
-}
-
-impl Analysis {
-    /// The benchmark of sensor `kind`, if it has one.
-    pub fn benchmark(&self, kind: SensorKind) -> Option<&Benchmark> {
-        match kind {
-            SensorKind::Accelerometer => self.accelerometer.as_ref(),
-            SensorKind::Gyroscope => self.gyroscope.as_ref(),
-        }
     }
 }
 

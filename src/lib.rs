@@ -33,7 +33,8 @@
 //! - floor 3: `truth` — the ideal inputs a perfect sensor would read
 //! - floor 2: `arm` — trajectories and the arm's imperfections
 //! - floor 1: `rng`, `scenario` — named random streams; the validated scenario
-//! - floor 0: `frames`, `time` — typed frames; integer-ns sample times
+//! - floor 0: `frames`, `time`, `xml` — typed frames; integer-ns sample times; text
+//!   escaped for XML (page, figures, JUnit)
 //!
 //! Against the sketch this shape was drawn from, three choices: the one-module-per-floor
 //! chain `arm` < `truth` < `sensor` (the optional physics need the arm's imperfections and
@@ -90,3 +91,4 @@ pub mod sweep;
 pub mod time;
 pub mod truth;
 pub mod validate;
+pub mod xml;

@@ -353,13 +353,29 @@ mod tests {
     }
 
     #[test]
-    fn single_pair_is_degenerate() {
-        let truth = [Vector3::new(0.1, 0.2, 0.97)];
-        let meas = [Vector3::new(0.0, 0.3, 0.95)];
-        assert!(matches!(
-            horn(&truth, &meas),
-            Err(HornError::Degenerate(Degeneracy::Parallel { .. }))
-        ));
+    fn a_single_pair_and_a_repeated_top_eigenvalue_are_named_degeneracies() {
+        // One pair leaves the rotation about it free; meas = -truth for an isotropic set
+        // fits every 180-degree rotation equally.
+        let single = horn(
+            &[Vector3::new(0.1, 0.2, 0.97)],
+            &[Vector3::new(0.0, 0.3, 0.95)],
+        );
+        let axes = [Vector3::x(), Vector3::y(), Vector3::z()];
+        let flipped = horn(&axes, &axes.map(|v| -v));
+        assert!(
+            matches!(
+                single,
+                Err(HornError::Degenerate(Degeneracy::Parallel { .. }))
+            ),
+            "{single:?}"
+        );
+        assert!(
+            matches!(
+                flipped,
+                Err(HornError::Degenerate(Degeneracy::RepeatedEigenvalue { .. }))
+            ),
+            "{flipped:?}"
+        );
     }
 
     #[test]
@@ -376,17 +392,6 @@ mod tests {
         ];
         let err = horn(&truth, &meas).expect_err("rotation about g is free");
         assert!(matches!(err, HornError::Degenerate(_)), "{err}");
-    }
-
-    #[test]
-    fn repeated_top_eigenvalue_is_degenerate() {
-        // meas = -truth for an isotropic set: every 180-degree rotation fits equally.
-        let truth = [Vector3::x(), Vector3::y(), Vector3::z()];
-        let meas: Vec<_> = truth.iter().map(|v| -v).collect();
-        assert!(matches!(
-            horn(&truth, &meas),
-            Err(HornError::Degenerate(Degeneracy::RepeatedEigenvalue { .. }))
-        ));
     }
 
     #[test]

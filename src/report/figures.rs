@@ -248,8 +248,8 @@ fn error_svg((w, h): (u32, u32), title: &str, message: &str) -> String {
         "<svg width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" xmlns=\"http://www.w3.org/2000/svg\">\n\
          <text x=\"20\" y=\"40\" font-family=\"sans-serif\" font-size=\"20\">{}</text>\n\
          <text x=\"20\" y=\"80\" font-family=\"sans-serif\" font-size=\"16\">this figure could not be drawn: {}</text>\n</svg>\n",
-        super::escape::escape(title),
-        super::escape::escape(message)
+        crate::xml::escape(title),
+        crate::xml::escape(message)
     )
 }
 

@@ -4,9 +4,9 @@
 //! presets), the validation checks and the figures. The page is also well-formed XML.
 
 use super::Report;
-use super::escape::escape;
 use super::figures::Figure;
 use super::{sections, table};
+use crate::xml::escape;
 use std::fmt::Write;
 
 const STYLE: &str = "

@@ -4,7 +4,6 @@
 //! [`crate::analysis::Analysis`] (this module runs no estimator). Writers return bytes or
 //! text; the caller writes the files.
 
-pub mod escape;
 pub mod figures;
 pub mod html;
 pub mod markdown;

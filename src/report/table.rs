@@ -2,7 +2,7 @@
 //! cells already formatted, so every page shows the same digits) and rendered to
 //! Markdown (`report.md`), HTML (`report.html`) and plain aligned text (the terminal).
 
-use super::escape::escape;
+use crate::xml::escape;
 use std::fmt::Write;
 
 /// How a column's cells are laid out.
@@ -381,38 +381,42 @@ mod tests {
         }]
     }
 
+    /// Fails, showing `text`, unless it holds every one of `parts`.
+    fn assert_has(text: &str, parts: &[&str]) {
+        for p in parts {
+            assert!(text.contains(p), "no {p:?} in:\n{text}");
+        }
+    }
+
     #[test]
     fn markdown_right_aligns_numbers_and_escapes_pipes() {
-        let md = to_markdown(&sample());
-        assert!(
-            md.contains("|  | sigma_x (mg) | how |\n| --- | ---: | --- |"),
-            "{md}"
+        assert_has(
+            &to_markdown(&sample()),
+            &[
+                "|  | sigma_x (mg) | how |\n| --- | ---: | --- |",
+                "| simulated | 1.250 | a \\| b |",
+                "- a note",
+            ],
         );
-        assert!(md.contains("| simulated | 1.250 | a \\| b |"), "{md}");
-        assert!(md.contains("- a note"), "{md}");
     }
 
     #[test]
     fn html_marks_published_rows_and_label_cells() {
-        let html = to_html(&sample());
-        assert!(
-            html.contains(
-                "<tr class=\"thesis\"><td class=\"label\">thesis (iPhone 4)</td><td>0.400</td>"
-            ),
-            "{html}"
+        assert_has(
+            &to_html(&sample()),
+            &["<tr class=\"thesis\"><td class=\"label\">thesis (iPhone 4)</td><td>0.400</td>"],
         );
     }
 
     #[test]
     fn text_pads_columns_and_leaves_prose_out() {
         let text = to_text(&sample());
-        assert!(
-            text.contains("                     sigma_x (mg)\n"),
-            "{text}"
-        );
-        assert!(
-            text.contains("  simulated                 1.250\n"),
-            "{text}"
+        assert_has(
+            &text,
+            &[
+                "                     sigma_x (mg)\n",
+                "  simulated                 1.250\n",
+            ],
         );
         assert!(!text.contains("a | b"), "{text}");
     }

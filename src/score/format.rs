@@ -1,23 +1,7 @@
 //! The three outputs of `imubench score`: text (one line per check), JSON and JUnit XML.
 
 use super::{Scorecard, Tally};
-
-fn xml_escape(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&apos;"),
-            // XML 1.0 has no other control characters.
-            c if (c as u32) < 0x20 && !matches!(c, '\t' | '\n' | '\r') => out.push(' '),
-            c => out.push(c),
-        }
-    }
-    out
-}
+use crate::xml::escape as xml_escape;
 
 impl Scorecard {
     /// One line per check: `pass|FAIL NAME: estimate E truth T tolerance D` or
@@ -105,15 +89,5 @@ impl Scorecard {
         }
         s.push_str("  </testsuite>\n</testsuites>\n");
         s
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn escapes_markup_and_control_characters() {
-        assert_eq!(xml_escape("a<b>&\"'\u{1}"), "a&lt;b&gt;&amp;&quot;&apos; ");
     }
 }
