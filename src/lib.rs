@@ -19,6 +19,8 @@
 //! each other. `tests/architecture.rs` reads this list (the one place the order is
 //! written) and fails on any `crate::` path that points up or sideways; a module it lists
 //! need not exist yet, but every module declared here must be listed.
+//! `docs/architecture.md` walks through adding an error term and an estimator on these
+//! floors.
 //!
 //! - floor 12: `cli`, `fuzzing` — the command line; the fuzz targets' entry points
 //! - floor 11: `score`, `sweep` — anyone's estimates against the truth; what-if sweeps
