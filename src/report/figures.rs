@@ -17,7 +17,9 @@ use crate::frames::Vec3;
 use crate::scenario::SensorKind;
 use crate::sensor::{Inputs, SensorModel, SensorTruth};
 use nalgebra::Vector3;
+use plotters::chart::MeshStyle;
 use plotters::coord::Shift;
+use plotters::coord::ranged1d::ValueFormatter;
 use plotters::prelude::*;
 use std::collections::BTreeMap;
 
@@ -225,6 +227,36 @@ impl Cmap {
     }
 }
 
+/// A chart's mesh with the tick-label and axis-title fonts of every figure.
+fn mesh<'a, 'c, DB, X, Y>(
+    chart: &'c mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+) -> MeshStyle<'a, 'c, X, Y, DB>
+where
+    DB: DrawingBackend,
+    X: Ranged + ValueFormatter<X::ValueType>,
+    Y: Ranged + ValueFormatter<Y::ValueType>,
+{
+    let mut m = chart.configure_mesh();
+    m.label_style((FONT, LABEL_SIZE))
+        .axis_desc_style((FONT, DESC_SIZE));
+    m
+}
+
+/// [`mesh`] with the light and bold grid lines of the line and log-log charts.
+fn grid_mesh<'a, 'c, DB, X, Y>(
+    chart: &'c mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+) -> MeshStyle<'a, 'c, X, Y, DB>
+where
+    DB: DrawingBackend,
+    X: Ranged + ValueFormatter<X::ValueType>,
+    Y: Ranged + ValueFormatter<Y::ValueType>,
+{
+    let mut m = mesh(chart);
+    m.light_line_style(RGBColor(238, 238, 238))
+        .bold_line_style(RGBColor(215, 215, 215));
+    m
+}
+
 /// Draws a whole figure: white page, title on top, then `draw` on the rest.
 fn render(size: (u32, u32), title: &str, draw: impl FnOnce(&Area<'_>) -> Res) -> String {
     let mut svg = String::new();
@@ -350,8 +382,7 @@ fn histogram_panel(
         .x_label_area_size(56)
         .y_label_area_size(64)
         .build_cartesian_2d(span.lo..span.hi, 0.0..top)?;
-    chart
-        .configure_mesh()
+    mesh(&mut chart)
         .disable_x_mesh()
         .light_line_style(WHITE)
         .x_labels(6)
@@ -360,8 +391,6 @@ fn histogram_panel(
         .y_label_formatter(&|v| format!("{v:.0}"))
         .x_desc(xlabel)
         .y_desc("segments")
-        .label_style((FONT, LABEL_SIZE))
-        .axis_desc_style((FONT, DESC_SIZE))
         .draw()?;
     let w = (span.hi - span.lo) / counts.len() as f64;
     let bar = |i: usize, c: u32| {
@@ -403,18 +432,13 @@ fn scatter_panel(
     let (dx, dy) = (decimals(xspan), decimals(yspan));
     let xfmt = |v: &f64| tick(*v, dx);
     let yfmt = |v: &f64| tick(*v, dy);
-    chart
-        .configure_mesh()
-        .light_line_style(RGBColor(238, 238, 238))
-        .bold_line_style(RGBColor(215, 215, 215))
+    grid_mesh(&mut chart)
         .x_labels(6)
         .y_labels(7)
         .x_label_formatter(&xfmt)
         .y_label_formatter(&yfmt)
         .x_desc(xlabel)
         .y_desc(ylabel)
-        .label_style((FONT, LABEL_SIZE))
-        .axis_desc_style((FONT, DESC_SIZE))
         .draw()?;
     if yspan.lo < 0.0 && yspan.hi > 0.0 {
         chart.draw_series(std::iter::once(PathElement::new(
@@ -570,8 +594,7 @@ fn map_panel(
         .build_cartesian_2d(x0..x1, y0..y1)?;
     let (xs, ys) = (nice_step(x0, x1), nice_step(y0, y1));
     let xfmt = |v: &f64| format!("{v:.0}");
-    chart
-        .configure_mesh()
+    mesh(&mut chart)
         .disable_mesh()
         .x_labels(((x1 - x0) / xs).round() as usize + 1)
         .y_labels(((y1 - y0) / ys).round() as usize + 1)
@@ -579,8 +602,6 @@ fn map_panel(
         .y_label_formatter(&xfmt)
         .x_desc(xlabel)
         .y_desc(ylabel)
-        .label_style((FONT, LABEL_SIZE))
-        .axis_desc_style((FONT, DESC_SIZE))
         .draw()?;
     chart.draw_series(std::iter::once(Rectangle::new(
         [(x0, y0), (x1, y1)],
@@ -617,15 +638,12 @@ fn colour_bar(area: &Area<'_>, cmap: Cmap, span: Span, label: &str, top: u32, bo
         .build_cartesian_2d(0.0..1.0, span.lo..span.hi)?;
     let d = decimals(span);
     let yfmt = |v: &f64| tick(*v, d);
-    chart
-        .configure_mesh()
+    mesh(&mut chart)
         .disable_mesh()
         .disable_x_axis()
         .y_labels(7)
         .y_label_formatter(&yfmt)
         .y_desc(label)
-        .label_style((FONT, LABEL_SIZE))
-        .axis_desc_style((FONT, DESC_SIZE))
         .draw()?;
     let n = 120;
     let h = (span.hi - span.lo) / n as f64;
@@ -1317,18 +1335,13 @@ pub fn sweep_plot(
         };
         let yfmt = |v: &f64| tick(*v, dy);
         let n_x = series.first().map_or(2, |s| s.points.len()).clamp(2, 12);
-        chart
-            .configure_mesh()
-            .light_line_style(RGBColor(238, 238, 238))
-            .bold_line_style(RGBColor(215, 215, 215))
+        grid_mesh(&mut chart)
             .x_labels(if ticks.is_some() { n_x } else { 10 })
             .y_labels(8)
             .x_label_formatter(&xfmt)
             .y_label_formatter(&yfmt)
             .x_desc(xlabel)
             .y_desc(ylabel)
-            .label_style((FONT, LABEL_SIZE))
-            .axis_desc_style((FONT, DESC_SIZE))
             .draw()?;
         for (k, s) in series.iter().enumerate() {
             let colour = SERIES_COLOURS[k % SERIES_COLOURS.len()];

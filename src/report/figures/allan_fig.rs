@@ -59,17 +59,12 @@ fn log_log_chart<'a, 'b>(
         .y_label_area_size(y_label_area)
         .build_cartesian_2d((x.lo..x.hi).log_scale(), (y.lo..y.hi).log_scale())?;
     let fmt = |v: &f64| log_tick(*v);
-    chart
-        .configure_mesh()
-        .light_line_style(RGBColor(238, 238, 238))
+    grid_mesh(&mut chart)
         .max_light_lines(3)
-        .bold_line_style(RGBColor(215, 215, 215))
         .x_label_formatter(&fmt)
         .y_label_formatter(&fmt)
         .x_desc(x_desc)
         .y_desc(y_desc)
-        .label_style((FONT, LABEL_SIZE))
-        .axis_desc_style((FONT, DESC_SIZE))
         .draw()?;
     Ok(chart)
 }
