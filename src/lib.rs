@@ -19,6 +19,8 @@
 //! each other. `tests/architecture.rs` reads this list (the one place the order is
 //! written) and fails on any `crate::` path that points up or sideways; a module it lists
 //! need not exist yet, but every module declared here must be listed.
+//! `docs/architecture.md` walks through adding an error term and an estimator on these
+//! floors.
 //!
 //! - floor 12: `cli`, `fuzzing` — the command line; the fuzz targets' entry points
 //! - floor 11: `score`, `sweep` — anyone's estimates against the truth; what-if sweeps
@@ -33,7 +35,8 @@
 //! - floor 3: `truth` — the ideal inputs a perfect sensor would read
 //! - floor 2: `arm` — trajectories and the arm's imperfections
 //! - floor 1: `rng`, `scenario` — named random streams; the validated scenario
-//! - floor 0: `frames`, `time` — typed frames; integer-ns sample times
+//! - floor 0: `frames`, `time`, `xml` — typed frames; integer-ns sample times; text
+//!   escaped for XML (page, figures, JUnit)
 //!
 //! Against the sketch this shape was drawn from, three choices: the one-module-per-floor
 //! chain `arm` < `truth` < `sensor` (the optional physics need the arm's imperfections and
@@ -90,3 +93,4 @@ pub mod sweep;
 pub mod time;
 pub mod truth;
 pub mod validate;
+pub mod xml;
