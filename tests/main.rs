@@ -19,6 +19,7 @@ mod independent_reader;
 mod output_safety;
 mod physics;
 mod properties;
+mod reading_limits;
 mod score;
 mod stability;
 mod sweep;

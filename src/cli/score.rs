@@ -41,8 +41,7 @@ pub fn run(args: &ScoreArgs) -> CmdResult {
             args.confidence
         )));
     }
-    let text = std::fs::read_to_string(&args.estimate)
-        .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", args.estimate.display()))?;
+    let text = read::read_small_text(&args.estimate, read::MAX_JSON_BYTES)?;
     let estimate = score::parse_estimate(&text)
         .map_err(|e| anyhow::anyhow!("{}: not a valid estimate: {e}", args.estimate.display()))?;
     let ds = read::read_dataset(&args.dataset)?;

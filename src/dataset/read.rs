@@ -5,7 +5,7 @@ use super::csv::HEADER;
 use super::manifest::Manifest;
 use crate::scenario::{Scenario, SensorKind};
 use nalgebra::Vector3;
-use std::io::BufRead;
+use std::io::{BufRead, Read};
 use std::path::{Path, PathBuf};
 
 /// A malformed dataset: the file, the 1-based line where known, and what is wrong.
@@ -25,6 +25,97 @@ fn err(path: &Path, line: Option<u64>, message: impl Into<String>) -> DatasetErr
         path: path.to_path_buf(),
         line,
         message: message.into(),
+    }
+}
+
+/// The longest line a sensor CSV may hold, bytes. A written row is at most about 400
+/// bytes (16 fields, 17 significant digits each); anything longer is not a row, and a
+/// file of one endless line (a link to /dev/zero) must not be read into memory.
+pub const MAX_LINE_BYTES: usize = 4096;
+
+/// The most segments with used rows one sensor file may hold. Each costs about 150 bytes
+/// on reading, and the report draws and tabulates every one: ten thousand times the
+/// largest preset (48 poses), and the report stays below about 0.5 GB.
+pub const MAX_SEGMENTS: usize = 100_000;
+
+/// The largest `manifest.json` read, bytes: the fully resolved scenario of the largest
+/// allowed grid fits well within it.
+pub const MAX_MANIFEST_BYTES: u64 = 64 << 20;
+
+/// The largest JSON input read whole (an estimate file), bytes.
+pub const MAX_JSON_BYTES: u64 = 64 << 20;
+
+/// What a path is when it is not a regular file.
+fn kind_of(t: std::fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    if t.is_dir() {
+        "a directory"
+    } else if t.is_fifo() {
+        "a FIFO (named pipe)"
+    } else if t.is_char_device() {
+        "a character device"
+    } else if t.is_block_device() {
+        "a block device"
+    } else if t.is_socket() {
+        "a socket"
+    } else {
+        "not a regular file"
+    }
+}
+
+/// Opens `path` (following links) if it is a regular file; otherwise says what it is.
+/// A FIFO or a device would block or never end; a directory cannot be read.
+pub fn open_regular(path: &Path) -> Result<std::fs::File, DatasetError> {
+    let meta = std::fs::metadata(path).map_err(|e| err(path, None, format!("cannot open: {e}")))?;
+    if !meta.is_file() {
+        return Err(err(
+            path,
+            None,
+            format!("is {}, expected a regular file", kind_of(meta.file_type())),
+        ));
+    }
+    std::fs::File::open(path).map_err(|e| err(path, None, format!("cannot open: {e}")))
+}
+
+/// Reads a whole regular UTF-8 file of at most `max_bytes` bytes.
+pub fn read_small_text(path: &Path, max_bytes: u64) -> Result<String, DatasetError> {
+    use std::io::Read;
+    let file = open_regular(path)?;
+    let mut bytes = Vec::new();
+    file.take(max_bytes + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| err(path, None, format!("cannot read: {e}")))?;
+    if bytes.len() as u64 > max_bytes {
+        return Err(err(
+            path,
+            None,
+            format!("larger than {max_bytes} bytes, the most read for this file"),
+        ));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        err(
+            path,
+            None,
+            format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
+        )
+    })
+}
+
+/// Checks that `dir` is a directory, saying what it is when it is not.
+fn check_dir(dir: &Path) -> Result<(), DatasetError> {
+    let meta = std::fs::metadata(dir)
+        .map_err(|e| err(dir, None, format!("cannot open the dataset directory: {e}")))?;
+    if meta.is_dir() {
+        Ok(())
+    } else {
+        Err(err(
+            dir,
+            None,
+            format!(
+                "is {}, expected a dataset directory",
+                kind_of(meta.file_type())
+            ),
+        ))
     }
 }
 
@@ -135,11 +226,11 @@ fn rate_hz(manifest: &Manifest, scenario: &Scenario, kind: SensorKind) -> Option
 
 /// Reads and checks a dataset directory.
 pub fn read_dataset(dir: &Path) -> Result<Dataset, DatasetError> {
+    check_dir(dir)?;
     let mpath = dir.join("manifest.json");
-    let text = std::fs::read_to_string(&mpath)
-        .map_err(|e| err(&mpath, None, format!("cannot read: {e}")))?;
+    let text = read_small_text(&mpath, MAX_MANIFEST_BYTES)?;
     let de = &mut serde_json::Deserializer::from_str(&text);
-    let manifest: Manifest = serde_path_to_error::deserialize(de).map_err(|e| {
+    let manifest: Manifest = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
         let line = e.inner().line();
         let field = e.path().to_string();
         err(
@@ -148,6 +239,24 @@ pub fn read_dataset(dir: &Path) -> Result<Dataset, DatasetError> {
             format!("not a valid manifest: field `{field}`: {}", e.inner()),
         )
     })?;
+    de.end().map_err(|e| {
+        err(
+            &mpath,
+            Some(e.line() as u64),
+            format!("text after the manifest's JSON object: {e}"),
+        )
+    })?;
+    if manifest.format_version != super::manifest::FORMAT_VERSION {
+        return Err(err(
+            &mpath,
+            None,
+            format!(
+                "format_version {}: this imubench reads format version {}",
+                manifest.format_version,
+                super::manifest::FORMAT_VERSION
+            ),
+        ));
+    }
     let scenario = manifest
         .validated_scenario()
         .map_err(|e| err(&mpath, None, format!("scenario.{}: {}", e.field, e.message)))?;
@@ -169,8 +278,7 @@ pub fn read_dataset(dir: &Path) -> Result<Dataset, DatasetError> {
         // Ten minutes of one steady segment make an Allan record (where the rate is known).
         let keep = rate_hz(&manifest, &scenario, kind).map(|r| (ALLAN_MIN_S * r).ceil() as u64);
         let path = dir.join(name);
-        let file = std::fs::File::open(&path)
-            .map_err(|e| err(&path, None, format!("cannot open: {e}")))?;
+        let file = open_regular(&path)?;
         let reader = std::io::BufReader::with_capacity(1 << 20, file);
         sensors.push(read_sensor_keeping(reader, &path, kind, keep)?);
     }
@@ -204,8 +312,7 @@ pub fn read_dataset(dir: &Path) -> Result<Dataset, DatasetError> {
 
 /// Reads one sensor CSV, checking the contract on every line.
 pub fn read_sensor(path: &Path, kind: SensorKind) -> Result<SensorData, DatasetError> {
-    let file =
-        std::fs::File::open(path).map_err(|e| err(path, None, format!("cannot open: {e}")))?;
+    let file = open_regular(path)?;
     read_sensor_from(std::io::BufReader::with_capacity(1 << 20, file), path, kind)
 }
 
@@ -232,11 +339,19 @@ pub fn read_sensor_keeping(
         line.clear();
         *lineno += 1;
         let mut buf = Vec::new();
-        let n = reader
+        let n = (&mut reader)
+            .take(MAX_LINE_BYTES as u64 + 1)
             .read_until(b'\n', &mut buf)
             .map_err(|e| err(path, Some(*lineno), format!("cannot read: {e}")))?;
         if n == 0 {
             return Ok(false);
+        }
+        if n > MAX_LINE_BYTES {
+            return Err(err(
+                path,
+                Some(*lineno),
+                format!("line longer than {MAX_LINE_BYTES} bytes: not a sensor row"),
+            ));
         }
         let s =
             std::str::from_utf8(&buf).map_err(|_| err(path, Some(*lineno), "not UTF-8 text"))?;
@@ -353,6 +468,15 @@ pub fn read_sensor_keeping(
         let me = Vector3::new(num(10)?, num(11)?, num(12)?);
         for i in 13..16 {
             int(i)?;
+        }
+        if used && acc.opens_segment(seg) && acc.segment_count() >= MAX_SEGMENTS {
+            return Err(err(
+                path,
+                Some(lineno),
+                format!(
+                    "segment {seg}: more than {MAX_SEGMENTS} segments with used rows, the most one file may hold"
+                ),
+            ));
         }
         acc.push(seg, pose, used, tr, me);
     }
@@ -471,6 +595,16 @@ impl SegmentAccumulator {
         if self.keep_min_rows.is_some() {
             self.current.push([me.x, me.y, me.z]);
         }
+    }
+
+    /// True if a used row of `segment` would start a new segment.
+    pub fn opens_segment(&self, segment: u64) -> bool {
+        self.segments.last().is_none_or(|s| s.segment != segment)
+    }
+
+    /// Segments with used rows so far.
+    pub fn segment_count(&self) -> usize {
+        self.segments.len()
     }
 
     /// Rows seen so far (used or not).

@@ -149,6 +149,13 @@ fn apply_set(root: &mut toml::Value, arg: &str) -> Result<(), ScenarioError> {
             "{value} is not a TOML value (numbers as 8 or 2.5, strings in quotes as \"x\", arrays as [1.0, 2.0])"
         ))
     })?;
+    // One value only: a newline and a `[table]` or `key = ...` would otherwise be
+    // parsed into this throwaway document and slip other keys past the path.
+    if doc.len() != 1 {
+        return Err(err(format!(
+            "{value:?} is more than one TOML value (a newline followed by a table or key)"
+        )));
+    }
     let new_value = doc
         .get("v")
         .cloned()

@@ -119,8 +119,11 @@ fn invalid(field: impl Into<String>, message: impl Into<String>) -> EstimateErro
 /// coefficient count does not match its degree, a pose listed twice).
 pub fn parse_estimate(text: &str) -> Result<Estimate, EstimateError> {
     let de = &mut serde_json::Deserializer::from_str(text);
-    let value: serde_json::Value = serde_path_to_error::deserialize(de)
+    let value: serde_json::Value = serde_path_to_error::deserialize(&mut *de)
         .map_err(|e| invalid(".", format!("not JSON: {}", e.inner())))?;
+    // Text after the estimate means the file is not the one estimate it claims to be.
+    de.end()
+        .map_err(|e| invalid(".", format!("text after the estimate: {e}")))?;
     objects_where_objects_belong(&value)?;
     let de = &mut serde_json::Deserializer::from_str(text);
     let mut est: Estimate = serde_path_to_error::deserialize(de).map_err(|e| {

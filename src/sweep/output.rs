@@ -356,6 +356,15 @@ pub fn read_trials(dir: &Path, c: &SweepConfig) -> Result<Vec<TrialRow>, SweepEr
             header.trim_end()
         )));
     }
+    // Every line is written whole with its newline: a file that does not end in one was
+    // cut, and its last value may read as a shorter number.
+    if bytes.last() != Some(&b'\n') {
+        let lines = bytes.iter().filter(|&&b| b == b'\n').count() + 1;
+        return Err(input(format!(
+            "{}:{lines}: the last line has no newline: the file was cut short",
+            path.display()
+        )));
+    }
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(true)
         .flexible(true)
