@@ -8,6 +8,8 @@ fn read_all(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.is_file())
+        // The ownership marker has fixed content; the data files are what is compared.
+        .filter(|p| !p.ends_with(".imubench-output"))
         .map(|p| {
             (
                 p.file_name().unwrap().to_string_lossy().into_owned(),

@@ -228,7 +228,7 @@ fn analyze_rewrites_only_its_report_files_and_replaces_figures_whole() {
     let leftovers: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.starts_with('.') || n.contains("tmp"))
+        .filter(|n| n != ".imubench-output" && (n.starts_with('.') || n.contains("tmp")))
         .collect();
     assert!(leftovers.is_empty(), "staging left behind: {leftovers:?}");
 }

@@ -448,3 +448,217 @@ fn a_set_value_holds_one_toml_value() {
     );
     assert_eq!(o.code, Some(0), "{}", describe("multi-line array", &o));
 }
+
+/// Class 5: `generate NAME` does not remove a user's recording under `runs/NAME/` (its
+/// manifest has an `imubench_version` key too), and `--force` removes nothing imubench did
+/// not write.
+#[test]
+fn only_imubench_own_output_is_replaced() {
+    let tmp = tempfile::tempdir().unwrap();
+    let runs = tmp.path().join("runs");
+    let rec = runs.join("thesis-n97-accel");
+    generate_cli("thesis-n97-accel", &rec, &[], tmp.path());
+    // Make it a recording: no ownership marker, and the user's notes beside it.
+    std::fs::remove_file(rec.join(".imubench-output")).unwrap();
+    std::fs::write(rec.join("notes.txt"), "lab book, 3 March\n").unwrap();
+    let before = listing(&rec);
+    let manifest = std::fs::read(rec.join("manifest.json")).unwrap();
+    let generate_default = |extra: &[&str]| {
+        let mut args = vec!["generate", "thesis-n97-accel", "-q"];
+        args.extend_from_slice(extra);
+        run_limited(&args, tmp.path(), Stdout::Piped)
+    };
+    let o = generate_default(&[]);
+    assert_refused(
+        "generate over a recording",
+        &o,
+        "runs/thesis-n97-accel",
+        &tmp.path().join("none"),
+    );
+    assert!(
+        o.stderr.contains("--force"),
+        "{}",
+        describe("no marker", &o)
+    );
+    let o = generate_default(&["--force"]);
+    assert_refused(
+        "--force over foreign files",
+        &o,
+        "notes.txt",
+        &tmp.path().join("none"),
+    );
+    assert_eq!(listing(&rec), before, "the recording changed");
+    assert_eq!(std::fs::read(rec.join("manifest.json")).unwrap(), manifest);
+    // Without the notes, --force replaces it; then it is imubench's own and the default
+    // directory is replaced again without --force.
+    std::fs::remove_file(rec.join("notes.txt")).unwrap();
+    assert_eq!(generate_default(&["--force"]).code, Some(0));
+    assert!(rec.join(".imubench-output").is_file());
+    assert_eq!(generate_default(&[]).code, Some(0));
+    // An own output that has gained a user's file is not replaced, even with --force.
+    std::fs::write(rec.join("notes.txt"), "x\n").unwrap();
+    let o = generate_default(&["--force"]);
+    assert_refused(
+        "own output with notes",
+        &o,
+        "notes.txt",
+        &tmp.path().join("none"),
+    );
+    assert!(rec.join("notes.txt").is_file());
+}
+
+/// Class 5: a report set is replaced whole or not at all, with no temporary left.
+#[test]
+fn a_failing_analyze_replaces_no_report() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = dataset(tmp.path(), "ds");
+    let o = run_limited(
+        &["analyze", dir.to_str().unwrap(), "-q"],
+        tmp.path(),
+        Stdout::Piped,
+    );
+    assert!(matches!(o.code, Some(0 | 1)), "{}", describe("analyze", &o));
+    // Make the old reports recognisable, and report.html a directory (it replaced
+    // report.json and report.md, kept the old report.html and left temporaries).
+    for name in ["report.json", "report.md"] {
+        std::fs::write(dir.join(name), "old\n").unwrap();
+    }
+    std::fs::remove_file(dir.join("report.html")).unwrap();
+    std::fs::create_dir(dir.join("report.html")).unwrap();
+    let figures_before = listing(&dir.join("figures"));
+    analyze_refused(
+        "report.html is a directory",
+        &dir,
+        "report.html",
+        tmp.path(),
+    );
+    for name in ["report.json", "report.md"] {
+        assert_eq!(
+            std::fs::read_to_string(dir.join(name)).unwrap(),
+            "old\n",
+            "{name}"
+        );
+    }
+    assert_eq!(listing(&dir.join("figures")), figures_before);
+}
+
+/// Class 5: `kill -9` during `run` leaves a staging directory that holds a complete
+/// dataset; nothing reads it as one, and the next write removes it.
+#[test]
+fn a_killed_run_leaves_no_staging_directory_read_as_a_dataset() {
+    let tmp = tempfile::tempdir().unwrap();
+    // Long enough that the analysis after the manifest takes a moment.
+    let s = write(
+        tmp.path(),
+        "long.toml",
+        &holds(&["4000.0"], "500.0", "noise_std_mg = 1.0\n"),
+    );
+    let out = tmp.path().join("d");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_imubench"))
+        .args(["run", &s, "-q", "--out", out.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let staged = tmp.path().join(format!(".d.tmp-{}", child.id()));
+    let start = Instant::now();
+    // The manifest is written last, once the dataset is complete: then the run analyses.
+    while !staged.join("manifest.json").exists() {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "run ended before the kill"
+        );
+        assert!(start.elapsed() < TIME_LIMIT, "no manifest in time");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!out.exists(), "the destination appeared");
+    assert!(staged.join("accel.csv").is_file());
+    let o = run_limited(
+        &["analyze", staged.to_str().unwrap(), "-q"],
+        tmp.path(),
+        Stdout::Piped,
+    );
+    assert_refused(
+        "analyze the staging directory",
+        &o,
+        ".imubench-staging",
+        &tmp.path().join("none"),
+    );
+    let o = run_limited(
+        &[
+            "score",
+            staged.to_str().unwrap(),
+            &write(tmp.path(), "e.json", "{}"),
+        ],
+        tmp.path(),
+        Stdout::Piped,
+    );
+    assert_refused(
+        "score the staging directory",
+        &o,
+        ".imubench-staging",
+        &tmp.path().join("none"),
+    );
+    // The next write to the same place removes the dead writer's staging directory.
+    generate_cli("thesis-n97-accel", &out, &[], tmp.path());
+    assert!(!staged.exists(), "stale staging directory left");
+}
+
+/// Class 5: a sweep's destination is checked before any unit runs.
+#[test]
+fn a_sweep_destination_is_checked_before_the_work() {
+    let tmp = tempfile::tempdir().unwrap();
+    // Many units of a long hold: minutes if they ran.
+    let s = write(
+        tmp.path(),
+        "sweep.toml",
+        &small_sweep().replace("trials = 2", "trials = 500"),
+    );
+    for (dest, says) in [
+        ("/", "file-system root"),
+        ("/proc/imubench-sweep", "cannot be written"),
+    ] {
+        let start = Instant::now();
+        let o = run_limited(
+            &["sweep", &s, "-q", "--force", "--out", dest],
+            tmp.path(),
+            Stdout::Piped,
+        );
+        assert_refused(
+            &format!("sweep --out {dest}"),
+            &o,
+            dest,
+            &tmp.path().join("none"),
+        );
+        assert!(o.stderr.contains(says), "{}", describe(dest, &o));
+        assert!(
+            start.elapsed() < Duration::from_secs(10),
+            "{dest}: work ran first"
+        );
+    }
+    // A directory of foreign files, even with --force.
+    let foreign = tmp.path().join("mine");
+    std::fs::create_dir(&foreign).unwrap();
+    std::fs::write(foreign.join("thesis.tex"), "x").unwrap();
+    let o = run_limited(
+        &[
+            "sweep",
+            &s,
+            "-q",
+            "--force",
+            "--out",
+            foreign.to_str().unwrap(),
+        ],
+        tmp.path(),
+        Stdout::Piped,
+    );
+    assert_refused(
+        "sweep over foreign files",
+        &o,
+        "thesis.tex",
+        &tmp.path().join("none"),
+    );
+    assert!(foreign.join("thesis.tex").is_file());
+}

@@ -57,37 +57,45 @@ fn check_confidence(c: f64) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Writes `dir/figures/` as a whole: staged beside it, then renamed over the old one.
-fn write_figures(dir: &Path, figs: &[figures::Figure]) -> anyhow::Result<()> {
-    let staged = atomic::StagedDir::new(&dir.join("figures"))?;
-    for f in figs {
-        let path = staged.path().join(format!("{}.svg", f.name));
-        std::fs::write(&path, &f.svg).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    }
-    staged.commit()?;
-    Ok(())
-}
-
 /// Benchmarks a dataset directory and (re)writes its report files: `report.json`,
-/// `report.md`, `figures/*.svg` and `report.html` (never the dataset's own files).
+/// `report.md`, `figures/*.svg`, `report.html` and (where a sensor holds ten minutes of
+/// one static stretch) Kalibr's `imu.yaml`, all at once or not at all (never the
+/// dataset's own files).
 pub fn analyze_dir(dir: &Path, confidence: f64) -> anyhow::Result<Report> {
     let ds = read::read_dataset(dir)?;
-    let report = crate::analysis::analyze(&ds, confidence)?;
-    atomic::write_file(&dir.join("report.json"), &report::to_json(&report))?;
-    atomic::write_file(
-        &dir.join("report.md"),
-        markdown::to_markdown(&report).as_bytes(),
-    )?;
+    write_reports(dir, &ds, confidence)
+}
+
+/// As [`analyze_dir`] for the writer's own staging directory (`run`).
+fn analyze_staged(dir: &Path, confidence: f64) -> anyhow::Result<Report> {
+    let ds = read::read_dataset_staged(dir)?;
+    write_reports(dir, &ds, confidence)
+}
+
+fn write_reports(dir: &Path, ds: &read::Dataset, confidence: f64) -> anyhow::Result<Report> {
+    let report = crate::analysis::analyze(ds, confidence)?;
     let figs = figures::figures(&report, ds.manifest.truth.as_ref());
-    write_figures(dir, &figs)?;
-    atomic::write_file(
-        &dir.join("report.html"),
-        html::to_html(&report, &figs).as_bytes(),
-    )?;
-    // Kalibr's IMU file, where a sensor holds ten minutes of one static stretch.
+    let mut set = atomic::FileSet::default();
+    set.files
+        .push(("report.json".into(), report::to_json(&report)));
+    set.files.push((
+        "report.md".into(),
+        markdown::to_markdown(&report).into_bytes(),
+    ));
+    set.files.push((
+        "report.html".into(),
+        html::to_html(&report, &figs).into_bytes(),
+    ));
     if let Some(yaml) = report::imu_yaml(&report, ds.scenario.gravity_mps2) {
-        atomic::write_file(&dir.join("imu.yaml"), yaml.as_bytes())?;
+        set.files.push(("imu.yaml".into(), yaml.into_bytes()));
     }
+    set.dirs.push((
+        "figures".into(),
+        figs.iter()
+            .map(|f| (format!("{}.svg", f.name), f.svg.clone().into()))
+            .collect(),
+    ));
+    atomic::write_set(dir, &set)?;
     Ok(report)
 }
 
@@ -132,7 +140,7 @@ pub fn run(args: &RunArgs) -> CmdResult {
         &super::progress::rows_callback(&bar),
     )?;
     bar.finish_and_clear();
-    let report = analyze_dir(staged.path(), args.confidence)?;
+    let report = analyze_staged(staged.path(), args.confidence)?;
     staged.commit()?;
     if !args.sim.quiet {
         print!("{}", markdown::to_text(&report));

@@ -13,6 +13,9 @@ pub enum DestinationError {
     /// It exists and is not a directory.
     #[error("{0} exists and is not a directory")]
     NotADirectory(PathBuf),
+    /// It may not be written, and why.
+    #[error("{0}: {1}")]
+    Refused(PathBuf, String),
     /// An I/O error.
     #[error("{path}: {source}")]
     Io {
@@ -30,26 +33,138 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> DestinationError + '_ {
     }
 }
 
-/// True if `dir` holds a manifest written by imubench.
+/// The file only imubench writes, into every output directory it commits: what marks a
+/// directory as imubench's own. A recording that carries a manifest does not have it.
+pub const OWNER_FILE: &str = ".imubench-output";
+
+/// The file a staging directory holds until it is committed: a directory holding it is
+/// not a dataset yet (the reader refuses it), whatever else it holds.
+pub const STAGING_FILE: &str = ".imubench-staging";
+
+const OWNER_TEXT: &str = "This directory was written by imubench, which may replace it.\n";
+const STAGING_TEXT: &str = "imubench is writing this directory; it is not complete.\n";
+
+/// The names imubench writes into a dataset directory (its reports included).
+pub const DATASET_NAMES: &[&str] = &[
+    "manifest.json",
+    "accel.csv",
+    "gyro.csv",
+    "euroc",
+    "report.json",
+    "report.md",
+    "report.html",
+    "imu.yaml",
+    "figures",
+];
+
+/// True if `dir` holds imubench's ownership marker ([`OWNER_FILE`]).
 pub fn is_imubench_output(dir: &Path) -> bool {
-    std::fs::read_to_string(dir.join("manifest.json"))
-        .ok()
-        .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
-        .is_some_and(|v| v.get("imubench_version").is_some())
+    std::fs::symlink_metadata(dir.join(OWNER_FILE)).is_ok_and(|m| m.is_file())
 }
 
-/// Checks that `dest` may be written: absent, or `force`, or (`replace_own`) a previous
-/// imubench output.
+/// Checks, before any work, that `dest` may be written: not a file-system root, its
+/// parent writable, and then absent, or a directory to replace. A directory is replaced
+/// when it is imubench's own ([`OWNER_FILE`]) and `replace_own` (the default `runs/NAME/`)
+/// or `force`, or when it is not but is empty, or `force` is given; and even then only
+/// if every entry in it is one imubench writes there (`names`, or the marker): anything
+/// else (a user's notes) is named and nothing is removed.
+pub fn check_destination_of(
+    dest: &Path,
+    force: bool,
+    replace_own: bool,
+    names: &[&str],
+) -> Result<(), DestinationError> {
+    if dest.file_name().is_none() || std::fs::canonicalize(dest).is_ok_and(|c| c.parent().is_none())
+    {
+        return Err(DestinationError::Refused(
+            dest.to_path_buf(),
+            "is a file-system root, not an output directory".into(),
+        ));
+    }
+    check_parent_writable(dest)?;
+    let meta = match std::fs::metadata(dest) {
+        Err(_) => return Ok(()),
+        Ok(m) => m,
+    };
+    if !meta.is_dir() {
+        return Err(DestinationError::NotADirectory(dest.to_path_buf()));
+    }
+    let entries: Vec<String> = std::fs::read_dir(dest)
+        .map_err(io(dest))?
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    let own = is_imubench_output(dest);
+    if !(force || entries.is_empty() || (replace_own && own)) {
+        return Err(DestinationError::Exists(dest.to_path_buf()));
+    }
+    let mut foreign: Vec<&String> = entries
+        .iter()
+        .filter(|n| *n != OWNER_FILE && !names.contains(&n.as_str()))
+        .collect();
+    foreign.sort();
+    if let Some(first) = foreign.first() {
+        return Err(DestinationError::Refused(
+            dest.to_path_buf(),
+            format!(
+                "holds {} imubench did not write ({}{}): move {} away to replace it",
+                if foreign.len() == 1 {
+                    "a file"
+                } else {
+                    "files"
+                },
+                first,
+                if foreign.len() > 1 {
+                    format!(" and {} more", foreign.len() - 1)
+                } else {
+                    String::new()
+                },
+                if foreign.len() == 1 { "it" } else { "them" },
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// [`check_destination_of`] for a dataset directory.
 pub fn check_destination(
     dest: &Path,
     force: bool,
     replace_own: bool,
 ) -> Result<(), DestinationError> {
-    match std::fs::metadata(dest) {
-        Err(_) => Ok(()),
-        Ok(m) if !m.is_dir() => Err(DestinationError::NotADirectory(dest.to_path_buf())),
-        Ok(_) if force || (replace_own && is_imubench_output(dest)) => Ok(()),
-        Ok(_) => Err(DestinationError::Exists(dest.to_path_buf())),
+    check_destination_of(dest, force, replace_own, DATASET_NAMES)
+}
+
+/// The nearest existing ancestor of `dest` must take a new file: probed by creating and
+/// removing a hidden one, so that a read-only or system directory fails before the work.
+fn check_parent_writable(dest: &Path) -> Result<(), DestinationError> {
+    let mut dir = dest
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."))
+        .to_path_buf();
+    while !dir.exists() {
+        match dir.parent().filter(|p| !p.as_os_str().is_empty()) {
+            Some(p) => dir = p.to_path_buf(),
+            None => {
+                dir = PathBuf::from(".");
+                break;
+            }
+        }
+    }
+    let probe = dir.join(format!(".imubench-probe-{}", std::process::id()));
+    match std::fs::File::create(&probe) {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => Err(DestinationError::Refused(
+            dest.to_path_buf(),
+            format!(
+                "cannot be written: {} does not take a new file ({e})",
+                dir.display()
+            ),
+        )),
     }
 }
 
@@ -73,6 +188,84 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), DestinationError> {
     written
 }
 
+/// Files (name, bytes) of one directory.
+pub type Files = Vec<(String, Vec<u8>)>;
+
+/// Files and directories to write as one set into a directory.
+#[derive(Debug, Default)]
+pub struct FileSet {
+    /// Files directly in the directory.
+    pub files: Files,
+    /// Subdirectories (name, their files), each replaced as a whole.
+    pub dirs: Vec<(String, Files)>,
+}
+
+/// Replaces a set of files in `dir` all at once or not at all: every target is checked
+/// first (a file where a file belongs, a directory where a directory does), then every
+/// byte is written to hidden temporaries beside the targets (a full disk fails here, with
+/// nothing replaced), and only then are they renamed over the targets. Every temporary is
+/// removed on failure.
+pub fn write_set(dir: &Path, set: &FileSet) -> Result<(), DestinationError> {
+    for (name, _) in &set.files {
+        let p = dir.join(name);
+        if let Ok(m) = std::fs::symlink_metadata(&p)
+            && !m.is_file()
+        {
+            return Err(DestinationError::Refused(
+                p,
+                "is not a regular file, so the report set cannot replace it; nothing was \
+                 written"
+                    .into(),
+            ));
+        }
+    }
+    for (name, _) in &set.dirs {
+        let p = dir.join(name);
+        if let Ok(m) = std::fs::symlink_metadata(&p)
+            && !m.is_dir()
+        {
+            return Err(DestinationError::NotADirectory(p));
+        }
+    }
+    let mut staged_dirs = Vec::new();
+    for (name, entries) in &set.dirs {
+        let staged = StagedDir::plain(&dir.join(name))?;
+        for (file, bytes) in entries {
+            let p = staged.path().join(file);
+            std::fs::write(&p, bytes).map_err(io(&p))?;
+        }
+        staged_dirs.push(staged);
+    }
+    let mut temps: Vec<(PathBuf, PathBuf)> = Vec::new();
+    let staged_files = set.files.iter().try_for_each(|(name, bytes)| {
+        use std::io::Write;
+        let path = dir.join(name);
+        let tmp = sibling(&path, "tmp");
+        temps.push((tmp.clone(), path));
+        std::fs::File::create(&tmp)
+            .and_then(|mut f| {
+                f.write_all(bytes)?;
+                f.sync_all()
+            })
+            .map_err(io(&tmp))
+    });
+    let renamed = staged_files.and_then(|()| {
+        for staged in staged_dirs {
+            staged.commit()?;
+        }
+        for (tmp, path) in &temps {
+            std::fs::rename(tmp, path).map_err(io(path))?;
+        }
+        Ok(())
+    });
+    if renamed.is_err() {
+        for (tmp, _) in &temps {
+            let _ = std::fs::remove_file(tmp);
+        }
+    }
+    renamed
+}
+
 /// A directory being written; removed on drop unless committed.
 #[derive(Debug)]
 pub struct StagedDir {
@@ -81,6 +274,9 @@ pub struct StagedDir {
     done: bool,
     /// Kept when dropped uncommitted (a resumable staging directory).
     keep: bool,
+    /// An output directory: holds [`OWNER_FILE`] once committed (and, from
+    /// [`StagedDir::new`], [`STAGING_FILE`] until then).
+    output: bool,
 }
 
 /// `.<name>.<suffix>` beside `dest`.
@@ -143,8 +339,18 @@ fn remove_stale_siblings(dest: &Path) {
 }
 
 impl StagedDir {
-    /// Creates the hidden staging directory beside `dest` (and `dest`'s parents).
+    /// Creates the hidden staging directory of an output directory beside `dest` (and
+    /// `dest`'s parents). It holds [`STAGING_FILE`], so nothing reads it as a dataset, until
+    /// [`StagedDir::commit`] turns that into [`OWNER_FILE`] and renames it into place.
     pub fn new(dest: &Path) -> Result<StagedDir, DestinationError> {
+        let mut staged = Self::plain(dest)?;
+        staged.output = true;
+        mark_staging(&staged.tmp)?;
+        Ok(staged)
+    }
+
+    /// As [`StagedDir::new`] for a part of an output (a report's `figures/`): no markers.
+    pub fn plain(dest: &Path) -> Result<StagedDir, DestinationError> {
         if let Some(parent) = dest.parent().filter(|p| !p.as_os_str().is_empty()) {
             std::fs::create_dir_all(parent).map_err(io(parent))?;
         }
@@ -159,6 +365,7 @@ impl StagedDir {
             dest: dest.to_path_buf(),
             done: false,
             keep: false,
+            output: false,
         })
     }
 
@@ -188,6 +395,7 @@ impl StagedDir {
                 dest: dest.to_path_buf(),
                 done: false,
                 keep: true,
+                output: true,
             },
             existed,
         ))
@@ -200,6 +408,17 @@ impl StagedDir {
 
     /// Moves the complete directory onto the destination, replacing what was there.
     pub fn commit(mut self) -> Result<(), DestinationError> {
+        if self.output {
+            let owner = self.tmp.join(OWNER_FILE);
+            std::fs::write(&owner, OWNER_TEXT).map_err(io(&owner))?;
+            let staging = self.tmp.join(STAGING_FILE);
+            match std::fs::remove_file(&staging) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                    return Err(io(&staging)(e));
+                }
+                _ => {}
+            }
+        }
         let old = sibling(&self.dest, "old");
         let had_old = self.dest.exists();
         if had_old {
@@ -212,6 +431,16 @@ impl StagedDir {
         }
         Ok(())
     }
+}
+
+fn mark_staging(dir: &Path) -> Result<(), DestinationError> {
+    let p = dir.join(STAGING_FILE);
+    std::fs::write(&p, STAGING_TEXT).map_err(io(&p))
+}
+
+/// True if `dir` is a staging directory not yet committed ([`STAGING_FILE`]).
+pub fn is_staging(dir: &Path) -> bool {
+    std::fs::symlink_metadata(dir.join(STAGING_FILE)).is_ok()
 }
 
 impl Drop for StagedDir {

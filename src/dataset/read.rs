@@ -33,9 +33,9 @@ fn err(path: &Path, line: Option<u64>, message: impl Into<String>) -> DatasetErr
 /// file of one endless line (a link to /dev/zero) must not be read into memory.
 pub const MAX_LINE_BYTES: usize = 4096;
 
-/// The most segments with used rows one sensor file may hold. Each costs about 150 bytes
-/// on reading, and the report draws and tabulates every one: ten thousand times the
-/// largest preset (48 poses), and the report stays below about 0.5 GB.
+/// The most segments with used rows one sensor file may hold: the report tabulates and
+/// draws every one. At this cap `analyze` takes 284 MB and writes 160 MB of reports
+/// (`/usr/bin/time -v`, one-sample segments); 1e6 took 3.9 GB and wrote 4.3 GB.
 pub const MAX_SEGMENTS: usize = 100_000;
 
 /// The largest `manifest.json` read, bytes: the fully resolved scenario of the largest
@@ -66,7 +66,13 @@ fn kind_of(t: std::fs::FileType) -> &'static str {
 /// Opens `path` (following links) if it is a regular file; otherwise says what it is.
 /// A FIFO or a device would block or never end; a directory cannot be read.
 pub fn open_regular(path: &Path) -> Result<std::fs::File, DatasetError> {
-    let meta = std::fs::metadata(path).map_err(|e| err(path, None, format!("cannot open: {e}")))?;
+    open_regular_to(path, "open")
+}
+
+/// As [`open_regular`]; a missing file reads "cannot `verb`".
+fn open_regular_to(path: &Path, verb: &str) -> Result<std::fs::File, DatasetError> {
+    let cannot = |e: std::io::Error| err(path, None, format!("cannot {verb}: {e}"));
+    let meta = std::fs::metadata(path).map_err(cannot)?;
     if !meta.is_file() {
         return Err(err(
             path,
@@ -74,13 +80,13 @@ pub fn open_regular(path: &Path) -> Result<std::fs::File, DatasetError> {
             format!("is {}, expected a regular file", kind_of(meta.file_type())),
         ));
     }
-    std::fs::File::open(path).map_err(|e| err(path, None, format!("cannot open: {e}")))
+    std::fs::File::open(path).map_err(cannot)
 }
 
 /// Reads a whole regular UTF-8 file of at most `max_bytes` bytes.
 pub fn read_small_text(path: &Path, max_bytes: u64) -> Result<String, DatasetError> {
     use std::io::Read;
-    let file = open_regular(path)?;
+    let file = open_regular_to(path, "read")?;
     let mut bytes = Vec::new();
     file.take(max_bytes + 1)
         .read_to_end(&mut bytes)
@@ -226,6 +232,21 @@ fn rate_hz(manifest: &Manifest, scenario: &Scenario, kind: SensorKind) -> Option
 
 /// Reads and checks a dataset directory.
 pub fn read_dataset(dir: &Path) -> Result<Dataset, DatasetError> {
+    check_dir(dir)?;
+    if super::atomic::is_staging(dir) {
+        return Err(err(
+            &dir.join(super::atomic::STAGING_FILE),
+            None,
+            "this directory is an imubench output still being written (or left by a killed \
+             writer), not a dataset",
+        ));
+    }
+    read_dataset_staged(dir)
+}
+
+/// As [`read_dataset`], also reading a staging directory: for the writer that staged it
+/// (`imubench run` analyses its dataset before committing the two together).
+pub fn read_dataset_staged(dir: &Path) -> Result<Dataset, DatasetError> {
     check_dir(dir)?;
     let mpath = dir.join("manifest.json");
     let text = read_small_text(&mpath, MAX_MANIFEST_BYTES)?;

@@ -572,22 +572,28 @@ pub struct Outcome {
     pub discarded_partial: bool,
 }
 
-/// True if `dir` holds a sweep written by imubench (a `sweep.json` with `imubench_version`).
-pub fn is_sweep_output(dir: &Path) -> bool {
-    std::fs::read_to_string(dir.join(output::CONFIG_FILE))
-        .ok()
-        .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
-        .is_some_and(|v| v.get("imubench_version").is_some())
-}
+/// The names a sweep writes into its output directory.
+const SWEEP_NAMES: &[&str] = &[
+    output::CONFIG_FILE,
+    output::TRIALS_FILE,
+    output::PARTIAL_FILE,
+    "summary.csv",
+    "summary.json",
+    "plots",
+    LOCK_FILE,
+];
 
-/// Checks that `dest` may be written: absent, `force`, or (`replace_own`) an earlier sweep.
+/// Checks, before any unit runs, that `dest` may be written: not a file-system root, its
+/// parent writable, and absent or a directory that may be replaced (imubench's own and
+/// `replace_own`, or `force`), holding nothing a sweep does not write
+/// ([`crate::dataset::atomic::check_destination_of`]).
 pub fn check_destination(dest: &Path, force: bool, replace_own: bool) -> Result<(), SweepError> {
-    match std::fs::metadata(dest) {
-        Err(_) => Ok(()),
-        Ok(m) if !m.is_dir() => Err(DestinationError::NotADirectory(dest.to_path_buf()).into()),
-        Ok(_) if force || (replace_own && is_sweep_output(dest)) => Ok(()),
-        Ok(_) => Err(DestinationError::Exists(dest.to_path_buf()).into()),
-    }
+    Ok(crate::dataset::atomic::check_destination_of(
+        dest,
+        force,
+        replace_own,
+        SWEEP_NAMES,
+    )?)
 }
 
 const LOCK_FILE: &str = ".lock";
