@@ -75,3 +75,47 @@ pub fn estimator_bytes(data: &[u8]) {
     let m = x.len().min(y.len());
     let _ = pearson(&x[..m], &y[..m]);
 }
+
+/// Any bytes as a dataset's `manifest.json` beside a small valid accelerometer file, read
+/// as `analyze` reads it (format version, trailing text, scenario and truth checked).
+pub fn manifest_bytes(data: &[u8]) {
+    let Ok(dir) = tempfile_dir() else {
+        return;
+    };
+    let ok = std::fs::write(dir.join("manifest.json"), data).is_ok()
+        && std::fs::write(
+            dir.join("accel.csv"),
+            format!(
+                "{}\n0,0,0,0,0,0,1,0,0,1,0,0,1,0,0,0\n",
+                crate::dataset::csv::HEADER
+            ),
+        )
+        .is_ok();
+    if ok {
+        let _ = crate::dataset::read::read_dataset(&dir);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A fresh private directory for one fuzz input (no crate beyond std in the library).
+fn tempfile_dir() -> std::io::Result<std::path::PathBuf> {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static N: AtomicU64 = AtomicU64::new(0);
+    let dir = std::env::temp_dir().join(format!(
+        "imubench-fuzz-{}-{}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    ));
+    std::fs::create_dir_all(&dir)?;
+    Ok(dir)
+}
+
+/// Any bytes as an estimate file for `score` (trailing text included).
+pub fn estimate_bytes(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    if let Ok(est) = crate::score::parse_estimate(text) {
+        let _ = est.to_json("fuzz");
+    }
+}

@@ -31,3 +31,13 @@ fn dataset_inputs() {
 fn estimator_inputs() {
     replay("estimators", imubench::fuzzing::estimator_bytes);
 }
+
+#[test]
+fn manifest_inputs() {
+    replay("manifest", imubench::fuzzing::manifest_bytes);
+}
+
+#[test]
+fn estimate_inputs() {
+    replay("estimate", imubench::fuzzing::estimate_bytes);
+}
