@@ -540,6 +540,26 @@ fn a_failing_analyze_replaces_no_report() {
         );
     }
     assert_eq!(listing(&dir.join("figures")), figures_before);
+    // Once report.html can be written, the set is; a killed writer's temporary goes.
+    std::fs::remove_dir(dir.join("report.html")).unwrap();
+    let stale = dir.join(".report.json.tmp-4000000");
+    std::fs::write(&stale, "half").unwrap();
+    let o = run_limited(
+        &["analyze", dir.to_str().unwrap(), "-q"],
+        tmp.path(),
+        Stdout::Piped,
+    );
+    assert!(
+        matches!(o.code, Some(0 | 1)),
+        "{}",
+        describe("analyze again", &o)
+    );
+    assert!(dir.join("report.html").is_file());
+    assert_ne!(
+        std::fs::read_to_string(dir.join("report.json")).unwrap(),
+        "old\n"
+    );
+    assert!(!stale.exists(), "a dead writer's temporary stayed");
 }
 
 /// Class 5: `kill -9` during `run` leaves a staging directory that holds a complete

@@ -227,6 +227,9 @@ pub fn write_set(dir: &Path, set: &FileSet) -> Result<(), DestinationError> {
             return Err(DestinationError::NotADirectory(p));
         }
     }
+    for (name, _) in &set.files {
+        remove_stale_siblings(&dir.join(name));
+    }
     let mut staged_dirs = Vec::new();
     for (name, entries) in &set.dirs {
         let staged = StagedDir::plain(&dir.join(name))?;
@@ -302,7 +305,7 @@ pub fn resumable_path(dest: &Path) -> PathBuf {
     beside(dest, "partial")
 }
 
-/// Removes staging directories of `dest` left by writers that were killed: those whose
+/// Removes staging directories (or files) of `dest` left by writers that were killed: those whose
 /// process no longer exists (looked up in /proc; where there is no /proc, nothing is
 /// removed). Failure to remove one is not an error: it never looks like a dataset.
 fn remove_stale_siblings(dest: &Path) {
@@ -333,7 +336,12 @@ fn remove_stale_siblings(dest: &Path) {
             && pid != std::process::id()
             && !Path::new(&format!("/proc/{pid}")).exists()
         {
-            let _ = std::fs::remove_dir_all(entry.path());
+            let p = entry.path();
+            let _ = if p.is_dir() {
+                std::fs::remove_dir_all(&p)
+            } else {
+                std::fs::remove_file(&p)
+            };
         }
     }
 }
