@@ -78,7 +78,7 @@ pub fn check_destination_of(
     {
         return Err(DestinationError::Refused(
             dest.to_path_buf(),
-            "is a file-system root, not an output directory".into(),
+            "is a file-system root (or ends in `.` or `..`), not an output directory".into(),
         ));
     }
     check_parent_writable(dest)?;
