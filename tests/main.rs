@@ -20,6 +20,7 @@ mod limits;
 mod output_safety;
 mod physics;
 mod properties;
+mod reading_limits;
 mod score;
 mod stability;
 mod sweep;

@@ -197,9 +197,10 @@ fn check_total_duration(field: &str, segments: &[Segment]) -> Result<()> {
     Ok(())
 }
 
-/// The most segments a scenario may have: beyond it the segment list alone would not fit
-/// in memory (and no arm protocol needs it).
-pub const MAX_SEGMENTS: usize = 1_000_000;
+/// The most segments a scenario may have: the most a dataset file may hold for `analyze`
+/// ([`crate::dataset::read::MAX_SEGMENTS`] is the same number), so every scenario that
+/// generates can be analysed; no arm protocol needs more.
+pub const MAX_SEGMENTS: usize = 100_000;
 
 fn check_segment_count(field: &str, n: usize) -> Result<()> {
     if n > MAX_SEGMENTS {
