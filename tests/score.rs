@@ -435,8 +435,17 @@ fn junit_output_parses_with_one_testcase_per_check() {
         .descendants()
         .filter(|n| n.has_tag_name("testcase"))
         .collect();
-    assert_eq!(cases.len(), checks.len());
-    for (case, c) in cases.iter().zip(checks) {
+    // Per-pose checks are one test case per family; every other check is its own.
+    let per_pose = |c: &serde_json::Value| c["check"].as_str().unwrap().contains(".orientation.");
+    let singles: Vec<&serde_json::Value> = checks.iter().filter(|c| !per_pose(c)).collect();
+    let poses = checks.iter().filter(|c| per_pose(c)).count();
+    assert!(poses > 100, "{poses}");
+    assert_eq!(cases.len(), singles.len() + 1);
+    let mut single_cases = cases
+        .iter()
+        .filter(|c| c.attribute("name") != Some("accelerometer.orientation"));
+    for c in &singles {
+        let case = single_cases.next().unwrap();
         assert_eq!(case.attribute("name"), c["check"].as_str());
         let has = |tag| case.children().any(|n| n.has_tag_name(tag));
         match c["status"].as_str().unwrap() {
@@ -445,17 +454,74 @@ fn junit_output_parses_with_one_testcase_per_check() {
             _ => assert!(!has("failure") && !has("skipped")),
         }
     }
+    let orientation = cases
+        .iter()
+        .find(|c| c.attribute("name") == Some("accelerometer.orientation"))
+        .unwrap();
+    let out = orientation
+        .children()
+        .find(|n| n.has_tag_name("system-out"))
+        .and_then(|n| n.text())
+        .unwrap();
+    assert!(
+        out.contains("0 of ") && out.contains("worst accelerometer.orientation."),
+        "{out}"
+    );
     let suite = doc
         .descendants()
         .find(|n| n.has_tag_name("testsuite"))
         .unwrap();
     assert_eq!(suite.attribute("failures"), Some("3"));
-    let skipped = checks.iter().filter(|c| c["status"] == "skipped").count();
+    let skipped = singles.iter().filter(|c| c["status"] == "skipped").count();
     assert_eq!(
         suite.attribute("skipped"),
         Some(skipped.to_string().as_str())
     );
     assert!(skipped > 5);
+    assert!(xml.len() < 40_000, "{} bytes", xml.len());
+
+    // A pose off by three tolerances fails the family's one test case, which names it.
+    let card = score::score(&ds, &est, 0.99).unwrap();
+    let pose = card
+        .checks
+        .iter()
+        .find(|c| {
+            matches!(
+                c.check.part,
+                Part::Pose {
+                    angle: PoseAngle::Theta,
+                    ..
+                }
+            ) && c.passed()
+        })
+        .unwrap();
+    let Part::Pose { segment, .. } = pose.check.part else {
+        unreachable!()
+    };
+    let tol = pose.measured.unwrap().tolerance;
+    let s = sensor_mut(&mut est, "accelerometer");
+    s.noise_std = None;
+    for p in s.orientation.as_mut().unwrap() {
+        if p.segment == segment {
+            p.theta_deg += 3.0 * tol;
+        }
+    }
+    std::fs::write(&p, est.to_json("test")).unwrap();
+    let (code, xml, _) = run("junit");
+    assert_eq!(code, 1);
+    let doc = roxmltree::Document::parse(&xml).unwrap();
+    let failure = doc
+        .descendants()
+        .find(|n| n.has_tag_name("failure"))
+        .unwrap();
+    let message = failure.attribute("message").unwrap();
+    assert!(
+        message.starts_with("1 of ")
+            && message.contains(&format!(
+                "worst accelerometer.orientation.{segment}.theta_deg"
+            )),
+        "{message}"
+    );
 }
 
 #[test]
@@ -527,4 +593,363 @@ fn the_json_schema_lists_exactly_the_keys_the_reader_accepts() {
     in_schema.sort();
     accepted.sort();
     assert_eq!(in_schema, accepted);
+}
+
+/// An estimate file's text with `change` applied to its JSON value.
+fn edited(est: &Estimate, change: impl FnOnce(&mut serde_json::Value)) -> String {
+    let mut v: serde_json::Value = serde_json::from_str(&est.to_json("test")).unwrap();
+    change(&mut v);
+    v.to_string()
+}
+
+#[test]
+fn nothing_checked_fails_ci_and_a_misspelt_sensor_names_the_nearest_key() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (dir, ds) = dataset_for("thesis-n97-accel", None, tmp.path());
+    let dir_s = dir.to_str().unwrap();
+    let own = Estimate::from_report(&imubench::analysis::analyze(&ds, 0.99).unwrap());
+    let write = |name: &str, text: &str| {
+        let p = tmp.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let run = |args: &[&str]| imubench(&[&["score", dir_s][..], args].concat(), tmp.path());
+    // The schema's own top-level keys are not "unused".
+    let good = write("good.json", &own.to_json("imubench"));
+    let (code, _, stderr) = run(&[&good]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(!stderr.contains("unknown top-level key"), "{stderr}");
+    // A misspelt sensor key: exit 1, the unknown key and the nearest known one named.
+    let misspelt = write(
+        "misspelt.json",
+        &edited(&own, |v| {
+            let s = v.as_object_mut().unwrap().remove("accelerometer").unwrap();
+            v["accelerometers"] = s;
+        }),
+    );
+    let (code, stdout, stderr) = run(&[&misspelt]);
+    assert_eq!(code, 1, "{stdout}{stderr}");
+    assert!(
+        stderr.contains("unknown top-level key `accelerometers` (nearest known: `accelerometer`)"),
+        "{stderr}"
+    );
+    // Even --allow-empty does not accept a key the schema does not define.
+    let (code, _, _) = run(&[&misspelt, "--allow-empty"]);
+    assert_eq!(code, 1);
+    // No check made: exit 1 unless --allow-empty.
+    let empty = write("empty.json", r#"{"format_version": 1, "source": "x"}"#);
+    let (code, _, stderr) = run(&[&empty]);
+    assert_eq!(code, 1, "{stderr}");
+    assert!(stderr.contains("no check was made"), "{stderr}");
+    let (code, _, stderr) = run(&[&empty, "--allow-empty"]);
+    assert_eq!(code, 0, "{stderr}");
+    // --require: a prefix at a dot matches; a required quantity left out fails.
+    let mut only_noise = own.clone();
+    sensor_mut(&mut only_noise, "accelerometer").misalignment_quat = None;
+    sensor_mut(&mut only_noise, "accelerometer").misalignment_kind = None;
+    let only_noise = write("noise.json", &only_noise.to_json("test"));
+    let (code, _, stderr) = run(&[&only_noise, "--require", "accelerometer.noise_std"]);
+    assert_eq!(code, 0, "{stderr}");
+    let (code, _, stderr) = run(&[
+        &only_noise,
+        "--require",
+        "accelerometer.misalignment,accelerometer.noise_std",
+    ]);
+    assert_eq!(code, 1, "{stderr}");
+    assert!(
+        stderr.contains("--require accelerometer.misalignment: no such check was made")
+            && !stderr.contains("--require accelerometer.noise_std"),
+        "{stderr}"
+    );
+    // A prefix must end at a dot: `accelerometer.noise` names no check.
+    let (code, _, stderr) = run(&[&only_noise, "--require", "accelerometer.noise"]);
+    assert_eq!(code, 1, "{stderr}");
+    // --min-checks counts the checks made.
+    let made = score::score(
+        &ds,
+        &score::parse_estimate(&std::fs::read_to_string(&only_noise).unwrap()).unwrap(),
+        0.99,
+    )
+    .unwrap()
+    .checks
+    .iter()
+    .filter(|c| c.measured.is_some())
+    .count();
+    let (code, _, _) = run(&[&only_noise, "--min-checks", &made.to_string()]);
+    assert_eq!(code, 0);
+    let (code, _, stderr) = run(&[&only_noise, "--min-checks", &(made + 1).to_string()]);
+    assert_eq!(code, 1);
+    assert!(
+        stderr.contains(&format!("only {made} checks made")),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_nan_in_the_estimate_is_named_by_its_field() {
+    for (text, field) in [
+        (
+            r#"{"accelerometer": {"noise_std": [0.01, NaN, 0.01]}}"#,
+            "accelerometer.noise_std[1]",
+        ),
+        (
+            r#"{"source": "NaN in a string is text", "accelerometer": {"orientation": [{"segment": 3, "phi_deg": 1, "theta_deg": -Infinity}]}}"#,
+            "accelerometer.orientation[0].theta_deg",
+        ),
+    ] {
+        let e = score::parse_estimate(text).unwrap_err();
+        assert_eq!(e.field, field, "{e}");
+        assert!(e.message.contains("json.dump"), "{e}");
+    }
+    // Not JSON for another reason: still the parser's message.
+    let e = score::parse_estimate(r#"{"accelerometer": {"noise_std": [0.1, 0.1"#).unwrap_err();
+    assert!(e.message.starts_with("not JSON"), "{e}");
+}
+
+#[test]
+fn tolerances_do_not_move_with_unrelated_checks() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (_, ds) = dataset_for("thesis-iphone4-accel", None, tmp.path());
+    let own = Estimate::from_report(&imubench::analysis::analyze(&ds, 0.99).unwrap());
+    let mut alone = own.clone();
+    sensor_mut(&mut alone, "accelerometer").orientation = None;
+    let with = score::score(&ds, &own, 0.99).unwrap();
+    let without = score::score(&ds, &alone, 0.99).unwrap();
+    let poses = with
+        .checks
+        .iter()
+        .filter(|c| c.check.quantity == Quantity::Orientation && c.measured.is_some())
+        .count();
+    assert!(poses >= 1000, "{poses} orientation checks");
+    for name in ["accelerometer.misalignment", "accelerometer.noise_std.x"] {
+        let t = |card: &Scorecard| check(card, name).measured.unwrap().tolerance;
+        assert_eq!(t(&with), t(&without), "{name}");
+    }
+    // The run's rate: the families' confidences multiply back to the run's.
+    assert!((with.family_confidence.powi(6) - 0.99).abs() < 1e-12);
+    for f in &with.families {
+        let p = f.per_check_confidence.powi(f.checks as i32);
+        assert!((p - with.family_confidence).abs() < 1e-9, "{f:?}");
+    }
+    assert!(
+        with.confidence_statement()
+            .contains("Sidak over the 6 check families")
+    );
+}
+
+/// The hints of check `name`.
+fn hints<'a>(card: &'a Scorecard, name: &str) -> &'a [String] {
+    let i = card
+        .checks
+        .iter()
+        .position(|c| c.check.to_string() == name)
+        .unwrap_or_else(|| panic!("no check {name}"));
+    &card.details[i].hints
+}
+
+#[test]
+fn each_classic_mistake_fails_with_its_hint_and_other_failures_get_none() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (_, ds) = dataset_for("thesis-iphone4-accel", None, tmp.path());
+    let own = Estimate::from_report(&imubench::analysis::analyze(&ds, 0.99).unwrap());
+    let mut right = own.clone();
+    let calibration = affine_calibration(&ds, "accelerometer");
+    {
+        let s = sensor_mut(&mut right, "accelerometer");
+        s.scale = calibration.scale;
+        s.nonorthogonality_rad = calibration.nonorthogonality_rad;
+        s.bias = calibration.bias;
+    }
+    let card = score::score(&ds, &right, 0.99).unwrap();
+    assert!(card.passed(), "{}", card.to_text());
+    let theta = card
+        .checks
+        .iter()
+        .find(|c| {
+            matches!(
+                c.check.part,
+                Part::Pose {
+                    angle: PoseAngle::Theta,
+                    ..
+                }
+            )
+        })
+        .unwrap()
+        .check
+        .to_string();
+    let psi_of = |segment: u64| {
+        let data = ds
+            .sensors
+            .iter()
+            .find(|s| s.kind.key() == "accelerometer")
+            .unwrap();
+        data.segments
+            .iter()
+            .find(|s| s.segment == segment)
+            .unwrap()
+            .psi_deg
+    };
+    type Mistake<'a> = Box<dyn Fn(&mut SensorEstimate) + 'a>;
+    let mistakes: [(&str, Mistake, &str, &str); 7] = [
+        (
+            "accelerometer.misalignment",
+            Box::new(|s| {
+                let [w, x, y, z] = s.misalignment_quat.unwrap();
+                s.misalignment_quat = Some([x, y, z, w]);
+            }),
+            "read as [x, y, z, w]",
+            "deg",
+        ),
+        (
+            "accelerometer.bias.z",
+            Box::new(|s| s.bias = s.bias.map(|b| b.map(|x| -x))),
+            "opposite sign",
+            "g",
+        ),
+        (
+            "accelerometer.noise_std.x",
+            Box::new(|s| s.noise_std = s.noise_std.map(|b| b.map(|x| x * 1000.0))),
+            "a factor 1000",
+            "g",
+        ),
+        (
+            "accelerometer.scale.x",
+            Box::new(|s| s.scale = s.scale.map(|b| b.map(|x| (1.0 + x) * 9.81 / 9.80665 - 1.0))),
+            "9.81/9.80665",
+            "",
+        ),
+        (
+            "accelerometer.nonorthogonality_rad.a",
+            Box::new(|s| {
+                s.nonorthogonality_rad = s.nonorthogonality_rad.map(|b| b.map(f64::to_degrees))
+            }),
+            "read as degrees",
+            "rad",
+        ),
+        (
+            "THETA",
+            Box::new(|s| {
+                for p in s.orientation.as_mut().unwrap() {
+                    p.phi_deg = p.phi_deg.to_radians();
+                    p.theta_deg = p.theta_deg.to_radians();
+                }
+            }),
+            "read as radians",
+            "deg",
+        ),
+        (
+            "THETA",
+            Box::new(|s| {
+                // The pose read from the specific force, -g.
+                for p in s.orientation.as_mut().unwrap() {
+                    let psi = psi_of(p.segment);
+                    let g = -imubench::estimate::tilt::gravity_in_arm(p.phi_deg, psi, p.theta_deg);
+                    let t = imubench::estimate::tilt::tilt_from_gravity(&g, psi).unwrap();
+                    p.phi_deg = t.phi_deg;
+                    p.theta_deg = t.theta_deg;
+                }
+            }),
+            "opposite sign",
+            "deg",
+        ),
+    ];
+    for (name, mistake, hint, unit) in mistakes {
+        let name = if name == "THETA" {
+            theta.as_str()
+        } else {
+            name
+        };
+        let mut est = right.clone();
+        mistake(sensor_mut(&mut est, "accelerometer"));
+        let card = score::score(&ds, &est, 0.99).unwrap();
+        assert!(check(&card, name).failed(), "{name} ({hint}) passed");
+        let got = hints(&card, name);
+        assert!(got.iter().any(|h| h.contains(hint)), "{name}: {got:?}");
+        let line = card
+            .to_text()
+            .lines()
+            .find(|l| l.starts_with(&format!("FAIL {name}:")))
+            .unwrap()
+            .to_string();
+        assert!(line.contains("-- hint: "), "{line}");
+        if !unit.is_empty() {
+            assert!(line.contains(&format!(" {unit} tolerance")), "{line}");
+        }
+    }
+    // Divided by N - k: the ratio is named with its value.
+    let pred_ratio = {
+        let data = ds
+            .sensors
+            .iter()
+            .find(|s| s.kind.key() == "accelerometer")
+            .unwrap();
+        let (steady, _) = data.steady();
+        let n: f64 = steady.segments.iter().map(|s| s.count as f64).sum();
+        let k = steady.segments.len() as f64;
+        (n / (n - k)).sqrt()
+    };
+    let mut est = right.clone();
+    let s = sensor_mut(&mut est, "accelerometer");
+    s.noise_std = s.noise_std.map(|b| b.map(|x| x * pred_ratio));
+    let card = score::score(&ds, &est, 0.99).unwrap();
+    let noise = check(&card, "accelerometer.noise_std.x");
+    if noise.failed() {
+        assert!(
+            hints(&card, "accelerometer.noise_std.x")
+                .iter()
+                .any(|h| h.contains("sqrt(N/(N-k))"))
+        );
+    } else {
+        // The check cannot tell that ratio here: no hint on a pass.
+        assert!(hints(&card, "accelerometer.noise_std.x").is_empty());
+    }
+    // A rotation three tolerances off has no classic signature: no hint.
+    let tol = check(&card, "accelerometer.misalignment")
+        .measured
+        .unwrap()
+        .tolerance;
+    let mut est = right.clone();
+    let s = sensor_mut(&mut est, "accelerometer");
+    s.misalignment_quat = Some(turned(s.misalignment_quat.unwrap(), 3.0 * tol));
+    let card = score::score(&ds, &est, 0.99).unwrap();
+    assert!(check(&card, "accelerometer.misalignment").failed());
+    assert!(hints(&card, "accelerometer.misalignment").is_empty());
+}
+
+#[test]
+fn an_orientation_is_printed_as_written() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (_, ds) = dataset_for("thesis-iphone4-accel", None, tmp.path());
+    let mut est = Estimate::from_report(&imubench::analysis::analyze(&ds, 0.99).unwrap());
+    let s = sensor_mut(&mut est, "accelerometer");
+    let pose = s
+        .orientation
+        .as_mut()
+        .unwrap()
+        .iter_mut()
+        .find(|p| p.theta_deg < -100.0)
+        .unwrap();
+    let written = pose.theta_deg + 360.0;
+    pose.theta_deg = written;
+    let segment = pose.segment;
+    let card = score::score(&ds, &est, 0.99).unwrap();
+    let name = format!("accelerometer.orientation.{segment}.theta_deg");
+    assert!(check(&card, &name).passed());
+    let line = card
+        .to_text()
+        .lines()
+        .find(|l| l.contains(&format!("{name}:")))
+        .unwrap()
+        .to_string();
+    let shown: f64 = line
+        .split("estimate ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((shown - written).abs() < 1e-3, "{line}");
+    assert!(line.contains(" deg (compared as its equivalent "), "{line}");
 }

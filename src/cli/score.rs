@@ -31,9 +31,22 @@ pub struct ScoreArgs {
     /// Output format on stdout.
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
+    /// Checks (names or prefixes at a dot, comma-separated, e.g.
+    /// `accelerometer.misalignment,accelerometer.noise_std`) of which at least one check
+    /// must be made; exit 1 otherwise.
+    #[arg(long, value_delimiter = ',')]
+    pub require: Vec<String>,
+    /// Exit 1 when fewer checks are made.
+    #[arg(long, default_value_t = 0)]
+    pub min_checks: usize,
+    /// Accept an estimate that makes no check (exit 0 when nothing fails).
+    #[arg(long)]
+    pub allow_empty: bool,
 }
 
-/// `imubench score`: exit 0 when no check fails, 1 when one does, 2 on bad input.
+/// `imubench score`: exit 0 when no check fails and the estimate meets the gate (a check
+/// made, `--require`, `--min-checks`, no unknown top-level key), 1 otherwise, 2 on bad
+/// input.
 pub fn run(args: &ScoreArgs) -> CmdResult {
     if !(args.confidence > 0.0 && args.confidence < 1.0) {
         return Err(Failure::Input(anyhow::anyhow!(
@@ -66,21 +79,20 @@ pub fn run(args: &ScoreArgs) -> CmdResult {
         card.count(Tally::Skipped),
     );
     eprintln!(
-        "score: {} checks made: {pass} passed, {fail} failed; {skip} skipped (run confidence {}, per check {:.6})",
+        "score: {} checks made: {pass} passed, {fail} failed; {skip} skipped ({})",
         pass + fail,
-        card.confidence,
-        card.per_check_confidence
+        card.confidence_statement()
     );
-    if pass + fail == 0 {
-        eprintln!("score: warning: no check was made (the estimate holds none of the quantities)");
+    let gate = score::Gate {
+        require: args.require.clone(),
+        min_checks: args.min_checks,
+        allow_empty: args.allow_empty,
+    };
+    let problems = gate.problems(&card, &estimate);
+    for p in &problems {
+        eprintln!("score: FAIL {}: {p}", args.estimate.display());
     }
-    if !estimate.other_keys.is_empty() {
-        eprintln!(
-            "score: top-level keys not used: {}",
-            estimate.other_keys.join(", ")
-        );
-    }
-    if card.passed() {
+    if card.passed() && problems.is_empty() {
         Ok(())
     } else {
         Err(Failure::Checks)

@@ -119,8 +119,9 @@ fn invalid(field: impl Into<String>, message: impl Into<String>) -> EstimateErro
 /// coefficient count does not match its degree, a pose listed twice).
 pub fn parse_estimate(text: &str) -> Result<Estimate, EstimateError> {
     let de = &mut serde_json::Deserializer::from_str(text);
-    let value: serde_json::Value = serde_path_to_error::deserialize(de)
-        .map_err(|e| invalid(".", format!("not JSON: {}", e.inner())))?;
+    let value: serde_json::Value = serde_path_to_error::deserialize(de).map_err(|e| {
+        not_a_number(text).unwrap_or_else(|| invalid(".", format!("not JSON: {}", e.inner())))
+    })?;
     objects_where_objects_belong(&value)?;
     let de = &mut serde_json::Deserializer::from_str(text);
     let mut est: Estimate = serde_path_to_error::deserialize(de).map_err(|e| {
@@ -133,12 +134,109 @@ pub fn parse_estimate(text: &str) -> Result<Estimate, EstimateError> {
     if let serde_json::Value::Object(map) = &value {
         est.other_keys = map
             .keys()
-            .filter(|k| *k != "accelerometer" && *k != "gyroscope")
+            .filter(|k| !TOP_LEVEL_KEYS.contains(&k.as_str()))
             .cloned()
             .collect();
     }
     est.check()?;
     Ok(est)
+}
+
+/// The top-level keys the schema defines.
+pub const TOP_LEVEL_KEYS: [&str; 4] = ["accelerometer", "gyroscope", "format_version", "source"];
+
+/// The known top-level key nearest to `key` (Levenshtein distance, ASCII case folded).
+pub fn nearest_top_level_key(key: &str) -> &'static str {
+    let folded = key.to_ascii_lowercase();
+    TOP_LEVEL_KEYS
+        .into_iter()
+        .min_by_key(|k| edit_distance(&folded, k))
+        .unwrap_or("accelerometer")
+}
+
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = (prev + usize::from(ca != *cb)).min(row[j] + 1).min(cur + 1);
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}
+
+/// Python's `json.dump` writes a float that is not a number as the bare token `NaN`
+/// (or `Infinity`), which JSON does not have: name the field it stands in.
+fn not_a_number(text: &str) -> Option<EstimateError> {
+    const MARK: &str = "\\u0001imubench-non-finite:";
+    let bytes = text.as_bytes();
+    let mut out = String::with_capacity(text.len());
+    let (mut i, mut in_string, mut found) = (0, false, false);
+    while i < bytes.len() {
+        let c = bytes[i];
+        if in_string {
+            if c == b'\\'
+                && let Some(pair) = text.get(i..i + 2)
+            {
+                out.push_str(pair);
+                i += 2;
+                continue;
+            }
+            in_string = c != b'"';
+        } else if c == b'"' {
+            in_string = true;
+        } else {
+            let token = ["-Infinity", "Infinity", "NaN"]
+                .into_iter()
+                .find(|t| text[i..].starts_with(t));
+            if let Some(t) = token {
+                out.push_str(&format!("\"{MARK}{t}\""));
+                i += t.len();
+                found = true;
+                continue;
+            }
+        }
+        let ch = text[i..].chars().next()?;
+        out.push(ch);
+        i += ch.len_utf8();
+    }
+    if !found {
+        return None;
+    }
+    let value: serde_json::Value = serde_json::from_str(&out).ok()?;
+    fn find(v: &serde_json::Value, path: String) -> Option<(String, String)> {
+        match v {
+            serde_json::Value::String(s) => s
+                .strip_prefix("\u{1}imubench-non-finite:")
+                .map(|t| (path, t.to_string())),
+            serde_json::Value::Array(a) => a
+                .iter()
+                .enumerate()
+                .find_map(|(i, x)| find(x, format!("{path}[{i}]"))),
+            serde_json::Value::Object(m) => m.iter().find_map(|(k, x)| {
+                find(
+                    x,
+                    if path.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{path}.{k}")
+                    },
+                )
+            }),
+            _ => None,
+        }
+    }
+    let (field, token) = find(&value, String::new())?;
+    Some(invalid(
+        if field.is_empty() { ".".into() } else { field },
+        format!(
+            "{token} is not a number JSON can hold (Python's json.dump writes it for a non-finite float): the estimator produced no value here; leave the key out, or fix the estimate"
+        ),
+    ))
 }
 
 /// serde would read a JSON array as a struct's fields in order; the format has objects

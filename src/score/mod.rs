@@ -13,8 +13,13 @@
 //! | `orientation` | `(phi, theta)` of the pose's predicted mean re-aligned by Horn's converged rotation | `z(p)` times the sd through the tilt Jacobian |
 //! | `random_walk`, `bias_instability`, `bias_field`, `g_sensitivity` | skipped (reason given) | |
 //!
-//! Sidak over the checks made: with `m` checks and run confidence `c`, each uses
-//! `p = c^(1/m)`. Skipped checks neither pass nor fail and are not counted.
+//! Sidak in two stages, so that what else an estimate holds never moves a tolerance: the
+//! run confidence `c` is split over the `F` check families the dataset can be scored on
+//! (one per quantity with a tolerance and sensor with truth, made or not: 6 for an
+//! accelerometer, 5 for a gyroscope), each family getting `c_f = c^(1/F)`; a family with
+//! `m` checks made gives each `p = c_f^(1/m)`. A correct estimator then passes the whole
+//! run with probability at least `prod c_f = c` (exactly, for independent checks).
+//! Skipped checks neither pass nor fail and are not counted.
 //!
 //! # Example
 //! ```
@@ -67,6 +72,7 @@ use crate::dataset::read::{Dataset, SensorData};
 use crate::frames::quat_from_wxyz;
 use crate::scenario::SensorKind;
 use crate::sensor::SensorTruth;
+use crate::validate::check::Sidak;
 use crate::validate::{Check, CheckId, Estimator, Item, Part, Prediction, Quantity, Status};
 use serde::Serialize;
 
@@ -112,37 +118,48 @@ impl Tally {
     }
 }
 
-/// Every check of one estimate.
+/// A check family: one quantity of one sensor (`accelerometer.orientation` holds every
+/// pose's two angles), with the confidence its checks share.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Family {
+    /// The family's name, e.g. `accelerometer.misalignment`.
+    pub family: CheckId,
+    /// Checks made in it.
+    pub checks: usize,
+    /// Confidence of each of them: Sidak within the family, `family_confidence^(1/checks)`.
+    pub per_check_confidence: f64,
+}
+
+/// What `score` adds to a check for the people reading it.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Detail {
+    /// The estimate as the file wrote it, where the check compares an equivalent value
+    /// (an orientation angle moved by 360 degrees to the truth's side).
+    pub as_written: Option<f64>,
+    /// The unit of the estimate, truth and tolerance (empty: dimensionless).
+    pub unit: &'static str,
+    /// For a failed check: each classic mistake whose correction makes the estimate pass
+    /// the same tolerance.
+    pub hints: Vec<String>,
+    /// Why a check made cannot tell a wrong estimate from a right one.
+    pub warning: Option<String>,
+}
+
+/// Every check of one estimate.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Scorecard {
     /// Confidence of the whole run.
     pub confidence: f64,
-    /// Confidence of each check made (Sidak over the checks made).
-    pub per_check_confidence: f64,
-    /// The checks, skipped ones included (`{check, status, estimate, truth, tolerance,
-    /// note}` each).
-    #[serde(serialize_with = "serialize_score_checks")]
+    /// Confidence of each check family: `confidence^(1/F)` over the `F` families this
+    /// dataset's sensors can be scored on, made or not, so that what else an estimate
+    /// holds never moves a family's tolerance.
+    pub family_confidence: f64,
+    /// The families with a check made, in check order.
+    pub families: Vec<Family>,
+    /// The checks, skipped ones included.
     pub checks: Vec<Check>,
-}
-
-fn serialize_score_checks<S: serde::Serializer>(checks: &[Check], s: S) -> Result<S::Ok, S::Error> {
-    #[derive(Serialize)]
-    struct Line<'a> {
-        check: &'a CheckId,
-        status: Tally,
-        estimate: Option<f64>,
-        truth: Option<f64>,
-        tolerance: Option<f64>,
-        note: &'a str,
-    }
-    s.collect_seq(checks.iter().map(|c| Line {
-        check: &c.check,
-        status: Tally::of(&c.status),
-        estimate: c.measured.map(|m| m.estimate),
-        truth: c.measured.map(|m| m.truth),
-        tolerance: c.measured.map(|m| m.tolerance),
-        note: &c.note,
-    }))
+    /// One per check, in the same order.
+    pub details: Vec<Detail>,
 }
 
 impl Scorecard {
@@ -158,6 +175,107 @@ impl Scorecard {
             .filter(|c| Tally::of(&c.status) == tally)
             .count()
     }
+
+    /// The family a check is in, if any check of it was made.
+    pub fn family_of(&self, id: &CheckId) -> Option<&Family> {
+        self.families.iter().find(|f| same_family(&f.family, id))
+    }
+}
+
+fn same_family(a: &CheckId, b: &CheckId) -> bool {
+    a.sensor == b.sensor && a.estimator == b.estimator && a.quantity == b.quantity
+}
+
+fn family_id(id: &CheckId) -> CheckId {
+    id.with(Part::Whole)
+}
+
+/// The quantities with a derived tolerance, each a family per sensor (orientation for the
+/// accelerometer only).
+const FAMILIES: [Quantity; 6] = [
+    Quantity::Misalignment,
+    Quantity::Scale,
+    Quantity::NonorthogonalityRad,
+    Quantity::Bias,
+    Quantity::NoiseStd,
+    Quantity::Orientation,
+];
+
+fn family_count(kind: SensorKind) -> usize {
+    match kind {
+        SensorKind::Accelerometer => FAMILIES.len(),
+        SensorKind::Gyroscope => FAMILIES.len() - 1,
+    }
+}
+
+/// CI requirements on a scorecard beyond "no check failed".
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Gate {
+    /// Check names (or name prefixes at a dot, e.g. `accelerometer.noise_std`) of which at
+    /// least one check must be made.
+    pub require: Vec<String>,
+    /// Fewest checks made.
+    pub min_checks: usize,
+    /// Accept an estimate that makes no check at all.
+    pub allow_empty: bool,
+}
+
+impl Gate {
+    /// What fails CI besides failed checks: unknown top-level keys (a misspelt sensor
+    /// makes no check), required checks not made, too few checks. Empty when none.
+    pub fn problems(&self, card: &Scorecard, estimate: &Estimate) -> Vec<String> {
+        let mut out = Vec::new();
+        for key in &estimate.other_keys {
+            out.push(format!(
+                "unknown top-level key `{key}` (nearest known: `{}`): its contents were not scored; known keys are {}",
+                estimate::nearest_top_level_key(key),
+                estimate::TOP_LEVEL_KEYS.map(|k| format!("`{k}`")).join(", ")
+            ));
+        }
+        let made: Vec<String> = card
+            .checks
+            .iter()
+            .filter(|c| c.measured.is_some() && Tally::of(&c.status) != Tally::Skipped)
+            .map(|c| c.check.to_string())
+            .collect();
+        for want in &self.require {
+            let hit = |name: &String| {
+                name == want
+                    || name
+                        .strip_prefix(want.as_str())
+                        .is_some_and(|r| r.starts_with('.'))
+            };
+            if !made.iter().any(hit) {
+                let named = card.checks.iter().find(|c| {
+                    let n = c.check.to_string();
+                    hit(&n) || family_id(&c.check).to_string() == *want
+                });
+                out.push(match named {
+                    Some(c) => format!(
+                        "--require {want}: no such check was made ({}: {})",
+                        c.check, c.note
+                    ),
+                    None => format!(
+                        "--require {want}: no check of that name exists for this dataset (names look like `accelerometer.misalignment`, `gyroscope.noise_std.x`)"
+                    ),
+                });
+            }
+        }
+        if made.len() < self.min_checks {
+            out.push(format!(
+                "--min-checks {}: only {} checks made",
+                self.min_checks,
+                made.len()
+            ));
+        }
+        if made.is_empty() && !self.allow_empty {
+            out.push(
+                "no check was made: the estimate holds none of the quantities this dataset can score (--allow-empty accepts that)"
+                    .into(),
+            );
+        }
+        out
+    }
 }
 
 fn skipped(id: CheckId, note: impl Into<String>) -> Item {
@@ -168,10 +286,21 @@ fn not_applicable(id: CheckId, why: impl Into<String>) -> Item {
     Item::not_made(id, Status::NotApplicable(why.into()))
 }
 
+/// What one sensor's checks are derived from, computed once for the estimate and its
+/// reinterpretations.
+struct Context<'a> {
+    data: SensorData,
+    truth: &'a SensorTruth,
+    pred: Option<Prediction>,
+    affine: Option<Result<crate::validate::calibration::Converged, String>>,
+}
+
 /// Scores `estimate` against the truth of `dataset` at run confidence `confidence`.
 ///
 /// Each sensor is judged on its steady segments (as `analyze` does). Every quantity of
-/// the estimate file's table is listed: a check, or skipped with the reason.
+/// the estimate file's table is listed: a check, or skipped with the reason. The run's
+/// confidence is split by Sidak over the check families the dataset can be scored on,
+/// then within each family over its checks made.
 ///
 /// # Errors
 /// [`ScoreError::NoTruth`] for a recording; [`ScoreError::Estimate`] when the estimate
@@ -199,6 +328,7 @@ pub fn score(
         }
     }
     let empty = SensorEstimate::default();
+    let mut contexts = Vec::new();
     let mut items = Vec::new();
     for data in &dataset.sensors {
         let key = data.kind.key();
@@ -219,57 +349,339 @@ pub fn score(
             .into());
         }
         let (steady, _) = data.steady();
-        items.extend(sensor_items(
-            &steady,
-            t,
-            &dataset.scenario,
-            est.unwrap_or(&empty),
-            est.is_none(),
-        )?);
+        let ctx = Context::new(steady, t, &dataset.scenario);
+        let absent = est.is_none();
+        let est = est.unwrap_or(&empty);
+        let sensor_items = ctx.items(est, absent)?;
+        items.push(sensor_items);
+        contexts.push((ctx, est));
     }
-    let (sidak, checks) = crate::validate::check::finish(confidence, items);
+    let family_total: usize = contexts
+        .iter()
+        .map(|(c, _)| family_count(c.data.kind))
+        .sum();
+    let family_confidence = confidence.powf(1.0 / family_total.max(1) as f64);
+    let mut families: Vec<Family> = Vec::new();
+    for item in items.iter().flatten() {
+        if let Item::Made(m) = item {
+            match families.iter_mut().find(|f| same_family(&f.family, &m.id)) {
+                Some(f) => f.checks += 1,
+                None => families.push(Family {
+                    family: family_id(&m.id),
+                    checks: 1,
+                    per_check_confidence: 0.0,
+                }),
+            }
+        }
+    }
+    for f in &mut families {
+        f.per_check_confidence = Sidak::over(family_confidence, f.checks).per_check_confidence;
+    }
+    let finish = |items: Vec<Item>| -> Vec<Check> {
+        items
+            .into_iter()
+            .filter_map(|i| match i {
+                Item::Made(m) => {
+                    let f = families.iter().find(|f| same_family(&f.family, &m.id))?;
+                    Some(m.finish(&Sidak::over(family_confidence, f.checks)))
+                }
+                Item::NotMade(c) => Some(c),
+            })
+            .collect()
+    };
+    let mut checks = Vec::new();
+    let mut details = Vec::new();
+    for ((ctx, est), sensor_items) in contexts.iter().zip(items) {
+        let sensor_checks = finish(sensor_items);
+        let mut sensor_details: Vec<Detail> =
+            sensor_checks.iter().map(|c| ctx.detail(c, est)).collect();
+        if sensor_checks.iter().any(Check::failed) {
+            for (hint, variant) in hints::variants(ctx, est) {
+                let Ok(variant_items) = ctx.items(&variant, false) else {
+                    continue;
+                };
+                let variant_checks = finish(variant_items);
+                for (c, d) in sensor_checks.iter().zip(sensor_details.iter_mut()) {
+                    if c.failed()
+                        && variant_checks
+                            .iter()
+                            .any(|v| v.check == c.check && v.passed())
+                    {
+                        d.hints.push(hint.clone());
+                    }
+                }
+            }
+        }
+        checks.extend(sensor_checks);
+        details.append(&mut sensor_details);
+    }
     Ok(Scorecard {
         confidence,
-        per_check_confidence: sidak.per_check_confidence,
+        family_confidence,
+        families,
         checks,
+        details,
     })
+}
+
+/// Fraction of its truth above which a tolerance is too wide for a check to tell.
+pub const WIDE_TOLERANCE_FRACTION: f64 = 0.5;
+
+impl Context<'_> {
+    /// The unit, the value as written and a too-wide tolerance's warning of `c`.
+    fn detail(&self, c: &Check, est: &SensorEstimate) -> Detail {
+        let unit = match c.check.quantity {
+            Quantity::Misalignment | Quantity::Orientation => "deg",
+            Quantity::NonorthogonalityRad => "rad",
+            Quantity::Bias | Quantity::NoiseStd => self.data.kind.unit(),
+            _ => "",
+        };
+        let as_written = match (c.check.part, &est.orientation, c.measured) {
+            (Part::Pose { segment, angle }, Some(poses), Some(m)) => poses
+                .iter()
+                .find(|p| p.segment == segment)
+                .map(|p| match angle {
+                    crate::validate::PoseAngle::Phi => p.phi_deg,
+                    crate::validate::PoseAngle::Theta => p.theta_deg,
+                })
+                .filter(|w| *w != m.estimate),
+            _ => None,
+        };
+        let ratio_scale = matches!(
+            c.check.quantity,
+            Quantity::NoiseStd | Quantity::Scale | Quantity::Bias | Quantity::NonorthogonalityRad
+        );
+        let warning = c.measured.filter(|_| ratio_scale).and_then(|m| {
+            let fraction = m.tolerance / m.truth.abs();
+            (m.truth != 0.0 && fraction > WIDE_TOLERANCE_FRACTION).then(|| {
+                let why = if c.check.quantity == Quantity::NoiseStd {
+                    "the windows' settling transient and quantization leave the noise this uncertain; start acquire_s after the settling"
+                } else {
+                    "these segments do not determine it better (too few poses, or noise large against it)"
+                };
+                format!(
+                    "cannot tell: the tolerance is {:.0}% of the truth, so an estimate off by half the truth passes too ({why})",
+                    100.0 * fraction
+                )
+            })
+        });
+        Detail {
+            as_written,
+            unit,
+            hints: Vec::new(),
+            warning,
+        }
+    }
+}
+
+/// The classic mistakes, each as the estimate corrected for it: a failed check whose
+/// corrected estimate passes the same tolerance names the mistake.
+mod hints {
+    use super::{Context, SensorEstimate};
+    use crate::estimate::tilt;
+    use crate::scenario::SensorKind;
+
+    /// Standard gravity, m/s^2 (the manifest's g).
+    const STANDARD_G: f64 = 9.80665;
+    /// The rounded constant estimators often use instead.
+    const ROUNDED_G: f64 = 9.81;
+
+    fn scaled(v: Option<[f64; 3]>, k: f64) -> Option<[f64; 3]> {
+        v.map(|a| a.map(|x| x * k))
+    }
+
+    pub(super) fn variants(ctx: &Context, est: &SensorEstimate) -> Vec<(String, SensorEstimate)> {
+        let unit = ctx.data.kind.unit();
+        let mut out = Vec::new();
+        if let Some([a, b, c, d]) = est.misalignment_quat {
+            out.push((
+                "matches if the quaternion is read as [x, y, z, w]: the file wants [w, x, y, z]"
+                    .to_string(),
+                SensorEstimate {
+                    misalignment_quat: Some([d, a, b, c]),
+                    ..est.clone()
+                },
+            ));
+            out.push((
+                "matches as the inverse rotation: the file wants R_SA (A -> S), not R_AS"
+                    .to_string(),
+                SensorEstimate {
+                    misalignment_quat: Some([a, -b, -c, -d]),
+                    ..est.clone()
+                },
+            ));
+        }
+        // The opposite sign: of the bias, and of the gravity direction a pose was read
+        // from (specific force instead of imubench's reading).
+        let flipped_poses = est.orientation.as_ref().map(|poses| {
+            poses
+                .iter()
+                .map(|p| {
+                    let psi = ctx
+                        .data
+                        .segments
+                        .iter()
+                        .find(|s| s.segment == p.segment)
+                        .map_or(0.0, |s| s.psi_deg);
+                    let g = -tilt::gravity_in_arm(p.phi_deg, psi, p.theta_deg);
+                    let t = tilt::tilt_from_gravity(&g, psi);
+                    super::OrientationEstimate {
+                        segment: p.segment,
+                        phi_deg: t.map_or(f64::NAN, |t| t.phi_deg),
+                        theta_deg: t.map_or(f64::NAN, |t| t.theta_deg),
+                    }
+                })
+                .collect()
+        });
+        if est.bias.is_some() || est.orientation.is_some() {
+            out.push((
+                "matches with the opposite sign: imubench's reading is gravity's direction (+1 g up the axis at rest), minus the specific force of EuRoC/Kalibr/ROS (docs/score.md, conventions)".to_string(),
+                SensorEstimate {
+                    bias: scaled(est.bias, -1.0),
+                    orientation: flipped_poses,
+                    ..est.clone()
+                },
+            ));
+        }
+        if let (Some(noise), Some(pred)) = (est.noise_std, &ctx.pred) {
+            let n: f64 = pred.segment_counts().iter().sum();
+            let k = pred.segment_counts().len() as f64;
+            if n > k {
+                let r = (n / (n - k)).sqrt();
+                out.push((
+                    format!("matches if divided by N rather than N - k: a ratio of sqrt(N/(N-k)) = {r:.5} (N = {n}, k = {k}); Eq. 3.1 divides by N"),
+                    SensorEstimate { noise_std: Some(noise.map(|x| x / r)), ..est.clone() },
+                ));
+            }
+        }
+        if est.bias.is_some() || est.noise_std.is_some() {
+            for (k, what) in [
+                (
+                    1e-3,
+                    format!(
+                        "a factor 1000: the estimate is in milli-{unit} (mg vs g), the file wants {unit}"
+                    ),
+                ),
+                (
+                    1e3,
+                    format!(
+                        "a factor 1/1000: the estimate is in kilo-units of {unit}, or divided by 1000 twice"
+                    ),
+                ),
+            ] {
+                out.push((
+                    format!("matches with {what}"),
+                    SensorEstimate {
+                        bias: scaled(est.bias, k),
+                        noise_std: scaled(est.noise_std, k),
+                        ..est.clone()
+                    },
+                ));
+            }
+        }
+        if ctx.data.kind == SensorKind::Accelerometer
+            && (est.bias.is_some() || est.noise_std.is_some() || est.scale.is_some())
+        {
+            for (k, what) in [
+                (
+                    ROUNDED_G / STANDARD_G,
+                    "divided by 9.80665 where 9.81 was used to convert",
+                ),
+                (
+                    STANDARD_G / ROUNDED_G,
+                    "divided by 9.81: the manifest's g is 9.80665 m/s^2",
+                ),
+            ] {
+                out.push((
+                    format!(
+                        "matches with a factor 9.81/9.80665 (another gravity constant: {what})"
+                    ),
+                    SensorEstimate {
+                        bias: scaled(est.bias, k),
+                        noise_std: scaled(est.noise_std, k),
+                        scale: est.scale.map(|a| a.map(|s| (1.0 + s) * k - 1.0)),
+                        ..est.clone()
+                    },
+                ));
+            }
+        }
+        if est.nonorthogonality_rad.is_some() {
+            out.push((
+                "matches if read as degrees: the field nonorthogonality_rad is in radians"
+                    .to_string(),
+                SensorEstimate {
+                    nonorthogonality_rad: scaled(est.nonorthogonality_rad, 1f64.to_radians()),
+                    ..est.clone()
+                },
+            ));
+        }
+        if let Some(poses) = &est.orientation {
+            out.push((
+                "matches if read as radians: phi_deg and theta_deg are in degrees".to_string(),
+                SensorEstimate {
+                    orientation: Some(
+                        poses
+                            .iter()
+                            .map(|p| super::OrientationEstimate {
+                                segment: p.segment,
+                                phi_deg: p.phi_deg.to_degrees(),
+                                theta_deg: p.theta_deg.to_degrees(),
+                            })
+                            .collect(),
+                    ),
+                    ..est.clone()
+                },
+            ));
+        }
+        out
+    }
 }
 
 const NOT_IN_ESTIMATE: &str = "not in the estimate";
 
-/// The checks of one sensor, in the order of the file format's table.
-fn sensor_items(
-    data: &SensorData,
-    truth: &SensorTruth,
-    scenario: &crate::scenario::Scenario,
-    est: &SensorEstimate,
-    sensor_absent: bool,
-) -> Result<Vec<Item>, ScoreError> {
-    let key = data.kind.key();
-    let name = |q: Quantity| CheckId::new(data.kind, Estimator::Thesis, q, Part::Whole);
-    let left_out = if sensor_absent {
-        format!("{NOT_IN_ESTIMATE} (no `{key}` entry)")
-    } else {
-        NOT_IN_ESTIMATE.to_string()
-    };
-    let mut items = Vec::new();
-    if data.segments.is_empty() {
-        let why = "not applicable: no steady segment with used rows in this dataset";
-        for q in QUANTITIES {
-            items.push(if est.has(q) {
-                not_applicable(name(q), why)
-            } else {
-                skipped(name(q), left_out.as_str())
-            });
+impl<'a> Context<'a> {
+    fn new(data: SensorData, truth: &'a SensorTruth, scenario: &crate::scenario::Scenario) -> Self {
+        let (pred, affine) = if data.segments.is_empty() {
+            (None, None)
+        } else {
+            let pred = Prediction::new(data.kind, &data, truth, scenario);
+            let affine = pred.affine_calibration().map_err(|e| e.to_string());
+            (Some(pred), Some(affine))
+        };
+        Context {
+            data,
+            truth,
+            pred,
+            affine,
         }
-        return Ok(items);
     }
-    let pred = Prediction::new(data.kind, data, truth, scenario);
-    let affine = pred.affine_calibration();
 
-    // Misalignment.
-    let misalignment = name(Quantity::Misalignment);
-    match est.misalignment_quat.and_then(quat_from_wxyz) {
+    /// The checks of one sensor, in the order of the file format's table.
+    fn items(&self, est: &SensorEstimate, sensor_absent: bool) -> Result<Vec<Item>, ScoreError> {
+        let (data, truth) = (&self.data, self.truth);
+        let key = data.kind.key();
+        let name = |q: Quantity| CheckId::new(data.kind, Estimator::Thesis, q, Part::Whole);
+        let left_out = if sensor_absent {
+            format!("{NOT_IN_ESTIMATE} (no `{key}` entry)")
+        } else {
+            NOT_IN_ESTIMATE.to_string()
+        };
+        let mut items = Vec::new();
+        let (Some(pred), Some(affine)) = (&self.pred, &self.affine) else {
+            let why = "not applicable: no steady segment with used rows in this dataset";
+            for q in QUANTITIES {
+                items.push(if est.has(q) {
+                    not_applicable(name(q), why)
+                } else {
+                    skipped(name(q), left_out.as_str())
+                });
+            }
+            return Ok(items);
+        };
+
+        // Misalignment.
+        let misalignment = name(Quantity::Misalignment);
+        match est.misalignment_quat.and_then(quat_from_wxyz) {
         None => items.push(skipped(misalignment, left_out.as_str())),
         Some(q) => match est.misalignment_kind.unwrap_or_default() {
             MisalignmentKind::Horn => match pred.horn_misalignment(&q) {
@@ -283,97 +695,98 @@ fn sensor_items(
                 Ok(a) => items.push(Item::Made(a.misalignment(
                     Estimator::Thesis,
                     &q,
-                    &pred,
+                    pred,
                     "full_calibration",
                 ))),
-                Err(why) => items.push(not_applicable(misalignment, why.to_string())),
+                Err(why) => items.push(not_applicable(misalignment, why.clone())),
             },
         },
     }
-    // Scale, non-orthogonality, bias: the affine calibration.
-    for (q, value) in [
-        (Quantity::Scale, est.scale),
-        (Quantity::NonorthogonalityRad, est.nonorthogonality_rad),
-        (Quantity::Bias, est.bias),
-    ] {
-        match (value, &affine) {
-            (None, _) => items.push(skipped(name(q), left_out.as_str())),
-            (Some(_), Err(why)) => items.push(not_applicable(name(q), why.to_string())),
-            (Some(v), Ok(a)) => {
-                for j in 0..3 {
-                    items.push(Item::Made(a.parameter(
-                        Estimator::Thesis,
-                        q,
-                        j,
-                        v[j],
-                        truth,
-                    )));
+        // Scale, non-orthogonality, bias: the affine calibration.
+        for (q, value) in [
+            (Quantity::Scale, est.scale),
+            (Quantity::NonorthogonalityRad, est.nonorthogonality_rad),
+            (Quantity::Bias, est.bias),
+        ] {
+            match (value, &affine) {
+                (None, _) => items.push(skipped(name(q), left_out.as_str())),
+                (Some(_), Err(why)) => items.push(not_applicable(name(q), why.clone())),
+                (Some(v), Ok(a)) => {
+                    for j in 0..3 {
+                        items.push(Item::Made(a.parameter(
+                            Estimator::Thesis,
+                            q,
+                            j,
+                            v[j],
+                            truth,
+                        )));
+                    }
                 }
             }
         }
-    }
-    // Noise (Eq. 3.1).
-    match est.noise_std {
-        None => items.push(skipped(name(Quantity::NoiseStd), left_out.as_str())),
-        Some(v) => {
-            let n: f64 = pred.segment_counts().iter().sum();
-            let k = pred.segment_counts().len() as f64;
-            let note = format!(
-                "Eq. 3.1 predicted from exact quantized-Gaussian moments per segment (plus half the settling residual's bound): deviations from each segment's mean over all N = {n} used samples of k = {k} segments, divided by N (an estimator dividing by N - k reads sqrt(N/(N-k)) = {:.5} times higher); after quantization, so not the manifest's pre-quantization noise_std {:?}; tolerance z(p) * sampling sd + half that bound",
-                (n / (n - k).max(1.0)).sqrt(),
-                truth.noise_std
-            );
-            items.extend(pred.noise_std(v, &note).into_iter().map(Item::Made));
+        // Noise (Eq. 3.1).
+        match est.noise_std {
+            None => items.push(skipped(name(Quantity::NoiseStd), left_out.as_str())),
+            Some(v) => {
+                let n: f64 = pred.segment_counts().iter().sum();
+                let k = pred.segment_counts().len() as f64;
+                let note = format!(
+                    "Eq. 3.1 predicted from exact quantized-Gaussian moments per segment (plus half the settling residual's bound): deviations from each segment's mean over all N = {n} used samples of k = {k} segments, divided by N (an estimator dividing by N - k reads sqrt(N/(N-k)) = {:.5} times higher); after quantization, so not the manifest's pre-quantization noise_std {:?}; tolerance z(p) * sampling sd + half that bound",
+                    (n / (n - k).max(1.0)).sqrt(),
+                    truth.noise_std
+                );
+                items.extend(pred.noise_std(v, &note).into_iter().map(Item::Made));
+            }
         }
+        // Quantities without an estimator-independent tolerance.
+        for (q, given, why) in [
+            (
+                Quantity::RandomWalk,
+                est.random_walk.is_some(),
+                format!(
+                    "no tolerance derived: a random-walk estimate's error depends on the method (Allan-deviation cluster times, fit range), which the file does not state; injected {:?}",
+                    truth.random_walk
+                ),
+            ),
+            (
+                Quantity::BiasInstability,
+                est.bias_instability.is_some(),
+                format!(
+                    "no tolerance derived: a Gauss-Markov estimate's error depends on the method and needs recordings many correlation times long; injected {:?}",
+                    truth.bias_instability
+                ),
+            ),
+            (
+                Quantity::BiasField,
+                est.bias_field.is_some(),
+                format!(
+                    "no tolerance derived yet: the field's coefficients depend on the joint model fitted with them (degree, whether b0, scale and rotation are fitted together), which this version does not define; injected degree {}",
+                    truth.bias_field.degree
+                ),
+            ),
+            (
+                Quantity::GSensitivity,
+                est.g_sensitivity.is_some(),
+                format!(
+                    "no tolerance derived: g-sensitivity needs a joint model of rate and acceleration that this version does not define; injected {:?}",
+                    truth.g_sensitivity
+                ),
+            ),
+        ] {
+            items.push(skipped(name(q), if given { why } else { left_out.clone() }));
+        }
+        // Orientation.
+        let orientation = name(Quantity::Orientation);
+        match &est.orientation {
+            None => items.push(skipped(orientation, left_out.as_str())),
+            Some(_) if data.kind != SensorKind::Accelerometer => items.push(not_applicable(
+                orientation,
+                "not applicable: orientation from gravity is an accelerometer estimate",
+            )),
+            Some(poses) => items.extend(orientation_items(data, pred, poses)?),
+        }
+        Ok(items)
     }
-    // Quantities without an estimator-independent tolerance.
-    for (q, given, why) in [
-        (
-            Quantity::RandomWalk,
-            est.random_walk.is_some(),
-            format!(
-                "no tolerance derived: a random-walk estimate's error depends on the method (Allan-deviation cluster times, fit range), which the file does not state; injected {:?}",
-                truth.random_walk
-            ),
-        ),
-        (
-            Quantity::BiasInstability,
-            est.bias_instability.is_some(),
-            format!(
-                "no tolerance derived: a Gauss-Markov estimate's error depends on the method and needs recordings many correlation times long; injected {:?}",
-                truth.bias_instability
-            ),
-        ),
-        (
-            Quantity::BiasField,
-            est.bias_field.is_some(),
-            format!(
-                "no tolerance derived yet: the field's coefficients depend on the joint model fitted with them (degree, whether b0, scale and rotation are fitted together), which this version does not define; injected degree {}",
-                truth.bias_field.degree
-            ),
-        ),
-        (
-            Quantity::GSensitivity,
-            est.g_sensitivity.is_some(),
-            format!(
-                "no tolerance derived: g-sensitivity needs a joint model of rate and acceleration that this version does not define; injected {:?}",
-                truth.g_sensitivity
-            ),
-        ),
-    ] {
-        items.push(skipped(name(q), if given { why } else { left_out.clone() }));
-    }
-    // Orientation.
-    let orientation = name(Quantity::Orientation);
-    match &est.orientation {
-        None => items.push(skipped(orientation, left_out.as_str())),
-        Some(_) if data.kind != SensorKind::Accelerometer => items.push(not_applicable(
-            orientation,
-            "not applicable: orientation from gravity is an accelerometer estimate",
-        )),
-        Some(poses) => items.extend(orientation_items(data, &pred, poses)?),
-    }
-    Ok(items)
 }
 
 /// The quantities of a sensor entry, in the order checks are listed.
