@@ -553,12 +553,22 @@ fn python_example_estimates_and_scores_end_to_end() {
             "{preset}: {stdout}{}",
             String::from_utf8_lossy(&out.stderr)
         );
-        // Horn, Eq. 3.1 and the affine calibration: 13 checks, all passing.
+        // Horn, Eq. 3.1 and the affine calibration: 13 checks, all passing; and the
+        // accelerometer's per-pose orientation, all passing too.
+        assert!(!stdout.contains("FAIL "), "{stdout}");
         assert_eq!(
-            stdout.lines().filter(|l| l.starts_with("pass ")).count(),
+            stdout
+                .lines()
+                .filter(|l| l.starts_with("pass ") && !l.contains(".orientation."))
+                .count(),
             13,
             "{stdout}"
         );
+        let poses = stdout
+            .lines()
+            .filter(|l| l.starts_with(&format!("pass {key}.orientation.")))
+            .count();
+        assert_eq!(poses > 100, key == "accelerometer", "{poses} poses");
         assert!(stdout.contains(&format!("pass {key}.misalignment:")));
         assert!(stdout.contains(&format!("pass {key}.bias.x:")));
     }
@@ -952,4 +962,126 @@ fn an_orientation_is_printed_as_written() {
         .unwrap();
     assert!((shown - written).abs() < 1e-3, "{line}");
     assert!(line.contains(" deg (compared as its equivalent "), "{line}");
+}
+
+/// Six holds, one per body axis up and down, joined by slews, with the arm's settling
+/// after each segment start and no `acquire_s` (a Ferraris-style session); `hold_window`
+/// is written on every hold when given.
+fn ferraris_scenario(hold_window: Option<[f64; 2]>) -> String {
+    let poses = [
+        (0.0, 0.0, 0.0),
+        (0.0, 0.0, 180.0),
+        (0.0, 0.0, 90.0),
+        (0.0, 0.0, -90.0),
+        (0.0, 90.0, 90.0),
+        (0.0, 90.0, -90.0),
+    ];
+    let mut text = String::from(
+        "[scenario]\nname = \"ferraris\"\nseed = 7\n[arm]\nprotocol = \"segments\"\nsettling = { amplitude_deg = 0.5, frequency_hz = 4.0, decay_s = 0.3 }\n",
+    );
+    for (i, (phi, psi, theta)) in poses.iter().enumerate() {
+        text.push_str(&format!(
+            "[[arm.segments]]\nkind = \"hold\"\nduration_s = 10.0\nphi_deg = {phi:?}\npsi_deg = {psi:?}\ntheta_deg = {theta:?}\n"
+        ));
+        if let Some([a, b]) = hold_window {
+            text.push_str(&format!("acquire_s = [{a:?}, {b:?}]\n"));
+        }
+        if let Some((p2, s2, t2)) = poses.get(i + 1) {
+            text.push_str(&format!(
+                "[[arm.segments]]\nkind = \"slew\"\nduration_s = 3.0\nphi_deg = {phi:?}\npsi_deg = {psi:?}\ntheta_deg = {theta:?}\nto = {{ phi_deg = {p2:?}, psi_deg = {s2:?}, theta_deg = {t2:?} }}\n"
+            ));
+        }
+    }
+    text.push_str(
+        "[gyroscope]\nrange_dps = 250.0\nbits = 16\nrate_hz = 100.0\nnoise_std_dps = 0.1\nbias_dps = [0.5, -0.3, 0.2]\nscale_ppm = [2000.0, -1000.0, 500.0]\nmisalignment_deg = [0.5, -0.3, 0.2]\n",
+    );
+    text
+}
+
+fn ferraris_dataset(dir: &Path, hold_window: Option<[f64; 2]>) -> read::Dataset {
+    let loaded = load(&ferraris_scenario(hold_window), &[]);
+    pipeline::write_dataset(&loaded, dir).unwrap();
+    read::read_dataset(dir).unwrap()
+}
+
+#[test]
+fn a_ferraris_session_scores_the_gyroscope_bias_from_its_holds() {
+    let tmp = tempfile::tempdir().unwrap();
+    let ds = ferraris_dataset(&tmp.path().join("ds"), None);
+    let truth = ds.manifest.truth.as_ref().unwrap();
+    let b0 = truth
+        .get(&imubench::scenario::SensorKind::Gyroscope)
+        .unwrap()
+        .bias;
+    let est = |bias: [f64; 3]| {
+        score::parse_estimate(&format!(r#"{{"gyroscope": {{"bias": {bias:?}}}}}"#)).unwrap()
+    };
+    let card = score::score(&ds, &est(b0), 0.99).unwrap();
+    assert!(card.passed(), "{}", card.to_text());
+    let bias = check(&card, "gyroscope.bias.x");
+    let tol = bias.measured.unwrap().tolerance;
+    assert!(bias.note.contains("zero true input alone"), "{}", bias.note);
+    assert!(tol > 0.0 && tol < 0.01, "{tol}");
+    // The misalignment still has nothing to be judged on, and says so.
+    assert!(
+        score::score(
+            &ds,
+            &score::parse_estimate(r#"{"gyroscope": {"scale": [0, 0, 0]}}"#).unwrap(),
+            0.99
+        )
+        .unwrap()
+        .checks
+        .iter()
+        .any(|c| c.check.to_string() == "gyroscope.scale" && c.note.contains("not determined"))
+    );
+    // Three tolerances off fails.
+    let off = [b0[0] + 3.0 * tol, b0[1], b0[2]];
+    let card = score::score(&ds, &est(off), 0.99).unwrap();
+    assert!(check(&card, "gyroscope.bias.x").failed());
+}
+
+#[test]
+fn the_default_hold_window_leaves_the_settling_out_and_a_wide_tolerance_is_flagged() {
+    let tmp = tempfile::tempdir().unwrap();
+    let ds = ferraris_dataset(&tmp.path().join("default"), None);
+    // The default window of a hold starts when the settling envelope is below 1e-3 of
+    // its amplitude: decay_s ln 1000.
+    let window = ds.scenario.arm.segments[0].acquire_ns;
+    let start_s = window[0] as f64 / 1e9;
+    assert!((start_s - 0.3 * 1000f64.ln()).abs() < 1e-6, "{start_s}");
+    let noise = |ds: &read::Dataset, v: f64| {
+        score::score(
+            ds,
+            &score::parse_estimate(&format!(
+                r#"{{"gyroscope": {{"noise_std": [{v:?}, {v:?}, {v:?}]}}}}"#
+            ))
+            .unwrap(),
+            0.99,
+        )
+        .unwrap()
+    };
+    let right = noise(&ds, 0.1);
+    assert!(right.passed(), "{}", right.to_text());
+    assert!(right.details.iter().all(|d| d.warning.is_none()));
+    // A wrong noise of 0.128 deg/s (28% high) fails now.
+    assert!(check(&noise(&ds, 0.128), "gyroscope.noise_std.x").failed());
+
+    // Acquiring from each hold's start keeps the transient: the check cannot tell, and
+    // its line says so.
+    let whole = ferraris_dataset(&tmp.path().join("whole"), Some([0.0, 10.0]));
+    let card = noise(&whole, 0.128);
+    let c = check(&card, "gyroscope.noise_std.x");
+    let m = c.measured.unwrap();
+    assert!(c.passed() && m.tolerance > 0.5 * m.truth, "{m:?}");
+    let line = card
+        .to_text()
+        .lines()
+        .find(|l| l.starts_with("pass gyroscope.noise_std.x:"))
+        .unwrap()
+        .to_string();
+    assert!(
+        line.contains("-- warning: cannot tell: the tolerance is"),
+        "{line}"
+    );
+    assert!(line.contains("settling"), "{line}");
 }

@@ -11,7 +11,10 @@ meas_* and true_* over the used rows of each segment whose true input is constan
 - noise_std: Eq. 3.1, deviations from each segment's mean pooled over all used samples,
   divided by N (not N - 1);
 - bias, scale, nonorthogonality_rad: an affine least-squares calibration
-  meas_mean = M true_mean + b per axis, M = D T R_SA split by Gram-Schmidt on its rows.
+  meas_mean = M true_mean + b per axis, M = D T R_SA split by Gram-Schmidt on its rows;
+- orientation (accelerometer): per static pose, the mean reading turned back by Horn's
+  R_SA is the gravity direction in A; (phi, theta) follow with psi as commanded
+  (conventions.pose_from_gravity, docs/score.md).
 
 Usage: estimate.py DIR [accelerometer|gyroscope] > estimate.json
 """
@@ -21,15 +24,20 @@ import math
 import os
 import sys
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from conventions import pose_from_gravity, rotate_back  # noqa: E402
+
 
 def segment_stats(path):
-    """Per steady segment with used rows: (count, mean true, mean meas, sum sq dev meas)."""
+    """Per steady segment with used rows: (count, mean true, mean meas, sum sq dev meas,
+    (segment, psi_deg, rate_dps))."""
     segs = {}
     with open(path, newline="") as f:
         for row in csv.DictReader(f):
             if row["used"] != "1":
                 continue
             s = segs.setdefault(int(row["segment"]), {"rows": [], "true": []})
+            s["pose"] = (int(row["segment"]), float(row["psi_deg"]), float(row["rate_dps"]))
             s["rows"].append([float(row["meas_" + a]) for a in "xyz"])
             s["true"].append(tuple(float(row["true_" + a]) for a in "xyz"))
     out = []
@@ -43,7 +51,7 @@ def segment_stats(path):
         mean = [sum(r[j] for r in s["rows"]) / n for j in range(3)]
         ss = [sum((r[j] - mean[j]) ** 2 for r in s["rows"]) for j in range(3)]
         tmean = [sum(t[j] for t in trues) / n for j in range(3)]
-        out.append((n, tmean, mean, ss))
+        out.append((n, tmean, mean, ss, s["pose"]))
     return out
 
 
@@ -144,11 +152,12 @@ def main():
     total = sum(s[0] for s in stats)
     noise = [math.sqrt(sum(s[3][j] for s in stats) / total) for j in range(3)]
     bias, scale, nonorth = affine_calibration(truths, means)
+    q = horn(truths, means)
     estimate = {
         "format_version": 1,
         "source": "examples/python/estimate.py",
         sensor: {
-            "misalignment_quat": horn(truths, means),
+            "misalignment_quat": q,
             "misalignment_kind": "horn",
             "noise_std": noise,
             "bias": bias,
@@ -156,6 +165,15 @@ def main():
             "nonorthogonality_rad": nonorth,
         },
     }
+    if sensor == "accelerometer":
+        poses = []
+        for _, _, mean, _, (segment, psi, rate) in stats:
+            if rate != 0.0:
+                continue
+            pose = pose_from_gravity(rotate_back(q, mean), psi)
+            if pose is not None:
+                poses.append({"segment": segment, "phi_deg": pose[0], "theta_deg": pose[1]})
+        estimate[sensor]["orientation"] = poses
     json.dump(estimate, sys.stdout, indent=2)
     sys.stdout.write("\n")
 

@@ -294,8 +294,23 @@ fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
                     );
                 }
             };
+            // A hold without its own window starts acquiring once the settling
+            // oscillation's envelope A e^(-t/decay) is below 1e-3 of A (t = decay ln 1000),
+            // so the default window measures the sensor, not the arm's transient.
+            let settle_s = match &raw.settling {
+                Some(st)
+                    if st.amplitude_deg > 0.0 && st.decay_s > 0.0 && st.decay_s.is_finite() =>
+                {
+                    st.decay_s * 1000f64.ln()
+                }
+                _ => 0.0,
+            };
             for (i, s) in list.iter_mut().enumerate() {
-                segments.push(validate_segment(&format!("arm.segments.{i}."), s)?);
+                segments.push(validate_segment(
+                    &format!("arm.segments.{i}."),
+                    s,
+                    settle_s,
+                )?);
             }
         }
     }
@@ -326,12 +341,17 @@ fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
     })
 }
 
-fn validate_segment(prefix: &str, s: &mut RawSegment) -> Result<Segment> {
+fn validate_segment(prefix: &str, s: &mut RawSegment, settle_s: f64) -> Result<Segment> {
     let f = |k: &str| format!("{prefix}{k}");
     let duration_s = positive(&f("duration_s"), s.duration_s)?;
+    // At most half a hold goes to the settling; other kinds keep the whole segment.
+    let start_s = match s.kind {
+        SegmentKind::Hold => settle_s.min(duration_s / 2.0),
+        _ => 0.0,
+    };
     let acquire = window(
         &f("acquire_s"),
-        s.acquire_s.get_or_insert(vec![0.0, duration_s]),
+        s.acquire_s.get_or_insert(vec![start_s, duration_s]),
         duration_s,
     )?;
     let require = |v: Option<f64>, k: &str| -> Result<f64> {

@@ -535,7 +535,11 @@ mod hints {
         });
         if est.bias.is_some() || est.orientation.is_some() {
             out.push((
-                "matches with the opposite sign: imubench's reading is gravity's direction (+1 g up the axis at rest), minus the specific force of EuRoC/Kalibr/ROS (docs/score.md, conventions)".to_string(),
+                match ctx.data.kind {
+                    SensorKind::Accelerometer => "matches with the opposite sign: imubench's reading is gravity's direction (+1 g up the axis at rest), minus the specific force of EuRoC/Kalibr/ROS (docs/score.md, conventions)",
+                    SensorKind::Gyroscope => "matches with the opposite sign",
+                }
+                .to_string(),
                 SensorEstimate {
                     bias: scaled(est.bias, -1.0),
                     orientation: flipped_poses,
@@ -710,6 +714,16 @@ impl<'a> Context<'a> {
         ] {
             match (value, &affine) {
                 (None, _) => items.push(skipped(name(q), left_out.as_str())),
+                // A Ferraris-style session: the holds alone determine a rate sensor's
+                // bias.
+                (Some(v), Err(why)) if q == Quantity::Bias => {
+                    match pred.static_bias(v, truth.bias) {
+                        Some(checks) if data.kind == SensorKind::Gyroscope => {
+                            items.extend(checks.into_iter().map(Item::Made))
+                        }
+                        _ => items.push(not_applicable(name(q), why.clone())),
+                    }
+                }
                 (Some(_), Err(why)) => items.push(not_applicable(name(q), why.clone())),
                 (Some(v), Ok(a)) => {
                     for j in 0..3 {

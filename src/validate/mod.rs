@@ -571,6 +571,62 @@ impl Prediction {
         calibration::Converged::new(self, 0, None)
     }
 
+    /// The bias as the count-weighted mean reading over the segments whose true input is
+    /// zero (a gyroscope's holds), per axis: what that estimator converges to (the mean of
+    /// the predicted means, which keeps whatever g-sensitivity or bias field the holds do
+    /// not average out) and its tolerance; `None` without such a segment. The tolerance is
+    /// z(p) times the sd of the weighted mean: from independent segment means, or where
+    /// drift is shared across segments the bound `sum w_i sd_i`, which holds for any
+    /// correlation between them.
+    pub fn static_bias(&self, est: [f64; 3], injected: [f64; 3]) -> Option<Vec<Measurement>> {
+        let holds: Vec<usize> = (0..self.truths.len())
+            .filter(|&i| self.truths[i] == Vector3::zeros() && self.counts[i] > 0.0)
+            .collect();
+        let total: f64 = holds.iter().map(|&i| self.counts[i]).sum();
+        if holds.is_empty() || total <= 0.0 {
+            return None;
+        }
+        let shared_drift = self.drift_across.is_some();
+        Some(
+            (0..3)
+                .map(|j| {
+                    let w = |i: usize| self.counts[i] / total;
+                    let truth: f64 = holds.iter().map(|&i| w(i) * self.pred_means[i][j]).sum();
+                    let sd = if shared_drift {
+                        holds
+                            .iter()
+                            .map(|&i| w(i) * self.pred[i].var_of_mean[j].max(0.0).sqrt())
+                            .sum()
+                    } else {
+                        holds
+                            .iter()
+                            .map(|&i| w(i).powi(2) * self.pred[i].var_of_mean[j].max(0.0))
+                            .sum::<f64>()
+                            .sqrt()
+                    };
+                    Measurement {
+                        id: CheckId::new(self.kind, Estimator::Thesis, Quantity::Bias, Part::Whole)
+                            .axis(j),
+                        estimate: est[j],
+                        truth,
+                        tolerance: Tolerance::normal(sd),
+                        note: format!(
+                            "bias from the {} segments with zero true input alone (the other segments do not determine a calibration): the count-weighted mean of their predicted means; injected {:e} (the difference, {:.3e}, is what g-sensitivity, the bias field and quantization leave in the holds' mean); tolerance z(p) * sd of that mean{}",
+                            holds.len(),
+                            injected[j],
+                            truth - injected[j],
+                            if shared_drift {
+                                " (bounded for drift shared across segments)"
+                            } else {
+                                ""
+                            }
+                        ),
+                    }
+                })
+                .collect(),
+        )
+    }
+
     /// Used samples of each segment, in the prediction's order.
     pub fn segment_counts(&self) -> &[f64] {
         &self.counts
