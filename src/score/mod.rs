@@ -457,7 +457,7 @@ impl Context<'_> {
                 let why = if c.check.quantity == Quantity::NoiseStd {
                     "the windows' settling transient and quantization leave the noise this uncertain; start acquire_s after the settling"
                 } else {
-                    "these segments do not determine it better (too few poses, or noise large against it)"
+                    "these segments do not determine it better: too few poses, or noise large against it"
                 };
                 format!(
                     "cannot tell: the tolerance is {:.0}% of the truth, so an estimate off by half the truth passes too ({why})",
