@@ -125,6 +125,12 @@ def affine_calibration(truths, meas):
         beta = solve(xtx, [sum(x[i] * m[j] for x, m in zip(xs, meas)) for i in range(4)])
         rows.append(beta[:3])
         bias.append(beta[3])
+    scale, nonorth = decompose(rows)
+    return bias, scale, nonorth
+
+
+def decompose(rows):
+    """Scale s and non-orthogonality [a, b, c] of M = D T R_SA from M's rows (Gram-Schmidt)."""
     dot = lambda u, v: sum(a * b for a, b in zip(u, v))
     norms = [math.sqrt(dot(r, r)) for r in rows]
     q0 = [x / norms[0] for x in rows[0]]
@@ -136,7 +142,7 @@ def affine_calibration(truths, meas):
         math.asin(dot(rows[2], q0) / norms[2]),
         math.asin(dot(rows[2], q1) / norms[2]),
     ]
-    return bias, scale, nonorth
+    return scale, nonorth
 
 
 def main():

@@ -2,7 +2,8 @@
 as the table says, scores clean with `imubench score`, and the mistake the table warns
 about fails with its hint. Run: IMUBENCH=path/to/imubench pytest examples/python.
 
-numpy and scipy are required; ahrs's test is skipped where ahrs is not installed.
+numpy and scipy are required; ahrs's and imucal's tests are skipped where those are not
+installed.
 """
 import csv
 import json
@@ -16,7 +17,7 @@ from scipy.spatial.transform import Rotation
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from conventions import pose_from_gravity, rotate_back  # noqa: E402
-from estimate import horn, segment_stats  # noqa: E402
+from estimate import decompose, horn, segment_stats  # noqa: E402
 
 IMUBENCH = os.environ.get("IMUBENCH", "imubench")
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -152,3 +153,69 @@ def test_the_example_estimator_writes_orientation_and_scores_clean(accel, tmp_pa
         capture_output=True, text=True,
     )
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+def imucal_accelerometer(ds, grav):
+    """imucal's Ferraris accelerometer calibration of the six holds of `ds`, in m/s^2."""
+    imucal = pytest.importorskip("imucal")
+    with open(os.path.join(ds, "accel.csv"), newline="") as f:
+        rows = [r for r in csv.DictReader(f) if r["used"] == "1"]
+    holds = {}
+    for r in rows:
+        holds.setdefault(int(r["segment"]), []).append(
+            [float(r["meas_" + a]) * STANDARD_G for a in "xyz"]
+        )
+    regions = {}
+    for samples in holds.values():
+        a = np.array(samples)
+        axis = int(np.argmax(np.abs(a.mean(axis=0))))
+        # Labelled by the sign imubench reads on the axis: no flip.
+        sign = "p" if a.mean(axis=0)[axis] > 0 else "a"
+        regions[f"acc_{'xyz'[axis]}_{sign}"] = a
+    assert sorted(regions) == sorted(f"acc_{x}_{s}" for x in "xyz" for s in "pa")
+    # An accelerometer-only dataset: the gyroscope regions are placeholders (unit rates
+    # about each axis, zero at rest) so that compute runs; its gyroscope outputs are unused.
+    n = len(next(iter(regions.values())))
+    for x in "xyz":
+        for s in "pa":
+            regions[f"gyr_{x}_{s}"] = np.zeros((n, 3))
+        regions[f"acc_{x}_rot"] = regions[f"acc_{x}_p"]
+        regions[f"gyr_{x}_rot"] = np.tile(np.eye(3)["xyz".index(x)], (n, 1))
+    cal = imucal.FerrarisCalibration(grav=grav).compute(
+        imucal.FerrarisSignalRegions(**regions),
+        sampling_rate_hz=100.0,
+        from_acc_unit="m/s^2",
+        from_gyr_unit="deg/s",
+    )
+    m = cal.K_a @ cal.R_a  # meas = K_a R_a true + b_a
+    scale, nonorth = decompose([list(r) for r in m])
+    # R_SA: M's rows made orthonormal (Gram-Schmidt), as decompose splits them.
+    q0 = m[0] / np.linalg.norm(m[0])
+    q1 = m[1] - (m[1] @ q0) * q0
+    q1 /= np.linalg.norm(q1)
+    r = np.array([q0, q1, np.cross(q0, q1)])
+    q = Rotation.from_matrix(r).as_quat(scalar_first=True)
+    q = -q if q[0] < 0 else q
+    return {
+        "accelerometer": {
+            "misalignment_quat": list(q),
+            "misalignment_kind": "full_calibration",
+            "scale": scale,
+            "nonorthogonality_rad": nonorth,
+            # Not written: imucal's b_a averages two holds per axis, the score's bias
+            # tolerance is that of the least-squares fit on all six (sqrt(3) tighter).
+        }
+    }
+
+
+def test_imucal_ferraris_labelled_by_the_reading_with_standard_gravity(tmp_path_factory, tmp_path):
+    pytest.importorskip("imucal")
+    ds = generate(tmp_path_factory, os.path.join(HERE, "ferraris-accel.toml"))
+    req = "accelerometer.misalignment,accelerometer.scale,accelerometer.nonorthogonality_rad"
+    code, out, err = score(ds, imucal_accelerometer(ds, STANDARD_G), tmp_path, "--require", req)
+    assert code == 0, out + err
+    # imucal's default grav is 9.81: the scale is off by 9.80665/9.81, with the hint.
+    code, out, _ = score(ds, imucal_accelerometer(ds, 9.81), tmp_path)
+    assert code == 1, out
+    scale_fails = [line for line in fail_lines(out) if ".scale." in line]
+    assert scale_fails and all("9.81/9.80665" in line for line in scale_fails), out
