@@ -9,6 +9,7 @@
 //! | `misalignment` (`horn`) | the rotation Horn converges to on the predicted means | `sqrt(chi2_3(p) lambda_max(C_horn))` |
 //! | `misalignment` (`full_calibration`) | the `R_SA` of the affine least-squares calibration on the predicted means | `sqrt(chi2_3(p) lambda_max(C_rot))`, `C_rot` from the LS covariance |
 //! | `scale`, `nonorthogonality_rad`, `bias` | the same affine fit | `z(p)` times the delta-method sd |
+//! | `bias` (gyroscope, no affine fit determined: holds and slews only) | the count-weighted mean of the holds' predicted means | `z(p)` times the sd of that mean |
 //! | `noise_std` | Eq. 3.1 predicted (divide by N) | as `validate` |
 //! | `orientation` | `(phi, theta)` of the pose's predicted mean re-aligned by Horn's converged rotation | `z(p)` times the sd through the tilt Jacobian |
 //! | `random_walk`, `bias_instability`, `bias_field`, `g_sensitivity` | skipped (reason given) | |
