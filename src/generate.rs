@@ -4,7 +4,7 @@
 //! k, so the clock never drifts); it belongs to the segment whose `[start, end)` holds
 //! `t_k` and is `used` when `t_k - start` lies in the segment's acquisition window. Time
 //! stamp jitter perturbs the written stamp only, never which segment or window a sample
-//! is in.
+//! is in; a jittered stamp below 0 is written as 0, so every stamp is >= 0.
 
 use crate::arm;
 use crate::rng::{self, Term};
@@ -112,9 +112,12 @@ pub fn simulate<E>(
             let stamp = if model.time_jitter_ns > 0.0 {
                 let j: f64 = StandardNormal.sample(&mut jitter_rng);
                 // Clamping to the whole number of ns first rounds to the same integer.
-                t + round_ties_away(
+                // A stamp before the record's start is written as its start: readers of
+                // EuRoC files expect unsigned stamps, and only sample 0 can reach below 0.
+                (t + round_ties_away(
                     (j * model.time_jitter_ns).clamp(-half_period_ns, half_period_ns),
-                )
+                ))
+                .max(0)
             } else {
                 t
             };

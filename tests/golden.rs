@@ -9,7 +9,7 @@ use sha2::{Digest, Sha256};
 const PINNED: &[(&str, &str)] = &[
     (
         "accel.csv",
-        "889ab6704a72e6613fa0d8843ce77f27cfd13f0482fc33277a383203f4500842",
+        "3fd6212c99d311856337e6774479f2629cc04c1f8701dce06533b9eb8814e753",
     ),
     (
         "gyro.csv",
@@ -17,7 +17,7 @@ const PINNED: &[(&str, &str)] = &[
     ),
     (
         "manifest.json",
-        "8ab0e7d7c12c7d9fb2868b5961504e688254212c28fbe870b4b4497f42ecaa97",
+        "4bda5ac37927b167d79ccd5a46efb7992711df082856788982789976ebae4a23",
     ),
     (
         "report.json",

@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 
 /// The dataset format version. Bumped whenever the same scenario and seed would give
 /// different bytes (RNG, stream derivation, error chain, file layout).
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 /// The manifest.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -12,7 +12,10 @@
 //! Bounds use the equivalent degrees of freedom for white noise of the overlapping
 //! estimator (Howe, Allan and Barnes 1981 / Greenhall):
 //! `edf = (3 (N - 1) / (2 m) - 2 (N - 2) / N) * 4 m^2 / (4 m^2 + 5)`, and the
-//! chi-square quantiles by the Wilson-Hilferty approximation.
+//! exact chi-square quantiles (the regularized incomplete gamma inverted by bisection;
+//! the Wilson-Hilferty approximation went negative near edf 1 and sent the upper bound
+//! to ~1e150). With edf floored at 1 the bounds stay finite: at 95 % and edf 1 the
+//! upper bound is 31.9 x the estimate, the lower 0.446 x.
 
 /// One point of an Allan deviation curve.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -42,22 +45,67 @@ pub fn octave_factors(n: usize) -> Vec<usize> {
     out
 }
 
-/// Standard normal quantile (inverse CDF) by bisection on erfc: accurate to 1e-12.
-fn normal_quantile(p: f64) -> f64 {
-    let cdf = |x: f64| 0.5 * libm::erfc(-x / std::f64::consts::SQRT_2);
-    let (mut lo, mut hi) = (-40.0, 40.0);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if cdf(mid) < p { lo = mid } else { hi = mid }
+/// Regularized lower incomplete gamma `P(a, x)`: the series for `x < a + 1`, the
+/// continued fraction (modified Lentz) otherwise, each to 1e-15 relative.
+fn gamma_p(a: f64, x: f64) -> f64 {
+    if x <= 0.0 {
+        return 0.0;
     }
-    0.5 * (lo + hi)
+    let log_front = a * x.ln() - x - libm::lgamma(a);
+    if x < a + 1.0 {
+        let (mut term, mut sum, mut ap) = (1.0 / a, 1.0 / a, a);
+        for _ in 0..10_000 {
+            ap += 1.0;
+            term *= x / ap;
+            sum += term;
+            if term.abs() < sum.abs() * 1e-16 {
+                break;
+            }
+        }
+        (sum.ln() + log_front).exp().min(1.0)
+    } else {
+        let tiny = 1e-300;
+        let mut b = x + 1.0 - a;
+        let mut c = 1.0 / tiny;
+        let mut d = 1.0 / b;
+        let mut h = d;
+        for i in 1..10_000 {
+            let an = -(i as f64) * (i as f64 - a);
+            b += 2.0;
+            d = an * d + b;
+            if d.abs() < tiny {
+                d = tiny;
+            }
+            c = b + an / c;
+            if c.abs() < tiny {
+                c = tiny;
+            }
+            d = 1.0 / d;
+            let delta = d * c;
+            h *= delta;
+            if (delta - 1.0).abs() < 1e-16 {
+                break;
+            }
+        }
+        (1.0 - (log_front.exp() * h)).max(0.0)
+    }
 }
 
-/// Chi-square quantile with `k` degrees of freedom (Wilson-Hilferty).
+/// Chi-square quantile with `k` (real, > 0) degrees of freedom: the exact inverse of
+/// `P(k/2, x/2)` by bisection on `ln x` (monotone, so it cannot fail to converge; 200
+/// halvings of a bracket of width ~1400 in `ln x` reach the f64 resolution).
 fn chi2_quantile(p: f64, k: f64) -> f64 {
-    let z = normal_quantile(p);
-    let a = 2.0 / (9.0 * k);
-    (k * (1.0 - a + z * a.sqrt()).powi(3)).max(f64::MIN_POSITIVE)
+    let cdf = |x: f64| gamma_p(0.5 * k, 0.5 * x);
+    let (mut lo, mut hi) = (-700.0f64, 700.0f64);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if cdf(mid.exp()) < p {
+            lo = mid
+        } else {
+            hi = mid
+        }
+    }
+    (0.5 * (lo + hi)).exp()
 }
 
 /// The overlapping Allan deviation of `y` at the averaging factors `factors`, with
@@ -115,6 +163,31 @@ mod tests {
     use super::*;
     use rand::SeedableRng;
     use rand_distr::{Distribution, StandardNormal};
+
+    /// Chi-square quantiles against published tables (NIST/SEMATECH e-Handbook 1.3.6.7.4,
+    /// 2 ln 2 for the median at k = 2), and finite, ordered bounds at edf 1.
+    #[test]
+    fn chi2_quantile_matches_tables() {
+        let cases = [
+            (0.975, 1.0, 5.023886),
+            (0.025, 1.0, 0.000982069),
+            (0.975, 10.0, 20.48318),
+            (0.025, 10.0, 3.246973),
+            (0.5, 2.0, 2.0 * std::f64::consts::LN_2),
+            (0.995, 100.0, 140.1695),
+            (0.005, 100.0, 67.32756),
+        ];
+        for (p, k, want) in cases {
+            let got = chi2_quantile(p, k);
+            assert!(
+                ((got - want) / want).abs() < 2e-6,
+                "chi2({p}, {k}) = {got}, table {want}"
+            );
+        }
+        let hi = (1.0 / chi2_quantile(0.025, 1.0)).sqrt();
+        let lo = (1.0 / chi2_quantile(0.975, 1.0)).sqrt();
+        assert!(hi.is_finite() && (hi - 31.91).abs() < 0.01 && (lo - 0.4462).abs() < 1e-3);
+    }
 
     /// The definition, term by term (O(N m)), to check the cumulative-sum form against.
     fn direct(y: &[f64], m: usize) -> f64 {
