@@ -20,6 +20,9 @@ pub struct AnalyzeArgs {
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Print every validation check, not only the failed ones.
+    #[arg(long)]
+    pub verbose: bool,
 }
 
 /// `imubench run` arguments.
@@ -31,6 +34,9 @@ pub struct RunArgs {
     /// Confidence of the whole run's validation (Sidak-corrected per check).
     #[arg(long, default_value_t = DEFAULT_CONFIDENCE)]
     pub confidence: f64,
+    /// Print every validation check, not only the failed ones.
+    #[arg(long)]
+    pub verbose: bool,
 }
 
 /// `imubench validate` arguments.
@@ -114,7 +120,7 @@ pub fn analyze(args: &AnalyzeArgs) -> CmdResult {
     check_confidence(args.confidence)?;
     let report = analyze_dir(&args.dir, args.confidence)?;
     if !args.quiet {
-        print!("{}", markdown::to_text(&report));
+        print!("{}", markdown::to_text(&report, args.verbose));
     }
     outcome(&report)
 }
@@ -135,8 +141,8 @@ pub fn run(args: &RunArgs) -> CmdResult {
     let report = analyze_dir(staged.path(), args.confidence)?;
     staged.commit()?;
     if !args.sim.quiet {
-        print!("{}", markdown::to_text(&report));
-        println!("\nwrote {}", dest.display());
+        print!("{}", markdown::to_text(&report, args.verbose));
+        println!("wrote {}", dest.display());
     }
     outcome(&report)
 }
@@ -144,7 +150,7 @@ pub fn run(args: &RunArgs) -> CmdResult {
 /// `imubench validate`: one line per check, exit 0 if all pass.
 pub fn validate(args: &ValidateArgs) -> CmdResult {
     check_confidence(args.confidence)?;
-    let mut failed = false;
+    let (mut passed, mut total) = (0usize, 0usize);
     for name in &args.scenarios {
         let sim = SimArgs {
             scenario: name.clone(),
@@ -183,8 +189,14 @@ pub fn validate(args: &ValidateArgs) -> CmdResult {
                 c.numbers().truth,
                 c.numbers().tolerance
             );
-            failed |= !c.passed();
+            passed += c.passed() as usize;
+            total += 1;
         }
     }
-    if failed { Err(Failure::Checks) } else { Ok(()) }
+    println!("{passed} of {total} checks pass");
+    if passed < total {
+        Err(Failure::Checks)
+    } else {
+        Ok(())
+    }
 }

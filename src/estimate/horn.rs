@@ -80,12 +80,12 @@ impl fmt::Display for HornError {
             }) => write!(
                 f,
                 "rotation not determined: all directions are parallel \
-                 (sigma2/sigma1 = {singular_value_ratio:e}, threshold {DEGENERACY_THRESHOLD:e})"
+                 (sigma2/sigma1 = {singular_value_ratio:.1e}, threshold {DEGENERACY_THRESHOLD:.0e})"
             ),
             Self::Degenerate(Degeneracy::RepeatedEigenvalue { relative_gap }) => write!(
                 f,
                 "rotation not determined: the largest eigenvalue of Horn's N matrix is repeated \
-                 (relative gap {relative_gap:e}, threshold {DEGENERACY_THRESHOLD:e})"
+                 (relative gap {relative_gap:.1e}, threshold {DEGENERACY_THRESHOLD:.0e})"
             ),
             Self::NoConvergence => {
                 write!(f, "eigen-decomposition in Horn's method did not converge")

@@ -106,10 +106,27 @@ pub struct Cell {
 impl From<String> for Cell {
     fn from(text: String) -> Cell {
         Cell {
-            text,
+            text: without_negative_zero(&text),
             verdict: Verdict::None,
         }
     }
+}
+
+/// The text with every word that reads as a signed zero (`-0.000`, `-0.00e0`) unsigned:
+/// a value that rounds to zero has no sign worth printing.
+pub fn without_negative_zero(text: &str) -> String {
+    let is_negative_zero = |w: &str| {
+        w.strip_prefix('-').is_some_and(|digits| {
+            let mantissa = digits.split(['e', 'E']).next().unwrap_or("");
+            !mantissa.is_empty()
+                && mantissa.chars().all(|c| c == '0' || c == '.')
+                && mantissa.starts_with('0')
+        })
+    };
+    text.split(' ')
+        .map(|w| if is_negative_zero(w) { &w[1..] } else { w })
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 impl From<&str> for Cell {
@@ -379,6 +396,15 @@ mod tests {
             notes: vec!["a note".into()],
             tables: vec![t],
         }]
+    }
+
+    #[test]
+    fn signed_zeros_lose_their_sign_and_nothing_else_does() {
+        assert_eq!(without_negative_zero("-0.000"), "0.000");
+        assert_eq!(without_negative_zero("-0.00 .. 1.25"), "0.00 .. 1.25");
+        assert_eq!(without_negative_zero("-0.000000e0"), "0.000000e0");
+        assert_eq!(without_negative_zero("-0.001 -1e-3 -"), "-0.001 -1e-3 -");
+        assert_eq!(Cell::from("-0.0").text, "0.0");
     }
 
     #[test]
