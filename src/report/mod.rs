@@ -18,13 +18,12 @@ pub type Report = crate::analysis::Analysis;
 
 /// `imu.yaml` in the layout of Kalibr's IMU configuration (flat keys, SI units), where a
 /// sensor has an Allan record: noise densities and random walks from its identified terms,
-/// the root-mean-square over the three axes. `None` when no sensor has one.
+/// the root-mean-square over the three axes. Kalibr needs all four noise keys, so where an
+/// axis shows no slope of a term the value written is the bound the record sets on it
+/// (see [`noise_bound`]) and a comment says so. `None` when no sensor has a record.
 pub fn imu_yaml(report: &Report, gravity_mps2: f64) -> Option<String> {
     use std::fmt::Write;
-    let rms = |c: [Option<f64>; 3]| -> Option<f64> {
-        let v: Vec<f64> = c.into_iter().collect::<Option<Vec<f64>>>()?;
-        Some((v.iter().map(|x| x * x).sum::<f64>() / 3.0).sqrt())
-    };
+    let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
     let mut out = String::from(
         "# imubench: noise terms identified from the Allan deviation of the longest static stretch\n",
     );
@@ -49,26 +48,53 @@ pub fn imu_yaml(report: &Report, gravity_mps2: f64) -> Option<String> {
             continue;
         };
         rate = Some(a.rate_hz);
-        let axes =
-            |f: fn(&crate::estimate::allan::AxisCurve) -> Option<f64>| [f(&a.x), f(&a.y), f(&a.z)];
-        for (term, value, unit, why) in [
-            (
-                "noise_density",
-                rms(axes(|c| c.white_noise_density)),
-                nd_unit,
-                "no slope -1/2 part on some axis",
-            ),
-            (
-                "random_walk",
-                rms(axes(|c| c.random_walk)),
-                rw_unit,
-                "no slope +1/2 part on some axis: record longer",
-            ),
+        for (term, unit) in [
+            (NoiseTerm::WhiteNoise, nd_unit),
+            (NoiseTerm::RandomWalk, rw_unit),
         ] {
-            let _ = match value {
-                Some(v) => writeln!(out, "{name}_{term}: {}  # [{unit}]", v * to_si),
-                None => writeln!(out, "# {name}_{term}: not identified ({why})"),
+            let mut values = Vec::new();
+            let mut bounded = Vec::new();
+            for (axis, c) in ["x", "y", "z"].into_iter().zip([&a.x, &a.y, &a.z]) {
+                let identified = match term {
+                    NoiseTerm::WhiteNoise => c.white_noise_density,
+                    NoiseTerm::RandomWalk => c.random_walk,
+                };
+                match identified.or_else(|| noise_bound(term, c)) {
+                    Some(v) => values.push(v),
+                    None => break,
+                }
+                if identified.is_none() {
+                    bounded.push(axis);
+                }
+            }
+            let key = match term {
+                NoiseTerm::WhiteNoise => "noise_density",
+                NoiseTerm::RandomWalk => "random_walk",
             };
+            if values.len() < 3 {
+                let _ = writeln!(
+                    out,
+                    "# {name}_{key}: not identified (an axis has no Allan curve)"
+                );
+                continue;
+            }
+            if !bounded.is_empty() {
+                let _ = writeln!(
+                    out,
+                    "# {name}_{key}: upper bound on axis {}: no slope {} part in this record, the value is the smallest {} over its averaging times (the upper end of its {:.0} % bounds)",
+                    bounded.join(", "),
+                    match term {
+                        NoiseTerm::WhiteNoise => "-1/2",
+                        NoiseTerm::RandomWalk => "+1/2",
+                    },
+                    match term {
+                        NoiseTerm::WhiteNoise => "ADEV(tau) sqrt(tau)",
+                        NoiseTerm::RandomWalk => "ADEV(tau) sqrt(3 / tau)",
+                    },
+                    100.0 * a.confidence
+                );
+            }
+            let _ = writeln!(out, "{name}_{key}: {}  # [{unit}]", rms(&values) * to_si);
         }
     }
     let rate = rate?;
@@ -76,9 +102,71 @@ pub fn imu_yaml(report: &Report, gravity_mps2: f64) -> Option<String> {
     Some(out)
 }
 
+/// A noise term of the Allan deviation with a power-law slope.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NoiseTerm {
+    /// White noise, slope -1/2: `ADEV = N / sqrt(tau)`.
+    WhiteNoise,
+    /// Random walk, slope +1/2: `ADEV = K sqrt(tau / 3)`.
+    RandomWalk,
+}
+
+/// The largest value of `term` the record allows on one axis: each term alone adds to the
+/// Allan variance, so at every tau `N <= ADEV(tau) sqrt(tau)` and
+/// `K <= ADEV(tau) sqrt(3 / tau)`; the smallest of these over the curve's taus, taken at
+/// its upper confidence bound. `None` for an empty curve.
+pub fn noise_bound(term: NoiseTerm, c: &crate::estimate::allan::AxisCurve) -> Option<f64> {
+    c.tau_s
+        .iter()
+        .zip(&c.adev_hi)
+        .filter(|(t, v)| **t > 0.0 && v.is_finite())
+        .map(|(t, v)| match term {
+            NoiseTerm::WhiteNoise => v * t.sqrt(),
+            NoiseTerm::RandomWalk => v * (3.0 / t).sqrt(),
+        })
+        .min_by(f64::total_cmp)
+}
+
 /// `report.json` bytes.
 pub fn to_json(report: &Report) -> Vec<u8> {
     let mut v = serde_json::to_vec_pretty(report).expect("a report always serialises");
     v.push(b'\n');
     v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::estimate::allan::AxisCurve;
+
+    fn curve(tau_s: Vec<f64>, adev_hi: Vec<f64>) -> AxisCurve {
+        AxisCurve {
+            adev: adev_hi.clone(),
+            adev_lo: adev_hi.clone(),
+            tau_s,
+            adev_hi,
+            white_noise_density: None,
+            random_walk: None,
+            bias_instability: None,
+        }
+    }
+
+    #[test]
+    fn noise_bounds_are_the_tightest_over_the_curve() {
+        // Pure white noise N = 2: ADEV sqrt(tau) = 2 at every tau, and the random walk's
+        // bound is tightest at the longest tau: 2 / sqrt(8) * sqrt(3 / 8).
+        let taus = vec![0.5, 1.0, 2.0, 4.0, 8.0];
+        let c = curve(taus.clone(), taus.iter().map(|t| 2.0 / t.sqrt()).collect());
+        let n = noise_bound(NoiseTerm::WhiteNoise, &c).unwrap();
+        assert!((n - 2.0).abs() < 1e-12, "{n}");
+        let k = noise_bound(NoiseTerm::RandomWalk, &c).unwrap();
+        assert!(
+            (k - 2.0 / 8f64.sqrt() * (3.0f64 / 8.0).sqrt()).abs() < 1e-12,
+            "{k}"
+        );
+        assert_eq!(
+            noise_bound(NoiseTerm::RandomWalk, &curve(vec![], vec![])),
+            None
+        );
+    }
 }
