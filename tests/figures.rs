@@ -308,6 +308,136 @@ fn a_long_static_stretch_gets_allan_and_dead_reckoning_figures() {
         }
     }
     check_html(&out, figs.len(), "s11");
+    allan_ticks_stay_near_the_data(&out);
+}
+
+/// A log axis' decade label as a number: `0.01`, `100`, `10⁻⁴`, `10⁵`; `None` for other
+/// text (titles, legends).
+fn tick_value(text: &str) -> Option<f64> {
+    if let Ok(v) = text.parse::<f64>() {
+        return Some(v);
+    }
+    let exp = text.strip_prefix("10")?;
+    let digits: String = exp
+        .chars()
+        .map(|c| match c {
+            '\u{207b}' => Some('-'),
+            '\u{00b9}' => Some('1'),
+            '\u{00b2}' => Some('2'),
+            '\u{00b3}' => Some('3'),
+            c if ('\u{2070}'..='\u{2079}').contains(&c) => char::from_digit(c as u32 - 0x2070, 10),
+            _ => None,
+        })
+        .collect::<Option<String>>()?;
+    Some(10f64.powi(digits.parse().ok()?))
+}
+
+/// Every tick label of the Allan figures is finite and within two decades of the plotted
+/// data (the averaging times on x, the deviations on y, from `report.json`), however
+/// wide the confidence bounds at the longest taus; no label uses `1e-2` notation.
+fn allan_ticks_stay_near_the_data(dir: &Path) {
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("report.json")).unwrap()).unwrap();
+    for (sensor, k) in [("accelerometer", 1e3), ("gyroscope", 1.0)] {
+        let a = &report[sensor]["allan"];
+        let values = |key: &str, k: f64| -> Vec<f64> {
+            ["x", "y", "z"]
+                .iter()
+                .flat_map(|ax| a[ax][key].as_array().unwrap().clone())
+                .map(|v| v.as_f64().unwrap() * k)
+                .collect()
+        };
+        let data: Vec<f64> = values("tau_s", 1.0)
+            .into_iter()
+            .chain(values("adev", k))
+            .collect();
+        let lo = data.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = data.iter().copied().fold(0.0, f64::max);
+        let svg =
+            std::fs::read_to_string(dir.join(format!("figures/{sensor}-allan-deviation.svg")))
+                .unwrap();
+        let doc = roxmltree::Document::parse(&svg).unwrap();
+        let ticks: Vec<f64> = doc
+            .descendants()
+            .filter_map(|n| n.text())
+            .map(str::trim)
+            .inspect(|t| {
+                assert!(
+                    !t.contains("1e-") && !t.contains("1e0"),
+                    "{sensor}: tick {t}"
+                )
+            })
+            .filter_map(tick_value)
+            .collect();
+        assert!(ticks.len() >= 6, "{sensor}: ticks {ticks:?}");
+        for t in ticks {
+            assert!(
+                t.is_finite() && t >= lo / 100.0 && t <= hi * 100.0,
+                "{sensor}: tick {t} outside two decades of the data [{lo}, {hi}]"
+            );
+        }
+    }
+}
+
+#[test]
+fn figures_need_their_stated_minimum_of_points_and_the_page_says_why() {
+    // One static hold: no histogram (needs 5 segments), no scatter (3), no map (2 x 2);
+    // the Allan figures stay, and the page names each left-out figure in one line.
+    let text = "[scenario]\nname = \"one\"\nseed = 2\n[arm]\nprotocol = \"segments\"\n\
+         [[arm.segments]]\nkind = \"hold\"\nduration_s = 660.0\nphi_deg = 0.0\ntheta_deg = 0.0\n\
+         [accelerometer]\nrange_g = 4.0\nbits = 16\nrate_hz = 20.0\nnoise_density_ug_rthz = 120.0\n";
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("one.toml");
+    std::fs::write(&path, text).unwrap();
+    let out = tmp.path().join("out");
+    let (code, stdout, stderr) = imubench(
+        &[
+            "run",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        tmp.path(),
+    );
+    assert!(code == 0 || code == 1, "{stderr}");
+    let names: Vec<String> = svgs(&out).into_iter().map(|(n, _)| n).collect();
+    for absent in [
+        "histograms",
+        "bias-map",
+        "bias-vs",
+        "axis-pairs",
+        "injected",
+    ] {
+        assert!(
+            !names.iter().any(|n| n.contains(absent)),
+            "{absent} drawn from one segment: {names:?}"
+        );
+    }
+    assert!(names.iter().any(|n| n.contains("allan")), "{names:?}");
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    for line in [
+        "No accelerometer bias histograms: 1 segment, a histogram needs at least 5.",
+        "No accelerometer bias scatter plots",
+        "No accelerometer bias maps",
+    ] {
+        assert!(html.contains(line), "{line:?} not on the page");
+    }
+    assert!(!html.contains("1 segments"), "plural of one on the page");
+    // The terminal: failed rows only, and the closing count.
+    let last = stdout
+        .lines()
+        .rfind(|l| !l.starts_with("wrote "))
+        .unwrap_or("");
+    assert!(
+        last.ends_with(" checks pass") && last.contains(" of "),
+        "closing line: {last:?}"
+    );
+    assert!(
+        !stdout
+            .lines()
+            .any(|l| l.trim_end().ends_with(" pass") && !l.ends_with("checks pass")),
+        "a passing check row on the terminal:\n{stdout}"
+    );
 }
 
 /// The headings of `report.md` (`##` sections and `###` tables) in `dir`, and the text of

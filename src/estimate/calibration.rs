@@ -58,7 +58,8 @@ pub const G_NOT_FITTED_NO_ACCEL: &str =
 pub enum CalibrationError {
     /// No more segments than parameters per axis.
     #[error(
-        "not applicable: {segments} segments for {parameters} parameters per axis; the calibration needs more segments than parameters"
+        "not applicable: {segments} segment{} for {parameters} parameters per axis; the calibration needs more segments than parameters",
+        if *.segments == 1 { "" } else { "s" }
     )]
     TooFewSegments {
         /// Segments given.

@@ -84,6 +84,148 @@ pub fn figures(report: &Report, truth: Option<&BTreeMap<SensorKind, SensorTruth>
     out
 }
 
+/// Fewest segments a bias histogram is drawn from: with fewer, the bins show single
+/// values, not a distribution.
+pub const MIN_HISTOGRAM_SEGMENTS: usize = 5;
+/// Fewest segments a bias scatter plot is drawn from: the correlation of two points is
+/// always +-1, so three is the least that says anything.
+pub const MIN_SCATTER_SEGMENTS: usize = 3;
+/// Fewest distinct grid values along each axis of a bias map (2 x 2 cells at least: one
+/// cell, or one row of cells, is a single number stretched over a panel).
+pub const MIN_MAP_VALUES_PER_AXIS: usize = 2;
+
+/// `n` and the noun, with the plural `s` where `n != 1`.
+fn count(n: usize, noun: &str) -> String {
+    format!("{n} {noun}{}", if n == 1 { "" } else { "s" })
+}
+
+/// The bias map's layout: rows of segments (one row per rate on a gyroscope's rate
+/// protocol, else one row of the static poses) and the grid coordinate drawn across.
+struct MapLayout<'a> {
+    /// `(rate, segments)` per row; `None` for the static poses' one row.
+    rows: Vec<(Option<f64>, Vec<&'a SegmentBias>)>,
+    /// The x axis' label.
+    xlabel: &'static str,
+    /// The x coordinate of a segment.
+    xof: fn(&SegmentBias) -> f64,
+}
+
+/// Distinct values of x and of elevation phi among `segs`.
+fn grid_counts(segs: &[&SegmentBias], xof: fn(&SegmentBias) -> f64) -> (usize, usize) {
+    (
+        distinct(segs.iter().map(|s| xof(s))).len(),
+        distinct(segs.iter().map(|s| s.phi_deg)).len(),
+    )
+}
+
+/// The bias map's layout, or why there is no map. A gyroscope with rotations gets one
+/// row per rate over the rotation axes (azimuth psi, elevation phi), each row kept only
+/// where it spans a grid; otherwise the static poses alone (rotations have no pose on
+/// the pose grid) over (rotation theta or azimuth psi, elevation phi).
+fn map_layout(kind: SensorKind, segs: &[SegmentBias]) -> Result<MapLayout<'_>, String> {
+    let enough =
+        |(nx, ny): (usize, usize)| nx >= MIN_MAP_VALUES_PER_AXIS && ny >= MIN_MAP_VALUES_PER_AXIS;
+    if kind == SensorKind::Gyroscope && segs.iter().any(|s| s.rate_dps != 0.0) {
+        let xof: fn(&SegmentBias) -> f64 = |s| s.psi_deg;
+        // Static segments have no rotation axis: they are not a row of this layout.
+        let rows: Vec<_> = distinct(segs.iter().map(|s| s.rate_dps))
+            .into_iter()
+            .filter(|r| *r != 0.0)
+            .map(|r| {
+                (
+                    Some(r),
+                    segs.iter().filter(|s| s.rate_dps == r).collect::<Vec<_>>(),
+                )
+            })
+            .filter(|(_, row)| enough(grid_counts(row, xof)))
+            .collect();
+        if rows.is_empty() {
+            return Err(format!(
+                "at no rate do the rotation axes span {MIN_MAP_VALUES_PER_AXIS} azimuths and {MIN_MAP_VALUES_PER_AXIS} elevations"
+            ));
+        }
+        return Ok(MapLayout {
+            rows,
+            xlabel: "azimuth ψ, deg",
+            xof,
+        });
+    }
+    let statics: Vec<&SegmentBias> = segs.iter().filter(|s| s.rate_dps == 0.0).collect();
+    let owned: Vec<SegmentBias> = statics.iter().map(|s| (*s).clone()).collect();
+    let (xlabel, xof) = across(&owned);
+    let (nx, ny) = grid_counts(&statics, xof);
+    if !enough((nx, ny)) {
+        let what = xlabel.split(',').next().unwrap_or(xlabel);
+        return Err(format!(
+            "the {} span {} of {what} and {} of elevation φ; a map needs at least {MIN_MAP_VALUES_PER_AXIS} of each",
+            count(statics.len(), "static segment"),
+            count(nx, "value"),
+            count(ny, "value")
+        ));
+    }
+    Ok(MapLayout {
+        rows: vec![(None, statics)],
+        xlabel,
+        xof,
+    })
+}
+
+/// One line per figure that the data cannot show and is therefore not drawn, with why.
+pub fn left_out(report: &Report) -> Vec<String> {
+    let mut out = Vec::new();
+    for (kind, b) in [
+        (SensorKind::Accelerometer, report.accelerometer.as_ref()),
+        (SensorKind::Gyroscope, report.gyroscope.as_ref()),
+    ] {
+        let Some(b) = b else { continue };
+        let sensor = kind.key();
+        let n = b.per_segment.len();
+        if n > 0 && n < MIN_HISTOGRAM_SEGMENTS {
+            out.push(format!(
+                "No {sensor} bias histograms: {}, a histogram needs at least {MIN_HISTOGRAM_SEGMENTS}.",
+                count(n, "segment")
+            ));
+        }
+        if n > 0 && n < MIN_SCATTER_SEGMENTS {
+            out.push(format!(
+                "No {sensor} bias scatter plots (against the true input, axis against axis): {}, a correlation needs at least {MIN_SCATTER_SEGMENTS}.",
+                count(n, "segment")
+            ));
+        }
+        if let Some(why) = (n > 0)
+            .then(|| map_layout(kind, &b.per_segment).err())
+            .flatten()
+        {
+            let maps = if kind == SensorKind::Accelerometer {
+                "bias maps (measured, injected versus recovered)"
+            } else {
+                "bias map"
+            };
+            out.push(format!("No {sensor} {maps}: {why}."));
+        }
+        let rotating = b.per_segment.iter().filter(|s| s.rate_dps != 0.0).count();
+        if kind == SensorKind::Accelerometer && b.orientation.is_none() && rotating > 0 {
+            out.push(format!(
+                "No orientation figures (cf. thesis Figs. 3.5, 3.6): the benchmark estimates orientation from gravity on all-static protocols only, and this one has {} among its {}.",
+                count(rotating, "rotation"),
+                count(n, "segment")
+            ));
+        }
+        if let Some(a) = &b.allan {
+            let taus = [&a.x, &a.y, &a.z].map(|c| c.tau_s.len());
+            let least = taus.into_iter().min().unwrap_or(0);
+            if least < allan_fig::MIN_ALLAN_TAUS {
+                out.push(format!(
+                    "No {sensor} Allan deviation figure: {}, a slope needs at least {}.",
+                    count(least, "averaging time"),
+                    allan_fig::MIN_ALLAN_TAUS
+                ));
+            }
+        }
+    }
+    out
+}
+
 /// How a sensor's values are shown.
 struct Units {
     /// `accelerometer` / `gyroscope`.
@@ -711,6 +853,9 @@ fn draw_legend<'a, 'b: 'a, CT: plotters::coord::CoordTranslate>(
 /// gyroscope), one bin range across the three axes; the red line is the mean.
 pub fn bias_histograms(scenario: &str, kind: SensorKind, b: &Benchmark) -> Option<Figure> {
     let (segs, u) = segments_and_units(kind, b)?;
+    if segs.len() < MIN_HISTOGRAM_SEGMENTS {
+        return None;
+    }
     let values: Vec<Vec<f64>> = (0..3).map(|i| biases(b, i, u.k)).collect();
     let span = Span::of(values.iter().flatten().copied())?.padded(0.02);
     let n = segs.len();
@@ -764,31 +909,43 @@ fn across(segs: &[SegmentBias]) -> (&'static str, fn(&SegmentBias) -> f64) {
 /// the rotation axes' elevation and azimuth.
 pub fn bias_maps(scenario: &str, kind: SensorKind, b: &Benchmark) -> Option<Figure> {
     let (segs, u) = segments_and_units(kind, b)?;
-    let rates = distinct(segs.iter().map(|s| s.rate_dps));
-    let (xlabel, xof) = across(segs);
-    let span = Span::symmetric(segs.iter().flat_map(|s| s.bias.map(|v| v * u.k)));
+    let layout = map_layout(kind, segs).ok()?;
+    let (xlabel, xof) = (layout.xlabel, layout.xof);
+    let span = Span::symmetric(
+        layout
+            .rows
+            .iter()
+            .flat_map(|(_, r)| r.iter().flat_map(|s| s.bias.map(|v| v * u.k))),
+    );
     let mut panels = Vec::new();
-    for &rate in &rates {
+    for (rate, row) in &layout.rows {
         for i in 0..3 {
-            let cells: Vec<Cell> = segs
+            let cells: Vec<Cell> = row
                 .iter()
-                .filter(|s| s.rate_dps == rate)
                 .map(|s| Cell {
                     x: xof(s),
                     y: s.phi_deg,
                     v: s.bias[i] * u.k,
                 })
                 .collect();
-            let title = if rates.len() > 1 || rate != 0.0 {
-                format!("{} axis, {rate} deg/s", AXES[i])
-            } else {
-                format!("{} axis", AXES[i])
+            let title = match rate {
+                Some(r) => format!("{} axis, {r} deg/s", AXES[i]),
+                None => format!("{} axis", AXES[i]),
             };
             panels.push((title, cells));
         }
     }
-    let rows = rates.len();
-    let rate_grid = rates.iter().any(|r| *r != 0.0);
+    let rates: Vec<f64> = layout.rows.iter().filter_map(|r| r.0).collect();
+    let static_note = match layout.rows.first() {
+        Some((None, row)) if row.len() < segs.len() => format!(
+            " ({} of {}; rotations have no pose on the grid)",
+            count(row.len(), "static segment"),
+            segs.len()
+        ),
+        _ => String::new(),
+    };
+    let rows = layout.rows.len();
+    let rate_grid = !rates.is_empty();
     let title = if rate_grid {
         format!(
             "{scenario}: {} bias over the rotation axes (φ, ψ), per rate and axis",
@@ -803,7 +960,7 @@ pub fn bias_maps(scenario: &str, kind: SensorKind, b: &Benchmark) -> Option<Figu
     };
     let svg = bias_map_rows(&title, rows, &panels, xlabel, span, &u);
     let caption = format!(
-        "Bias after re-alignment per {} and axis, in {}, one colour scale for all panels (±{:.d$}){}.",
+        "Bias after re-alignment per {} and axis, in {}, one colour scale for all panels (±{:.d$}){}{static_note}.",
         if rate_grid {
             "rotation axis (elevation φ, azimuth ψ), rate"
         } else {
@@ -826,6 +983,9 @@ pub fn bias_maps(scenario: &str, kind: SensorKind, b: &Benchmark) -> Option<Figu
 /// For a gyroscope whose segments are all static there is nothing to plot against.
 pub fn bias_vs_true(scenario: &str, kind: SensorKind, b: &Benchmark) -> Option<Figure> {
     let (segs, u) = segments_and_units(kind, b)?;
+    if segs.len() < MIN_SCATTER_SEGMENTS {
+        return None;
+    }
     let gyro = kind == SensorKind::Gyroscope;
     if gyro && segs.iter().all(|s| s.rate_dps == 0.0) {
         return None;
@@ -867,6 +1027,9 @@ pub fn bias_vs_true(scenario: &str, kind: SensorKind, b: &Benchmark) -> Option<F
 /// Bias of one axis against another's: XY, XZ, YZ (thesis Fig. 3.4), one scale for all.
 pub fn bias_axis_pairs(scenario: &str, kind: SensorKind, b: &Benchmark) -> Option<Figure> {
     let (segs, u) = segments_and_units(kind, b)?;
+    if segs.len() < MIN_SCATTER_SEGMENTS {
+        return None;
+    }
     let span = Span::symmetric(segs.iter().flat_map(|s| s.bias.map(|v| v * u.k))).padded(0.06);
     let title = format!(
         "{scenario}: {} bias of one axis vs another{}",
@@ -1064,6 +1227,7 @@ pub fn injected_vs_recovered(scenario: &str, b: &Benchmark, truth: &SensorTruth)
     if segs.is_empty()
         || b.kind != SensorKind::Accelerometer
         || segs.iter().any(|s| s.rate_dps != 0.0)
+        || map_layout(SensorKind::Accelerometer, segs).is_err()
     {
         return None;
     }
@@ -1218,30 +1382,64 @@ mod tests {
         assert!(figures(&report, None).is_empty());
     }
 
-    #[test]
-    fn one_segment_draws_well_formed_figures() {
-        let mut b = empty_benchmark(SensorKind::Accelerometer);
-        b.segments = 1;
-        b.per_segment.push(SegmentBias {
-            segment: 0,
-            phi_deg: 0.0,
+    fn segment(i: u64, phi_deg: f64, theta_deg: f64) -> SegmentBias {
+        let b = 1e-3 * i as f64;
+        SegmentBias {
+            segment: i,
+            phi_deg,
             psi_deg: 0.0,
-            theta_deg: 0.0,
+            theta_deg,
             rate_dps: 0.0,
             count: 10,
-            mean_true: [0.0, 0.0, 1.0],
-            mean_meas: [0.0, 0.0, 1.0],
-            bias: [0.0; 3],
-        });
+            mean_true: [0.0, 0.1 * i as f64, 1.0],
+            mean_meas: [b, 0.1 * i as f64 - b, 1.0 + b],
+            bias: [b, -b, b * b],
+        }
+    }
+
+    #[test]
+    fn one_segment_draws_no_segment_figure() {
+        let mut b = empty_benchmark(SensorKind::Accelerometer);
+        b.segments = 1;
+        b.per_segment.push(segment(0, 0.0, 0.0));
         for f in [
             bias_histograms("one", SensorKind::Accelerometer, &b),
             bias_maps("one", SensorKind::Accelerometer, &b),
             bias_vs_true("one", SensorKind::Accelerometer, &b),
             bias_axis_pairs("one", SensorKind::Accelerometer, &b),
         ] {
+            assert!(f.is_none(), "{:?}", f.map(|f| f.name));
+        }
+    }
+
+    #[test]
+    fn the_stated_minimum_of_segments_draws_well_formed_figures() {
+        // 2 x 3 poses: 6 segments, above every figure's minimum.
+        let mut b = empty_benchmark(SensorKind::Accelerometer);
+        for (i, (phi, theta)) in [
+            (0.0, 0.0),
+            (0.0, 90.0),
+            (0.0, 180.0),
+            (45.0, 0.0),
+            (45.0, 90.0),
+            (45.0, 180.0),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            b.per_segment.push(segment(i as u64, phi, theta));
+        }
+        b.segments = b.per_segment.len();
+        assert!(b.segments >= MIN_HISTOGRAM_SEGMENTS.max(MIN_SCATTER_SEGMENTS));
+        for f in [
+            bias_histograms("six", SensorKind::Accelerometer, &b),
+            bias_maps("six", SensorKind::Accelerometer, &b),
+            bias_vs_true("six", SensorKind::Accelerometer, &b),
+            bias_axis_pairs("six", SensorKind::Accelerometer, &b),
+        ] {
             let f = f.expect("a figure");
             assert!(f.svg.starts_with("<svg"), "{}", f.name);
-            assert!(f.svg.contains("one: accelerometer"), "{}", f.name);
+            assert!(f.svg.contains("six: accelerometer"), "{}", f.name);
             assert!(!f.svg.contains("could not be drawn"), "{}", f.name);
         }
     }
@@ -1277,14 +1475,15 @@ const SERIES_COLOURS: [RGBColor; 6] = [
     RGBColor(90, 90, 90),
 ];
 
-/// A sweep plot: each series' mean as a line with markers over its p5-p95 band, against
-/// the first varied key. `ticks` labels x positions 0, 1, ... when the varied values are
-/// not numbers. Returns the SVG text (an SVG saying what went wrong if it cannot be drawn).
+/// A sweep plot: each series' mean as a line with markers over its band (p5-p95, or
+/// the caller's interval), against the first varied key; `y_range` fixes the y axis
+/// (a pass rate's [0, 1]). `ticks` labels x positions 0, 1, ... when the varied values
+/// are not numbers. Returns the SVG text (an SVG saying what went wrong if it cannot be drawn).
 pub fn sweep_plot(
     title: &str,
     caption: &str,
-    xlabel: &str,
-    ylabel: &str,
+    (xlabel, ylabel): (&str, &str),
+    y_range: Option<(f64, f64)>,
     ticks: Option<&[String]>,
     series: &[SweepSeries],
 ) -> String {
@@ -1292,9 +1491,12 @@ pub fn sweep_plot(
     let xspan = Span::of(pts().map(|p| p[0]))
         .unwrap_or(Span { lo: 0.0, hi: 1.0 })
         .padded(0.04);
-    let yspan = Span::of(pts().flat_map(|p| [p[1], p[2], p[3]]))
-        .unwrap_or(Span { lo: 0.0, hi: 1.0 })
-        .padded(0.06);
+    let yspan = match y_range {
+        Some((lo, hi)) => Span { lo, hi }.padded(0.03),
+        None => Span::of(pts().flat_map(|p| [p[1], p[2], p[3]]))
+            .unwrap_or(Span { lo: 0.0, hi: 1.0 })
+            .padded(0.06),
+    };
     let legend = series.len() > 1 || series.iter().any(|s| !s.label.is_empty());
     render((960, 600), title, |area| {
         let mut chart = ChartBuilder::on(area)

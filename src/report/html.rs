@@ -26,6 +26,11 @@ p.meta { color: #555; }
 figure { margin: 1.4em 0; }
 figure svg { max-width: 100%; height: auto; border: 1px solid #ddd; }
 figcaption { font-size: 0.9em; color: #444; max-width: 1320px; }
+p.summary { font-size: 1.15em; padding: 6px 10px; border-left: 5px solid #0a6b2b; background: #f3faf5; }
+p.summary.fail { border-left-color: #b00020; background: #fdf3f4; }
+nav.toc { font-size: 0.95em; }
+ul.left-out { color: #555; }
+td.note details summary { cursor: pointer; color: #336; }
 code { background: #f4f4f4; padding: 0 3px; }
 ";
 
@@ -34,7 +39,40 @@ fn inline_svg(svg: &str) -> &str {
     svg.find("<svg").map(|i| &svg[i..]).unwrap_or("")
 }
 
-/// `report.html` text: the report's tables and checks, and `figures` inline.
+/// The validation summary at the top of the page: how many checks pass, and each failed
+/// one with its numbers.
+fn summary(out: &mut String, report: &Report) {
+    let Some(v) = &report.validation else {
+        return;
+    };
+    let failed: Vec<_> = v.checks.iter().filter(|c| !c.passed()).collect();
+    let _ = writeln!(
+        out,
+        "<p class=\"summary {}\"><b>{}</b> (run confidence {}; every check with its notes is at the <a href=\"#checks\">end of the page</a>).</p>",
+        if failed.is_empty() { "pass" } else { "fail" },
+        escape(&super::markdown::closing_line(report).unwrap_or_default()),
+        v.confidence
+    );
+    if !failed.is_empty() {
+        let _ = writeln!(out, "<ul class=\"failures\">");
+        for c in failed {
+            let n = c.numbers();
+            let _ = writeln!(
+                out,
+                "<li>FAIL <code>{}</code>: estimate {:.6e}, converged value {:.6e}, tolerance {:.3e}</li>",
+                escape(&c.check.to_string()),
+                n.estimate,
+                n.truth,
+                n.tolerance
+            );
+        }
+        let _ = writeln!(out, "</ul>");
+    }
+}
+
+/// `report.html` text: a summary of the checks, a table of contents, the report's
+/// tables, `figures` inline (with a line for each figure the data cannot show), then
+/// every check, its notes folded.
 pub fn to_html(report: &Report, figures: &[Figure]) -> String {
     let mut out = String::new();
     let _ = writeln!(
@@ -66,9 +104,50 @@ pub fn to_html(report: &Report, figures: &[Figure]) -> String {
         escape(&sensors.join(", ")),
         figures.len()
     );
-    out.push_str(&table::to_html(&sections::sections(report)));
+    let all = sections::sections(report);
+    let (checks, tables): (Vec<_>, Vec<_>) = all
+        .into_iter()
+        .partition(|s| s.tables.iter().any(|t| t.name == "validation"));
+    summary(&mut out, report);
+    // Table of contents: the tables' sections, the figures, the full check table.
+    let _ = writeln!(out, "<nav class=\"toc\"><b>Contents</b><ol>");
+    for (i, sec) in tables.iter().enumerate() {
+        let _ = writeln!(out, "<li><a href=\"#s{i}\">{}</a></li>", escape(&sec.title));
+    }
     if !figures.is_empty() {
-        let _ = writeln!(out, "<h2>Figures</h2>");
+        let _ = writeln!(out, "<li><a href=\"#figures\">Figures</a><ol>");
+        for f in figures {
+            let _ = writeln!(
+                out,
+                "<li><a href=\"#{}\">{}</a></li>",
+                escape(&f.name),
+                escape(&f.name)
+            );
+        }
+        let _ = writeln!(out, "</ol></li>");
+    }
+    if !checks.is_empty() {
+        let _ = writeln!(
+            out,
+            "<li><a href=\"#checks\">Every validation check</a></li>"
+        );
+    }
+    let _ = writeln!(out, "</ol></nav>");
+    for (i, sec) in tables.iter().enumerate() {
+        let _ = writeln!(out, "<div id=\"s{i}\">");
+        out.push_str(&table::to_html(std::slice::from_ref(sec)));
+        let _ = writeln!(out, "</div>");
+    }
+    let left_out = super::figures::left_out(report);
+    if !figures.is_empty() || !left_out.is_empty() {
+        let _ = writeln!(out, "<h2 id=\"figures\">Figures</h2>");
+    }
+    if !left_out.is_empty() {
+        let _ = writeln!(out, "<ul class=\"left-out\">");
+        for l in &left_out {
+            let _ = writeln!(out, "<li>{}</li>", escape(l));
+        }
+        let _ = writeln!(out, "</ul>");
     }
     for f in figures {
         let _ = writeln!(
@@ -79,6 +158,11 @@ pub fn to_html(report: &Report, figures: &[Figure]) -> String {
             escape(&f.caption),
             escape(&f.name)
         );
+    }
+    if !checks.is_empty() {
+        let _ = writeln!(out, "<div id=\"checks\">");
+        out.push_str(&table::to_html(&checks));
+        let _ = writeln!(out, "</div>");
     }
     let _ = writeln!(out, "</body>\n</html>");
     out

@@ -6,7 +6,8 @@
 //! Digits, one rule per quantity: sensor values (noise, bias, bias RMS) 3 decimals in
 //! milli-g and 4 in deg/s; the thesis' published values as printed there; angles 4
 //! decimals in degrees, orientation errors 2; quaternions 6; scale errors 1 in ppm;
-//! correlations 3; check values in scientific notation, 6 digits (tolerance 3).
+//! correlations 3; check values to 5 significant digits (tolerance 3), plain decimals from
+//! 1e-3 to 1e4, scientific notation beyond.
 
 use super::Report;
 use super::table::{Cell, Column, Row, Section, Table, Verdict};
@@ -114,8 +115,10 @@ fn sensor(title: &str, b: &Benchmark, fig: Option<&ThesisFigures>) -> Section {
         )
     } else {
         format!(
-            "{} segments with used samples; values in {}.",
-            b.segments, u.name
+            "{} segment{} with used samples; values in {}.",
+            b.segments,
+            if b.segments == 1 { "" } else { "s" },
+            u.name
         )
     }];
     match (&b.misalignment_quat, &b.misalignment_not_applicable) {
@@ -333,19 +336,120 @@ fn dead_reckoning(dr: &crate::estimate::dead_reckoning::DeadReckoning) -> Sectio
     }
 }
 
+/// Three significant digits (a data-sheet value), `-` where not identified.
+fn datasheet(v: Option<f64>) -> String {
+    match v {
+        Some(v) if v.is_finite() && v != 0.0 => {
+            let e = v.abs().log10().floor() as i32;
+            format!("{:.*}", (2 - e).max(0) as usize, v)
+        }
+        Some(0.0) => "0".into(),
+        _ => "-".into(),
+    }
+}
+
+/// The noise terms identified from a sensor's Allan deviation, per axis, in data-sheet
+/// units: what a user opens the Allan report for.
+fn noise_terms(b: &Benchmark) -> Option<Table> {
+    let a = b.allan.as_ref()?;
+    let accel = is_accelerometer(b);
+    // (column, unit, factor from the dataset's unit-seconds form, which term)
+    type Term = fn(&crate::estimate::allan::AxisCurve) -> Option<f64>;
+    let white: Term = |c| c.white_noise_density;
+    let flat: Term = |c| c.bias_instability;
+    let walk: Term = |c| c.random_walk;
+    let columns: Vec<(&str, &str, f64, Term)> = if accel {
+        vec![
+            ("N, white noise", "µg/√Hz", 1e6, white),
+            ("B, bias instability", "µg", 1e6, flat),
+            ("K, random walk", "µg/√s", 1e6, walk),
+        ]
+    } else {
+        vec![
+            ("N, white noise", "mdps/√Hz", 1e3, white),
+            ("N as angle random walk", "deg/√h", 60.0, white),
+            ("B, bias instability", "deg/h", 3600.0, flat),
+            ("K, rate random walk", "deg/h/√h", 3600.0 * 60.0, walk),
+        ]
+    };
+    let mut cols = vec![Column::label("axis")];
+    cols.extend(columns.iter().map(|(n, u, _, _)| Column::number_in(n, u)));
+    let mut t = Table::new(
+        "noise-terms",
+        format!(
+            "Noise terms identified from the Allan deviation (segment {}, {:.0} s at {} Hz)",
+            a.segment,
+            a.samples as f64 / a.rate_hz,
+            a.rate_hz
+        ),
+        cols,
+    );
+    for (axis, c) in ["X", "Y", "Z"].into_iter().zip([&a.x, &a.y, &a.z]) {
+        let mut cells = vec![axis.to_string()];
+        cells.extend(
+            columns
+                .iter()
+                .map(|(_, _, k, f)| datasheet(f(c).map(|v| v * k))),
+        );
+        t.rows.push(Row::computed(cells));
+    }
+    t.notes.push(
+        "N from the slope -1/2 part (ADEV = N / sqrt(tau)), K from the slope +1/2 part (ADEV = K sqrt(tau / 3)), B the flat minimum / 0.664 (IEEE Std 952); '-': the curve shows no such part in this record.".into(),
+    );
+    Some(t)
+}
+
+/// The unit a check's numbers are shown in, and the factor from the unit they are held
+/// in (the dataset's: g or deg/s, seconds): accelerometer values in milli-g like the
+/// tables beside them.
+fn check_unit(c: &Check) -> (&'static str, f64) {
+    use crate::validate::check::Quantity as Q;
+    let accel = c.check.sensor == SensorKind::Accelerometer;
+    let sensor = |a: &'static str, g: &'static str| if accel { (a, 1e3) } else { (g, 1.0) };
+    match c.check.quantity {
+        Q::Misalignment | Q::Orientation | Q::IntegratedAngle => ("deg", 1.0),
+        Q::NonorthogonalityRad => ("rad", 1.0),
+        Q::Scale | Q::BiasField | Q::Adev => ("1", 1.0),
+        Q::Bias
+        | Q::NoiseStd
+        | Q::BiasRmsAfterMeanRemoval
+        | Q::BiasFieldRms
+        | Q::ResidualBiasRms
+        | Q::BiasInstability => sensor("mg", "deg/s"),
+        Q::WhiteNoiseDensity => sensor("mg/√Hz", "deg/s/√Hz"),
+        Q::RandomWalk => sensor("mg/√s", "deg/s/√s"),
+        Q::GSensitivity => ("deg/s/g", 1.0),
+    }
+}
+
+/// A check value to 4 significant digits, in plain decimals where that stays short.
+fn check_value(v: f64, digits: usize) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let e = v.abs().log10().floor() as i32;
+    if (-3..=4).contains(&e) {
+        format!("{:.*}", (digits as i32 - 1 - e).max(0) as usize, v)
+    } else {
+        format!("{:.*e}", digits - 1, v)
+    }
+}
+
 /// A validation check's row, and whether it passed: every page reads checks here.
 fn check_row(c: &Check) -> (Row, bool) {
     let pass = c.passed();
     let n = c.numbers();
+    let (unit, k) = check_unit(c);
     let verdict = Cell {
         text: if pass { "pass" } else { "FAIL" }.into(),
         verdict: if pass { Verdict::Pass } else { Verdict::Fail },
     };
     let row = Row::computed([
         Cell::from(c.check.to_string()),
-        Cell::from(format!("{:.6e}", n.estimate)),
-        Cell::from(format!("{:.6e}", n.truth)),
-        Cell::from(format!("{:.3e}", n.tolerance)),
+        Cell::from(unit),
+        Cell::from(check_value(n.estimate * k, 5)),
+        Cell::from(check_value(n.truth * k, 5)),
+        Cell::from(check_value(n.tolerance * k, 3)),
         verdict,
         Cell::from(c.note.as_str()),
     ]);
@@ -365,12 +469,16 @@ fn validation(v: Option<&Validation>) -> Section {
         "Checks against the injected truth",
         vec![
             Column::label("check"),
+            Column::label("unit"),
             Column::number("estimate"),
-            Column::number("truth"),
+            Column::number("expected"),
             Column::number("tolerance"),
             Column::number("result"),
-            Column::prose("how the truth and tolerance were obtained"),
+            Column::prose("how the expected value and tolerance were obtained"),
         ],
+    );
+    t.intro.push(
+        "Expected: the value a correct estimator converges to on this record (the injected value where the two agree; the note of each check says which, and gives the injected value where they differ). Accelerometer values in milli-g, gyroscope values in deg/s, as in the tables above.".into(),
     );
     let mut passed = 0;
     for c in &v.checks {
@@ -401,6 +509,22 @@ pub fn sections(report: &Report) -> Vec<Section> {
     if let Some(b) = &report.gyroscope {
         out.push(sensor("Gyroscope", b, of(SensorKind::Gyroscope)));
         out.extend(b.dead_reckoning.as_ref().map(dead_reckoning));
+    }
+    let noise: Vec<Table> = [&report.accelerometer, &report.gyroscope]
+        .into_iter()
+        .flatten()
+        .filter_map(|b| {
+            let mut t = noise_terms(b)?;
+            t.title = format!("{}: {}", b.kind.key(), t.title);
+            Some(t)
+        })
+        .collect();
+    if !noise.is_empty() {
+        out.push(Section {
+            title: "Noise terms (Allan deviation)".into(),
+            notes: Vec::new(),
+            tables: noise,
+        });
     }
     if !report.not_applicable.is_empty() {
         out.push(Section {

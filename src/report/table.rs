@@ -269,7 +269,18 @@ pub fn to_html(sections: &[Section]) -> String {
                         Verdict::Fail => " class=\"fail\"",
                         Verdict::None => class(col.kind),
                     };
-                    let _ = write!(out, "<td{class}>{}</td>", escape(&c.text));
+                    if col.kind == ColumnKind::Prose && c.text.chars().count() > FOLD_CHARS {
+                        // A long note folds: the table stays one line a row.
+                        let head: String = c.text.chars().take(FOLD_CHARS / 2).collect();
+                        let _ = write!(
+                            out,
+                            "<td{class}><details><summary>{} ...</summary>{}</details></td>",
+                            escape(&head),
+                            escape(&c.text)
+                        );
+                    } else {
+                        let _ = write!(out, "<td{class}>{}</td>", escape(&c.text));
+                    }
                 }
                 let _ = writeln!(out, "</tr>");
             }
@@ -279,6 +290,9 @@ pub fn to_html(sections: &[Section]) -> String {
     }
     out
 }
+
+/// Notes longer than this many characters are folded in `<details>` on the HTML page.
+const FOLD_CHARS: usize = 80;
 
 fn class(kind: ColumnKind) -> &'static str {
     match kind {

@@ -533,6 +533,43 @@ pub fn summary_csv(c: &SweepConfig, s: &Summary) -> String {
     out
 }
 
+/// A column key as a plot label: words, the axis or statistic, and the unit
+/// (`accelerometer.noise_std_mg.x` -> `accelerometer noise std, X axis (mg)`).
+pub fn column_label(col: &str) -> String {
+    if col == "validation_pass" {
+        return "validation pass rate (share of trials with every check passing)".into();
+    }
+    let mut parts = col.split('.');
+    let (first, stem, part) = (parts.next(), parts.next(), parts.next());
+    let (sensor, stem) = match stem {
+        Some(stem) => (first.map(|f| format!("{f} ")).unwrap_or_default(), stem),
+        None => (String::new(), first.unwrap_or(col)),
+    };
+    let (words, unit) = [("_mg", "mg"), ("_dps", "deg/s"), ("_deg", "deg")]
+        .into_iter()
+        .find_map(|(suffix, unit)| stem.strip_suffix(suffix).map(|w| (w, Some(unit))))
+        .unwrap_or((stem, None));
+    let part = match part {
+        Some(a @ ("x" | "y" | "z")) => format!(", {} axis", a.to_uppercase()),
+        Some(p) => format!(", {p}"),
+        None => String::new(),
+    };
+    let unit = unit.map(|u| format!(" ({u})")).unwrap_or_default();
+    format!("{sensor}{}{part}{unit}", words.replace('_', " "))
+}
+
+/// The two-sided 95 % Wilson score interval of a proportion `p` of `n` trials.
+fn wilson_interval(p: f64, n: u64) -> (f64, f64) {
+    if n == 0 || !p.is_finite() {
+        return (f64::NAN, f64::NAN);
+    }
+    let (z, n) = (1.959964, n as f64);
+    let z2n = z * z / n;
+    let centre = (p + z2n / 2.0) / (1.0 + z2n);
+    let half = z / (1.0 + z2n) * (p * (1.0 - p) / n + z2n / (4.0 * n)).sqrt();
+    ((centre - half).max(0.0), (centre + half).min(1.0))
+}
+
 /// The plots: one per metric column against the first varied key.
 pub fn plots(c: &SweepConfig, s: &Summary) -> Vec<(String, String)> {
     let Some(first) = c.axes.first() else {
@@ -553,6 +590,9 @@ pub fn plots(c: &SweepConfig, s: &Summary) -> Vec<(String, String)> {
     let n_rest: usize = lens[1..].iter().product();
     let mut out = Vec::new();
     for (j, col) in c.columns.iter().enumerate() {
+        // A pass rate is a proportion: plotted on [0, 1] with its binomial interval, so
+        // one failed trial in a hundred is not a zig-zag across the whole axis.
+        let pass_rate = col == "validation_pass";
         let mut series = Vec::new();
         for rest in 0..n_rest {
             // Settings with this combination of the other keys, in order of the first key.
@@ -568,23 +608,32 @@ pub fn plots(c: &SweepConfig, s: &Summary) -> Vec<(String, String)> {
             let points = (0..n_first)
                 .map(|i| {
                     let st = &s.settings[i * n_rest + rest].metrics[j];
-                    [
-                        x_of(i),
-                        st.mean.unwrap_or(f64::NAN),
-                        st.p5.unwrap_or(f64::NAN),
-                        st.p95.unwrap_or(f64::NAN),
-                    ]
+                    let mean = st.mean.unwrap_or(f64::NAN);
+                    let (lo, hi) = if pass_rate {
+                        wilson_interval(mean, st.n)
+                    } else {
+                        (st.p5.unwrap_or(f64::NAN), st.p95.unwrap_or(f64::NAN))
+                    };
+                    [x_of(i), mean, lo, hi]
                 })
                 .collect();
             series.push(figures::SweepSeries { label, points });
         }
-        let title = format!("{}: {col} vs {}", c.name, first.path);
-        let caption = format!("mean over {} trials (line), p5-p95 (band)", c.trials);
+        let label = column_label(col);
+        let title = format!("{}: {label} vs {}", c.name, first.path);
+        let caption = if pass_rate {
+            format!(
+                "share of {} trials passing (line), 95% Wilson interval (band)",
+                c.trials
+            )
+        } else {
+            format!("mean over {} trials (line), p5-p95 (band)", c.trials)
+        };
         let svg = figures::sweep_plot(
             &title,
             &caption,
-            &first.path,
-            col,
+            (&first.path, &label),
+            pass_rate.then_some((0.0, 1.0)),
             ticks.as_deref(),
             &series,
         );
@@ -639,6 +688,35 @@ mod tests {
         assert_eq!(s.std, Some(1.0));
         assert_eq!(s.p50, Some(2.0));
         assert_eq!(stats("m", &[]).mean, None);
+    }
+
+    #[test]
+    fn column_keys_read_as_labels_with_units() {
+        assert_eq!(
+            column_label("accelerometer.noise_std_mg.x"),
+            "accelerometer noise std, X axis (mg)"
+        );
+        assert_eq!(
+            column_label("gyroscope.heading_drift_deg.t60"),
+            "gyroscope heading drift, t60 (deg)"
+        );
+        assert_eq!(
+            column_label("gyroscope.misalignment_error_deg"),
+            "gyroscope misalignment error (deg)"
+        );
+        assert!(column_label("validation_pass").starts_with("validation pass rate"));
+    }
+
+    #[test]
+    fn wilson_interval_of_known_proportions() {
+        // 0 of 100: [0, 0.0370]; 99 of 100: [0.9455, 0.9982] (Wilson 1927, z = 1.96).
+        let (lo, hi) = wilson_interval(0.0, 100);
+        assert!(lo == 0.0 && (hi - 0.0370).abs() < 1e-4, "{lo} {hi}");
+        let (lo, hi) = wilson_interval(0.99, 100);
+        assert!(
+            (lo - 0.9455).abs() < 1e-4 && (hi - 0.9982).abs() < 1e-4,
+            "{lo} {hi}"
+        );
     }
 
     #[test]

@@ -28,16 +28,57 @@ fn inside(x: Span, y: Span, f: impl Fn(f64) -> f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// A decade's tick label: plain decimals from 0.001 to 1000, `10⁻⁴`-style powers beyond
+/// (never the `1e-4` notation of code); other ticks unlabelled.
 fn log_tick(v: f64) -> String {
     if v <= 0.0 || !v.is_finite() {
         return String::new();
     }
     let e = v.log10();
-    if (e - e.round()).abs() < 1e-6 {
-        format!("1e{}", e.round() as i32)
-    } else {
-        String::new()
+    if (e - e.round()).abs() >= 1e-6 {
+        return String::new();
     }
+    let e = e.round() as i32;
+    if (-3..=3).contains(&e) {
+        return format!("{:.*}", (-e).max(0) as usize, 10f64.powi(e));
+    }
+    let sup = |c: char| match c {
+        '-' => '\u{207b}',
+        '1' => '\u{00b9}',
+        '2' => '\u{00b2}',
+        '3' => '\u{00b3}',
+        d => char::from_u32(0x2070 + d.to_digit(10).unwrap_or(0)).unwrap_or(d),
+    };
+    format!("10{}", e.to_string().chars().map(sup).collect::<String>())
+}
+
+/// Three significant digits, in plain decimals where that is short, else as `1.23×10⁻⁵`.
+fn sig3(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let e = v.abs().log10().floor() as i32;
+    if (-3..=3).contains(&e) {
+        format!("{:.*}", (2 - e).max(0) as usize, v)
+    } else {
+        format!("{:.2}×{}", v / 10f64.powi(e), log_tick(10f64.powi(e)))
+    }
+}
+
+/// Fewest averaging times an Allan figure is drawn from: below three points no slope
+/// can be seen.
+pub const MIN_ALLAN_TAUS: usize = 3;
+
+/// The y range of an Allan figure: the measured deviations and the predicted curve, never
+/// the confidence bounds (at the longest taus, with edf near 1, the upper bound is ~30x
+/// the estimate and would stretch the axis; bounds are drawn clipped to this range).
+fn allan_y_span(adev: impl IntoIterator<Item = f64>) -> Option<Span> {
+    let s = log_span(adev)?;
+    // Half a decade of room above and below for the bounds' whiskers.
+    Some(Span {
+        lo: s.lo / 10f64.sqrt(),
+        hi: s.hi * 10f64.sqrt(),
+    })
 }
 
 /// The plotting context of a log-log chart.
@@ -124,10 +165,13 @@ pub fn allan_deviation(
         )
     });
     let xspan = log_span(curves.iter().flat_map(|c| c.tau_s.iter().copied()))?;
-    let yspan = log_span(
+    if curves.iter().any(|c| c.tau_s.len() < MIN_ALLAN_TAUS) {
+        return None;
+    }
+    let yspan = allan_y_span(
         curves
             .iter()
-            .flat_map(|c| c.adev_lo.iter().chain(&c.adev_hi).map(|v| v * u.k))
+            .flat_map(|c| c.adev.iter().map(|v| v * u.k))
             .chain(predicted.iter().flatten().flatten().copied()),
     )?;
     let title = format!(
@@ -149,12 +193,12 @@ pub fn allan_deviation(
             )?;
             if let Some(n) = c.white_noise_density {
                 let line = inside(xspan, yspan, |t| n * u.k / t.sqrt());
-                let label = format!("slope -1/2: N = {:.3e}", n * u.k);
+                let label = format!("slope -1/2: N = {} {}/√Hz", sig3(n * u.k), u.bias);
                 labelled_line(&mut chart, line, SLOPE_COLOUR, label)?;
             }
             if let Some(k) = c.random_walk {
                 let line = inside(xspan, yspan, |t| k * u.k * (t / 3.0).sqrt());
-                let label = format!("slope +1/2: K = {:.3e}", k * u.k);
+                let label = format!("slope +1/2: K = {} {}/√s", sig3(k * u.k), u.bias);
                 labelled_line(&mut chart, line, MARK_COLOUR, label)?;
             }
             if let Some(p) = predicted.as_ref().map(|p| &p[j]).filter(|p| !p.is_empty()) {
@@ -171,8 +215,11 @@ pub fn allan_deviation(
                     });
             }
             for i in 0..c.tau_s.len() {
-                let (lo, hi) = (c.adev_lo[i] * u.k, c.adev_hi[i] * u.k);
-                if lo > 0.0 && hi > 0.0 {
+                let (lo, hi) = (
+                    (c.adev_lo[i] * u.k).max(yspan.lo),
+                    (c.adev_hi[i] * u.k).min(yspan.hi),
+                );
+                if lo > 0.0 && hi > lo {
                     chart.draw_series(std::iter::once(PathElement::new(
                         vec![(c.tau_s[i], lo), (c.tau_s[i], hi)],
                         POINT_COLOUR.stroke_width(2),
@@ -194,7 +241,7 @@ pub fn allan_deviation(
         Ok(())
     });
     let caption = format!(
-        "Overlapping Allan deviation of the longest static stretch, per axis, in {} (log-log), at octave averaging times, with 95% bounds (white-noise degrees of freedom); orange: the slope -1/2 line of the identified white-noise density N (N / sqrt(tau)); red: the slope +1/2 line of the identified random walk K (K sqrt(tau / 3)); green (with truth): the closed-form curve of the injected white noise (quantized), random walk and Gauss-Markov terms that the validation checks against.",
+        "Overlapping Allan deviation of the longest static stretch, per axis, in {0} (log-log), at octave averaging times, with 95% bounds (white-noise degrees of freedom, exact chi-square quantiles; drawn clipped to the plotted range, which follows the deviations themselves); orange: the slope -1/2 line of the identified white-noise density N (N / sqrt(tau), N in {0}/√Hz); red: the slope +1/2 line of the identified random walk K (K sqrt(tau / 3), K in {0}/√s); green (with truth): the closed-form curve of the injected white noise (quantized), random walk and Gauss-Markov terms that the validation checks against.",
         u.bias
     );
     let name = format!("{}-allan-deviation", u.sensor);
@@ -319,4 +366,32 @@ pub fn dead_reckoning(
     );
     let name = "gyroscope-dead-reckoning".to_string();
     Some(figure(name, title, caption, svg))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_y_range_follows_the_deviations_not_a_wide_bound() {
+        // The deviations span 0.01..1; whatever the bounds, the axis stays within half a
+        // decade of them.
+        let s = allan_y_span([1.0, 0.1, 0.01]).unwrap();
+        assert!(s.lo > 0.01 / 4.0 && s.lo < 0.01, "{s:?}");
+        assert!(s.hi > 1.0 && s.hi < 4.0, "{s:?}");
+        assert!(allan_y_span([f64::INFINITY, f64::NAN, 0.0]).is_none());
+    }
+
+    #[test]
+    fn decades_read_as_decimals_or_powers_of_ten() {
+        assert_eq!(log_tick(0.01), "0.01");
+        assert_eq!(log_tick(1.0), "1");
+        assert_eq!(log_tick(1000.0), "1000");
+        assert_eq!(log_tick(1e4), "10\u{2074}");
+        assert_eq!(log_tick(1e-5), "10\u{207b}\u{2075}");
+        assert_eq!(log_tick(1e-12), "10\u{207b}\u{00b9}\u{00b2}");
+        assert_eq!(log_tick(3.0), "");
+        assert_eq!(sig3(0.1204), "0.120");
+        assert_eq!(sig3(2.71e-5), "2.71×10\u{207b}\u{2075}");
+    }
 }
