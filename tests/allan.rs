@@ -62,8 +62,14 @@ fn a_long_static_stretch_gets_allan_curves_and_an_imu_yaml() {
         );
     }
     assert_eq!(value("update_rate"), 100.0);
-    // No random walk was injected, and none is identified.
-    assert!(yaml.contains("# accelerometer_random_walk: not identified"));
+    // No random walk was injected and none is identified: Kalibr still needs the key, so
+    // the value written is the upper bound the record sets, said so in a comment.
+    assert!(
+        yaml.contains("# accelerometer_random_walk: upper bound on axis x, y, z"),
+        "{yaml}"
+    );
+    let k = value("accelerometer_random_walk");
+    assert!(k.is_finite() && k > 0.0, "{yaml}");
     // The thesis presets have no such stretch: no imu.yaml.
     let thesis = tmp.path().join("t");
     generate_cli("thesis-n97-accel", &thesis, &[], tmp.path());
