@@ -78,13 +78,19 @@ fn generate_refuses_to_overwrite_without_force() {
     let mut forced = args.to_vec();
     forced.push("--force");
     assert_eq!(imubench(&forced, tmp.path()).0, 0);
-    // The default directory runs/<name>/ is replaced without --force.
+    // The default directory runs/<name>/ follows the same rule as --out.
     assert_eq!(
         imubench(&["generate", "thesis-n97-accel", "--quiet"], tmp.path()).0,
         0
     );
+    let (code, _, stderr) = imubench(&["generate", "thesis-n97-accel", "--quiet"], tmp.path());
+    assert!(code == 2 && stderr.contains("--force"), "{stderr}");
     assert_eq!(
-        imubench(&["generate", "thesis-n97-accel", "--quiet"], tmp.path()).0,
+        imubench(
+            &["generate", "thesis-n97-accel", "--quiet", "--force"],
+            tmp.path()
+        )
+        .0,
         0
     );
     assert!(
@@ -235,4 +241,25 @@ fn euroc_export_pairs_the_sensors_in_si_units_with_the_specific_force_sign() {
         "{stderr}"
     );
     assert!(!out2.exists());
+}
+
+#[test]
+fn errors_about_a_preset_name_the_preset_not_a_repository_file() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (code, _, stderr) = imubench(
+        &[
+            "generate",
+            "thesis-n97-accel",
+            "--set",
+            "accelerometer.bits=99",
+            "--out",
+            tmp.path().join("o").to_str().unwrap(),
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("preset thesis-n97-accel") && !stderr.contains("scenarios/"),
+        "{stderr}"
+    );
 }

@@ -15,7 +15,7 @@ pub const DEFAULT_MAX_SAMPLES: u64 = 50_000_000;
 pub struct SimArgs {
     /// Scenario file, or the name of a preset (see `imubench scenarios`).
     pub scenario: String,
-    /// Output directory [default: runs/<scenario name>/, replacing an earlier imubench output there].
+    /// Output directory [default: runs/<scenario name>/; an existing one is replaced only with --force].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Override the scenario's seed.
@@ -93,8 +93,10 @@ pub fn prepare(args: &SimArgs) -> anyhow::Result<(Loaded, PathBuf)> {
     {
         anyhow::bail!("{}: --euroc / output.euroc: {why}", args.scenario);
     }
-    let (dest, default_dir) = destination(args, &loaded);
-    atomic::check_destination(&dest, args.force, default_dir)?;
+    // One rule for the default runs/<name>/ and an explicit --out: an existing directory
+    // is replaced only with --force (it may hold a report and figures worth keeping).
+    let (dest, _) = destination(args, &loaded);
+    atomic::check_destination(&dest, args.force, false)?;
     Ok((loaded, dest))
 }
 

@@ -59,10 +59,8 @@ pub fn resolve(arg: &str) -> anyhow::Result<(PathBuf, String)> {
     let stem = arg.strip_suffix(".toml").unwrap_or(arg);
     let stem = stem.strip_prefix("scenarios/").unwrap_or(stem);
     if let Some((name, text)) = PRESETS.iter().find(|(n, _)| *n == stem) {
-        return Ok((
-            PathBuf::from(format!("scenarios/{name}.toml")),
-            text.to_string(),
-        ));
+        // Errors name the preset: outside the repository there is no scenarios/ file.
+        return Ok((PathBuf::from(format!("preset {name}")), text.to_string()));
     }
     if path.is_dir() {
         anyhow::bail!(
