@@ -124,7 +124,11 @@ pub fn without_negative_zero(text: &str) -> String {
         })
     };
     text.split(' ')
-        .map(|w| if is_negative_zero(w) { &w[1..] } else { w })
+        .map(|w| {
+            // Punctuation after a number (`-0.000,`) is not part of it.
+            let number = w.trim_end_matches([',', ';', ')', ':']);
+            if is_negative_zero(number) { &w[1..] } else { w }
+        })
         .collect::<Vec<_>>()
         .join(" ")
 }
@@ -308,7 +312,7 @@ fn html_list(out: &mut String, items: &[String]) {
     }
     let _ = writeln!(out, "<ul>");
     for n in items {
-        let _ = writeln!(out, "<li>{}</li>", escape(n));
+        let _ = writeln!(out, "<li>{}</li>", escape(&without_negative_zero(n)));
     }
     let _ = writeln!(out, "</ul>");
 }
@@ -376,7 +380,7 @@ fn text_grid(out: &mut String, t: &Table) {
 /// A list, one `bullet` item a line, and a blank line after it.
 fn bullets(out: &mut String, bullet: &str, items: &[String]) {
     for n in items {
-        let _ = writeln!(out, "{bullet} {n}");
+        let _ = writeln!(out, "{bullet} {}", without_negative_zero(n));
     }
     if !items.is_empty() {
         let _ = writeln!(out);
@@ -419,6 +423,10 @@ mod tests {
         assert_eq!(without_negative_zero("-0.000000e0"), "0.000000e0");
         assert_eq!(without_negative_zero("-0.001 -1e-3 -"), "-0.001 -1e-3 -");
         assert_eq!(Cell::from("-0.0").text, "0.0");
+        assert_eq!(
+            without_negative_zero("xy -0.000, yz -0.000"),
+            "xy 0.000, yz 0.000"
+        );
     }
 
     #[test]
