@@ -106,10 +106,31 @@ pub struct Cell {
 impl From<String> for Cell {
     fn from(text: String) -> Cell {
         Cell {
-            text,
+            text: without_negative_zero(&text),
             verdict: Verdict::None,
         }
     }
+}
+
+/// The text with every word that reads as a signed zero (`-0.000`, `-0.00e0`) unsigned:
+/// a value that rounds to zero has no sign worth printing.
+pub fn without_negative_zero(text: &str) -> String {
+    let is_negative_zero = |w: &str| {
+        w.strip_prefix('-').is_some_and(|digits| {
+            let mantissa = digits.split(['e', 'E']).next().unwrap_or("");
+            !mantissa.is_empty()
+                && mantissa.chars().all(|c| c == '0' || c == '.')
+                && mantissa.starts_with('0')
+        })
+    };
+    text.split(' ')
+        .map(|w| {
+            // Punctuation after a number (`-0.000,`) is not part of it.
+            let number = w.trim_end_matches([',', ';', ')', ':']);
+            if is_negative_zero(number) { &w[1..] } else { w }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 impl From<&str> for Cell {
@@ -252,7 +273,18 @@ pub fn to_html(sections: &[Section]) -> String {
                         Verdict::Fail => " class=\"fail\"",
                         Verdict::None => class(col.kind),
                     };
-                    let _ = write!(out, "<td{class}>{}</td>", escape(&c.text));
+                    if col.kind == ColumnKind::Prose && c.text.chars().count() > FOLD_CHARS {
+                        // A long note folds: the table stays one line a row.
+                        let head: String = c.text.chars().take(FOLD_CHARS / 2).collect();
+                        let _ = write!(
+                            out,
+                            "<td{class}><details><summary>{} ...</summary>{}</details></td>",
+                            escape(&head),
+                            escape(&c.text)
+                        );
+                    } else {
+                        let _ = write!(out, "<td{class}>{}</td>", escape(&c.text));
+                    }
                 }
                 let _ = writeln!(out, "</tr>");
             }
@@ -262,6 +294,9 @@ pub fn to_html(sections: &[Section]) -> String {
     }
     out
 }
+
+/// Notes longer than this many characters are folded in `<details>` on the HTML page.
+const FOLD_CHARS: usize = 80;
 
 fn class(kind: ColumnKind) -> &'static str {
     match kind {
@@ -277,7 +312,7 @@ fn html_list(out: &mut String, items: &[String]) {
     }
     let _ = writeln!(out, "<ul>");
     for n in items {
-        let _ = writeln!(out, "<li>{}</li>", escape(n));
+        let _ = writeln!(out, "<li>{}</li>", escape(&without_negative_zero(n)));
     }
     let _ = writeln!(out, "</ul>");
 }
@@ -345,7 +380,7 @@ fn text_grid(out: &mut String, t: &Table) {
 /// A list, one `bullet` item a line, and a blank line after it.
 fn bullets(out: &mut String, bullet: &str, items: &[String]) {
     for n in items {
-        let _ = writeln!(out, "{bullet} {n}");
+        let _ = writeln!(out, "{bullet} {}", without_negative_zero(n));
     }
     if !items.is_empty() {
         let _ = writeln!(out);
@@ -386,6 +421,19 @@ mod tests {
         for p in parts {
             assert!(text.contains(p), "no {p:?} in:\n{text}");
         }
+    }
+
+    #[test]
+    fn signed_zeros_lose_their_sign_and_nothing_else_does() {
+        assert_eq!(without_negative_zero("-0.000"), "0.000");
+        assert_eq!(without_negative_zero("-0.00 .. 1.25"), "0.00 .. 1.25");
+        assert_eq!(without_negative_zero("-0.000000e0"), "0.000000e0");
+        assert_eq!(without_negative_zero("-0.001 -1e-3 -"), "-0.001 -1e-3 -");
+        assert_eq!(Cell::from("-0.0").text, "0.0");
+        assert_eq!(
+            without_negative_zero("xy -0.000, yz -0.000"),
+            "xy 0.000, yz 0.000"
+        );
     }
 
     #[test]
