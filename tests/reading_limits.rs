@@ -489,12 +489,24 @@ fn only_imubench_own_output_is_replaced() {
     );
     assert_eq!(listing(&rec), before, "the recording changed");
     assert_eq!(std::fs::read(rec.join("manifest.json")).unwrap(), manifest);
-    // Without the notes, --force replaces it; then it is imubench's own and the default
-    // directory is replaced again without --force.
+    // Without the notes, --force replaces it; then it is imubench's own, and the default
+    // directory follows the rule of any --out: replaced again only with --force.
     std::fs::remove_file(rec.join("notes.txt")).unwrap();
     assert_eq!(generate_default(&["--force"]).code, Some(0));
     assert!(rec.join(".imubench-output").is_file());
-    assert_eq!(generate_default(&[]).code, Some(0));
+    let o = generate_default(&[]);
+    assert_eq!(
+        o.code,
+        Some(2),
+        "{}",
+        describe("own output, no --force", &o)
+    );
+    assert!(
+        o.stderr.contains("--force"),
+        "{}",
+        describe("own output, no --force", &o)
+    );
+    assert_eq!(generate_default(&["--force"]).code, Some(0));
     // An own output that has gained a user's file is not replaced, even with --force.
     std::fs::write(rec.join("notes.txt"), "x\n").unwrap();
     let o = generate_default(&["--force"]);
