@@ -500,3 +500,68 @@ fn every_table_heading_of_report_md_is_in_report_html() {
         }
     }
 }
+
+#[test]
+fn a_segment_protocol_gets_orientation_over_its_static_poses_at_one_azimuth() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let (code, _, stderr) = imubench(
+        &[
+            "run",
+            &preset_path("every-term"),
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 0, "{stderr}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let accel = &report["accelerometer"];
+    let segs = accel["per_segment"].as_array().unwrap();
+    let rotating = segs.iter().filter(|s| s["rate_dps"] != 0.0).count();
+    let static_at = |psi: f64| {
+        segs.iter()
+            .filter(|s| s["rate_dps"] == 0.0 && s["psi_deg"] == psi)
+            .count()
+    };
+    let o = &accel["orientation"];
+    let psi = o["psi_deg"]
+        .as_f64()
+        .expect("every-term has an orientation estimate");
+    let poses = o["per_pose"].as_array().unwrap();
+    // The grid's azimuth holds most static poses; the long hold at another one stays out,
+    // and no rotation enters.
+    assert!(
+        rotating > 0 && static_at(0.0) > 0,
+        "every-term changed shape"
+    );
+    assert_eq!(psi, 20.0);
+    assert!(static_at(psi) > static_at(0.0));
+    assert!(!poses.is_empty() && poses.len() <= static_at(psi));
+    for p in poses {
+        let seg = segs.iter().find(|s| s["segment"] == p["segment"]).unwrap();
+        assert_eq!(
+            seg["rate_dps"], 0.0,
+            "a rotation in the orientation estimate"
+        );
+        assert_eq!(seg["psi_deg"], psi, "a pose at another azimuth");
+    }
+    let names: Vec<String> = svgs(&out).into_iter().map(|(n, _)| n).collect();
+    for expected in [
+        "accelerometer-orientation-error.svg",
+        "accelerometer-residual-rotation.svg",
+    ] {
+        assert!(names.iter().any(|n| n == expected), "{expected} missing");
+    }
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        md.contains("Orientation estimation error"),
+        "no orientation table"
+    );
+    assert!(
+        !md.contains("No orientation figures"),
+        "still said to be left out"
+    );
+}

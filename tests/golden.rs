@@ -21,7 +21,7 @@ const PINNED: &[(&str, &str)] = &[
     ),
     (
         "report.json",
-        "62b61d54438f80d2feb7ef4acace8d339e6fe0bbc7b547ad3b2d507433bf6fab",
+        "870f248e5d0e9fcaaf2f8d254e54d6473f345801317130842d1633f99a964e3f",
     ),
 ];
 

@@ -71,7 +71,7 @@ impl Range {
     }
 }
 
-/// Orientation from gravity over a static grid (thesis Sec. 3.1.3).
+/// Orientation from gravity over the static poses at one azimuth (thesis Sec. 3.1.3).
 #[derive(Debug, Clone, Serialize)]
 pub struct Orientation {
     /// The azimuth held fixed, degrees.
@@ -160,7 +160,8 @@ pub struct Benchmark {
     pub bias_axis_correlation: [Option<f64>; 3],
     /// Pearson correlation of each axis' bias with its true value (Fig. 3.3).
     pub bias_vs_true_correlation: [Option<f64>; 3],
-    /// Orientation from gravity (accelerometer on a grid with one azimuth).
+    /// Orientation from gravity (accelerometer; its static poses at one azimuth, see
+    /// `orientation_azimuth`).
     pub orientation: Option<Orientation>,
     /// Per segment.
     pub per_segment: Vec<SegmentBias>,
@@ -241,10 +242,7 @@ pub fn benchmark(
     let realignment_ratio = r_sa
         .map(|_| mean_sq(&bias_rms.before_realignment) / mean_sq(&bias_rms.before_mean_removal));
     let corr = stats::bias_axis_correlations(&biases);
-    let orientation = if kind == SensorKind::Accelerometer
-        && segs.iter().all(|s| s.rate_dps == 0.0)
-        && r_sa.is_some()
-    {
+    let orientation = if kind == SensorKind::Accelerometer && r_sa.is_some() {
         orientation(data, &biases)
     } else {
         None
@@ -303,11 +301,35 @@ pub fn accel_means(
         .collect()
 }
 
-/// Orientation from each pose's re-aligned mean (thesis Sec. 3.1.3): psi as commanded.
+/// The azimuth the orientation estimate is mapped at: the one most static segments
+/// (`rate_dps == 0`) hold, the first of them on a tie. The maps are over (phi, theta) at
+/// one psi, so static poses at other azimuths (a separate hold, say) are left out.
+fn orientation_azimuth(segs: &[crate::dataset::read::SegmentStats]) -> Option<f64> {
+    // Azimuth (its bits) -> (static segments holding it, order of first appearance).
+    let mut held: std::collections::HashMap<u64, (usize, usize)> = Default::default();
+    for s in segs.iter().filter(|s| s.rate_dps == 0.0) {
+        let order = held.len();
+        // `+ 0.0` folds -0 into 0, as `==` does.
+        held.entry((s.psi_deg + 0.0).to_bits())
+            .or_insert((0, order))
+            .0 += 1;
+    }
+    held.into_iter()
+        .max_by_key(|&(_, (n, order))| (n, std::cmp::Reverse(order)))
+        .map(|(bits, _)| f64::from_bits(bits))
+}
+
+/// Orientation from each static pose's re-aligned mean (thesis Sec. 3.1.3), psi as
+/// commanded, over the static segments at [`orientation_azimuth`]: on a static grid that is
+/// every pose, on a segment protocol its holds at the grid's azimuth. None without a
+/// static segment.
 fn orientation(data: &SensorData, biases: &[Vector3<f64>]) -> Option<Orientation> {
-    let psi = data.segments.first()?.psi_deg;
+    let psi = orientation_azimuth(&data.segments)?;
     let mut per_pose = Vec::new();
     for (s, b) in data.segments.iter().zip(biases) {
+        if s.rate_dps != 0.0 || s.psi_deg != psi {
+            continue;
+        }
         let g = s.mean_true + b;
         let Some(t) = tilt::tilt_from_gravity(&g, s.psi_deg) else {
             continue;

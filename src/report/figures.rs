@@ -205,12 +205,17 @@ pub fn left_out(report: &Report) -> Vec<String> {
             };
             out.push(format!("No {sensor} {maps}: {why}."));
         }
-        let rotating = b.per_segment.iter().filter(|s| s.rate_dps != 0.0).count();
-        if kind == SensorKind::Accelerometer && b.orientation.is_none() && rotating > 0 {
+        let statics = b.per_segment.iter().filter(|s| s.rate_dps == 0.0).count();
+        if kind == SensorKind::Accelerometer && n > 0 && b.orientation.is_none() {
+            let why = if statics == 0 {
+                format!("none of its {} is static", count(n, "steady segment"))
+            } else {
+                b.misalignment_not_applicable
+                    .clone()
+                    .unwrap_or_else(|| "no static pose to estimate it from".into())
+            };
             out.push(format!(
-                "No orientation figures (cf. thesis Figs. 3.5, 3.6): the benchmark estimates orientation from gravity on all-static protocols only, and this one has {} among its {}.",
-                count(rotating, "rotation"),
-                count(n, "segment")
+                "No orientation figures (cf. thesis Figs. 3.5, 3.6): the benchmark estimates orientation from gravity on static poses after Horn's re-alignment, and here {why}."
             ));
         }
         if let Some(a) = &b.allan {
