@@ -565,3 +565,48 @@ fn a_segment_protocol_gets_orientation_over_its_static_poses_at_one_azimuth() {
         "still said to be left out"
     );
 }
+
+#[test]
+fn validation_lists_the_injected_value_beside_the_converged_one() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let (code, _, stderr) = imubench(
+        &[
+            "run",
+            &preset_path("every-term"),
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 0, "{stderr}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let checks = report["validation"]["checks"].as_array().unwrap();
+    let find = |name: &str| {
+        checks
+            .iter()
+            .find(|c| c["check"] == name)
+            .unwrap_or_else(|| panic!("no check {name}"))
+    };
+    // The injected value is the manifest's, not the converged one.
+    let noise = find("gyroscope.noise_std.z");
+    assert_eq!(
+        noise["injected"],
+        manifest["truth"]["gyroscope"]["noise_std"][2]
+    );
+    assert_ne!(noise["injected"], noise["truth"]);
+    let bias = find("accelerometer.calibration.bias.y");
+    assert_eq!(
+        bias["injected"],
+        manifest["truth"]["accelerometer"]["bias"][1]
+    );
+    // A rotation's angle is measured from the converged rotation: no injected value.
+    assert!(find("accelerometer.misalignment").get("injected").is_none());
+    assert!(find("gyroscope.allan.white_noise_density.x")["injected"].is_f64());
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("| expected (what a correct estimator converges to) | injected |"));
+}

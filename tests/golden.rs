@@ -21,7 +21,7 @@ const PINNED: &[(&str, &str)] = &[
     ),
     (
         "report.json",
-        "870f248e5d0e9fcaaf2f8d254e54d6473f345801317130842d1633f99a964e3f",
+        "6989b0029ced4dcce1827b443ff548adba950e9f13592a627e26936ab2472088",
     ),
 ];
 

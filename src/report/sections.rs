@@ -449,6 +449,13 @@ fn check_row(c: &Check) -> (Row, bool) {
         Cell::from(unit),
         Cell::from(check_value(n.estimate * k, 5)),
         Cell::from(check_value(n.truth * k, 5)),
+        // Blank where the truth holds no value of this quantity (a rotation's angle from
+        // the converged rotation, a statistic such as the bias field's Mahalanobis distance).
+        Cell::from(
+            n.injected
+                .map(|v| check_value(v * k, 5))
+                .unwrap_or_default(),
+        ),
         Cell::from(check_value(n.tolerance * k, 3)),
         verdict,
         Cell::from(c.note.as_str()),
@@ -471,14 +478,15 @@ fn validation(v: Option<&Validation>) -> Section {
             Column::label("check"),
             Column::label("unit"),
             Column::number("estimate"),
-            Column::number("expected"),
+            Column::number("expected (what a correct estimator converges to)"),
+            Column::number("injected"),
             Column::number("tolerance"),
             Column::number("result"),
             Column::prose("how the expected value and tolerance were obtained"),
         ],
     );
     t.intro.push(
-        "Expected: the value a correct estimator converges to on this record (the injected value where the two agree; the note of each check says which, and gives the injected value where they differ). Accelerometer values in milli-g, gyroscope values in deg/s, as in the tables above.".into(),
+        "Expected: the value a correct estimator converges to on this record, which the check tests against; injected: the value the simulator put in, where the truth holds one of the same quantity (the two differ by what the estimator absorbs on these data, see each check's note). Accelerometer values in milli-g, gyroscope values in deg/s, as in the tables above.".into(),
     );
     let mut passed = 0;
     for c in &v.checks {

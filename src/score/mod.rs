@@ -750,7 +750,11 @@ impl<'a> Context<'a> {
                     (n / (n - k).max(1.0)).sqrt(),
                     truth.noise_std
                 );
-                items.extend(pred.noise_std(v, &note).into_iter().map(Item::Made));
+                items.extend(
+                    pred.noise_std(v, truth.noise_std, &note)
+                        .into_iter()
+                        .map(Item::Made),
+                );
             }
         }
         // Quantities without an estimator-independent tolerance.

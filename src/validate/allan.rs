@@ -337,6 +337,7 @@ fn identified(
     note: String,
 ) -> Measurement {
     Measurement {
+        injected: Some(injected),
         id,
         estimate,
         truth: injected,
@@ -384,6 +385,7 @@ pub(crate) fn allan_checks(
             let v = 2.0 / (9.0 * edf);
             let terms = predicted_avar_terms(nz, ((tau * nz.rate_hz).round() as usize).max(1));
             out.push(Measurement {
+                injected: None,
                 id: id(Quantity::Adev, Part::Tau(axis, *tau)),
                 estimate: (adev / p).powf(2.0 / 3.0),
                 truth: 1.0 - v,

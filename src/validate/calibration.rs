@@ -226,6 +226,7 @@ impl Converged {
         let c_rot = self.cov.fixed_view::<3, 3>(0, 0).into_owned();
         let sd = c_rot.symmetric_eigenvalues().max().max(0.0).sqrt();
         Measurement {
+            injected: None,
             id: self.id(estimator, Quantity::Misalignment, Part::Whole),
             estimate: horn::angle_between(est, &self.r_conv).to_degrees(),
             truth: 0.0,
@@ -272,6 +273,7 @@ impl Converged {
         let (index, injected) = (offset + j, inj[j]);
         let truth = self.values[index];
         Measurement {
+            injected: Some(injected),
             id: self.id(estimator, quantity, part),
             estimate,
             truth,
@@ -337,6 +339,7 @@ impl Converged {
             let d2 = d.dot(&chol.solve(&d));
             let nf = n as f64;
             out.push(Measurement {
+                injected: None,
                 id: self.id(Estimator::Calibration, Quantity::BiasField, Part::Whole).axis(j),
                 estimate: (d2 / nf).cbrt(),
                 truth: 1.0 - 2.0 / (9.0 * nf),
@@ -353,6 +356,7 @@ impl Converged {
                 let sd = (g.transpose() * &c * &g)[(0, 0)].max(0.0).sqrt();
                 if conv_rms >= RMS_CHECK_MIN_SD * c.trace().max(0.0).sqrt() {
                     out.push(Measurement {
+                        injected: Some(injected_rms),
                         id: self
                             .id(Estimator::Calibration, Quantity::BiasFieldRms, Part::Whole)
                             .axis(j),
@@ -388,6 +392,7 @@ impl Converged {
             let c_s = r * c_a * r.transpose();
             for k in 0..3 {
                 out.push(Measurement {
+                    injected: Some(injected[j][k]),
                     id: self.id(
                         Estimator::Calibration,
                         Quantity::GSensitivity,
@@ -456,6 +461,7 @@ impl Converged {
                 let want = (s / nseg).sqrt();
                 let sd = var_s.sqrt() / nseg / (2.0 * want.max(f64::MIN_POSITIVE));
                 Measurement {
+                    injected: None,
                     id: self
                         .id(Estimator::Calibration, Quantity::ResidualBiasRms, Part::Whole)
                         .axis(j),

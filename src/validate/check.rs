@@ -466,6 +466,10 @@ pub struct Measurement {
     pub estimate: f64,
     /// What a correct estimator converges to (for rotations: 0).
     pub truth: f64,
+    /// The injected value of the same quantity, where the truth holds one (it differs
+    /// from `truth` by what the estimator absorbs on these data); None for a rotation's
+    /// angle, which is taken from the converged rotation.
+    pub injected: Option<f64>,
     /// How the tolerance follows from the confidence.
     pub tolerance: Tolerance,
     /// How the truth and tolerance were obtained.
@@ -483,6 +487,7 @@ impl Measurement {
             measured: Some(Measured {
                 estimate: self.estimate,
                 truth: self.truth,
+                injected: self.injected,
                 tolerance,
             }),
             note: self.note,
@@ -521,6 +526,8 @@ pub struct Measured {
     pub estimate: f64,
     /// What a correct estimator converges to.
     pub truth: f64,
+    /// The injected value of the same quantity, where there is one.
+    pub injected: Option<f64>,
     /// Allowed `|estimate - truth|`.
     pub tolerance: f64,
 }
@@ -531,6 +538,7 @@ impl Measured {
     pub const NOT_MADE: Measured = Measured {
         estimate: f64::NAN,
         truth: f64::NAN,
+        injected: None,
         tolerance: f64::NAN,
     };
 }
@@ -576,7 +584,7 @@ impl Check {
 }
 
 /// A check as one line of `report.json`'s `validation.checks`:
-/// `{check, estimate, truth, tolerance, pass, note}`.
+/// `{check, estimate, truth, injected (where there is one), tolerance, pass, note}`.
 pub(crate) fn serialize_validation_checks<S: serde::Serializer>(
     checks: &[Check],
     s: S,
@@ -586,6 +594,8 @@ pub(crate) fn serialize_validation_checks<S: serde::Serializer>(
         check: &'a CheckId,
         estimate: Option<f64>,
         truth: Option<f64>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        injected: Option<f64>,
         tolerance: Option<f64>,
         pass: bool,
         note: &'a str,
@@ -594,6 +604,7 @@ pub(crate) fn serialize_validation_checks<S: serde::Serializer>(
         check: &c.check,
         estimate: c.measured.map(|m| m.estimate),
         truth: c.measured.map(|m| m.truth),
+        injected: c.measured.and_then(|m| m.injected),
         tolerance: c.measured.map(|m| m.tolerance),
         pass: c.passed(),
         note: &c.note,
@@ -760,6 +771,7 @@ mod tests {
         );
         let made = |estimate: f64| {
             Item::Made(Measurement {
+                injected: None,
                 id: id.axis(0),
                 estimate,
                 truth: 1.0,

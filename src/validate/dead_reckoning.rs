@@ -83,6 +83,7 @@ pub(crate) fn drift_checks(noise: &[AxisNoise; 3], dr: &DeadReckoning) -> Vec<Me
         }
         let (mean, var, parts) = integrated_moments(nz, dr.samples, dr.first_row);
         out.push(Measurement {
+            injected: None,
             id: CheckId::new(
                 SensorKind::Gyroscope,
                 Estimator::DeadReckoning,

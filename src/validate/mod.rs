@@ -605,6 +605,7 @@ impl Prediction {
                             .sqrt()
                     };
                     Measurement {
+                        injected: Some(injected[j]),
                         id: CheckId::new(self.kind, Estimator::Thesis, Quantity::Bias, Part::Whole)
                             .axis(j),
                         estimate: est[j],
@@ -654,6 +655,7 @@ impl Prediction {
     pub fn horn_misalignment(&self, est: &UnitQuaternion<f64>) -> Option<Measurement> {
         let r_conv = self.converged?;
         Some(Measurement {
+            injected: None,
             id: CheckId::new(
                 self.kind,
                 Estimator::Thesis,
@@ -675,8 +677,8 @@ impl Prediction {
 
     /// Noise (Eq. 3.1) per axis. The settling residual adds between 0 and its bound of
     /// variance inside the window: the truth is the middle, the half-width a fixed part of
-    /// the tolerance.
-    pub fn noise_std(&self, est: [f64; 3], note: &str) -> Vec<Measurement> {
+    /// the tolerance. `injected` is the truth's (pre-quantization) noise std per axis.
+    pub fn noise_std(&self, est: [f64; 3], injected: [f64; 3], note: &str) -> Vec<Measurement> {
         let total: f64 = self.counts.iter().sum();
         let mut checks = Vec::new();
         for j in 0..3 {
@@ -698,6 +700,7 @@ impl Prediction {
             );
             let want = 0.5 * (lo + hi);
             checks.push(Measurement {
+                injected: Some(injected[j]),
                 id: CheckId::new(
                     self.kind,
                     Estimator::Thesis,
@@ -763,6 +766,7 @@ impl Prediction {
             let want = (ms / nseg).sqrt();
             let sd = var_ms.sqrt() / nseg / (2.0 * want.max(f64::MIN_POSITIVE));
             checks.push(Measurement {
+                injected: None,
                 id: CheckId::new(
                     self.kind,
                     Estimator::Thesis,
@@ -803,7 +807,7 @@ fn sensor_checks(
     if let Some(est) = &est {
         checks.extend(prediction.horn_misalignment(est));
     }
-    checks.extend(prediction.noise_std(bench.noise_std, NOISE_NOTE));
+    checks.extend(prediction.noise_std(bench.noise_std, truth.noise_std, NOISE_NOTE));
     // Without a rotation estimate the bias RMS carries no rotation spread.
     let horn_sd = if est.is_some() && prediction.converged.is_some() {
         prediction.horn_sd_rad

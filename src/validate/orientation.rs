@@ -130,6 +130,7 @@ impl Prediction {
         let check = |angle: PoseAngle, e: f64, c: f64, row: usize| {
             let commanded = if row == 0 { cmd.0 } else { cmd.1 };
             Measurement {
+                injected: None,
                 id: CheckId::new(
                     pred.kind,
                     Estimator::Thesis,
