@@ -500,3 +500,113 @@ fn every_table_heading_of_report_md_is_in_report_html() {
         }
     }
 }
+
+#[test]
+fn a_segment_protocol_gets_orientation_over_its_static_poses_at_one_azimuth() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let (code, _, stderr) = imubench(
+        &[
+            "run",
+            &preset_path("every-term"),
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 0, "{stderr}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let accel = &report["accelerometer"];
+    let segs = accel["per_segment"].as_array().unwrap();
+    let rotating = segs.iter().filter(|s| s["rate_dps"] != 0.0).count();
+    let static_at = |psi: f64| {
+        segs.iter()
+            .filter(|s| s["rate_dps"] == 0.0 && s["psi_deg"] == psi)
+            .count()
+    };
+    let o = &accel["orientation"];
+    let psi = o["psi_deg"]
+        .as_f64()
+        .expect("every-term has an orientation estimate");
+    let poses = o["per_pose"].as_array().unwrap();
+    // The grid's azimuth holds most static poses; the long hold at another one stays out,
+    // and no rotation enters.
+    assert!(
+        rotating > 0 && static_at(0.0) > 0,
+        "every-term changed shape"
+    );
+    assert_eq!(psi, 20.0);
+    assert!(static_at(psi) > static_at(0.0));
+    assert!(!poses.is_empty() && poses.len() <= static_at(psi));
+    for p in poses {
+        let seg = segs.iter().find(|s| s["segment"] == p["segment"]).unwrap();
+        assert_eq!(
+            seg["rate_dps"], 0.0,
+            "a rotation in the orientation estimate"
+        );
+        assert_eq!(seg["psi_deg"], psi, "a pose at another azimuth");
+    }
+    let names: Vec<String> = svgs(&out).into_iter().map(|(n, _)| n).collect();
+    for expected in [
+        "accelerometer-orientation-error.svg",
+        "accelerometer-residual-rotation.svg",
+    ] {
+        assert!(names.iter().any(|n| n == expected), "{expected} missing");
+    }
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        md.contains("Orientation estimation error"),
+        "no orientation table"
+    );
+    assert!(
+        !md.contains("No orientation figures"),
+        "still said to be left out"
+    );
+}
+
+#[test]
+fn validation_lists_the_injected_value_beside_the_converged_one() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let (code, _, stderr) = imubench(
+        &[
+            "run",
+            &preset_path("every-term"),
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 0, "{stderr}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let checks = report["validation"]["checks"].as_array().unwrap();
+    let find = |name: &str| {
+        checks
+            .iter()
+            .find(|c| c["check"] == name)
+            .unwrap_or_else(|| panic!("no check {name}"))
+    };
+    // The injected value is the manifest's, not the converged one.
+    let noise = find("gyroscope.noise_std.z");
+    assert_eq!(
+        noise["injected"],
+        manifest["truth"]["gyroscope"]["noise_std"][2]
+    );
+    assert_ne!(noise["injected"], noise["truth"]);
+    let bias = find("accelerometer.calibration.bias.y");
+    assert_eq!(
+        bias["injected"],
+        manifest["truth"]["accelerometer"]["bias"][1]
+    );
+    // A rotation's angle is measured from the converged rotation: no injected value.
+    assert!(find("accelerometer.misalignment").get("injected").is_none());
+    assert!(find("gyroscope.allan.white_noise_density.x")["injected"].is_f64());
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("| expected (what a correct estimator converges to) | injected |"));
+}

@@ -21,7 +21,7 @@ const PINNED: &[(&str, &str)] = &[
     ),
     (
         "report.json",
-        "62b61d54438f80d2feb7ef4acace8d339e6fe0bbc7b547ad3b2d507433bf6fab",
+        "6989b0029ced4dcce1827b443ff548adba950e9f13592a627e26936ab2472088",
     ),
 ];
 
