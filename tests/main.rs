@@ -16,6 +16,7 @@ mod figures;
 mod fuzz_regressions;
 mod golden;
 mod independent_reader;
+mod limited;
 mod limits;
 mod output_safety;
 mod physics;
