@@ -286,6 +286,49 @@ fn merge_refuses_a_shard_cut_mid_value() {
     assert_refused("shard cut mid-value", &o, "shard2/trials.csv:", &merged);
 }
 
+/// Class 4: a shard whose `sweep.json` or `trials.csv` is a FIFO (merge blocked, waiting
+/// for a writer) or a directory.
+#[test]
+fn merge_refuses_a_shard_file_that_is_not_regular() {
+    let tmp = tempfile::tempdir().unwrap();
+    let s = write(tmp.path(), "sweep.toml", &small_sweep());
+    let shard = tmp.path().join("shard");
+    let o = run_limited(
+        &["sweep", &s, "-q", "--out", shard.to_str().unwrap()],
+        tmp.path(),
+        Stdout::Piped,
+    );
+    assert_eq!(o.code, Some(0), "{}", describe("sweep", &o));
+    let merged = tmp.path().join("merged");
+    let merge = |case: &str, file: &str, kind: &str| {
+        let o = run_limited(
+            &[
+                "merge",
+                shard.to_str().unwrap(),
+                "--out",
+                merged.to_str().unwrap(),
+                "-q",
+            ],
+            tmp.path(),
+            Stdout::Piped,
+        );
+        assert_refused(case, &o, file, &merged);
+        assert!(o.stderr.contains(kind), "{}", describe(case, &o));
+    };
+    for file in ["trials.csv", "sweep.json"] {
+        let path = shard.join(file);
+        let kept = std::fs::read(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        mkfifo(&path);
+        merge(&format!("{file} is a FIFO"), file, "FIFO");
+        std::fs::remove_file(&path).unwrap();
+        std::fs::create_dir(&path).unwrap();
+        merge(&format!("{file} is a directory"), file, "a directory");
+        std::fs::remove_dir(&path).unwrap();
+        std::fs::write(&path, kept).unwrap();
+    }
+}
+
 /// Class 4: a `--set` value that smuggles a TOML table or key after a newline.
 #[test]
 fn a_set_value_holds_one_toml_value() {

@@ -19,8 +19,10 @@
 //! A shard writes `sweep.json` and `trials.csv` only; `imubench merge` writes the rest.
 
 use super::{Shard, SweepError, input, io_err, metrics::percentile, value_indices};
+use crate::dataset::read;
 use crate::report::figures;
 use serde::{Deserialize, Serialize};
+use std::io::Read;
 use std::path::Path;
 
 /// Layout version of the sweep files.
@@ -311,9 +313,9 @@ pub fn read_partial(path: &Path, c: &SweepConfig) -> Vec<TrialRow> {
 /// Reads `dir/sweep.json`.
 pub fn read_config(dir: &Path) -> Result<SweepConfig, SweepError> {
     let path = dir.join(CONFIG_FILE);
-    let text = std::fs::read_to_string(&path).map_err(|e| SweepError::Io {
+    let text = read::read_small_text(&path, read::MAX_JSON_BYTES).map_err(|e| SweepError::Io {
         path: path.clone(),
-        message: format!("cannot read ({e}): is this a sweep output directory?"),
+        message: format!("{}: is this a sweep output directory?", e.message),
     })?;
     let c: SweepConfig = serde_json::from_str(&text)
         .map_err(|e| input(format!("{}: not a sweep description: {e}", path.display())))?;
@@ -347,7 +349,14 @@ pub fn read_config(dir: &Path) -> Result<SweepConfig, SweepError> {
 /// Reads `dir/trials.csv` strictly: every line must fit the config.
 pub fn read_trials(dir: &Path, c: &SweepConfig) -> Result<Vec<TrialRow>, SweepError> {
     let path = dir.join(TRIALS_FILE);
-    let bytes = std::fs::read(&path).map_err(io_err(&path))?;
+    let mut bytes = Vec::new();
+    read::open_regular(&path)
+        .map_err(|e| SweepError::Io {
+            path: path.clone(),
+            message: e.message,
+        })?
+        .read_to_end(&mut bytes)
+        .map_err(io_err(&path))?;
     let header = trials_header(c);
     if !bytes.starts_with(header.as_bytes()) {
         return Err(input(format!(
