@@ -149,6 +149,54 @@ fn sweeps_are_capped_per_trial_and_in_total() {
     assert_refused("sweep of 1.2e9 samples", &o, "--max-total-samples", &out);
 }
 
+/// Class 4: sweep's numeric flags hold a u64 (or a bool switch): negative, fractional,
+/// NaN, 2^64 and a value given to `--allow-large` are refused naming the flag; a zero cap
+/// refuses every trial naming its cap.
+#[test]
+fn sweep_size_and_seed_flags_refuse_what_is_not_a_u64() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("sweep");
+    let s = write(tmp.path(), "small.toml", &holds(&["2.0"], "50.0", ""));
+    let sweep = |extra: &[&str]| {
+        let mut a = vec![
+            "sweep",
+            s.as_str(),
+            "--vary",
+            "accelerometer.bits=8,10",
+            "--trials",
+            "1",
+            "-q",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        a.extend_from_slice(extra);
+        run_limited(&a, tmp.path(), Stdout::Piped)
+    };
+    for flag in ["--max-samples", "--max-total-samples", "--seed"] {
+        for bad in ["-1", "18446744073709551616", "1.5", "NaN", ""] {
+            let arg = format!("{flag}={bad}");
+            let o = sweep(&[&arg]);
+            assert_refused(&arg, &o, flag, &out);
+        }
+    }
+    let o = sweep(&["--allow-large=yes"]);
+    assert_refused("--allow-large=yes", &o, "--allow-large", &out);
+    for flag in ["--max-samples", "--max-total-samples"] {
+        let arg = format!("{flag}=0");
+        let o = sweep(&[&arg]);
+        assert_refused(&arg, &o, flag, &out);
+    }
+    // The extremes of the u64 range are accepted.
+    for arg in [
+        "--seed=18446744073709551615",
+        "--max-samples=18446744073709551615",
+    ] {
+        let o = sweep(&[arg]);
+        assert_eq!(o.code, Some(0), "{}", describe(arg, &o));
+        std::fs::remove_dir_all(&out).unwrap();
+    }
+}
+
 /// Class 3: accepted values run in time and memory proportional to their samples; values
 /// beyond a key's physical range are refused before they turn into NaN or infinity.
 #[test]
