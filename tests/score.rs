@@ -1085,3 +1085,50 @@ fn the_default_hold_window_leaves_the_settling_out_and_a_wide_tolerance_is_flagg
     );
     assert!(line.contains("settling"), "{line}");
 }
+
+#[test]
+fn bad_gate_flags_exit_2_naming_the_flag() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (dir, ds) = dataset_for("thesis-n97-accel", None, tmp.path());
+    let dir_s = dir.to_str().unwrap();
+    let own = Estimate::from_report(&imubench::analysis::analyze(&ds, 0.99).unwrap());
+    let good = tmp.path().join("good.json");
+    std::fs::write(&good, own.to_json("imubench")).unwrap();
+    let good = good.to_str().unwrap();
+    let run = |args: &[&str]| imubench(&[&["score", dir_s, good][..], args].concat(), tmp.path());
+    // Bad input: exit 2, the flag named.
+    for (args, flag) in [
+        (&["--require", ""][..], "--require"),
+        (
+            &[
+                "--require",
+                "accelerometer.noise_std,,accelerometer.misalignment",
+            ],
+            "--require",
+        ),
+        (&["--min-checks", "-1"], "--min-checks"),
+        (&["--min-checks=-1"], "--min-checks"),
+        (&["--min-checks", "99999999999999999999999"], "--min-checks"),
+        (&["--min-checks", "two"], "--min-checks"),
+        (&["--min-checks", ""], "--min-checks"),
+    ] {
+        let (code, stdout, stderr) = run(args);
+        assert_eq!(code, 2, "{args:?}: {stdout}{stderr}");
+        assert!(stderr.contains(flag), "{args:?}: {stderr}");
+        assert!(stdout.is_empty(), "{args:?}: {stdout}");
+    }
+    // A well-formed name no check has: the gate fails (exit 1, the name given back).
+    let (code, _, stderr) = run(&["--require", "accelerometer.no_such_check"]);
+    assert_eq!(code, 1, "{stderr}");
+    assert!(
+        stderr.contains("--require accelerometer.no_such_check: no check of that name exists"),
+        "{stderr}"
+    );
+    // A huge --min-checks that parses is a gate failure, not bad input.
+    let (code, _, stderr) = run(&["--min-checks", &usize::MAX.to_string()]);
+    assert_eq!(code, 1, "{stderr}");
+    assert!(
+        stderr.contains(&format!("--min-checks {}: only", usize::MAX)),
+        "{stderr}"
+    );
+}

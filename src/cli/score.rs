@@ -34,10 +34,10 @@ pub struct ScoreArgs {
     /// Checks (names or prefixes at a dot, comma-separated, e.g.
     /// `accelerometer.misalignment,accelerometer.noise_std`) of which at least one check
     /// must be made; exit 1 otherwise.
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', value_parser = clap::builder::NonEmptyStringValueParser::new())]
     pub require: Vec<String>,
     /// Exit 1 when fewer checks are made.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub min_checks: usize,
     /// Accept an estimate that makes no check (exit 0 when nothing fails).
     #[arg(long)]
