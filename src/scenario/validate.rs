@@ -58,6 +58,15 @@ fn within(field: &str, v: f64, lo: f64, hi: f64) -> Result<f64> {
     }
 }
 
+/// Converter resolution, bits: `2..=32` (the scenario's and a manifest's truth alike).
+pub(crate) fn bits(field: &str, v: i64) -> Result<i64> {
+    if (2..=32).contains(&v) {
+        Ok(v)
+    } else {
+        fail(field, format!("{v} is out of range: allowed 2..=32"))
+    }
+}
+
 /// A per-axis value: one number or exactly three, each passing `check`.
 fn axes(
     field: &str,
@@ -533,12 +542,7 @@ fn validate_sensor(c: SensorParts<'_>) -> Result<SensorSpec> {
             SensorKind::Gyroscope => RANGE_DPS,
         },
     )?;
-    if !(2..=32).contains(&c.bits) {
-        return fail(
-            &f("bits"),
-            format!("{} is out of range: allowed 2..=32", c.bits),
-        );
-    }
+    bits(&f("bits"), c.bits)?;
     let rate_hz = within_range(&f("rate_hz"), c.rate_hz, RATE_HZ)?;
     let rounding = *c.rounding.get_or_insert(Rounding::Nearest);
     let noise_std = match (c.noise_std.value, c.noise_density.value) {

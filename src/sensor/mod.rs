@@ -17,7 +17,7 @@ pub mod physics;
 
 use crate::frames::{Arm, Rot, Sensor, quat_to_wxyz};
 use crate::rng::{self, Source, Term};
-use crate::scenario::validate::{FieldError, fail, finite, non_negative, positive};
+use crate::scenario::validate::{FieldError, bits, fail, finite, non_negative, positive};
 use crate::scenario::{BiasFieldSource, Rounding, SensorKind, SensorSpec};
 /// The chain's input is the ideal truth's output; re-exported so the chain reads as one.
 pub use crate::truth::Inputs;
@@ -254,12 +254,7 @@ impl SensorTruth {
         positive("lsb", self.lsb)?;
         positive("range", self.range)?;
         positive("rate_hz", self.rate_hz)?;
-        if !(2..=32).contains(&self.bits) {
-            return fail(
-                "bits",
-                format!("{} is out of range: allowed 2..=32", self.bits),
-            );
-        }
+        bits("bits", i64::from(self.bits))?;
         let each = |field: &str, v: &[f64], check: fn(&str, f64) -> Result<f64, FieldError>| {
             v.iter()
                 .enumerate()
