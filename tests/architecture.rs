@@ -368,6 +368,21 @@ fn no_module_uses_a_module_above_it() {
         .filter(|(rel, _)| rel != Path::new("main.rs"))
         .collect();
     assert!(files.len() > 20, "src/ looks empty: {}", files.len());
+    // The scan must see the crate's imports: one that found none would pass vacuously.
+    let edges: usize = files
+        .iter()
+        .map(|(rel, src)| {
+            let own = module_path(rel).first().cloned();
+            crate_paths(rel, src)
+                .iter()
+                .filter(|(target, _)| Some(target) != own.as_ref())
+                .count()
+        })
+        .sum();
+    assert!(
+        edges >= 50,
+        "only {edges} cross-module crate:: paths found in src/"
+    );
     let bad = violations(&lib_rs, &files);
     assert!(
         bad.is_empty(),
