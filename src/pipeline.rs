@@ -5,7 +5,7 @@
 
 use crate::dataset::atomic::{DestinationError, StagedDir};
 use crate::dataset::manifest::Manifest;
-use crate::dataset::{self, SensorFileWriter, euroc, manifest_of, read};
+use crate::dataset::{self, SensorFileWriter, euroc, manifest_of, mcap, read};
 use crate::generate;
 use crate::scenario::{Loaded, SensorKind};
 use crate::sensor::SensorTruth;
@@ -21,6 +21,14 @@ pub struct Written {
     pub manifest: Manifest,
     /// Sensor -> (rows, segments).
     pub rows: BTreeMap<SensorKind, (u64, usize)>,
+}
+
+/// The optional exports written from the sensor files into the same directory, before the
+/// manifest (the EuRoC file is the scenario's own `euroc` flag).
+#[derive(Debug, Clone, Default)]
+pub struct Exports {
+    /// Also write the ROS 2 bag `imu.mcap` ([`mcap::write`]).
+    pub mcap: Option<mcap::McapOptions>,
 }
 
 /// How often [`write_into_with_progress`] reports: every this many rows.
@@ -69,6 +77,16 @@ pub fn write_into_with_progress(
     dir: &Path,
     progress: &(dyn Fn(SensorKind, u64) + Sync),
 ) -> Result<Written, DestinationError> {
+    write_into_with_exports(loaded, dir, &Exports::default(), progress)
+}
+
+/// [`write_into_with_progress`] with the [`Exports`] asked for.
+pub fn write_into_with_exports(
+    loaded: &Loaded,
+    dir: &Path,
+    exports: &Exports,
+    progress: &(dyn Fn(SensorKind, u64) + Sync),
+) -> Result<Written, DestinationError> {
     let scn = &loaded.scenario;
     let done = AtomicU64::new(0);
     let (mut manifest, truths) = manifest_of(loaded);
@@ -94,6 +112,9 @@ pub fn write_into_with_progress(
     }
     if scn.euroc {
         euroc::write(dir, scn.gravity_mps2)?;
+    }
+    if let Some(opts) = &exports.mcap {
+        mcap::write(dir, scn, opts)?;
     }
     dataset::write_manifest(dir, &manifest)?;
     Ok(Written { manifest, rows })
@@ -146,8 +167,18 @@ pub fn write_dataset_with_progress(
     dest: &Path,
     progress: &(dyn Fn(SensorKind, u64) + Sync),
 ) -> Result<Written, DestinationError> {
+    write_dataset_with_exports(loaded, dest, &Exports::default(), progress)
+}
+
+/// [`write_dataset_with_progress`] with the [`Exports`] asked for, staged with the rest.
+pub fn write_dataset_with_exports(
+    loaded: &Loaded,
+    dest: &Path,
+    exports: &Exports,
+    progress: &(dyn Fn(SensorKind, u64) + Sync),
+) -> Result<Written, DestinationError> {
     let staged = StagedDir::new(dest)?;
-    let written = write_into_with_progress(loaded, staged.path(), progress)?;
+    let written = write_into_with_exports(loaded, staged.path(), exports, progress)?;
     staged.commit()?;
     Ok(written)
 }

@@ -18,6 +18,7 @@ mod golden;
 mod independent_reader;
 mod limited;
 mod limits;
+mod mcap;
 mod output_safety;
 mod physics;
 mod properties;

@@ -159,13 +159,14 @@ pub fn analyze(args: &AnalyzeArgs) -> CmdResult {
 /// `imubench run`.
 pub fn run(args: &RunArgs) -> CmdResult {
     check_confidence(args.confidence)?;
-    let (loaded, dest) = prepare(&args.sim)?;
+    let (loaded, dest, exports) = prepare(&args.sim)?;
     // Dataset and reports are staged together, so the directory appears complete or not at all.
     let staged = atomic::StagedDir::new(&dest)?;
     let bar = super::progress::rows(loaded.scenario.total_samples(), args.sim.quiet);
-    pipeline::write_into_with_progress(
+    pipeline::write_into_with_exports(
         &loaded,
         staged.path(),
+        &exports,
         &super::progress::rows_callback(&bar),
     )?;
     bar.finish_and_clear();
@@ -194,6 +195,7 @@ pub fn validate(args: &ValidateArgs) -> CmdResult {
             max_samples: super::generate::DEFAULT_MAX_SAMPLES,
             quiet: true,
             euroc: false,
+            mcap: Default::default(),
         };
         let loaded = load(&sim)?;
         let tmp = std::env::temp_dir().join(format!(

@@ -1,7 +1,7 @@
 //! `imubench generate`: scenario -> dataset.
 
 use super::{CmdResult, presets};
-use crate::dataset::atomic;
+use crate::dataset::{atomic, mcap};
 use crate::pipeline;
 use crate::scenario::{self, Loaded};
 use clap::Args;
@@ -42,6 +42,59 @@ pub struct SimArgs {
     /// Also write euroc/imu0/data.csv (EuRoC MAV layout, specific force in m/s^2, rad/s).
     #[arg(long)]
     pub euroc: bool,
+    #[command(flatten)]
+    /// The ROS 2 bag flags.
+    pub mcap: McapArgs,
+}
+
+/// `--mcap`, `--topic`, `--frame-id`.
+#[derive(Debug, Clone, Args)]
+pub struct McapArgs {
+    /// Also write imu.mcap: a ROS 2 bag of sensor_msgs/msg/Imu (CDR, zstd), paired as --euroc.
+    #[arg(long)]
+    pub mcap: bool,
+    /// The bag's topic (with --mcap).
+    #[arg(long, value_name = "TOPIC", default_value = mcap::DEFAULT_TOPIC, requires = "mcap")]
+    pub topic: String,
+    /// header.frame_id of the bag's messages (with --mcap).
+    #[arg(long, value_name = "ID", default_value = mcap::DEFAULT_FRAME_ID, requires = "mcap")]
+    pub frame_id: String,
+}
+
+impl Default for McapArgs {
+    fn default() -> Self {
+        McapArgs {
+            mcap: false,
+            topic: mcap::DEFAULT_TOPIC.into(),
+            frame_id: mcap::DEFAULT_FRAME_ID.into(),
+        }
+    }
+}
+
+/// The exports the flags ask for, checked: a bag needs both sensors at one rate (as the
+/// EuRoC file does), a valid ROS 2 topic and a printable frame id.
+pub fn exports(args: &SimArgs, loaded: &Loaded) -> anyhow::Result<pipeline::Exports> {
+    if !args.mcap.mcap {
+        return Ok(pipeline::Exports::default());
+    }
+    if let Some(why) = loaded.scenario.euroc_problem() {
+        anyhow::bail!(
+            "{}: --mcap pairs samples as --euroc does: {why}",
+            args.scenario
+        );
+    }
+    if let Some(why) = mcap::topic_problem(&args.mcap.topic) {
+        anyhow::bail!("--topic {:?}: {why}", args.mcap.topic);
+    }
+    if let Some(why) = mcap::frame_id_problem(&args.mcap.frame_id) {
+        anyhow::bail!("--frame-id {:?}: {why}", args.mcap.frame_id);
+    }
+    Ok(pipeline::Exports {
+        mcap: Some(mcap::McapOptions {
+            topic: args.mcap.topic.clone(),
+            frame_id: args.mcap.frame_id.clone(),
+        }),
+    })
 }
 
 /// `imubench generate` arguments.
@@ -101,28 +154,31 @@ pub fn destination(args: &SimArgs, loaded: &Loaded) -> (PathBuf, bool) {
     }
 }
 
-/// Loads the scenario and checks that its output directory may be written.
-pub fn prepare(args: &SimArgs) -> anyhow::Result<(Loaded, PathBuf)> {
+/// Loads the scenario, checks the exports asked for and that the output directory may be
+/// written.
+pub fn prepare(args: &SimArgs) -> anyhow::Result<(Loaded, PathBuf, pipeline::Exports)> {
     let loaded = load(args)?;
     if loaded.scenario.euroc
         && let Some(why) = loaded.scenario.euroc_problem()
     {
         anyhow::bail!("{}: --euroc / output.euroc: {why}", args.scenario);
     }
+    let exports = exports(args, &loaded)?;
     // One rule for the default runs/<name>/ and an explicit --out: an existing directory
     // is replaced only with --force (it may hold a report and figures worth keeping).
     let (dest, _) = destination(args, &loaded);
     atomic::check_destination(&dest, args.force, false)?;
-    Ok((loaded, dest))
+    Ok((loaded, dest, exports))
 }
 
 /// `imubench generate`.
 pub fn run(args: &GenerateArgs) -> CmdResult {
-    let (loaded, dest) = prepare(&args.sim)?;
+    let (loaded, dest, exports) = prepare(&args.sim)?;
     let bar = super::progress::rows(loaded.scenario.total_samples(), args.sim.quiet);
-    let written = pipeline::write_dataset_with_progress(
+    let written = pipeline::write_dataset_with_exports(
         &loaded,
         &dest,
+        &exports,
         &super::progress::rows_callback(&bar),
     )?;
     bar.finish_and_clear();
@@ -133,6 +189,9 @@ pub fn run(args: &GenerateArgs) -> CmdResult {
                 kind.key(),
                 dest.join(kind.file_name()).display()
             );
+        }
+        if exports.mcap.is_some() {
+            println!("ROS 2 bag -> {}", dest.join(mcap::FILE_NAME).display());
         }
         println!("manifest -> {}", dest.join("manifest.json").display());
     }

@@ -50,6 +50,7 @@ pub const DATASET_NAMES: &[&str] = &[
     "accel.csv",
     "gyro.csv",
     "euroc",
+    "imu.mcap",
     "report.json",
     "report.md",
     "report.html",

@@ -1,13 +1,16 @@
 //! The dataset contract other tools read: `manifest.json`, `accel.csv` / `gyro.csv`
-//! (header, one row per sample, round-trip floats) and, on request, the EuRoC file.
+//! (header, one row per sample, round-trip floats) and, on request, the EuRoC file and the
+//! ROS 2 bag (`imu.mcap`).
 //! This module writes the samples it is handed ([`SensorFileWriter`], [`write_manifest`])
 //! and never runs the simulator: [`crate::pipeline`] wires the two together, through a
 //! staging directory renamed into place when complete.
 
 pub mod atomic;
+pub mod cdr;
 pub mod csv;
 pub mod euroc;
 pub mod manifest;
+pub mod mcap;
 pub mod read;
 
 use crate::scenario::{Loaded, SensorKind};
