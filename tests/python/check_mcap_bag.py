@@ -2,6 +2,9 @@
 `mcap-ros2-support`, which parses the embedded ros2msg schema itself) and compares them
 with DIR/euroc/imu0/data.csv: the same count, the same stamps, and the same numbers bit
 for bit (the CSV holds shortest round-trip floats, so float() gives back the very double).
+Each message is also encoded again by the reference writer's CDR encoder, built from the
+file's own schema text, and must give the very bytes imubench wrote (alignment, padding,
+string layout).
 
 Usage: python check_mcap_bag.py DIR [TOPIC] [FRAME_ID]; exit 0 when everything matches,
 1 with the first difference named otherwise."""
@@ -13,6 +16,9 @@ from pathlib import Path
 
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+
+# The encoder mcap_ros2.writer uses; not re-exported by the package.
+from mcap_ros2._dynamic import serialize_dynamic
 
 
 def fail(why: str) -> None:
@@ -31,6 +37,7 @@ def main() -> None:
     if not rows:
         fail("the EuRoC file has no rows")
     n = 0
+    encode = None
     with open(root / "imu.mcap", "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         header = reader.get_header()
@@ -43,6 +50,10 @@ def main() -> None:
                 fail(f"message {n}: channel {channel.topic!r} ({channel.message_encoding})")
             if schema.name != "sensor_msgs/msg/Imu" or schema.encoding != "ros2msg":
                 fail(f"message {n}: schema {schema.name!r} ({schema.encoding})")
+            if encode is None:
+                encode = serialize_dynamic(schema.name, schema.data.decode())[schema.name]
+            if bytes(encode(imu)) != message.data:
+                fail(f"message {n}: the reference encoder gives other bytes than the file's")
             row = rows[n]
             t_ns = int(row[0])
             stamp = imu.header.stamp.sec * 1_000_000_000 + imu.header.stamp.nanosec
