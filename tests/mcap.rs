@@ -301,3 +301,33 @@ fn bad_bag_requests_exit_2_naming_the_cause_with_nothing_written() {
         assert!(!out.exists(), "{args:?} wrote {}", out.display());
     }
 }
+
+#[test]
+fn a_bag_that_fails_midway_leaves_no_dataset_behind() {
+    // A frame id with a NUL passes no CLI check but cannot be CDR-encoded: the bag fails
+    // at its first message, after the CSV files were written into the staging directory.
+    let tmp = tempfile::tempdir().unwrap();
+    let dest = tmp.path().join("d");
+    let loaded = load(
+        &std::fs::read_to_string(preset_path("golden-small")).unwrap(),
+        &[],
+    );
+    let exports = imubench::pipeline::Exports {
+        mcap: Some(bag::McapOptions {
+            topic: "/imu0".into(),
+            frame_id: "a\0b".into(),
+        }),
+    };
+    let err = imubench::pipeline::write_dataset_with_exports(&loaded, &dest, &exports, &|_, _| {})
+        .unwrap_err();
+    assert!(err.to_string().contains("imu.mcap"), "{err}");
+    assert!(!dest.exists());
+    let left: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().flatten().collect();
+    assert!(left.is_empty(), "staging left behind: {left:?}");
+    // The same request with a valid id writes the whole directory.
+    let exports = imubench::pipeline::Exports {
+        mcap: Some(bag::McapOptions::default()),
+    };
+    imubench::pipeline::write_dataset_with_exports(&loaded, &dest, &exports, &|_, _| {}).unwrap();
+    assert!(dest.join("imu.mcap").exists() && dest.join("manifest.json").exists());
+}
