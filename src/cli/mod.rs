@@ -6,6 +6,7 @@ pub mod generate;
 pub mod presets;
 pub mod progress;
 pub mod score;
+pub mod selftest;
 pub mod sweep;
 
 use clap::{Parser, Subcommand};
@@ -62,6 +63,8 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Join the outputs of `sweep --shard K/N` runs into the files of the whole sweep.
     Merge(sweep::MergeArgs),
+    /// Measured false-alarm rate and power of every check family over Monte-Carlo trials.
+    Selftest(selftest::SelftestArgs),
     /// List the preset scenarios, one line each.
     Scenarios,
 }
@@ -112,6 +115,7 @@ fn dispatch() -> ExitCode {
         Command::Score(args) => score::run(&args),
         Command::Sweep(args) => sweep::run(&args),
         Command::Merge(args) => sweep::merge(&args),
+        Command::Selftest(args) => selftest::run(&args),
         Command::Scenarios => presets::list(),
     };
     match result {

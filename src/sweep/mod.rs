@@ -47,6 +47,7 @@
 
 pub mod metrics;
 pub mod output;
+pub mod selftest;
 
 use crate::dataset::atomic::{DestinationError, StagedDir};
 use crate::rng;
@@ -551,12 +552,9 @@ impl Plan {
     /// Runs one (setting, trial): simulate in memory, benchmark, validate, extract metrics.
     pub fn run_unit(&self, setting: usize, trial: u64) -> Result<TrialRow, SweepError> {
         let s = &self.settings[setting];
-        let mut loaded = s.loaded.clone();
-        let seed = rng::trial_seed(self.config.seed, trial);
-        loaded.scenario.seed = seed;
-        let ds = crate::pipeline::simulate_in_memory(&loaded);
-        let report = crate::analysis::analyze(&ds, self.config.confidence)
-            .map_err(|e| input(format!("setting {setting} trial {trial}: {e}")))?;
+        let (seed, ds, report) =
+            simulate_trial(&s.loaded, self.config.seed, trial, self.config.confidence)
+                .map_err(|e| input(format!("setting {setting} {e}")))?;
         let values = metrics::extract(&self.metrics, &report, ds.manifest.truth.as_ref());
         Ok(TrialRow {
             setting,
@@ -565,6 +563,32 @@ impl Plan {
             values,
         })
     }
+}
+
+/// Trial `trial` of `loaded` with common random numbers: the seed
+/// [`rng::trial_seed`]`(seed, trial)`, simulated in memory and analysed at run confidence
+/// `confidence`. The path every sweep unit and every `selftest` trial takes; returns the
+/// trial's seed, dataset and analysis (the error names the trial).
+pub fn simulate_trial(
+    loaded: &Loaded,
+    seed: u64,
+    trial: u64,
+    confidence: f64,
+) -> Result<
+    (
+        u64,
+        crate::dataset::read::Dataset,
+        crate::analysis::Analysis,
+    ),
+    String,
+> {
+    let mut loaded = loaded.clone();
+    let seed = rng::trial_seed(seed, trial);
+    loaded.scenario.seed = seed;
+    let ds = crate::pipeline::simulate_in_memory(&loaded);
+    let report =
+        crate::analysis::analyze(&ds, confidence).map_err(|e| format!("trial {trial}: {e}"))?;
+    Ok((seed, ds, report))
 }
 
 /// What [`run`] did.

@@ -577,7 +577,7 @@ pub fn column_label(col: &str) -> String {
 }
 
 /// The two-sided 95 % Wilson score interval of a proportion `p` of `n` trials.
-fn wilson_interval(p: f64, n: u64) -> (f64, f64) {
+pub(crate) fn wilson_interval(p: f64, n: u64) -> (f64, f64) {
     if n == 0 || !p.is_finite() {
         return (f64::NAN, f64::NAN);
     }

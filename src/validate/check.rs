@@ -480,7 +480,7 @@ impl Measurement {
     /// The check at `sidak`'s per-check confidence.
     pub fn finish(self, sidak: &Sidak) -> Check {
         let tolerance = self.tolerance.width(self.estimate, sidak);
-        let pass = (self.estimate - self.truth).abs() <= tolerance;
+        let pass = within(self.estimate, self.truth, tolerance);
         Check {
             check: self.id,
             status: if pass { Status::Pass } else { Status::Fail },
@@ -580,6 +580,21 @@ impl Check {
     /// Its numbers, [`Measured::NOT_MADE`] for a check not made.
     pub fn numbers(&self) -> Measured {
         self.measured.unwrap_or(Measured::NOT_MADE)
+    }
+}
+
+/// The pass rule of every check made: `|estimate - truth| <= tolerance`.
+fn within(estimate: f64, truth: f64, tolerance: f64) -> bool {
+    (estimate - truth).abs() <= tolerance
+}
+
+impl Check {
+    /// Whether this check, made, would pass had the truth been `truth`, with its own
+    /// estimate, tolerance and pass rule (the one [`Measurement::finish`] applies); None
+    /// for a check not made. `imubench selftest` measures power with it.
+    pub fn passes_with_truth(&self, truth: f64) -> Option<bool> {
+        self.measured
+            .map(|m| within(m.estimate, truth, m.tolerance))
     }
 }
 
