@@ -23,6 +23,7 @@ mod physics;
 mod properties;
 mod reading_limits;
 mod score;
+mod selftest;
 mod stability;
 mod sweep;
 mod thesis;

@@ -38,7 +38,7 @@
 
 use super::{SweepError, input, simulate_trial};
 use crate::scenario::Loaded;
-use crate::validate::{CheckId, Part};
+use crate::validate::{Check, CheckId, Part};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::HashMap;
@@ -77,6 +77,25 @@ struct CheckOutcome {
     shifted_pass: [[bool; 2]; 2],
 }
 
+impl CheckOutcome {
+    /// The outcome of a check made (None for one not made).
+    fn of(c: &Check) -> Option<CheckOutcome> {
+        let m = c.measured?;
+        let shifted_pass = POWER_MULTIPLES.map(|k| {
+            [1.0, -1.0].map(|s| {
+                c.passes_with_truth(m.truth + s * k * m.tolerance)
+                    .unwrap_or(true)
+            })
+        });
+        Some(CheckOutcome {
+            id: c.check,
+            name: c.check.to_string(),
+            failed: c.failed(),
+            shifted_pass,
+        })
+    }
+}
+
 struct TrialOutcome {
     per_check_confidence: f64,
     checks: Vec<CheckOutcome>,
@@ -93,21 +112,7 @@ fn run_trial(loaded: &Loaded, trial: u64, confidence: f64) -> Result<TrialOutcom
     let checks = validation
         .checks
         .iter()
-        .filter_map(|c| {
-            let m = c.measured?;
-            let shifted_pass = POWER_MULTIPLES.map(|k| {
-                [1.0, -1.0].map(|s| {
-                    c.passes_with_truth(m.truth + s * k * m.tolerance)
-                        .unwrap_or(true)
-                })
-            });
-            Some(CheckOutcome {
-                id: c.check,
-                name: c.check.to_string(),
-                failed: c.failed(),
-                shifted_pass,
-            })
-        })
+        .filter_map(CheckOutcome::of)
         .collect();
     Ok(TrialOutcome {
         per_check_confidence: validation.per_check_confidence,
@@ -308,11 +313,12 @@ pub fn run(
             Ok(o)
         })
         .collect::<Result<Vec<_>, SweepError>>()?;
-    tabulate(loaded, req, &outcomes)
+    tabulate(&loaded.scenario.name, loaded.scenario.seed, req, &outcomes)
 }
 
 fn tabulate(
-    loaded: &Loaded,
+    scenario: &str,
+    seed: u64,
     req: &Request,
     outcomes: &[TrialOutcome],
 ) -> Result<SelfTest, SweepError> {
@@ -414,8 +420,8 @@ fn tabulate(
     Ok(SelfTest {
         selftest_version: SELFTEST_VERSION,
         imubench_version: env!("CARGO_PKG_VERSION").to_string(),
-        scenario: loaded.scenario.name.clone(),
-        seed: loaded.scenario.seed,
+        scenario: scenario.to_string(),
+        seed,
         trials: req.trials,
         confidence: req.confidence,
         interval_confidence: INTERVAL_CONFIDENCE,
@@ -657,6 +663,8 @@ impl SelfTest {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scenario::SensorKind;
+    use crate::validate::{Estimator, Measured, Quantity, Status};
 
     #[test]
     fn clopper_pearson_gives_the_textbook_intervals() {
@@ -692,6 +700,109 @@ mod tests {
             assert!((tail(k, n, lo, true) - half).abs() < 1e-9, "{k}/{n} lower");
             assert!((tail(k, n, hi, false) - half).abs() < 1e-9, "{k}/{n} upper");
         }
+    }
+
+    fn check(quantity: Quantity, axis: usize, estimate: f64, tolerance: f64) -> Check {
+        let id = CheckId::new(
+            SensorKind::Accelerometer,
+            Estimator::Thesis,
+            quantity,
+            Part::Whole,
+        )
+        .axis(axis);
+        let pass = (estimate - 1.0).abs() <= tolerance;
+        Check {
+            check: id,
+            status: if pass { Status::Pass } else { Status::Fail },
+            measured: Some(Measured {
+                estimate,
+                truth: 1.0,
+                injected: None,
+                tolerance,
+            }),
+            note: String::new(),
+        }
+    }
+
+    #[test]
+    fn a_centred_estimate_is_caught_at_2x_and_one_at_the_tolerances_edge_is_missed() {
+        // Centred: the truth moved by 2 or 3 tolerances either way is outside the tolerance.
+        let o = CheckOutcome::of(&check(Quantity::Bias, 0, 1.05, 0.1)).unwrap();
+        assert!(!o.failed);
+        assert_eq!(o.shifted_pass, [[false, false], [false, false]]);
+        // Biased by 2.5 tolerances (a failed check): +3x lands within 0.5 tolerance of it,
+        // +2x too; the minus side is still caught, so the min over signs reads a miss.
+        let o = CheckOutcome::of(&check(Quantity::Bias, 0, 1.25, 0.1)).unwrap();
+        assert!(o.failed);
+        assert_eq!(o.shifted_pass, [[true, false], [true, false]]);
+        // A zero tolerance: any shift is zero, so power equals the failure rate.
+        let o = CheckOutcome::of(&check(Quantity::Bias, 0, 1.0, 0.0)).unwrap();
+        assert_eq!(o.shifted_pass, [[true, true], [true, true]]);
+        // Not made: no outcome.
+        let id = CheckId::new(
+            SensorKind::Accelerometer,
+            Estimator::Thesis,
+            Quantity::Bias,
+            Part::Whole,
+        );
+        assert!(CheckOutcome::of(&Check::not_made(id, Status::Skipped("x".into()))).is_none());
+    }
+
+    #[test]
+    fn families_count_trials_with_any_failure_against_p_to_the_family_size() {
+        // Ten trials of three checks, p = 0.9: noise_std (x, y) and bias (x). noise_std.x
+        // fails on trials 0-2, noise_std.y on 2-3 (trial 2 both), bias never; bias.x sits at
+        // its edge on trials 0-4 (power 0.5).
+        let outcomes: Vec<TrialOutcome> = (0..10)
+            .map(|t| TrialOutcome {
+                per_check_confidence: 0.9,
+                checks: [
+                    check(Quantity::NoiseStd, 0, if t < 3 { 2.0 } else { 1.0 }, 0.1),
+                    check(
+                        Quantity::NoiseStd,
+                        1,
+                        if (2..4).contains(&t) { 0.0 } else { 1.0 },
+                        0.1,
+                    ),
+                    check(Quantity::Bias, 0, if t < 5 { 1.125 } else { 1.0 }, 0.125),
+                ]
+                .iter()
+                .filter_map(CheckOutcome::of)
+                .collect(),
+            })
+            .collect();
+        let req = Request {
+            trials: 10,
+            confidence: 0.9f64.powi(3),
+        };
+        let st = tabulate("t", 7, &req, &outcomes).unwrap();
+        assert_eq!(st.families.len(), 2);
+        let noise = &st.families[0];
+        assert_eq!(noise.family, "accelerometer.noise_std");
+        assert_eq!(
+            (noise.checks, noise.rate.false_alarms, noise.rate.trials),
+            (2, 4, 10)
+        );
+        assert!((noise.rate.nominal - (1.0 - 0.81)).abs() < 1e-12);
+        let bias = &st.families[1];
+        assert_eq!((bias.rate.false_alarms, bias.checks), (0, 1));
+        assert!((bias.rate.nominal - 0.1).abs() < 1e-12);
+        // At the edge (estimate = truth + tolerance) the +2x truth is one tolerance away:
+        // it passes, so trials 0-4 miss; +3x is two away and caught.
+        assert_eq!((bias.power_2x, bias.power_3x), (0.5, 1.0));
+        assert_eq!(bias.weakest_check, "accelerometer.bias.x");
+        assert_eq!((st.run.false_alarms, st.run.trials), (4, 10));
+        assert!(
+            st.checks
+                .iter()
+                .all(|c| (c.rate.nominal - 0.1).abs() < 1e-12)
+        );
+        assert_eq!(st.checks[0].rate.false_alarms, 3);
+        // The failed noise_std trials sit 10 tolerances off: moved truths catch them too.
+        assert_eq!((noise.power_2x, noise.power_3x), (1.0, 1.0));
+        // 4 of 10 against 19 %: inside any sensible interval.
+        assert_eq!(noise.verdict, Verdict::Calibrated);
+        assert!(st.passed);
     }
 
     #[test]
