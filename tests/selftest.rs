@@ -150,6 +150,35 @@ fn the_measured_rate_follows_the_nominal_when_the_confidence_moves_it() {
         nominal > 0.5 && (rate / nominal - 1.0).abs() < 0.4,
         "{rate} vs {nominal}"
     );
+    // A listed false alarm is one `validate` reports at that seed: the trials are the
+    // seeds a user can rerun.
+    let fam = runs[0]["families"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| !r["false_alarm_seeds"].as_array().unwrap().is_empty())
+        .expect("some family raised a false alarm at confidence 0.5");
+    let name = fam["family"].as_str().unwrap();
+    for seed in fam["false_alarm_seeds"].as_array().unwrap().iter().take(2) {
+        let seed = seed.as_u64().unwrap().to_string();
+        let (code, stdout, stderr) = imubench(
+            &[
+                "validate",
+                "thesis-n97-accel",
+                "--seed",
+                &seed,
+                "--confidence",
+                "0.5",
+            ],
+            tmp.path(),
+        );
+        assert_eq!(code, 1, "{stdout}{stderr}");
+        assert!(
+            stdout.lines().any(|l| l.starts_with("FAIL")
+                && (l.contains(&format!(": {name}.")) || l.contains(&format!(": {name} ")))),
+            "{name} at seed {seed}: {stdout}"
+        );
+    }
     // Every family's verdict names its interval against its nominal.
     for r in runs[0]["families"].as_array().unwrap() {
         let (lo, hi) = (

@@ -54,6 +54,8 @@ pub const DEFAULT_TRIALS: u64 = 200;
 pub const POWER_MULTIPLES: [f64; 2] = [2.0, 3.0];
 /// The power at 3x a family needs for the selftest to pass.
 pub const REQUIRED_POWER: f64 = 0.99;
+/// How many seeds of false alarms a family lists, for `validate --seed` to reproduce.
+pub const LISTED_SEEDS: usize = 5;
 /// Confidence of the reported intervals, and family-wise of the verdicts' intervals.
 pub const INTERVAL_CONFIDENCE: f64 = 0.95;
 /// The names `selftest` writes into its output directory.
@@ -97,12 +99,13 @@ impl CheckOutcome {
 }
 
 struct TrialOutcome {
+    seed: u64,
     per_check_confidence: f64,
     checks: Vec<CheckOutcome>,
 }
 
 fn run_trial(loaded: &Loaded, trial: u64, confidence: f64) -> Result<TrialOutcome, SweepError> {
-    let (_, _, analysis) =
+    let (seed, _, analysis) =
         simulate_trial(loaded, loaded.scenario.seed, trial, confidence).map_err(input)?;
     let Some(validation) = analysis.validation else {
         return Err(input(
@@ -115,6 +118,7 @@ fn run_trial(loaded: &Loaded, trial: u64, confidence: f64) -> Result<TrialOutcom
         .filter_map(CheckOutcome::of)
         .collect();
     Ok(TrialOutcome {
+        seed,
         per_check_confidence: validation.per_check_confidence,
         checks,
     })
@@ -209,6 +213,9 @@ pub struct FamilyRow {
     pub power_3x: f64,
     /// The check of the lowest power at 3x.
     pub weakest_check: String,
+    /// The seeds of its first [`LISTED_SEEDS`] false alarms, in trial order:
+    /// `imubench validate SCENARIO --seed S --confidence C` shows each.
+    pub false_alarm_seeds: Vec<u64>,
 }
 
 /// One check's row.
@@ -265,6 +272,7 @@ struct Tally {
     failed: u64,
     nominal_sum: f64,
     shifted_fail: [[u64; 2]; 2],
+    seeds: Vec<u64>,
 }
 
 impl Tally {
@@ -361,6 +369,9 @@ fn tabulate(
             });
             entry.0.made += 1;
             entry.0.failed += u64::from(failed);
+            if failed && entry.0.seeds.len() < LISTED_SEEDS {
+                entry.0.seeds.push(o.seed);
+            }
             // Sidak over the run's checks: the family's m_f checks pass together with p^m_f.
             entry.0.nominal_sum += 1.0 - p.powi(made as i32);
             entry.1 = entry.1.max(made);
@@ -411,6 +422,7 @@ fn tabulate(
                 power_2x,
                 power_3x,
                 weakest_check: weakest,
+                false_alarm_seeds: t.seeds.clone(),
             }
         })
         .collect();
@@ -755,6 +767,7 @@ mod tests {
         // its edge on trials 0-4 (power 0.5).
         let outcomes: Vec<TrialOutcome> = (0..10)
             .map(|t| TrialOutcome {
+                seed: 100 + t,
                 per_check_confidence: 0.9,
                 checks: [
                     check(Quantity::NoiseStd, 0, if t < 3 { 2.0 } else { 1.0 }, 0.1),
@@ -784,6 +797,7 @@ mod tests {
             (2, 4, 10)
         );
         assert!((noise.rate.nominal - (1.0 - 0.81)).abs() < 1e-12);
+        assert_eq!(noise.false_alarm_seeds, [100, 101, 102, 103]);
         let bias = &st.families[1];
         assert_eq!((bias.rate.false_alarms, bias.checks), (0, 1));
         assert!((bias.rate.nominal - 0.1).abs() < 1e-12);
