@@ -278,7 +278,7 @@ fn an_existing_output_is_replaced_only_with_force_and_a_foreign_file_never() {
 }
 
 /// The long version: 2000 trials at confidence 0.9 on the N97 preset, every family
-/// calibrated or conservative (about 1 min in release on one core).
+/// calibrated or conservative (93 s wall, 38 s CPU, in release on 2 shared cores).
 #[test]
 #[ignore]
 fn every_n97_family_is_calibrated_over_2000_trials() {
