@@ -65,7 +65,7 @@ fn check_confidence(c: f64) -> anyhow::Result<()> {
 
 /// A verdict needs data: refuses a dataset none of whose rows is used, and a validation
 /// that made no check (it would read "0 of 0 checks pass").
-fn require_usable(dir: &Path, ds: &read::Dataset, report: &Report) -> anyhow::Result<()> {
+pub fn require_usable(dir: &Path, ds: &read::Dataset, report: &Report) -> anyhow::Result<()> {
     if ds.sensors.iter().all(|s| s.segments.is_empty()) {
         anyhow::bail!(
             "{}: no usable rows: no row has used = 1, so there is nothing to benchmark or validate",
