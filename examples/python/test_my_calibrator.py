@@ -12,8 +12,9 @@ White noise is Eq. 3.1: deviations from each segment's mean, pooled, divided by 
 import numpy as np
 import pytest
 
-import imubench
-from imubench.testing import assert_recovers
+# The CLI-only example job runs this folder without the package; the package's job runs it.
+imubench = pytest.importorskip("imubench", reason="the Python package: pip install ./python")
+from imubench.testing import assert_recovers  # noqa: E402
 
 
 def steady_segments(sensor):

@@ -12,15 +12,16 @@ from imubench import _imubench
 
 repeats = int(sys.argv[1]) if len(sys.argv) > 1 else 5
 scenario = imubench.load_scenario("static-6h", set={"arm.segments.0.duration_s": 5000})
-best = float("inf")
+best = lib = float("inf")
+# Alternated, so that a busy machine slows both alike; the best of each is reported.
 for _ in range(repeats):
     t = time.perf_counter()
     ds = imubench.generate(scenario)
     arrays = [getattr(s, c) for s in ds for c in ("t_ns", "used", "true", "meas", "raw")]
     best = min(best, time.perf_counter() - t)
     del ds, arrays
+    lib = min(lib, _imubench._time_library_in_memory(scenario._native, 1))
 rows = scenario.total_samples
-lib = _imubench._time_library_in_memory(scenario._native, repeats)
 print(f"static-6h 5000 s, {rows} rows, best of {repeats}:")
 print(f"  imubench.generate -> numpy arrays   {best:.3f} s")
 print(f"  Rust pipeline::simulate_in_memory   {lib:.3f} s")

@@ -154,6 +154,8 @@ def load_scenario(preset_or_path: Union[str, os.PathLike], set: Overrides = None
     """
     source = os.fspath(preset_or_path)
     sets = _set_strings(set)
+    if seed is not None and not (isinstance(seed, int) and 0 <= seed < 2**64):
+        raise BadInput(f"seed {seed!r}: must be an integer in 0..=18446744073709551615 (a u64)")
     native = _imubench.load_scenario(source, sets, seed, ideal, DEFAULT_MAX_SAMPLES, allow_large)
     return Scenario(source, sets, seed, ideal, allow_large, native)
 

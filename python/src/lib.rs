@@ -25,7 +25,7 @@ use pyo3::prelude::*;
 use std::path::PathBuf;
 
 create_exception!(
-    _imubench,
+    imubench,
     BadInput,
     PyValueError,
     "Bad input (a scenario, dataset or estimate imubench refuses): the CLI's exit-2 message, naming the file, line or field."

@@ -258,6 +258,8 @@ def test_scenario_prints_as_toml_and_overrides_apply():
     assert imubench.generate(s, seed=12).seed == 12
     assert not np.array_equal(imubench.generate(s, seed=12).accelerometer.meas,
                               ds.accelerometer.meas)
+    with pytest.raises(imubench.BadInput, match="seed -1"):
+        imubench.generate(s, seed=-1)
     ideal = imubench.generate("thesis-iphone4-accel", ideal=True)
     assert ideal.manifest["ideal"] is True
     assert "thesis-iphone4-accel" in imubench.scenarios() and "static-6h" in imubench.scenarios()
