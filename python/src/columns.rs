@@ -105,32 +105,43 @@ impl Columns {
     }
 }
 
-/// Simulates one sensor: its columns, and the statistics of
-/// [`imubench::pipeline::simulate_in_memory`] (the same accumulator, fed the same rows).
-pub fn simulate(
-    scn: &Scenario,
-    kind: SensorKind,
-    truth: &SensorTruth,
-) -> (Columns, read::SensorData) {
+/// Simulates one sensor into its columns.
+pub fn simulate(scn: &Scenario, kind: SensorKind, truth: &SensorTruth) -> Columns {
     let expected = scn.sensor(kind).map_or(0, |s| {
         (scn.arm.duration_ns() as f64 * 1e-9 * s.rate_hz).ceil() as usize + 1
     });
     let mut cols = Columns::with_capacity(kind, expected);
-    let mut acc =
-        SegmentAccumulator::keeping_longest((read::ALLAN_MIN_S * truth.rate_hz).ceil() as u64);
     generate::simulate::<std::convert::Infallible>(scn, kind, truth, |row| {
-        acc.push(
-            row.segment,
-            [row.phi_deg, row.psi_deg, row.theta_deg, row.rate_dps],
-            row.used,
-            row.true_a.into(),
-            row.meas.into(),
-        );
         cols.push(row);
         Ok(())
     })
     .unwrap_or_else(|never| match never {});
-    (cols, acc.finish(kind))
+    cols
+}
+
+impl Columns {
+    /// The per-segment statistics the estimators read, as [`read::read_dataset`] and
+    /// [`imubench::pipeline::simulate_in_memory`] make them (the same accumulator fed the
+    /// same rows in the same order, so the same bits), keeping the Allan record where
+    /// the rate is known.
+    pub fn statistics(&self, rate_hz: Option<f64>) -> read::SensorData {
+        let mut acc = match rate_hz {
+            Some(r) => SegmentAccumulator::keeping_longest((read::ALLAN_MIN_S * r).ceil() as u64),
+            None => SegmentAccumulator::default(),
+        };
+        self.for_each_row::<std::convert::Infallible>(|row| {
+            acc.push(
+                row.segment,
+                [row.phi_deg, row.psi_deg, row.theta_deg, row.rate_dps],
+                row.used,
+                row.true_a.into(),
+                row.meas.into(),
+            );
+            Ok(())
+        })
+        .unwrap_or_else(|never| match never {});
+        acc.finish(self.kind)
+    }
 }
 
 /// Reads the columns of a sensor file that [`read::read_dataset`] has already checked

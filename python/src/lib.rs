@@ -15,7 +15,7 @@ use imubench::cli::presets::PRESETS;
 use imubench::dataset::atomic::{self, StagedDir};
 use imubench::dataset::manifest::Manifest;
 use imubench::dataset::{self, euroc, manifest_of, read};
-use imubench::scenario::Loaded;
+use imubench::scenario::{Loaded, Scenario};
 use imubench::{pipeline, score};
 use numpy::ndarray::{Array2, ArrayView1, ArrayView2};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
@@ -23,6 +23,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use std::path::PathBuf;
+use std::sync::OnceLock;
 
 create_exception!(
     imubench,
@@ -113,17 +114,38 @@ fn load_scenario(
 }
 
 /// A dataset in memory: its manifest, its rows as columns, and the per-segment
-/// statistics the estimators read.
+/// statistics the estimators read (made from the columns on first use, so that
+/// `generate` does only the simulation).
 #[pyclass(module = "imubench._imubench", frozen)]
 struct NativeDataset {
     manifest: Manifest,
+    scenario: Scenario,
     columns: Vec<Columns>,
-    stats: read::Dataset,
+    stats: OnceLock<read::Dataset>,
     /// Where it was read from; `None` for a generated one.
     dir: Option<PathBuf>,
 }
 
 impl NativeDataset {
+    fn stats(&self) -> &read::Dataset {
+        self.stats.get_or_init(|| {
+            let truth = self.manifest.truth.as_ref();
+            read::Dataset {
+                dir: PathBuf::new(),
+                manifest: self.manifest.clone(),
+                scenario: self.scenario.clone(),
+                sensors: self
+                    .columns
+                    .iter()
+                    .map(|c| {
+                        let rate = truth.and_then(|t| t.get(&c.kind)).map(|t| t.rate_hz);
+                        c.statistics(rate)
+                    })
+                    .collect(),
+            }
+        })
+    }
+
     fn sensor(&self, key: &str) -> PyResult<&Columns> {
         self.columns
             .iter()
@@ -222,8 +244,8 @@ impl NativeDataset {
                 c.for_each_row(|row| file.push(row))?;
                 file.finish()?;
             }
-            if self.stats.scenario.euroc {
-                euroc::write(staged.path(), self.stats.scenario.gravity_mps2)?;
+            if self.scenario.euroc {
+                euroc::write(staged.path(), self.scenario.gravity_mps2)?;
             }
             dataset::write_manifest(staged.path(), &self.manifest)?;
             staged.commit()?;
@@ -235,8 +257,8 @@ impl NativeDataset {
     /// `report.json` of `imubench analyze` on this dataset, as JSON text.
     fn analyze_json(&self, py: Python<'_>, confidence: f64) -> PyResult<String> {
         py.detach(|| -> anyhow::Result<String> {
-            let report = imubench::analysis::analyze(&self.stats, confidence)?;
-            require_usable(&self.label(), &self.stats, &report)?;
+            let report = imubench::analysis::analyze(self.stats(), confidence)?;
+            require_usable(&self.label(), self.stats(), &report)?;
             Ok(String::from_utf8(imubench::report::to_json(&report))?)
         })
         .map_err(bad_input)
@@ -258,7 +280,7 @@ impl NativeDataset {
             }
             let estimate = score::parse_estimate(estimate_json)
                 .map_err(|e| anyhow::anyhow!("estimate: not a valid estimate: {e}"))?;
-            let card = score::score(&self.stats, &estimate, confidence)
+            let card = score::score(self.stats(), &estimate, confidence)
                 .map_err(|e| anyhow::anyhow!("{}: {e}", self.label().display()))?;
             let problems = score::Gate::default().problems(&card, &estimate);
             let passed = card.passed() && problems.is_empty();
@@ -274,16 +296,15 @@ impl NativeDataset {
     }
 }
 
-/// Simulates every sensor of `scenario` in memory (the sensors in parallel, without the
-/// GIL): the rows as columns, and the statistics [`read::read_dataset`] would make of
-/// the files, bit for bit (both go through [`read::SegmentAccumulator`]).
+/// Simulates every sensor of `scenario` in memory, the sensors in parallel, without the
+/// GIL; the manifest is [`pipeline::write_into`]'s (the same `samples`).
 #[pyfunction]
 fn generate(py: Python<'_>, scenario: &NativeScenario) -> NativeDataset {
     let loaded = &scenario.loaded;
     py.detach(|| {
         let scn = &loaded.scenario;
         let (mut manifest, truths) = manifest_of(loaded);
-        let results: Vec<(Columns, read::SensorData)> = std::thread::scope(|s| {
+        let columns: Vec<Columns> = std::thread::scope(|s| {
             let handles: Vec<_> = truths
                 .iter()
                 .map(|(kind, truth)| s.spawn(move || columns::simulate(scn, *kind, truth)))
@@ -293,23 +314,14 @@ fn generate(py: Python<'_>, scenario: &NativeScenario) -> NativeDataset {
                 .map(|h| h.join().expect("the simulation does not panic"))
                 .collect()
         });
-        let mut columns = Vec::new();
-        let mut sensors = Vec::new();
-        for (c, stats) in results {
+        for c in &columns {
             manifest.samples.insert(c.kind, c.t_ns.len() as u64);
-            columns.push(c);
-            sensors.push(stats);
         }
-        let stats = read::Dataset {
-            dir: PathBuf::new(),
-            manifest: manifest.clone(),
-            scenario: scn.clone(),
-            sensors,
-        };
         NativeDataset {
             manifest,
+            scenario: scn.clone(),
             columns,
-            stats,
+            stats: OnceLock::new(),
             dir: None,
         }
     })
@@ -327,8 +339,9 @@ fn read_dataset(py: Python<'_>, dir: PathBuf) -> PyResult<NativeDataset> {
         }
         Ok(NativeDataset {
             manifest: stats.manifest.clone(),
+            scenario: stats.scenario.clone(),
             columns,
-            stats,
+            stats: OnceLock::from(stats),
             dir: Some(dir.clone()),
         })
     })
