@@ -13,7 +13,8 @@ import sys
 
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
+# scipy is optional for a user who runs only the package's tests; CI installs it.
+Rotation = pytest.importorskip("scipy.spatial.transform").Rotation
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from conventions import pose_from_gravity, rotate_back  # noqa: E402
