@@ -15,6 +15,7 @@ mod error_model;
 mod figures;
 mod fuzz_regressions;
 mod golden;
+mod ideal;
 mod independent_reader;
 mod limited;
 mod limits;

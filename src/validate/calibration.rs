@@ -67,6 +67,8 @@ pub struct Converged {
     pub(crate) cov: nalgebra::SMatrix<f64, 12, 12>,
     /// Covariance of each axis' parameters, in the fit's order.
     pub(crate) cov_theta: [DMatrix<f64>; 3],
+    /// The arithmetic floor's share of `cov_theta` (the means' floor through the fit).
+    cov_theta_floor: [DMatrix<f64>; 3],
     /// The segment means' errors per axis.
     errors: [SegmentErrors; 3],
     /// Whether the drift's covariance across segments is used.
@@ -80,6 +82,8 @@ struct SegmentErrors {
     independent: Vec<f64>,
     /// The converter's gain for an input offset per segment (as the quadrature saw it).
     gains: Vec<f64>,
+    /// The arithmetic floor's share of `independent` per segment (a spread only).
+    floor: Vec<f64>,
 }
 
 impl SegmentErrors {
@@ -89,7 +93,10 @@ impl SegmentErrors {
             .iter()
             .zip(&pred.counts)
             .map(|(v, n)| {
-                let offset = v.var_of_mean[j] - v.var[j] / n - v.corr_excess * v.corr_var[j] / n;
+                let offset = v.var_of_mean[j]
+                    - v.floor_var[j]
+                    - v.var[j] / n
+                    - v.corr_excess * v.corr_var[j] / n;
                 if v.r_var[j] > 0.0 {
                     (offset.max(0.0) / v.r_var[j]).sqrt()
                 } else {
@@ -106,7 +113,12 @@ impl SegmentErrors {
                 None => v.var_of_mean[j],
             })
             .collect();
-        SegmentErrors { independent, gains }
+        let floor = pred.pred.iter().map(|v| v.floor_var[j]).collect();
+        SegmentErrors {
+            independent,
+            gains,
+            floor,
+        }
     }
 
     /// The shared drift's covariance of segments i and k.
@@ -168,6 +180,13 @@ impl Converged {
             }
             &fit.normal_inverse * meat * &fit.normal_inverse
         });
+        let cov_theta_floor: [DMatrix<f64>; 3] = std::array::from_fn(|j| {
+            let mut meat = DMatrix::<f64>::zeros(p, p);
+            for (x, f) in fit.design.iter().zip(&errors[j].floor) {
+                meat.ger(*f, x, x, 1.0);
+            }
+            &fit.normal_inverse * meat * &fit.normal_inverse
+        });
         let mut affine = [0.0; 12];
         for j in 0..3 {
             for a in 0..4 {
@@ -203,6 +222,7 @@ impl Converged {
             values,
             cov: jac * cov12 * jac.transpose(),
             cov_theta,
+            cov_theta_floor,
             errors,
             across: across.is_some(),
             fit,
@@ -338,15 +358,41 @@ impl Converged {
             let d = &est - &conv;
             let d2 = d.dot(&chol.solve(&d));
             let nf = n as f64;
+            // The covariance holds the arithmetic floor F, a bound the actual round-off
+            // stays below: d ~ (0, C - F + R) with 0 <= R <= F, so d^2's weights lie in
+            // [lambda, 1], lambda = 1 - lambda_max(L^-1 F L^-T) (C = L L^T). The upper
+            // side is chi-square's; the lower quantile is at least lambda^(1/3) times
+            // chi-square's in the Wilson-Hilferty scale, so the band's lower edge moves
+            // down by b = (1 - lambda^(1/3)) m: truth m - b/2, a fixed part b/2. With
+            // noise lambda is 1 (b = 0); on noise-free data lambda is 0 and the band
+            // reaches 0 (d^2 then measures round-off against its bound).
+            let floor = self.cov_theta_floor[j].view((o, o), (n, n)).into_owned();
+            let l_inv = chol
+                .l()
+                .solve_lower_triangular(&DMatrix::identity(n, n))
+                .unwrap_or_else(|| DMatrix::zeros(n, n));
+            let floor_share = (&l_inv * floor * l_inv.transpose())
+                .symmetric_eigenvalues()
+                .max()
+                .clamp(0.0, 1.0);
+            let m = 1.0 - 2.0 / (9.0 * nf);
+            let widen = (1.0 - (1.0 - floor_share).cbrt()) * m;
             out.push(Measurement {
                 injected: None,
                 id: self.id(Estimator::Calibration, Quantity::BiasField, Part::Whole).axis(j),
                 estimate: (d2 / nf).cbrt(),
-                truth: 1.0 - 2.0 / (9.0 * nf),
-                tolerance: Tolerance::normal((2.0 / (9.0 * nf)).sqrt()),
+                truth: m - widen / 2.0,
+                tolerance: Tolerance::Gaussian {
+                    normal_sd: (2.0 / (9.0 * nf)).sqrt(),
+                    chi3_sd: 0.0,
+                    bound: widen / 2.0,
+                    chi1_scale: 0.0,
+                },
                 note: format!(
-                    "the {n} coefficients (degrees 2..{}) against those the fit converges to, as one statistic: d^2 = {d2:.3} is the Mahalanobis distance under the fit's covariance, chi-square with {n} degrees of freedom, checked as the Wilson-Hilferty normal (d^2/n)^(1/3) ~ N(1 - 2/(9n), 2/(9n)); injected degree {} with RMS {injected_rms:e}",
-                    self.fit.degree, injected.degree
+                    "the {n} coefficients (degrees 2..{}) against those the fit converges to, as one statistic: d^2 = {d2:.3} is the Mahalanobis distance under the fit's covariance, chi-square with {n} degrees of freedom, checked as the Wilson-Hilferty normal (d^2/n)^(1/3) ~ N(1 - 2/(9n), 2/(9n)); the arithmetic floor is {:.1}% of that covariance (the band's lower edge reaches down by what the floor may hold); injected degree {} with RMS {injected_rms:e}",
+                    self.fit.degree,
+                    100.0 * floor_share,
+                    injected.degree
                 ),
             });
             let conv_rms = conv.norm();
@@ -424,7 +470,7 @@ impl Converged {
                     let r = pred.pred_means[i][j] - self.fit.model(i)[j];
                     let h = (x.transpose() * &self.fit.normal_inverse * x)[(0, 0)];
                     let v = e.independent[i] + across.map_or(0.0, |d| e.common(d, j, i, i));
-                    s += r * r + e.independent[i] * (1.0 - h);
+                    s += r * r + (e.independent[i] - e.floor[i]).max(0.0) * (1.0 - h);
                     var_s += 4.0 * r * r * v + 2.0 * (v * (1.0 - h)).powi(2);
                 }
                 // The shared drift: E |(I - H) d|^2 = tr(C) - tr(H C). With it the residuals
@@ -446,7 +492,11 @@ impl Converged {
                         let r = DVector::from_fn(n, |i, _| {
                             pred.pred_means[i][j] - self.fit.model(i)[j]
                         });
-                        s = r.norm_squared() + sr.trace();
+                        // tr((I - H) F (I - H)) = sum_i F_i (1 - h_ii) of the floor F
+                        // (I - H idempotent) is a spread, not part of the prediction.
+                        let floor_trace: f64 =
+                            (0..n).map(|i| e.floor[i] * rmat[(i, i)]).sum();
+                        s = r.norm_squared() + sr.trace() - floor_trace;
                         var_s = 2.0 * sr.component_mul(&sr).sum() + 4.0 * (r.transpose() * &sr * &r)[(0, 0)];
                     } else {
                         for i in 0..n {

@@ -432,6 +432,81 @@ impl Tolerance {
     }
 }
 
+/// The arithmetic floor of every prediction-based tolerance, on the quantity they all
+/// start from: one segment's mean reading. Without noise or arm errors the statistical
+/// variance of a mean is zero and a tolerance built from it collapses to the round-off
+/// of its own computation (about 1e-17), while the estimate and the prediction reach the
+/// same number by different arithmetic. The floor is added to the variance of each
+/// segment mean (`Predicted::var_of_mean`, kept apart as `floor_var`), so the same
+/// propagation that turns the means' noise into each check's spread (sandwich,
+/// Jacobians, delta method) turns it into each check's floor; treating a bound as an sd
+/// and multiplying it by `z(p)` keeps it conservative.
+///
+/// Its three sources:
+/// - **sums**: the estimator's mean of `n` readings of magnitude at most `M` is off by at
+///   most `(n - 1) u M` (naive summation, u = eps / 2), and the prediction's chain value
+///   by at most [`CHAIN_FLOPS`] `u M`; both together below `(n + CHAIN_FLOPS) eps M`
+///   ([`ArithmeticFloor::mean_roundoff`]). Independent of the data's noise, so it is also
+///   what the least-squares solves downstream see: their own round-off is that of a
+///   backward-stable solve, a data perturbation of the same order.
+/// - **the CSV**: zero. `accel.csv` and `gyro.csv` carry every float in its shortest
+///   round-trip form (ryu), so the reader gets the generator's values bit for bit.
+/// - **the converter**: a deterministic converter (no noise, no arm offset) gives one
+///   fixed level for all `n` samples of a steady hold, which the prediction reproduces
+///   exactly (`LSB / sqrt(12) / sqrt(n)` would assume errors that average, and they do
+///   not); but where the value before quantization lies within its arithmetic reach
+///   (the chain's round-off plus the true input's span inside the window) of a rounding
+///   threshold, generator and prediction may land one level apart: there the floor is
+///   one LSB ([`ArithmeticFloor::quantization_var`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArithmeticFloor;
+
+/// Bound on the floating-point operations of the prediction's chain for one value
+/// (mount rotation, non-orthogonality, scale, bias, a bias field of degree up to 8,
+/// g-sensitivity: a few dozen multiply-adds).
+pub const CHAIN_FLOPS: f64 = 64.0;
+
+impl ArithmeticFloor {
+    /// Bound on the arithmetic error of a segment mean of `n` readings whose magnitude
+    /// (readings and true input) is at most `magnitude`.
+    pub fn mean_roundoff(n: f64, magnitude: f64) -> f64 {
+        (n + CHAIN_FLOPS) * f64::EPSILON * magnitude
+    }
+
+    /// How far round-off can move the chain's value before quantization: `CHAIN_FLOPS
+    /// eps M`, plus twice the span of the true input inside the window (the chain's gain
+    /// `D T R_SA` has norm below 2 for any validated scale).
+    pub fn chain_reach(magnitude: f64, true_span: f64) -> f64 {
+        CHAIN_FLOPS * f64::EPSILON * magnitude + 2.0 * true_span
+    }
+
+    /// The converter's share of the floor (a variance) for a value `y` before
+    /// quantization whose random spread (noise and offset sd together) is `spread`:
+    /// `LSB^2` where that spread is below the arithmetic `reach` and `y` lies within
+    /// `reach + 8 spread` of a rounding threshold (generator and prediction may round to
+    /// neighbouring levels); zero elsewhere, where the exact quantized-Gaussian moments
+    /// hold. At the rails the output is clipped and not ambiguous, but the floor is kept
+    /// (conservative).
+    pub fn quantization_var(adc: &crate::sensor::adc::Adc, y: f64, spread: f64, reach: f64) -> f64 {
+        if spread >= reach {
+            return 0.0;
+        }
+        let q = y / adc.lsb;
+        let distance_lsb = match adc.rounding {
+            crate::scenario::Rounding::Nearest => ((q - q.floor()) - 0.5).abs(),
+            crate::scenario::Rounding::Truncate => {
+                let f = q - q.floor();
+                f.min(1.0 - f)
+            }
+        };
+        if distance_lsb * adc.lsb <= reach + 8.0 * spread {
+            adc.lsb * adc.lsb
+        } else {
+            0.0
+        }
+    }
+}
+
 /// The Sidak correction over `m` checks at run confidence `c`: each check uses
 /// `p = c^(1/m)`, so a correct estimator passes a whole run with probability at least c.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -759,6 +834,49 @@ mod tests {
         assert!((above - 2.0 * ((z * 0.1).exp() - 1.0)).abs() < 1e-12);
         assert!((below - 2.0 * (1.0 - (-z * 0.1).exp())).abs() < 1e-12);
         assert!(above > below);
+    }
+
+    #[test]
+    fn the_converter_floor_is_one_lsb_only_near_a_threshold_of_a_deterministic_value() {
+        use crate::scenario::Rounding;
+        use crate::sensor::adc::Adc;
+        let adc = Adc::new(2.0, 12, Rounding::Nearest);
+        let lsb = adc.lsb;
+        let reach = ArithmeticFloor::chain_reach(1.0, 0.0);
+        // Mid-level: no ambiguity. Within the reach of the half-LSB threshold: one LSB.
+        assert_eq!(
+            ArithmeticFloor::quantization_var(&adc, 100.0 * lsb, 0.0, reach),
+            0.0
+        );
+        let near = (100.5 * lsb) * (1.0 + 4.0 * f64::EPSILON);
+        assert_eq!(
+            ArithmeticFloor::quantization_var(&adc, near, 0.0, reach),
+            lsb * lsb
+        );
+        assert_eq!(
+            ArithmeticFloor::quantization_var(&adc, -near, 0.0, reach),
+            lsb * lsb
+        );
+        // A noise above the reach: the exact moments hold, no floor.
+        assert_eq!(
+            ArithmeticFloor::quantization_var(&adc, near, 0.1 * lsb, reach),
+            0.0
+        );
+        // Truncation's thresholds are the integers.
+        let trunc = Adc::new(2.0, 12, Rounding::Truncate);
+        assert_eq!(
+            ArithmeticFloor::quantization_var(&trunc, 100.5 * lsb, 0.0, reach),
+            0.0
+        );
+        assert_eq!(
+            ArithmeticFloor::quantization_var(&trunc, 100.0 * lsb, 0.0, reach),
+            lsb * lsb
+        );
+        // The sums' share grows with the count and the magnitude, and is far below an LSB
+        // of 32 bits (a tenth) for a minute at 1 kHz.
+        let r = ArithmeticFloor::mean_roundoff(60_000.0, 2.0);
+        assert!(r > ArithmeticFloor::mean_roundoff(100.0, 2.0));
+        assert!(r < 0.1 * 4.0 / 2f64.powi(32), "{r}");
     }
 
     #[test]

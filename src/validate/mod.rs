@@ -133,7 +133,11 @@ pub(crate) struct Predicted {
     /// Bound on the variance the settling residual adds inside the window.
     pub(crate) settling_var: Vector3<f64>,
     pub(crate) mean: Vector3<f64>,
+    /// Variance of the observed mean, its arithmetic floor (`floor_var`) included.
     pub(crate) var_of_mean: Vector3<f64>,
+    /// The arithmetic floor's share of `var_of_mean` ([`check::ArithmeticFloor`]): a
+    /// bound taken as a variance, part of every spread and of nothing predicted.
+    pub(crate) floor_var: Vector3<f64>,
     pub(crate) var: Vector3<f64>,
     pub(crate) var_of_var: Vector3<f64>,
     pub(crate) m4: Vector3<f64>,
@@ -342,6 +346,7 @@ fn predict(
             let mut p = Predicted {
                 mean: Vector3::zeros(),
                 var_of_mean: Vector3::zeros(),
+                floor_var: Vector3::zeros(),
                 var: Vector3::zeros(),
                 var_of_var: Vector3::zeros(),
                 m4: Vector3::zeros(),
@@ -409,6 +414,16 @@ fn predict(
                     .sum::<f64>()
                     + var / n
                     + p.corr_excess * p.corr_var[j] / n;
+                let magnitude = x.amax().max(y.amax()).max(mean.abs());
+                let reach = check::ArithmeticFloor::chain_reach(magnitude, s.true_span.amax());
+                p.floor_var[j] = check::ArithmeticFloor::mean_roundoff(n, magnitude).powi(2)
+                    + check::ArithmeticFloor::quantization_var(
+                        &model.adc,
+                        y[j],
+                        sigma_eff[j] + r_std,
+                        reach,
+                    );
+                p.var_of_mean[j] += p.floor_var[j];
                 p.var_of_var[j] = ms
                     .iter()
                     .map(|(w, m)| w * (m.var - var).powi(2))
@@ -744,23 +759,21 @@ impl Prediction {
             .zip(truths)
             .map(|(m, t)| inv * m - t)
             .collect();
-        let var_b: Vec<Vector3<f64>> = pred
-            .iter()
-            .map(|p| {
-                Vector3::from_fn(|j, _| {
-                    (0..3).map(|k| inv[(j, k)].powi(2) * p.var_of_mean[k]).sum()
-                })
-            })
-            .collect();
+        let rotated = |v: &Vector3<f64>| {
+            Vector3::from_fn(|j, _| (0..3).map(|k| inv[(j, k)].powi(2) * v[k]).sum())
+        };
+        let var_b: Vec<Vector3<f64>> = pred.iter().map(|p| rotated(&p.var_of_mean)).collect();
+        // The arithmetic floor widens the spread but is not a variance the RMS contains.
+        let floor_b: Vec<Vector3<f64>> = pred.iter().map(|p| rotated(&p.floor_var)).collect();
         let nseg = biases.len() as f64;
         let max_t = truths.iter().map(|t| t.norm()).fold(0.0, f64::max);
         for j in 0..3 {
             let mean = biases.iter().map(|b| b[j]).sum::<f64>() / nseg;
             let mut ms = 0.0;
             let mut var_ms = 0.0;
-            for (b, vb) in biases.iter().zip(&var_b) {
+            for ((b, vb), fb) in biases.iter().zip(&var_b).zip(&floor_b) {
                 let d = b[j] - mean;
-                ms += d * d + vb[j] * (1.0 - 1.0 / nseg);
+                ms += d * d + (vb[j] - fb[j]).max(0.0) * (1.0 - 1.0 / nseg);
                 var_ms += 4.0 * d * d * vb[j] + 2.0 * vb[j] * vb[j];
             }
             let want = (ms / nseg).sqrt();
