@@ -24,6 +24,7 @@ mod physics;
 mod properties;
 mod reading_limits;
 mod score;
+mod spread;
 mod stability;
 mod sweep;
 mod thesis;

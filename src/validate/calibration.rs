@@ -77,17 +77,18 @@ pub struct Converged {
 
 /// The errors of the segment means on one axis: a part independent between segments and,
 /// where the drift is taken across segments, the drift through the converter's gain.
-struct SegmentErrors {
+pub(crate) struct SegmentErrors {
     /// Variance per segment without the drift shared across segments.
-    independent: Vec<f64>,
+    pub(crate) independent: Vec<f64>,
     /// The converter's gain for an input offset per segment (as the quadrature saw it).
     gains: Vec<f64>,
     /// The arithmetic floor's share of `independent` per segment (a spread only).
-    floor: Vec<f64>,
+    pub(crate) floor: Vec<f64>,
 }
 
 impl SegmentErrors {
-    fn of(pred: &Prediction, j: usize, across: Option<&DriftAcross>) -> SegmentErrors {
+    /// Axis `j`'s errors; `across`: the drift shared by segments, where it is used.
+    pub(crate) fn of(pred: &Prediction, j: usize, across: Option<&DriftAcross>) -> SegmentErrors {
         let gains: Vec<f64> = pred
             .pred
             .iter()
@@ -122,7 +123,7 @@ impl SegmentErrors {
     }
 
     /// The shared drift's covariance of segments i and k.
-    fn common(&self, d: &DriftAcross, j: usize, i: usize, k: usize) -> f64 {
+    pub(crate) fn common(&self, d: &DriftAcross, j: usize, i: usize, k: usize) -> f64 {
         self.gains[i] * self.gains[k] * d.cov(j, i, k)
     }
 }

@@ -16,8 +16,8 @@
 //! - **noise_std** (Eq. 3.1): predicted `sqrt(sum (n_i - 1) Var_i / N)`; the sampling sd of
 //!   the pooled variance from the fourth moments; tolerance `z(p)` times the sd of the std.
 //! - **bias_rms.after_mean_removal**: predicted from the re-aligned predicted means plus
-//!   the noise of each mean; tolerance `z(p)` times its delta-method sd plus the effect of
-//!   Horn's own tolerance.
+//!   the noise of each mean; tolerance `z(p)` times its delta-method sd over the means,
+//!   Horn's rotation (estimated from the same means) linearised into it.
 //!
 //! Each check's confidence is corrected for the number of checks (Sidak): with `m` checks
 //! and run confidence `c`, each uses `p = c^(1/m)`, so a correct estimator passes a whole
@@ -697,10 +697,22 @@ impl Prediction {
         let total: f64 = self.counts.iter().sum();
         let mut checks = Vec::new();
         for j in 0..3 {
-            let (mut v_lo, mut v_hi, mut var_v, mut chi1) = (0.0, 0.0, 0.0, 0.0);
+            let (mut v_lo, mut v_hi, mut var_v) = (0.0, 0.0, 0.0);
+            // The random walk's first Karhunen-Loeve term, w_i chi2_1 per segment, is
+            // independent between segments (disjoint windows, independent increments):
+            // the largest stays a chi-square term, the others add 2 w_i^2 to the normal
+            // variance (their sum is near normal; counting each as one chi2_1 of the
+            // summed weight made the tolerance wide and the check blind to a 5% error).
+            let chi1_weights: Vec<f64> = self
+                .counts
+                .iter()
+                .zip(&self.pred)
+                .map(|(n, p)| (n - 1.0) * p.rw_chi1[j])
+                .collect();
+            let chi1 = chi1_weights.iter().fold(0.0, |a: f64, w| a.max(*w));
+            var_v += 2.0 * (chi1_weights.iter().map(|w| w * w).sum::<f64>() - chi1 * chi1).max(0.0);
             for (n, p) in self.counts.iter().zip(&self.pred) {
                 let n = *n;
-                chi1 += (n - 1.0) * p.rw_chi1[j];
                 // Filtered (correlated) noise loses D - 1 more degrees of freedom.
                 let lost = p.corr_excess * p.corr_var[j];
                 v_lo += (n - 1.0) * p.var[j] - lost;
@@ -730,8 +742,7 @@ impl Prediction {
                     normal_sd: if want > 0.0 { sd_v / (2.0 * want) } else { 0.0 },
                     chi3_sd: 0.0,
                     bound: 0.5 * (hi - lo),
-                    // A weighted sum of chi2_1 terms has its upper quantile below that of
-                    // one chi2_1 with the summed weight (conservative across segments).
+                    // The largest segment's chi2_1 term.
                     chi1_scale: if want > 0.0 {
                         chi1 / total / (2.0 * want)
                     } else {
@@ -745,7 +756,8 @@ impl Prediction {
     }
 
     /// Bias RMS after mean removal (Tables 3.2, 3.4) per axis; `horn_sd_rad` is the
-    /// spread of the re-aligning rotation (0 when the estimator has none).
+    /// spread of the re-aligning rotation, 0 when the estimator has none (its Horn
+    /// coupling then drops out).
     fn bias_rms_after_mean_removal(&self, est: [f64; 3], horn_sd_rad: f64) -> Vec<Measurement> {
         let mut checks = Vec::new();
         let Some(r_conv) = self.converged else {
@@ -759,23 +771,79 @@ impl Prediction {
             .zip(truths)
             .map(|(m, t)| inv * m - t)
             .collect();
-        let rotated = |v: &Vector3<f64>| {
-            Vector3::from_fn(|j, _| (0..3).map(|k| inv[(j, k)].powi(2) * v[k]).sum())
-        };
-        let var_b: Vec<Vector3<f64>> = pred.iter().map(|p| rotated(&p.var_of_mean)).collect();
-        // The arithmetic floor widens the spread but is not a variance the RMS contains.
-        let floor_b: Vec<Vector3<f64>> = pred.iter().map(|p| rotated(&p.floor_var)).collect();
         let nseg = biases.len() as f64;
-        let max_t = truths.iter().map(|t| t.norm()).fold(0.0, f64::max);
+        // Horn's rotation comes from the same means: linearised (left perturbation in S,
+        // as `horn_cov`), delta = H^-1 sum_i A_i^T eps_i with A_i = -[R t_i]x. The
+        // re-aligned bias moves by R^T eps_i - R^T (delta x m_i), so axis j's sum of
+        // squared deviations d_ij moves by 2 sum_i c_ij^T eps_i with
+        // c_ij = d_ij R e_j - A_i H^-1 w_j, w_j = sum_i d_ij (m_i x R e_j): one delta
+        // method over the means, Horn's share correlated with the rest, where a bound of
+        // Horn's whole spread times the largest |t| stood before.
+        let r = r_conv.to_rotation_matrix().into_inner();
+        let a: Vec<Matrix3<f64>> = truths.iter().map(|t| -skew(&(r_conv * t))).collect();
+        let h_inv = a
+            .iter()
+            .map(|a| a.transpose() * a)
+            .sum::<Matrix3<f64>>()
+            .try_inverse()
+            .filter(|_| horn_sd_rad > 0.0);
+        // Drift shared by segments (a random walk, a Gauss-Markov term of a minute) makes
+        // the segment means' errors correlated: their full covariance per sensor axis,
+        // as the calibration uses it. Mean removal takes out their common part, which
+        // the prediction must not count; and fewer independent deviations spread the
+        // RMS more.
+        let across = self
+            .drift_across
+            .as_ref()
+            .filter(|_| pred.len() <= calibration::MAX_SEGMENTS_DRIFT_ACROSS);
+        let errors: [calibration::SegmentErrors; 3] =
+            std::array::from_fn(|k| calibration::SegmentErrors::of(self, k, across));
+        // Cov(eps_i, eps_l) on sensor axis k, and its floor-free part.
+        let cov = |k: usize, i: usize, l: usize, with_floor: bool| {
+            let e = &errors[k];
+            let own = if i == l {
+                e.independent[i] - if with_floor { 0.0 } else { e.floor[i] }
+            } else {
+                0.0
+            };
+            own + across.map_or(0.0, |d| e.common(d, k, i, l))
+        };
+        let n = pred.len();
+        let pairs: Vec<(usize, usize)> = if across.is_some() {
+            (0..n).flat_map(|i| (0..n).map(move |l| (i, l))).collect()
+        } else {
+            (0..n).map(|i| (i, i)).collect()
+        };
         for j in 0..3 {
             let mean = biases.iter().map(|b| b[j]).sum::<f64>() / nseg;
-            let mut ms = 0.0;
+            let r_ej: Vector3<f64> = r.column(j).into_owned();
+            let d: Vec<f64> = biases.iter().map(|b| b[j] - mean).collect();
+            let hw = h_inv.map(|h| {
+                h * d
+                    .iter()
+                    .zip(&self.pred_means)
+                    .map(|(d, m)| *d * m.cross(&r_ej))
+                    .sum::<Vector3<f64>>()
+            });
+            let c: Vec<Vector3<f64>> = (0..n)
+                .map(|i| d[i] * r_ej - hw.map_or(Vector3::zeros(), |hw| a[i] * hw))
+                .collect();
+            // The re-aligned bias on axis j: Cov_b(i, l) = sum_k R_kj^2 Cov_k(i, l).
+            let cov_b = |i: usize, l: usize, with_floor: bool| {
+                (0..3)
+                    .map(|k| r[(k, j)].powi(2) * cov(k, i, l, with_floor))
+                    .sum::<f64>()
+            };
+            // E sum (b_i - mean)^2 = sum d_i^2 + tr(C_b) - 1^T C_b 1 / n (floor-free C_b).
+            let mut ms: f64 = d.iter().map(|d| d * d).sum();
             let mut var_ms = 0.0;
-            for ((b, vb), fb) in biases.iter().zip(&var_b).zip(&floor_b) {
-                let d = b[j] - mean;
-                ms += d * d + (vb[j] - fb[j]).max(0.0) * (1.0 - 1.0 / nseg);
-                var_ms += 4.0 * d * d * vb[j] + 2.0 * vb[j] * vb[j];
+            for &(i, l) in &pairs {
+                let cb = cov_b(i, l, false);
+                ms += if i == l { cb } else { 0.0 } - cb / nseg;
+                let lin: f64 = (0..3).map(|k| c[i][k] * c[l][k] * cov(k, i, l, true)).sum();
+                var_ms += 4.0 * lin + 2.0 * cov_b(i, l, true).powi(2);
             }
+            let ms = ms.max(0.0);
             let want = (ms / nseg).sqrt();
             let sd = var_ms.sqrt() / nseg / (2.0 * want.max(f64::MIN_POSITIVE));
             checks.push(Measurement {
@@ -789,14 +857,8 @@ impl Prediction {
                 .axis(j),
                 estimate: est[j],
                 truth: want,
-                tolerance: Tolerance::Gaussian {
-                    normal_sd: sd,
-                    // Horn's own error moves each re-aligned mean by up to its bound times |t|.
-                    chi3_sd: horn_sd_rad * max_t,
-                    bound: 0.0,
-                    chi1_scale: 0.0,
-                },
-                note: "predicted from the re-aligned predicted means plus the noise of each mean; tolerance z(p) * delta-method sd + Horn's tolerance * |true|".into(),
+                tolerance: Tolerance::normal(sd),
+                note: "predicted from the re-aligned predicted means plus the noise of each mean; tolerance z(p) * delta-method sd over the means, Horn's re-alignment (from the same means) linearised into it".into(),
             });
         }
         checks
