@@ -430,6 +430,24 @@ impl Tolerance {
             }
         }
     }
+
+    /// The allowed `|estimate - truth|` on the side of `truth` the estimate lies on: as
+    /// [`Tolerance::width`], but a chi-square term with one degree of freedom,
+    /// `scale (chi2_1 - 1)`, reaches at most `scale` below its mean (chi2_1 >= 0), so
+    /// below the truth it adds `scale`, not `(z(p)^2 - 1) scale`. What the checks use.
+    pub fn width_toward(&self, estimate: f64, truth: f64, sidak: &Sidak) -> f64 {
+        match *self {
+            Tolerance::Gaussian {
+                normal_sd,
+                chi3_sd,
+                bound,
+                chi1_scale,
+            } if estimate < truth => {
+                sidak.z * normal_sd + sidak.sqrt_chi2_3 * chi3_sd + bound + chi1_scale
+            }
+            _ => self.width(estimate, sidak),
+        }
+    }
 }
 
 /// The arithmetic floor of every prediction-based tolerance, on the quantity they all
@@ -554,7 +572,9 @@ pub struct Measurement {
 impl Measurement {
     /// The check at `sidak`'s per-check confidence.
     pub fn finish(self, sidak: &Sidak) -> Check {
-        let tolerance = self.tolerance.width(self.estimate, sidak);
+        let tolerance = self
+            .tolerance
+            .width_toward(self.estimate, self.truth, sidak);
         let pass = (self.estimate - self.truth).abs() <= tolerance;
         Check {
             check: self.id,
@@ -834,6 +854,18 @@ mod tests {
         assert!((above - 2.0 * ((z * 0.1).exp() - 1.0)).abs() < 1e-12);
         assert!((below - 2.0 * (1.0 - (-z * 0.1).exp())).abs() < 1e-12);
         assert!(above > below);
+        // A chi-square term reaches (z^2 - 1) scale above the truth, scale below it.
+        let c = Tolerance::Gaussian {
+            normal_sd: 0.1,
+            chi3_sd: 0.0,
+            bound: 0.0,
+            chi1_scale: 0.2,
+        };
+        assert_eq!(c.width_toward(2.0, 1.0, &sidak), c.width(2.0, &sidak));
+        assert_eq!(c.width_toward(0.5, 1.0, &sidak), z * 0.1 + 0.2);
+        assert!(c.width_toward(0.5, 1.0, &sidak) < c.width(0.5, &sidak));
+        // Without one the two sides agree.
+        assert_eq!(t.width_toward(0.0, 1.0, &sidak), t.width(0.0, &sidak));
     }
 
     #[test]
