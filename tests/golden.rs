@@ -21,7 +21,7 @@ const PINNED: &[(&str, &str)] = &[
     ),
     (
         "report.json",
-        "6989b0029ced4dcce1827b443ff548adba950e9f13592a627e26936ab2472088",
+        "f20986265936da671c7cf580ff4dda0c71f9589247a83c4fae2c66e25421d31b",
     ),
 ];
 

@@ -16,7 +16,7 @@
 //! | --- | --- |
 //! | `misalignment` | `sqrt(chi2_3(p) lambda_max(C_rot))` |
 //! | `scale`, `nonorthogonality_rad`, `bias` per axis | `z(p)` times the delta-method sd |
-//! | `bias_field.<axis>` | Mahalanobis distance `d^2 = dc^T C_c^-1 dc` of the coefficient vector (n of them), chi-square with n degrees of freedom, as the Wilson-Hilferty normal `(d^2/n)^(1/3) ~ N(1 - 2/(9n), 2/(9n))`, two-sided `z(p)` |
+//! | `bias_field.<axis>` | Mahalanobis distance `d^2 = dc^T C_c^-1 dc` of the coefficient vector (n of them), chi-square with n degrees of freedom, as the Wilson-Hilferty normal `(d^2/n)^(1/3) ~ N(1 - 2/(9n), 2/(9n))`, two-sided `z(p)`; the band's lower edge reaches down by `(1 - lambda^(1/3)) m` where the arithmetic floor holds a share `1 - lambda` of the covariance (0 with noise; the whole band down to 0 on noise-free data) |
 //! | `bias_field_rms.<axis>` | `z(p)` times the delta-method sd; only where the converged RMS is at least [`RMS_CHECK_MIN_SD`] sds (below that the RMS of a noisy vector is biased up and not normal) |
 //! | `residual_bias_rms.<axis>` | predicted `sum_i (r_i^2 + V_i (1 - h_ii))` over segments, `r_i` the converged fit's residual, `h_ii` the leverage; `z(p)` times the delta-method sd |
 

@@ -357,7 +357,8 @@ pub enum Tolerance {
     /// normal spread, a rotation's spread (chi-square with three degrees of freedom), a
     /// fixed bound (not a spread), and the scale of a chi-square term with one degree of
     /// freedom in the estimate (its deviation from its mean, `scale (chi2_1 - 1)`, reaches
-    /// `(z(p)^2 - 1) scale`).
+    /// `(z(p)^2 - 1) scale`; below the truth at most `scale`, see
+    /// [`Tolerance::width_toward`]).
     Gaussian {
         /// Normal sd.
         normal_sd: f64,
