@@ -113,6 +113,7 @@ fn evaluate_simulated(loaded: &scenario::Loaded, truth: &SensorTruth) -> Benchma
         rows: 0,
         segments,
         longest_static: None,
+        stamps: Default::default(),
     };
     benchmark(&data, SensorKind::Accelerometer, None, 0).unwrap()
 }
@@ -155,6 +156,7 @@ fn evaluate(loaded: &scenario::Loaded, truth: &SensorTruth) -> Benchmark {
         rows: 0,
         segments,
         longest_static: None,
+        stamps: Default::default(),
     };
     benchmark(&data, SensorKind::Accelerometer, None, 0).unwrap()
 }

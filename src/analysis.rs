@@ -9,6 +9,7 @@
 //! | the thesis benchmark (Horn, Eqs. 3.1, 3.2, orientation) | [`crate::estimate::benchmark`] | [`Benchmark`] |
 //! | full calibration | [`crate::estimate::calibration`] | [`Benchmark::calibration`] |
 //! | Allan deviation (longest static stretch) | [`crate::estimate::allan`] | [`Benchmark::allan`] |
+//! | time-stamp jitter, output low-pass, lever arm | [`crate::estimate::terms`] | [`Benchmark::terms`] |
 //! | dead reckoning (gyroscope, static stretch) | [`crate::estimate::dead_reckoning`] | [`Benchmark::dead_reckoning`] |
 //!
 //! then [`crate::validate::validate`] over all of them. Adding an estimator: its pure
@@ -26,7 +27,7 @@ use nalgebra::Vector3;
 use serde::Serialize;
 
 /// Layout version of the serialised analysis (`report.json`).
-pub const REPORT_VERSION: u32 = 2;
+pub const REPORT_VERSION: u32 = 3;
 
 /// Everything the estimators found on one dataset, and its validation. Serialised as
 /// `report.json`.
@@ -158,6 +159,7 @@ fn analyze_sensor(
         Ok(c) => b.calibration = Some(c),
         Err(why) => b.calibration_not_applicable = Some(why.to_string()),
     }
+    b.terms = crate::estimate::terms::estimate_terms(dataset, data, steady);
     if let (Some(rec), Some(rate)) = (&data.longest_static, dataset.rate_hz(data.kind)) {
         b.allan = Some(allan::allan_report(rec.segment, &rec.samples, rate));
         if data.kind == SensorKind::Gyroscope {

@@ -21,7 +21,7 @@ const PINNED: &[(&str, &str)] = &[
     ),
     (
         "report.json",
-        "6989b0029ced4dcce1827b443ff548adba950e9f13592a627e26936ab2472088",
+        "7dbea4affb06a00e1670cec383a33973e7a6347d948e7b24e5a76f1a73171bed",
     ),
 ];
 

@@ -25,4 +25,5 @@ mod reading_limits;
 mod score;
 mod stability;
 mod sweep;
+mod terms;
 mod thesis;

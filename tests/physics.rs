@@ -293,6 +293,7 @@ fn physics_all_validates_and_each_accelerometer_and_lowpass_term_is_needed() {
     assert!(
         checks
             .iter()
+            .filter(|c| !c["check"].as_str().unwrap().contains(".terms."))
             .all(|c| c["note"].as_str().unwrap().contains("physics terms on"))
     );
     // Intact truth: analyze agrees.

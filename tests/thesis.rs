@@ -339,7 +339,7 @@ fn segments_whose_true_input_varies_in_the_window_are_left_out() {
     assert_eq!((g.segments, g.segments_not_steady), (4, 1));
     assert!(a.misalignment_quat.is_some() && g.misalignment_quat.is_some());
     let v = rep.validation.unwrap();
-    assert_eq!(v.checks.len(), 14);
+    assert_eq!(v.checks.len(), 16);
     assert!(v.passed(), "{:?}", v.checks);
     // Power: without the filter the accelerometer's "noise" is the motion, hundreds of mg.
     let ds = read::read_dataset(&out).unwrap();

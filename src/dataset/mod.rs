@@ -9,6 +9,7 @@ pub mod csv;
 pub mod euroc;
 pub mod manifest;
 pub mod read;
+pub mod stamps;
 
 use crate::scenario::{Loaded, SensorKind};
 use crate::sensor::{Row, SensorTruth};

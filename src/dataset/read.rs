@@ -175,6 +175,8 @@ pub struct SensorData {
     /// The samples of the longest steady segment of at least ten minutes, where the
     /// reader was asked to keep one (for the Allan deviation).
     pub longest_static: Option<LongRecord>,
+    /// Every row's time stamp, reduced (for the jitter).
+    pub stamps: super::stamps::StampStats,
 }
 
 impl SensorData {
@@ -194,6 +196,7 @@ impl SensorData {
                 rows: self.rows,
                 segments,
                 longest_static: None,
+                stamps: self.stamps,
             },
             left_out,
         )
@@ -499,6 +502,7 @@ pub fn read_sensor_keeping(
                 ),
             ));
         }
+        acc.stamp(t);
         acc.push(seg, pose, used, tr, me);
     }
     if acc.rows() == 0 {
@@ -522,6 +526,7 @@ pub struct SegmentAccumulator {
     /// Row index of the current segment's first used row.
     current_first_row: u64,
     longest: Option<LongRecord>,
+    stamps: super::stamps::StampStats,
     /// Smallest and largest true value of the current segment.
     true_range: (Vector3<f64>, Vector3<f64>),
 }
@@ -618,6 +623,11 @@ impl SegmentAccumulator {
         }
     }
 
+    /// Adds a row's time stamp (every row, in file order).
+    pub fn stamp(&mut self, t_ns: i64) {
+        self.stamps.push(t_ns);
+    }
+
     /// True if a used row of `segment` would start a new segment.
     pub fn opens_segment(&self, segment: u64) -> bool {
         self.segments.last().is_none_or(|s| s.segment != segment)
@@ -641,6 +651,7 @@ impl SegmentAccumulator {
             rows: self.rows,
             segments: self.segments,
             longest_static: self.longest,
+            stamps: self.stamps,
         }
     }
 }

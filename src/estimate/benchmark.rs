@@ -128,6 +128,8 @@ pub struct Benchmark {
     /// where the data hold one (`<sensor>.allan.<x|y|z>.{tau_s, adev, adev_lo, adev_hi}`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub allan: Option<super::allan::AllanReport>,
+    /// The injected terms beyond the thesis' model: jitter, low-pass, lever arm.
+    pub terms: super::terms::TermEstimates,
     /// Gyroscope only: attitude from the gyroscope alone over the same stretch, where it
     /// is static (`gyroscope.dead_reckoning`, see `estimate::dead_reckoning`).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -254,6 +256,7 @@ pub fn benchmark(
         segments: segs.len(),
         segments_not_steady,
         allan: None,
+        terms: Default::default(),
         dead_reckoning: None,
         misalignment_quat: r_sa.map(|q| quat_to_wxyz(&q)),
         misalignment_not_applicable: not_applicable,

@@ -20,6 +20,7 @@
 //! | [`benchmark::benchmark`] | Ch. 3 | all of the above on one sensor's segments |
 //! | [`calibration::calibrate`] | beyond the thesis | misalignment, scale, non-orthogonality, bias, bias field, g-sensitivity by linear least squares on the segment means |
 //! | [`allan::allan_report`] | beyond the thesis | overlapping Allan deviation of the longest static stretch, noise terms read off its slopes (Kalibr's `imu.yaml`) |
+//! | [`terms::estimate_terms`] | beyond the thesis | time-stamp jitter, the output low-pass filter's lag-1 autocorrelation, the accelerometer's lever arm (closed forms on the data) |
 //! | [`dead_reckoning::dead_reckoning`] | beyond the thesis | gyroscope-only attitude integrated with quaternions over a static stretch: error angle, heading and tilt drift |
 //!
 //! Where the printed thesis has slips, the SPEC's corrections are used:
@@ -40,6 +41,7 @@ pub mod calibration;
 pub mod dead_reckoning;
 pub mod horn;
 pub mod stats;
+pub mod terms;
 pub mod tilt;
 
 pub use horn::{DEGENERACY_THRESHOLD, Degeneracy, HornError, angle_between, horn};

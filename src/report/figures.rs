@@ -1402,6 +1402,7 @@ mod tests {
             misalignment_angle_deg: None,
             calibration: None,
             calibration_not_applicable: None,
+            terms: Default::default(),
             noise_std: [0.0; 3],
             expected_quantization_std: None,
             bias_rms: crate::estimate::benchmark::BiasRms {

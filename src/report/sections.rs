@@ -419,6 +419,12 @@ fn check_unit(c: &Check) -> (&'static str, f64) {
         Q::WhiteNoiseDensity => sensor("mg/√Hz", "deg/s/√Hz"),
         Q::RandomWalk => sensor("mg/√s", "deg/s/√s"),
         Q::GSensitivity => ("deg/s/g", 1.0),
+        Q::TimeJitterNs | Q::TimeOffsetNs => ("ns", 1.0),
+        Q::LowpassLag1Autocorrelation => ("1", 1.0),
+        Q::LeverArmCentripetalM => ("m", 1.0),
+        Q::TemperatureBiasPerK => sensor("mg/K", "deg/s/K"),
+        Q::TemperatureScalePerK => ("1/K", 1.0),
+        Q::EarthRate => ("deg/s", 1.0),
     }
 }
 
@@ -501,7 +507,11 @@ fn validation(v: Option<&Validation>) -> Section {
             v.confidence,
             v.per_check_confidence
         ),
-        notes: Vec::new(),
+        notes: v
+            .not_applicable
+            .iter()
+            .map(|c| format!("Not checked, {}: {}", c.check, c.note))
+            .collect(),
         tables: vec![t],
     }
 }

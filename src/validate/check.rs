@@ -65,6 +65,9 @@ pub enum Estimator {
     Allan,
     /// The gyroscope's dead reckoning (`dead_reckoning.`).
     DeadReckoning,
+    /// The injected terms beyond the thesis' model (`terms.`): jitter, low-pass, lever
+    /// arm, temperature, Earth rate, time offset.
+    Terms,
 }
 
 /// The estimated quantity.
@@ -102,11 +105,25 @@ pub enum Quantity {
     WhiteNoiseDensity,
     /// `integrated_angle`: the rate's integral over the stretch.
     IntegratedAngle,
+    /// `time_jitter_ns`: the time stamps' RMS residual from the nominal grid.
+    TimeJitterNs,
+    /// `lowpass_lag1_autocorrelation`: of a static stretch's noise.
+    LowpassLag1Autocorrelation,
+    /// `lever_arm_centripetal_m`: the lever arm's centripetal term `M P r` in S, metres.
+    LeverArmCentripetalM,
+    /// `temperature_bias_per_k`.
+    TemperatureBiasPerK,
+    /// `temperature_scale_per_k`.
+    TemperatureScalePerK,
+    /// `earth_rate`: the Earth's rotation seen by the gyroscope.
+    EarthRate,
+    /// `time_offset_ns`: between the streams.
+    TimeOffsetNs,
 }
 
 impl Quantity {
     /// Every quantity, in declaration order.
-    pub const ALL: [Quantity; 16] = [
+    pub const ALL: [Quantity; 23] = [
         Quantity::Misalignment,
         Quantity::Scale,
         Quantity::NonorthogonalityRad,
@@ -123,6 +140,13 @@ impl Quantity {
         Quantity::Adev,
         Quantity::WhiteNoiseDensity,
         Quantity::IntegratedAngle,
+        Quantity::TimeJitterNs,
+        Quantity::LowpassLag1Autocorrelation,
+        Quantity::LeverArmCentripetalM,
+        Quantity::TemperatureBiasPerK,
+        Quantity::TemperatureScalePerK,
+        Quantity::EarthRate,
+        Quantity::TimeOffsetNs,
     ];
 
     fn name(self) -> &'static str {
@@ -143,6 +167,13 @@ impl Quantity {
             Quantity::Adev => "adev",
             Quantity::WhiteNoiseDensity => "white_noise_density",
             Quantity::IntegratedAngle => "integrated_angle",
+            Quantity::TimeJitterNs => "time_jitter_ns",
+            Quantity::LowpassLag1Autocorrelation => "lowpass_lag1_autocorrelation",
+            Quantity::LeverArmCentripetalM => "lever_arm_centripetal_m",
+            Quantity::TemperatureBiasPerK => "temperature_bias_per_k",
+            Quantity::TemperatureScalePerK => "temperature_scale_per_k",
+            Quantity::EarthRate => "earth_rate",
+            Quantity::TimeOffsetNs => "time_offset_ns",
         }
     }
 }
@@ -260,6 +291,7 @@ impl Estimator {
             Estimator::Calibration => "calibration.",
             Estimator::Allan => "allan.",
             Estimator::DeadReckoning => "dead_reckoning.",
+            Estimator::Terms => "terms.",
         }
     }
 }
@@ -319,6 +351,7 @@ impl FromStr for CheckId {
             Estimator::Calibration,
             Estimator::Allan,
             Estimator::DeadReckoning,
+            Estimator::Terms,
         ]
         .into_iter()
         .find_map(|e| rest.strip_prefix(e.prefix()).map(|r| (e, r)))
@@ -707,6 +740,19 @@ mod tests {
                     },
                 ),
                 "accelerometer.orientation.17.theta_deg",
+            ),
+            (
+                gyro(Estimator::Terms, Quantity::TimeJitterNs, Part::Whole),
+                "gyroscope.terms.time_jitter_ns",
+            ),
+            (
+                id(
+                    Estimator::Terms,
+                    Quantity::LeverArmCentripetalM,
+                    Part::Whole,
+                )
+                .axis(1),
+                "accelerometer.terms.lever_arm_centripetal_m.y",
             ),
         ] {
             assert_eq!(got.to_string(), want);

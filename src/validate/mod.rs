@@ -29,6 +29,7 @@ pub mod check;
 pub mod dead_reckoning;
 pub mod orientation;
 pub mod quantized;
+pub mod terms;
 
 pub use check::{
     Angle, Axis, Check, CheckId, Estimator, Item, Measured, Measurement, Part, PoseAngle, Quantity,
@@ -59,6 +60,9 @@ pub struct Validation {
     /// The checks (`{check, estimate, truth, tolerance, pass, note}` each).
     #[serde(serialize_with = "check::serialize_validation_checks")]
     pub checks: Vec<Check>,
+    /// Injected terms these data cannot check, each with the reason (`{check, reason}`).
+    #[serde(serialize_with = "terms::serialize_not_applicable")]
+    pub not_applicable: Vec<Check>,
 }
 
 impl Validation {
@@ -889,12 +893,15 @@ pub fn validate(
         }
     }
     made.extend(long_stretch_checks(truth, scenario, benches));
+    let (term_checks, not_applicable) = terms::term_checks(truth, scenario, benches, &made);
+    made.extend(term_checks);
     // Sidak over the checks actually made.
     let (sidak, checks) = check::finish(confidence, made.into_iter().map(Item::Made).collect());
     Validation {
         confidence,
         per_check_confidence: sidak.per_check_confidence,
         checks,
+        not_applicable,
     }
 }
 

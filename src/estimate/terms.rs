@@ -1,0 +1,303 @@
+//! Estimators of the injected terms the thesis benchmark does not recover: time-stamp
+//! jitter, the output low-pass filter and the accelerometer's lever arm. Each is a closed
+//! form on the data alone (no truth); [`crate::validate::terms`] checks them.
+//!
+//! | term | estimator | data |
+//! | --- | --- | --- |
+//! | time-stamp jitter | `sqrt((Var(d) - Var(P)) / 2)`, `d` the stamps' consecutive differences, `P` the nominal grid's (`round(k 1e9 / rate)`), the first row (clamped at 0) left out | every row's `t_ns`, reduced by the reader |
+//! | output low-pass | lag-1 autocorrelation of the noise, each block of [`LOWPASS_BLOCK`] samples about its own mean | the longest static stretch |
+//! | lever arm (accelerometer) | least-squares slope of the segment means on `omega^2` over the steady segments that share the rotations' gravity direction (rotations about the vertical and holds at their pose): `omega^2 P r / g` in S | steady segment means |
+
+use crate::dataset::read::{Dataset, LongRecord, SegmentStats, SensorData};
+use crate::dataset::stamps::StampStats;
+use crate::scenario::SensorKind;
+use nalgebra::Vector3;
+use serde::Serialize;
+
+/// Samples per block of the low-pass estimator: one second at 100 Hz, short enough that
+/// drift and a temperature ramp barely move inside a block, long enough that removing
+/// each block's mean costs little (its effect is in the prediction, exactly).
+pub const LOWPASS_BLOCK: usize = 100;
+
+/// The time-stamp jitter as the stamps show it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct JitterEstimate {
+    /// Stamp differences used (every row but the first two: the first stamp is clamped at 0).
+    pub samples: u64,
+    /// The jitter's std, ns: `sqrt((Var(d) - Var(P)) / 2)` of the differences.
+    pub rms_ns: f64,
+    /// Mean difference minus the nominal grid's, ns (0 but for the ends' jitter).
+    pub mean_ns: f64,
+}
+
+/// The lag-1 autocorrelation of a static stretch's noise.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LowpassEstimate {
+    /// The stretch's segment.
+    pub segment: u64,
+    /// Samples used (whole blocks).
+    pub samples: u64,
+    /// Samples per block.
+    pub block: usize,
+    /// Per axis, `sum d_i d_(i+1) / sum d_i^2` with `d` the sample minus its block's mean;
+    /// null where the output is constant.
+    pub lag1_autocorrelation: [Option<f64>; 3],
+}
+
+/// The accelerometer's centripetal term.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LeverArmEstimate {
+    /// The segments fitted (all with the same gravity direction in A).
+    pub segments: Vec<u64>,
+    /// Their `omega^2`, (rad/s)^2 (0 for a hold).
+    pub omega2_rad2_per_s2: Vec<f64>,
+    /// The common axis of the rotations in A (a unit vector).
+    pub axis_a: [f64; 3],
+    /// Slope of the means on `omega^2` times standard gravity: `M P r` in S, metres
+    /// (`P` the projection off the rotation axis, `M` the sensor's scale and alignment).
+    pub centripetal_s_m: [f64; 3],
+}
+
+/// Every estimate of this module on one sensor, or why it could not be made.
+#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+pub struct TermEstimates {
+    /// Time-stamp jitter.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub jitter: Option<JitterEstimate>,
+    /// Why there is no jitter estimate.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub jitter_not_applicable: Option<String>,
+    /// Output low-pass filter.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lowpass: Option<LowpassEstimate>,
+    /// Why there is no low-pass estimate.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lowpass_not_applicable: Option<String>,
+    /// Lever arm (accelerometer).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lever_arm: Option<LeverArmEstimate>,
+    /// Why there is no lever-arm estimate (accelerometer).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lever_arm_not_applicable: Option<String>,
+}
+
+/// Every estimator of this module on one sensor of a dataset: `steady` its steady
+/// segments, `data` the full record (for the stamps and the long static stretch).
+pub fn estimate_terms(dataset: &Dataset, data: &SensorData, steady: &SensorData) -> TermEstimates {
+    let mut out = TermEstimates::default();
+    match dataset.rate_hz(data.kind) {
+        None => out.jitter_not_applicable = Some("no output data rate".into()),
+        Some(rate) => match jitter(&data.stamps, rate) {
+            Some(j) => out.jitter = Some(j),
+            None => out.jitter_not_applicable = Some("fewer than three rows".into()),
+        },
+    }
+    match &data.longest_static {
+        Some(rec) => match lowpass(rec) {
+            Some(l) => out.lowpass = Some(l),
+            None => {
+                out.lowpass_not_applicable = Some(format!(
+                    "the static stretch has fewer than {LOWPASS_BLOCK} samples"
+                ))
+            }
+        },
+        None => {
+            out.lowpass_not_applicable = Some(
+                "no static stretch of ten minutes or more to read the noise's correlation on"
+                    .into(),
+            )
+        }
+    }
+    if data.kind == SensorKind::Accelerometer {
+        match lever_arm(&steady.segments, dataset.scenario.gravity_mps2) {
+            Ok(l) => out.lever_arm = Some(l),
+            Err(why) => out.lever_arm_not_applicable = Some(why),
+        }
+    }
+    out
+}
+
+/// The jitter from the stamps' consecutive differences `d_k = P_k + e_k - e_(k-1)`, `P_k`
+/// the nominal grid's own differences (`round(k 1e9 / rate)` steps by the period's floor
+/// or ceiling): with independent jitter `e`, `Var(d) = Var(P) + 2 Var(e)`, and `Var(P)`
+/// is that of the nominal grid over the same rows, computed the same way (so a grid
+/// without jitter gives exactly 0). `None` for fewer than three rows.
+pub fn jitter(stamps: &StampStats, rate_hz: f64) -> Option<JitterEstimate> {
+    if stamps.count == 0 {
+        return None;
+    }
+    let mut grid = StampStats::default();
+    for k in 0..stamps.count + 2 {
+        grid.push(crate::time::sample_time_ns(k, rate_hz));
+    }
+    let n = stamps.count as f64;
+    let excess = (stamps.m2_ns2 - grid.m2_ns2) / n;
+    Some(JitterEstimate {
+        samples: stamps.count,
+        rms_ns: (excess / 2.0).max(0.0).sqrt(),
+        mean_ns: stamps.mean_ns - grid.mean_ns,
+    })
+}
+
+/// The lag-1 autocorrelation of a static stretch, blockwise about each block's mean;
+/// `None` for a stretch shorter than one block.
+pub fn lowpass(rec: &LongRecord) -> Option<LowpassEstimate> {
+    let blocks = rec.samples.len() / LOWPASS_BLOCK;
+    if blocks == 0 {
+        return None;
+    }
+    let (mut s0, mut s1) = ([0.0f64; 3], [0.0f64; 3]);
+    for b in rec.samples.chunks_exact(LOWPASS_BLOCK) {
+        for j in 0..3 {
+            let mean = b.iter().map(|x| x[j]).sum::<f64>() / LOWPASS_BLOCK as f64;
+            let mut prev: Option<f64> = None;
+            for x in b {
+                let d = x[j] - mean;
+                s0[j] += d * d;
+                if let Some(p) = prev {
+                    s1[j] += p * d;
+                }
+                prev = Some(d);
+            }
+        }
+    }
+    Some(LowpassEstimate {
+        segment: rec.segment,
+        samples: (blocks * LOWPASS_BLOCK) as u64,
+        block: LOWPASS_BLOCK,
+        lag1_autocorrelation: std::array::from_fn(|j| (s0[j] > 0.0).then(|| s1[j] / s0[j])),
+    })
+}
+
+/// The rotation axis in A of a rotation segment: `u(phi, psi)` (the arm turns about it,
+/// and a rotation leaves its own axis fixed, so it is the same in W and A).
+pub fn rotation_axis_a(s: &SegmentStats) -> Vector3<f64> {
+    let (p, q) = (s.phi_deg.to_radians(), s.psi_deg.to_radians());
+    Vector3::new(p.cos() * q.cos(), p.cos() * q.sin(), p.sin())
+}
+
+/// The segments the lever-arm fit uses, in order: the steady rotations (their gravity in
+/// A is constant only about the vertical) and every steady segment with the same mean
+/// ideal reading, the first rotation's.
+pub fn lever_arm_segments(segs: &[SegmentStats]) -> Vec<&SegmentStats> {
+    let Some(first) = segs.iter().find(|s| s.rate_dps != 0.0) else {
+        return Vec::new();
+    };
+    let g = first.mean_true;
+    segs.iter()
+        .filter(|s| (s.mean_true - g).amax() <= 1e-9)
+        .filter(|s| {
+            s.rate_dps == 0.0 || rotation_axis_a(s).cross(&rotation_axis_a(first)).norm() < 1e-9
+        })
+        .collect()
+}
+
+/// The lever arm's centripetal term on an accelerometer's steady segments: the slope of
+/// the segment means on `omega^2` (ordinary least squares, per axis) among the segments
+/// with the first steady rotation's gravity direction, times `gravity_mps2`.
+///
+/// # Errors
+/// Why not: no steady rotation, or fewer than two distinct rates.
+pub fn lever_arm(segs: &[SegmentStats], gravity_mps2: f64) -> Result<LeverArmEstimate, String> {
+    let used = lever_arm_segments(segs);
+    let Some(first) = used.iter().find(|s| s.rate_dps != 0.0) else {
+        return Err("no steady rotation: the centripetal term needs a rotation about the vertical (the only one that keeps gravity still in A)".into());
+    };
+    let x: Vec<f64> = used
+        .iter()
+        .map(|s| s.rate_dps.to_radians().powi(2))
+        .collect();
+    let means: Vec<Vector3<f64>> = used.iter().map(|s| s.mean_meas).collect();
+    let slope = ls_slope(&x, &means)
+        .ok_or_else(|| "the steady rotations about the vertical and holds at their pose have one rate: the slope on omega^2 needs two".to_string())?;
+    Ok(LeverArmEstimate {
+        segments: used.iter().map(|s| s.segment).collect(),
+        omega2_rad2_per_s2: x,
+        axis_a: rotation_axis_a(first).into(),
+        centripetal_s_m: (slope * gravity_mps2).into(),
+    })
+}
+
+/// The weights `a_i` of the least-squares slope `sum a_i y_i` of `y` on `x` (with an
+/// intercept); `None` when `x` has no spread.
+pub fn ls_slope_weights(x: &[f64]) -> Option<Vec<f64>> {
+    let n = x.len() as f64;
+    let mean = x.iter().sum::<f64>() / n;
+    let sxx: f64 = x.iter().map(|v| (v - mean).powi(2)).sum();
+    let spread = x.iter().fold(0.0f64, |m, v| m.max((v - mean).abs()));
+    (spread > 1e-12 * (1.0 + mean.abs()) && sxx > 0.0)
+        .then(|| x.iter().map(|v| (v - mean) / sxx).collect())
+}
+
+/// The least-squares slope of `y` (per axis) on `x`. The values are taken relative to the
+/// first (the weights sum to 0 only to round-off), so equal values give exactly 0.
+pub fn ls_slope(x: &[f64], y: &[Vector3<f64>]) -> Option<Vector3<f64>> {
+    let a = ls_slope_weights(x)?;
+    let y0 = *y.first()?;
+    Some(a.iter().zip(y).map(|(a, y)| (y - y0) * *a).sum())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn jitter_of_the_nominal_grid_is_exactly_zero_and_of_alternating_offsets_is_their_size() {
+        for rate in [100.0, 333.0, 1000.0 / 7.0] {
+            let mut s = StampStats::default();
+            for k in 0..1000 {
+                s.push(crate::time::sample_time_ns(k, rate));
+            }
+            let j = jitter(&s, rate).unwrap();
+            assert_eq!((j.samples, j.rms_ns, j.mean_ns), (998, 0.0, 0.0), "{rate}");
+        }
+        // +-7 ns alternating: differences +-14 about the period, Var(d) = 196 = 2 * 7^2 * 2;
+        // independent jitter of std 7 would give 2 * 49: this estimator reads it as 7 sqrt(2).
+        let mut s = StampStats::default();
+        for k in 0..1001u64 {
+            s.push(crate::time::sample_time_ns(k, 100.0) + if k % 2 == 0 { 7 } else { -7 });
+        }
+        let j = jitter(&s, 100.0).unwrap();
+        assert!((j.rms_ns - 7.0 * 2f64.sqrt()).abs() < 0.02, "{}", j.rms_ns);
+        assert!(jitter(&StampStats::default(), 100.0).is_none());
+    }
+
+    #[test]
+    fn lag1_autocorrelation_of_a_one_pole_filter_is_near_its_pole() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, StandardNormal};
+        let mut r = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let p = 0.6;
+        let mut y = 0.0;
+        let samples: Vec<[f64; 3]> = (0..200_000)
+            .map(|_| {
+                let x: f64 = StandardNormal.sample(&mut r);
+                y = p * y + (1.0 - p) * x;
+                [y, 1.0, x]
+            })
+            .collect();
+        let est = lowpass(&LongRecord {
+            segment: 0,
+            first_row: 0,
+            samples,
+        })
+        .unwrap();
+        let [a, b, c] = est.lag1_autocorrelation;
+        // Block-mean removal lowers it by about (1 + p) / (1 - p) / block = 0.04.
+        assert!((a.unwrap() - p).abs() < 0.05, "{a:?}");
+        assert_eq!(b, None);
+        assert!(c.unwrap().abs() < 0.02);
+    }
+
+    #[test]
+    fn the_slope_on_omega_squared_is_exact_on_exact_means() {
+        let x = [0.0, 1.0, 4.0];
+        let y: Vec<Vector3<f64>> = x
+            .iter()
+            .map(|v| Vector3::new(1.0 + 2.0 * v, -v, 3.0))
+            .collect();
+        let s = ls_slope(&x, &y).unwrap();
+        assert!((s - Vector3::new(2.0, -1.0, 0.0)).amax() < 1e-15);
+        assert!(ls_slope(&[2.0, 2.0], &y[..2]).is_none());
+    }
+}

@@ -1,0 +1,250 @@
+//! The injected terms beyond the thesis' model (time-stamp jitter, output low-pass, lever
+//! arm, temperature, Earth rate, time offset): every one injected is a check or a
+//! not-applicable entry with its reason; the checks pass on correct truth over seeds
+//! (size), fail on a wrong one (power) and hold on noise-free data.
+
+use crate::common::*;
+use imubench::analysis::{Analysis, analyze};
+use imubench::dataset::read::Dataset;
+use imubench::pipeline::simulate_in_memory;
+use imubench::scenario::SensorKind;
+use imubench::sensor::physics::LowpassTruth;
+use imubench::validate::terms::{CONVERTER_KEYS, TRUTH_KEY_CHECKS};
+use imubench::validate::{Check, Estimator, Quantity};
+
+const CONF: f64 = imubench::validate::DEFAULT_CONFIDENCE;
+
+fn every_term(sets: &[&str]) -> Dataset {
+    simulate_in_memory(&load(&preset("every-term"), sets))
+}
+
+fn terms_checks(a: &Analysis) -> Vec<&Check> {
+    let v = a.validation.as_ref().unwrap();
+    v.checks
+        .iter()
+        .filter(|c| c.check.estimator == Estimator::Terms)
+        .collect()
+}
+
+/// True if some made check of `kind` on `q` failed.
+fn fails(a: &Analysis, kind: SensorKind, q: Quantity) -> bool {
+    let v = a.validation.as_ref().unwrap();
+    let on: Vec<_> = v
+        .checks
+        .iter()
+        .filter(|c| c.check.sensor == kind && c.check.quantity == q)
+        .collect();
+    assert!(!on.is_empty(), "no {q:?} check on the {}", kind.key());
+    on.iter().any(|c| c.failed())
+}
+
+/// True if a JSON value holds a non-zero number (or a non-empty profile) anywhere.
+fn nonzero(v: &serde_json::Value) -> bool {
+    match v {
+        serde_json::Value::Number(n) => n.as_f64() != Some(0.0),
+        serde_json::Value::Array(a) => a.iter().any(nonzero),
+        serde_json::Value::Object(o) => o.values().any(nonzero),
+        serde_json::Value::Null => false,
+        _ => true,
+    }
+}
+
+#[test]
+fn every_injected_truth_key_of_every_term_is_a_check_or_not_applicable_with_a_reason() {
+    let ds = every_term(&[]);
+    let a = analyze(&ds, CONF).unwrap();
+    let v = a.validation.as_ref().unwrap();
+    assert!(
+        v.passed(),
+        "{:?}",
+        v.checks.iter().filter(|c| c.failed()).collect::<Vec<_>>()
+    );
+    let truth = serde_json::to_value(ds.manifest.truth.as_ref().unwrap()).unwrap();
+    let mut covered = 0;
+    for kind in SensorKind::ALL {
+        let entry = truth[kind.key()].as_object().unwrap();
+        for (key, value) in entry {
+            if CONVERTER_KEYS.contains(&key.as_str()) || !nonzero(value) {
+                continue;
+            }
+            let quantities = TRUTH_KEY_CHECKS
+                .iter()
+                .find(|(k, _)| k == key)
+                .map(|(_, q)| *q)
+                .unwrap_or_else(|| panic!("truth key {key} has no entry in TRUTH_KEY_CHECKS"));
+            let made = v
+                .checks
+                .iter()
+                .any(|c| c.check.sensor == kind && quantities.contains(&c.check.quantity));
+            let na: Vec<_> = v
+                .not_applicable
+                .iter()
+                .filter(|c| c.check.sensor == kind && quantities.contains(&c.check.quantity))
+                .collect();
+            assert!(
+                made || !na.is_empty(),
+                "{}.{key} is injected but neither checked nor not applicable",
+                kind.key()
+            );
+            for c in na {
+                assert!(c.note.len() > 20, "{}: a reason, not {:?}", c.check, c.note);
+            }
+            covered += 1;
+        }
+    }
+    // Both sensors' classic terms plus jitter, lever arm, Earth rate, temperature, low-pass
+    // and the time offset.
+    assert!(covered >= 24, "{covered}");
+    // The terms that have an estimator are checks, not entries.
+    for (kind, q) in [
+        (SensorKind::Accelerometer, Quantity::TimeJitterNs),
+        (SensorKind::Gyroscope, Quantity::TimeJitterNs),
+        (
+            SensorKind::Accelerometer,
+            Quantity::LowpassLag1Autocorrelation,
+        ),
+        (SensorKind::Gyroscope, Quantity::LowpassLag1Autocorrelation),
+        (SensorKind::Accelerometer, Quantity::LeverArmCentripetalM),
+    ] {
+        assert!(!fails(&a, kind, q));
+    }
+    // What is left unchecked on every-term, pinned: a new gap must be seen here.
+    let mut left: Vec<String> = v
+        .not_applicable
+        .iter()
+        .map(|c| c.check.to_string())
+        .collect();
+    left.sort();
+    assert_eq!(
+        left,
+        [
+            "accelerometer.terms.temperature_bias_per_k",
+            "accelerometer.terms.temperature_scale_per_k",
+            "gyroscope.allan.random_walk",
+            "gyroscope.calibration.bias_field",
+            "gyroscope.terms.earth_rate",
+            "gyroscope.terms.temperature_bias_per_k",
+            "gyroscope.terms.temperature_scale_per_k",
+            "gyroscope.terms.time_offset_ns",
+        ]
+    );
+    // report.json carries the entries with their reasons.
+    let json: serde_json::Value = serde_json::from_slice(&imubench::report::to_json(&a)).unwrap();
+    let na = json["validation"]["not_applicable"].as_array().unwrap();
+    assert!(na.iter().any(|e| e["check"] == "gyroscope.terms.earth_rate"
+        && e["reason"].as_str().unwrap().contains("s of averaging")));
+}
+
+#[test]
+fn term_checks_pass_on_correct_truth_over_seeds() {
+    for seed in ["1", "2", "3"] {
+        let ds = every_term(&[&format!("scenario.seed={seed}")]);
+        let a = analyze(&ds, CONF).unwrap();
+        let checks = terms_checks(&a);
+        assert!(checks.len() >= 11, "seed {seed}: {}", checks.len());
+        for c in checks {
+            assert!(c.passed(), "seed {seed}: {c:?}");
+        }
+    }
+}
+
+/// The analysis of `ds` with sensor `kind`'s truth changed by `f`.
+fn with_truth(
+    ds: &Dataset,
+    kind: SensorKind,
+    f: impl FnOnce(&mut imubench::sensor::SensorTruth),
+) -> Analysis {
+    let mut d = ds.clone();
+    f(d.manifest.truth.as_mut().unwrap().get_mut(&kind).unwrap());
+    analyze(&d, CONF).unwrap()
+}
+
+#[test]
+fn a_wrong_term_truth_fails_its_check() {
+    let ds = every_term(&[]);
+    use Quantity::*;
+    use SensorKind::*;
+    for kind in SensorKind::ALL {
+        let a = with_truth(&ds, kind, |t| t.time_jitter_ns *= 2.0);
+        assert!(fails(&a, kind, TimeJitterNs), "{kind:?} jitter 2x");
+        let a = with_truth(&ds, kind, |t| t.time_jitter_ns = 0.0);
+        assert!(fails(&a, kind, TimeJitterNs), "{kind:?} jitter 0");
+        let a = with_truth(&ds, kind, |t| {
+            let l = t.lowpass.unwrap();
+            t.lowpass = Some(LowpassTruth::resolve(2.0 * l.cutoff_hz, l.order, t.rate_hz));
+        });
+        assert!(
+            fails(&a, kind, LowpassLag1Autocorrelation),
+            "{kind:?} cutoff 2x"
+        );
+        let a = with_truth(&ds, kind, |t| t.lowpass = None);
+        assert!(
+            fails(&a, kind, LowpassLag1Autocorrelation),
+            "{kind:?} no filter"
+        );
+    }
+    let a = with_truth(&ds, Accelerometer, |t| {
+        t.lever_arm_m = t.lever_arm_m.map(|v| 2.0 * v)
+    });
+    assert!(
+        fails(&a, Accelerometer, LeverArmCentripetalM),
+        "lever arm 2x"
+    );
+    let a = with_truth(&ds, Accelerometer, |t| t.lever_arm_m = [0.0; 3]);
+    assert!(
+        fails(&a, Accelerometer, LeverArmCentripetalM),
+        "lever arm 0"
+    );
+    // A 20% error in the lever arm is caught too: its tolerance is a few mm on 36 mm.
+    let a = with_truth(&ds, Accelerometer, |t| {
+        t.lever_arm_m = t.lever_arm_m.map(|v| 1.2 * v)
+    });
+    assert!(
+        fails(&a, Accelerometer, LeverArmCentripetalM),
+        "lever arm 1.2x"
+    );
+}
+
+#[test]
+fn noise_free_data_pass_the_term_checks_exactly() {
+    let mut l = load(&preset("every-term"), &[]);
+    l.scenario = l.scenario.ideal();
+    let ds = simulate_in_memory(&l);
+    let a = analyze(&ds, CONF).unwrap();
+    let checks = terms_checks(&a);
+    // Jitter (both sensors, 0 exactly) and the lever arm's slope (0: no term, identical
+    // quantized means); the low-pass has no noise to read.
+    assert_eq!(checks.len(), 5, "{checks:?}");
+    for c in &checks {
+        assert!(c.passed(), "{c:?}");
+        assert_eq!(c.numbers().estimate, 0.0, "{c:?}");
+    }
+    assert!(a.validation.as_ref().unwrap().not_applicable.is_empty());
+}
+
+#[test]
+fn the_lever_arm_and_low_pass_checks_hold_without_drift_and_with_one_rate_are_left_out() {
+    // Zero-noise, drift-free but otherwise every-term: the lever-arm slope is exact to the
+    // quantization bias bound.
+    let quiet = every_term(&[
+        "accelerometer.noise_density_ug_rthz=[0.0, 0.0, 0.0]",
+        "accelerometer.random_walk_ug_rths=[0.0, 0.0, 0.0]",
+        "accelerometer.bias_instability.std_mg=0.0",
+        "accelerometer.bits=24",
+    ]);
+    let a = analyze(&quiet, CONF).unwrap();
+    assert!(!fails(
+        &a,
+        SensorKind::Accelerometer,
+        Quantity::LeverArmCentripetalM
+    ));
+    let v = a.validation.as_ref().unwrap();
+    // No noise: the accelerometer's low-pass cannot be read, and says so.
+    assert!(
+        v.not_applicable
+            .iter()
+            .any(|c| c.check.sensor == SensorKind::Accelerometer
+                && c.check.quantity == Quantity::LowpassLag1Autocorrelation
+                && c.note.contains("below the LSB"))
+    );
+}
