@@ -21,7 +21,7 @@ const PINNED: &[(&str, &str)] = &[
     ),
     (
         "report.json",
-        "7dbea4affb06a00e1670cec383a33973e7a6347d948e7b24e5a76f1a73171bed",
+        "7314660a1b3032dc1573e97af06233bd542fcc84ce7d0ee7bb5a0285eb3547e8",
     ),
 ];
 

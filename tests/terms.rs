@@ -248,3 +248,18 @@ fn the_lever_arm_and_low_pass_checks_hold_without_drift_and_with_one_rate_are_le
                 && c.note.contains("below the LSB"))
     );
 }
+
+/// The heavy version of [`term_checks_pass_on_correct_truth_over_seeds`]: 100 seeds of
+/// every-term; a run's `terms.` checks (about 11 of some 700, Sidak-corrected at 0.99)
+/// should fail together in well under 1% of runs: at most 3 of 100 allowed.
+#[test]
+#[ignore = "heavy Monte Carlo: 100 runs of every-term"]
+fn term_checks_false_alarm_rate_over_100_seeds() {
+    let mut failed_runs = 0;
+    for seed in 1..=100u64 {
+        let ds = every_term(&[&format!("scenario.seed={seed}")]);
+        let a = analyze(&ds, CONF).unwrap();
+        failed_runs += terms_checks(&a).iter().any(|c| c.failed()) as u32;
+    }
+    assert!(failed_runs <= 3, "{failed_runs} of 100 runs");
+}

@@ -211,9 +211,13 @@ fn estimator_of(q: Quantity) -> Estimator {
     use Quantity as Q;
     match q {
         Q::RandomWalk | Q::BiasInstability | Q::WhiteNoiseDensity | Q::Adev => Estimator::Allan,
-        Q::BiasField | Q::BiasFieldRms | Q::GSensitivity | Q::ResidualBiasRms => {
-            Estimator::Calibration
-        }
+        Q::Scale
+        | Q::NonorthogonalityRad
+        | Q::Bias
+        | Q::BiasField
+        | Q::BiasFieldRms
+        | Q::GSensitivity
+        | Q::ResidualBiasRms => Estimator::Calibration,
         Q::TimeJitterNs
         | Q::LowpassLag1Autocorrelation
         | Q::LeverArmCentripetalM
@@ -225,12 +229,34 @@ fn estimator_of(q: Quantity) -> Estimator {
     }
 }
 
+/// A reason without the "not applicable: " its source starts it with (this entry says it).
+fn plain(why: &str) -> &str {
+    why.trim_start_matches("Horn not applicable: ")
+        .trim_start_matches("not applicable: ")
+}
+
 /// Why no check covers quantity `q` of an injected term on this record.
 fn uncovered_reason(q: Quantity, bench: &Benchmark) -> String {
+    let cal = || {
+        bench
+            .calibration_not_applicable
+            .clone()
+            .map(|why| format!("the full calibration is not applicable: {}", plain(&why)))
+    };
     let slope = match q {
         Quantity::RandomWalk => "+1/2 (random walk)",
         Quantity::BiasInstability => "flat (bias instability)",
-        _ => return "no estimator made a check of it on these data".into(),
+        Quantity::Misalignment => {
+            return bench
+                .misalignment_not_applicable
+                .clone()
+                .map(|why| format!("Horn's rotation is not applicable: {}", plain(&why)))
+                .or_else(cal)
+                .unwrap_or_else(|| "no estimator made a check of it on these data".into());
+        }
+        _ => {
+            return cal().unwrap_or_else(|| "no estimator made a check of it on these data".into());
+        }
     };
     match &bench.allan {
         None => {
@@ -251,13 +277,14 @@ fn calibration_left_out(kind: SensorKind, t: &SensorTruth, bench: &Benchmark) ->
         bench
             .calibration_not_applicable
             .clone()
+            .map(|why| plain(&why).to_string())
             .unwrap_or_else(|| "no full calibration".into())
     };
     let cid = |q| CheckId::new(kind, Estimator::Calibration, q, Part::Whole);
     let mut out = Vec::new();
     if t.bias_field.degree >= 2 && cal.is_none_or(|c| c.bias_field.is_none()) {
         let why = cal.map_or_else(no_cal, |c| {
-            c.bias_field_not_fitted.clone().unwrap_or_default()
+            plain(&c.bias_field_not_fitted.clone().unwrap_or_default()).to_string()
         });
         out.push(not_applicable(
             cid(Quantity::BiasField),
@@ -268,7 +295,7 @@ fn calibration_left_out(kind: SensorKind, t: &SensorTruth, bench: &Benchmark) ->
         && cal.is_none_or(|c| c.g_sensitivity.is_none())
     {
         let why = cal.map_or_else(no_cal, |c| {
-            c.g_sensitivity_not_fitted.clone().unwrap_or_default()
+            plain(&c.g_sensitivity_not_fitted.clone().unwrap_or_default()).to_string()
         });
         out.push(not_applicable(
             cid(Quantity::GSensitivity),
