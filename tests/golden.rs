@@ -21,7 +21,7 @@ const PINNED: &[(&str, &str)] = &[
     ),
     (
         "report.json",
-        "f20986265936da671c7cf580ff4dda0c71f9589247a83c4fae2c66e25421d31b",
+        "7314660a1b3032dc1573e97af06233bd542fcc84ce7d0ee7bb5a0285eb3547e8",
     ),
 ];
 

@@ -29,4 +29,5 @@ mod selftest;
 mod spread;
 mod stability;
 mod sweep;
+mod terms;
 mod thesis;
