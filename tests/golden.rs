@@ -21,7 +21,7 @@ const PINNED: &[(&str, &str)] = &[
     ),
     (
         "report.json",
-        "7314660a1b3032dc1573e97af06233bd542fcc84ce7d0ee7bb5a0285eb3547e8",
+        "388f312ac5e70164092d15d883c12810a63809076829b6231b47330f7f5c28d7",
     ),
 ];
 
