@@ -207,3 +207,77 @@ fn monte_carlo_pass_rate_of_the_allan_checks() {
     assert!(any_fail as f64 / seeds as f64 <= 0.03, "{any_fail}/{seeds}");
     assert!(power as f64 / seeds as f64 >= 0.95, "{power}/{seeds}");
 }
+
+/// Over `seeds` seeds of static-6h's model cut to `minutes` at `rate` Hz: the number of
+/// curve points (taus x axes x sensors) and how many of them have the injected
+/// (predicted) ADEV outside the report's 95% band, with the Greenhall edf the report uses
+/// and with the white-FM edf at every tau (the bands before).
+/// `scale` multiplies the predicted curve (1: the injected model; else a wrong one, for
+/// power).
+fn band_coverage(
+    minutes: f64,
+    rate: f64,
+    seeds: std::ops::Range<u64>,
+    scale: f64,
+) -> (usize, usize, usize) {
+    use imubench::estimate::allan::chi2_quantile;
+    use imubench::validate::allan::{Stretch, axis_noise, edf_white, predicted_curve};
+    let (mut points, mut outside, mut outside_white) = (0, 0, 0);
+    for seed in seeds {
+        let ds = dataset(&short_static(minutes, rate, seed));
+        let r = build(&ds);
+        for kind in [SensorKind::Accelerometer, SensorKind::Gyroscope] {
+            let bench = r.benchmark(kind).unwrap();
+            let a = bench.allan.as_ref().unwrap();
+            let truth = &ds.manifest.truth.as_ref().unwrap()[&kind];
+            let st = Stretch::of(bench, a.segment, a.samples as f64 / a.rate_hz).unwrap();
+            let noise = axis_noise(kind, truth, &st);
+            for (j, c) in [&a.x, &a.y, &a.z].into_iter().enumerate() {
+                let pred = predicted_curve(&noise[j], c, a.samples);
+                for i in 0..c.tau_s.len() {
+                    let p = scale * pred[i].0;
+                    points += 1;
+                    if p < c.adev_lo[i] || p > c.adev_hi[i] {
+                        outside += 1;
+                    }
+                    let m = (c.tau_s[i] * a.rate_hz).round();
+                    let e = edf_white(a.samples as f64 + 1.0, m);
+                    let lo = c.adev[i] * (e / chi2_quantile(0.975, e)).sqrt();
+                    let hi = c.adev[i] * (e / chi2_quantile(0.025, e)).sqrt();
+                    if p < lo || p > hi {
+                        outside_white += 1;
+                    }
+                }
+            }
+        }
+    }
+    (points, outside, outside_white)
+}
+
+#[test]
+#[ignore = "Monte Carlo over 100 seeds of 60-minute records: about two minutes"]
+fn monte_carlo_band_coverage() {
+    let (n, out, white) = band_coverage(60.0, 50.0, 2000..2100, 1.0);
+    eprintln!(
+        "points {n}: predicted curve outside the 95% band at {out} ({:.2}%), with white-FM edf at {white} ({:.2}%)",
+        100.0 * out as f64 / n as f64,
+        100.0 * white as f64 / n as f64
+    );
+}
+
+#[test]
+fn the_injected_curve_lies_outside_the_95_percent_band_at_about_5_percent_of_taus() {
+    // 12 seeds of 15 minutes at 40 Hz: about 1000 points, 5% of them ~ 50 with a binomial
+    // sd of 7 were they independent; adjacent taus share data (positively correlated), so
+    // the count spreads wider: 2.5% to 8% is a 3-sd window for twice the binomial sd.
+    let (n, out, white) = band_coverage(15.0, 40.0, 300..312, 1.0);
+    let f = out as f64 / n as f64;
+    assert!(n >= 900, "{n} points");
+    assert!(
+        (0.025..=0.08).contains(&f),
+        "{out} of {n} outside, white-FM edf {white}"
+    );
+    // Power: a curve 1.5x the injected one is outside the band at most taus.
+    let (n, out, _) = band_coverage(15.0, 40.0, 300..304, 1.5);
+    assert!(out as f64 > 0.5 * n as f64, "{out} of {n}");
+}

@@ -9,13 +9,16 @@
 //! ```
 //!
 //! (the mean is removed first: it does not change the result and keeps the sums small).
-//! Bounds use the equivalent degrees of freedom for white noise of the overlapping
-//! estimator (Howe, Allan and Barnes 1981 / Greenhall):
-//! `edf = (3 (N - 1) / (2 m) - 2 (N - 2) / N) * 4 m^2 / (4 m^2 + 5)`, and the
-//! exact chi-square quantiles (the regularized incomplete gamma inverted by bisection;
-//! the Wilson-Hilferty approximation went negative near edf 1 and sent the upper bound
-//! to ~1e150). With edf floored at 1 the bounds stay finite: at 95 % and edf 1 the
-//! upper bound is 31.9 x the estimate, the lower 0.446 x.
+//! Bounds use the equivalent degrees of freedom of the overlapping estimator for the
+//! noise type that dominates at each tau: the type from the lag-1 autocorrelation of the
+//! m-averages (Riley and Greenhall 2004, [`noise_id`]), the edf from Greenhall and Riley
+//! 2004 ([`edf_greenhall`], equal to allantools' `edf_greenhall`), and the exact
+//! chi-square quantiles (the regularized incomplete gamma inverted by bisection; the
+//! Wilson-Hilferty approximation went negative near edf 1 and sent the upper bound to
+//! ~1e150). The white-FM edf at every tau overstated the edf where random walk or a
+//! Gauss-Markov bump dominates: on static-6h's model (60 min at 50 Hz, 100 seeds) the
+//! injected curve fell outside the 95% band at 6.35% of the points, 4.53% with the
+//! identified type. Points with edf below [`MIN_EDF`] are left out of the curves.
 
 /// One point of an Allan deviation curve.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -32,6 +35,8 @@ pub struct AllanPoint {
     pub adev_hi: f64,
     /// Equivalent degrees of freedom used for the bounds.
     pub edf: f64,
+    /// The noise type the edf is for.
+    pub noise: PowerLawNoise,
 }
 
 /// Averaging factors 1, 2, 4, ... up to the largest with at least `min_terms` terms.
@@ -94,7 +99,7 @@ fn gamma_p(a: f64, x: f64) -> f64 {
 /// Chi-square quantile with `k` (real, > 0) degrees of freedom: the exact inverse of
 /// `P(k/2, x/2)` by bisection on `ln x` (monotone, so it cannot fail to converge; 200
 /// halvings of a bracket of width ~1400 in `ln x` reach the f64 resolution).
-fn chi2_quantile(p: f64, k: f64) -> f64 {
+pub fn chi2_quantile(p: f64, k: f64) -> f64 {
     let cdf = |x: f64| gamma_p(0.5 * k, 0.5 * x);
     let (mut lo, mut hi) = (-700.0f64, 700.0f64);
     for _ in 0..200 {
@@ -108,9 +113,222 @@ fn chi2_quantile(p: f64, k: f64) -> f64 {
     (0.5 * (lo + hi)).exp()
 }
 
+/// A power-law noise type of the frequency (here: rate) samples, `S_y(f) ~ f^alpha`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PowerLawNoise {
+    /// alpha = 2 (blue rate noise; does not arise from the simulated terms).
+    WhitePm,
+    /// alpha = 1.
+    FlickerPm,
+    /// alpha = 0: white rate noise (angle/velocity random walk), ADEV slope -1/2.
+    WhiteFm,
+    /// alpha = -1: flicker rate noise (bias instability), flat ADEV.
+    FlickerFm,
+    /// alpha = -2: rate random walk, ADEV slope +1/2.
+    RandomWalkFm,
+}
+
+impl PowerLawNoise {
+    /// The exponent alpha.
+    pub fn alpha(self) -> i32 {
+        match self {
+            PowerLawNoise::WhitePm => 2,
+            PowerLawNoise::FlickerPm => 1,
+            PowerLawNoise::WhiteFm => 0,
+            PowerLawNoise::FlickerFm => -1,
+            PowerLawNoise::RandomWalkFm => -2,
+        }
+    }
+
+    /// The type of an integer exponent, clamped to 2..=-2: the Allan variance (d = 2)
+    /// converges only for alpha > -3 (Greenhall needs `alpha + 2 d > 1`), so a steeper
+    /// identification is treated as random walk, the steepest term the sensors carry.
+    pub fn of_alpha(alpha: i32) -> PowerLawNoise {
+        match alpha {
+            a if a >= 2 => PowerLawNoise::WhitePm,
+            1 => PowerLawNoise::FlickerPm,
+            0 => PowerLawNoise::WhiteFm,
+            -1 => PowerLawNoise::FlickerFm,
+            _ => PowerLawNoise::RandomWalkFm,
+        }
+    }
+}
+
+/// Lag-1 autocorrelation `sum (x_n - mean)(x_(n+1) - mean) / sum (x_n - mean)^2`
+/// (Riley and Greenhall 2004, eq. 2); 0 for a constant series.
+fn lag1_acf(x: &[f64]) -> f64 {
+    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    let num: f64 = x.windows(2).map(|w| (w[0] - mean) * (w[1] - mean)).sum();
+    let den: f64 = x.iter().map(|v| (v - mean).powi(2)).sum();
+    if den > 0.0 { num / den } else { 0.0 }
+}
+
+/// `x` minus its least-squares straight line in the index.
+fn detrend_linear(x: &[f64]) -> Vec<f64> {
+    let n = x.len() as f64;
+    let tm = (n - 1.0) / 2.0;
+    let xm = x.iter().sum::<f64>() / n;
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    for (i, v) in x.iter().enumerate() {
+        let t = i as f64 - tm;
+        sxy += t * (v - xm);
+        sxx += t * t;
+    }
+    let b = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+    x.iter()
+        .enumerate()
+        .map(|(i, v)| v - xm - b * (i as f64 - tm))
+        .collect()
+}
+
+/// Fewest averages the lag-1 autocorrelation identification works on (Riley and
+/// Greenhall 2004 recommend about 30).
+pub const MIN_NOISE_ID_POINTS: usize = 30;
+
+/// The dominant power-law noise of rate samples `y` at averaging factor `m`, by the lag-1
+/// autocorrelation method (Riley and Greenhall 2004; allantools `autocorr_noise_id` for
+/// frequency data, dmax = 2): average in blocks of m, remove a straight line, then
+/// difference until `delta = r1 / (1 + r1) < 1/4` (at most twice); alpha is
+/// `-round(2 delta) - 2 d`. `None` below [`MIN_NOISE_ID_POINTS`] averages.
+pub fn noise_id(y: &[f64], m: usize) -> Option<PowerLawNoise> {
+    let blocks = y.len() / m.max(1);
+    if m == 0 || blocks < MIN_NOISE_ID_POINTS {
+        return None;
+    }
+    let avg: Vec<f64> = y[..blocks * m]
+        .chunks_exact(m)
+        .map(|c| c.iter().sum::<f64>() / m as f64)
+        .collect();
+    let mut x = detrend_linear(&avg);
+    let dmax = 2;
+    let mut d = 0;
+    loop {
+        let r1 = lag1_acf(&x);
+        let delta = r1 / (1.0 + r1);
+        if delta < 0.25 || d >= dmax {
+            let alpha = -(2.0 * delta).round() as i32 - 2 * d;
+            return Some(PowerLawNoise::of_alpha(alpha));
+        }
+        x = x.windows(2).map(|w| w[1] - w[0]).collect();
+        d += 1;
+    }
+}
+
+/// Greenhall's `sw(t)` for integer alpha (Greenhall and Riley 2004, eq. 7).
+fn greenhall_sw(t: f64, alpha: i32) -> f64 {
+    let log_term = |p: i32| {
+        if t == 0.0 {
+            0.0
+        } else {
+            t.powi(p) * t.abs().ln()
+        }
+    };
+    match alpha {
+        2 => -t.abs(),
+        1 => log_term(2),
+        0 => t.abs().powi(3),
+        -1 => log_term(4),
+        -2 => t.abs().powi(5),
+        -3 => log_term(6),
+        _ => t.abs().powi(7),
+    }
+}
+
+/// Eq. 8; `f = None` is F = infinity.
+fn greenhall_sx(t: f64, f: Option<f64>, alpha: i32) -> f64 {
+    match f {
+        None => greenhall_sw(t, alpha + 2),
+        Some(f) => {
+            f * f
+                * (2.0 * greenhall_sw(t, alpha)
+                    - greenhall_sw(t - 1.0 / f, alpha)
+                    - greenhall_sw(t + 1.0 / f, alpha))
+        }
+    }
+}
+
+/// Eq. 9 for d = 2 (the Allan variance): the binomial second difference of sx.
+fn greenhall_sz(t: f64, f: Option<f64>, alpha: i32) -> f64 {
+    let sx = |u: f64| greenhall_sx(u, f, alpha);
+    6.0 * sx(t) - 4.0 * sx(t - 1.0) - 4.0 * sx(t + 1.0) + sx(t - 2.0) + sx(t + 2.0)
+}
+
+/// Eq. 10.
+fn greenhall_basic_sum(j: f64, mm: f64, s: f64, f: Option<f64>, alpha: i32) -> f64 {
+    let sz2 = |t: f64| greenhall_sz(t, f, alpha).powi(2);
+    let mut sum = sz2(0.0) + (1.0 - j / mm) * sz2(j / s);
+    for k in 1..j as usize {
+        sum += 2.0 * (1.0 - k as f64 / mm) * sz2(k as f64 / s);
+    }
+    sum
+}
+
+/// Equivalent degrees of freedom of the (overlapping or not) Allan variance at averaging
+/// factor `m` from `n_phase` phase points (frequency samples + 1), for power-law noise
+/// `noise`: Greenhall and Riley 2004 ("Uncertainty of stability variances based on finite
+/// differences"), the unmodified-variance cases for d = 2 as allantools `edf_greenhall`
+/// evaluates them (the exact sum up to J = 100 lags, its Table 2 asymptote
+/// `1/edf = (a0 - a1/r)/r` beyond; flicker PM with the Table 3 log factor). For white PM
+/// with `ceil(r) <= 2`, which the paper treats separately and allantools leaves out, the
+/// asymptote is used (it does not arise from rate data).
+pub fn edf_greenhall(noise: PowerLawNoise, m: usize, n_phase: usize, overlapping: bool) -> f64 {
+    const D: f64 = 2.0;
+    const J_MAX: f64 = 100.0;
+    let alpha = noise.alpha();
+    let mf = m as f64;
+    let s = if overlapping { mf } else { 1.0 };
+    let l = 1.0 + mf * D; // m / F + m d with F = m
+    let mm = 1.0 + (s * (n_phase as f64 - l) / mf).floor();
+    let j = mm.min((D + 1.0) * s);
+    let r = mm / s;
+    let inv = match alpha {
+        a if a <= 0 => {
+            let (a0, a1) = match a {
+                0 => (2.0 / 3.0, 1.0 / 3.0),
+                -1 => (0.852, 0.375),
+                _ => (1.079, 0.368),
+            };
+            if j <= J_MAX {
+                let f = (mf * (D + 1.0) <= J_MAX).then_some(mf);
+                greenhall_basic_sum(j, mm, s, f, a) / (greenhall_sz(0.0, f, a).powi(2) * mm)
+            } else if r > D + 1.0 {
+                (a0 - a1 / r) / r
+            } else {
+                greenhall_basic_sum(J_MAX, J_MAX, J_MAX / r, None, a)
+                    / (greenhall_sz(0.0, None, a).powi(2) * J_MAX)
+            }
+        }
+        1 => {
+            let (a0, a1) = (790.0, 410.0);
+            let (b0, b1) = (15.23, 12.0);
+            if j <= J_MAX {
+                greenhall_basic_sum(j, mm, s, Some(mf), 1)
+                    / (greenhall_sz(0.0, Some(mf), 1).powi(2) * mm)
+            } else if r > D + 1.0 {
+                (a0 - a1 / r) / ((b0 + b1 * mf.ln()).powi(2) * r)
+            } else {
+                let mp = J_MAX / r;
+                greenhall_basic_sum(J_MAX, J_MAX, mp, Some(mp), 1)
+                    / ((b0 + b1 * mf.ln()).powi(2) * J_MAX)
+            }
+        }
+        _ => {
+            // binom(8, 4) / binom(4, 2)^2 = 70 / 36, and d / 2.
+            (70.0 / 36.0 - 1.0 / r) / mm
+        }
+    };
+    1.0 / inv
+}
+
 /// The overlapping Allan deviation of `y` at the averaging factors `factors`, with
 /// two-sided `confidence` bounds (e.g. 0.95). Factors with fewer than one difference
 /// (`2m >= N`) are left out. Returns nothing for fewer than 3 samples.
+///
+/// The bounds' degrees of freedom are Greenhall's for the noise type identified at each
+/// factor ([`noise_id`]); where fewer than [`MIN_NOISE_ID_POINTS`] averages remain, the
+/// type identified at the longest factor that had enough (the curve's last slope goes on),
+/// white FM if none had.
 pub fn overlapping_adev(
     y: &[f64],
     rate_hz: f64,
@@ -130,10 +348,26 @@ pub fn overlapping_adev(
         x.push(acc);
     }
     let (p_lo, p_hi) = ((1.0 + confidence) / 2.0, (1.0 - confidence) / 2.0);
-    factors
+    let mut valid: Vec<usize> = factors
         .iter()
-        .filter(|&&m| m >= 1 && 2 * m < n)
-        .map(|&m| {
+        .copied()
+        .filter(|&m| m >= 1 && 2 * m < n)
+        .collect();
+    // Identification in increasing m, so the last identified type carries forward.
+    let mut order: Vec<usize> = (0..valid.len()).collect();
+    order.sort_by_key(|&i| valid[i]);
+    let mut noise = vec![PowerLawNoise::WhiteFm; valid.len()];
+    let mut last = PowerLawNoise::WhiteFm;
+    for &i in &order {
+        if let Some(t) = noise_id(y, valid[i]) {
+            last = t;
+        }
+        noise[i] = last;
+    }
+    valid
+        .drain(..)
+        .zip(noise)
+        .map(|(m, noise)| {
             let terms = n - 2 * m + 1;
             let mut sum = 0.0;
             for j in 0..terms {
@@ -142,10 +376,7 @@ pub fn overlapping_adev(
             }
             let mf = m as f64;
             let adev = (sum / (2.0 * mf * mf * terms as f64)).sqrt();
-            let nf = n as f64;
-            let edf = ((3.0 * (nf - 1.0) / (2.0 * mf) - 2.0 * (nf - 2.0) / nf) * 4.0 * mf * mf
-                / (4.0 * mf * mf + 5.0))
-                .max(1.0);
+            let edf = edf_greenhall(noise, m, n + 1, true);
             AllanPoint {
                 tau_s: mf / rate_hz,
                 m,
@@ -153,6 +384,7 @@ pub fn overlapping_adev(
                 adev_lo: adev * (edf / chi2_quantile(p_lo, edf)).sqrt(),
                 adev_hi: adev * (edf / chi2_quantile(p_hi, edf)).sqrt(),
                 edf,
+                noise,
             }
         })
         .collect()
@@ -187,6 +419,78 @@ mod tests {
         let hi = (1.0 / chi2_quantile(0.025, 1.0)).sqrt();
         let lo = (1.0 / chi2_quantile(0.975, 1.0)).sqrt();
         assert!(hi.is_finite() && (hi - 31.91).abs() < 0.01 && (lo - 0.4462).abs() < 1e-3);
+    }
+
+    /// Greenhall's edf against allantools 2024.06, every branch for d = 2 (exact sum with
+    /// F = m and F = inf, the Table 2 asymptote, the short-record sum, flicker PM with the
+    /// Table 3 factor, white PM). Produced with
+    /// `python -c "import allantools.ci as ci; print(ci.edf_greenhall(alpha, 2, m, N,
+    /// overlapping=True, modified=False))"` for each (alpha, m, N) below.
+    #[test]
+    fn greenhall_edf_equals_allantools() {
+        use PowerLawNoise::*;
+        let cases = [
+            (WhiteFm, 1, 1001, 782.0302990727438),
+            (WhiteFm, 8, 1001, 165.98780647450286),
+            (WhiteFm, 64, 100001, 2341.523677882208),
+            (WhiteFm, 1000, 4320001, 6477.7515868558),
+            (WhiteFm, 40000, 100001, 1.684139610077641),
+            (FlickerFm, 4, 10001, 2837.040750053347),
+            (FlickerFm, 256, 100001, 456.6543968789273),
+            (RandomWalkFm, 2, 1001, 438.24586013692635),
+            (RandomWalkFm, 512, 100001, 179.4773979925227),
+            (RandomWalkFm, 16384, 4320001, 242.8298773619255),
+            (RandomWalkFm, 2097152, 4320001, 1.0017650060251997),
+            (FlickerPm, 4, 10001, 3906.337853042425),
+            (FlickerPm, 300, 100001, 2941.1602165091363),
+            (WhitePm, 16, 100001, 51416.86075651963),
+        ];
+        for (noise, m, n, want) in cases {
+            let got = edf_greenhall(noise, m, n, true);
+            assert!(
+                (got / want - 1.0).abs() < 1e-9,
+                "{noise:?} m {m} N {n}: {got} vs {want}"
+            );
+        }
+        // Power: the edf depends on the type (white FM keeps more than random walk).
+        assert!(edf_greenhall(WhiteFm, 512, 100001, true) > 1.2 * 179.4773979925227);
+    }
+
+    #[test]
+    fn lag1_noise_identification_finds_each_simulated_type() {
+        // White rate noise, a random walk, and a Gauss-Markov process of 2000 samples'
+        // correlation time (random-walk-like at m << 2000, white at m >> 2000), 2^17
+        // samples: at >= 64 averages the lag-1 estimate of delta has sd ~ 1/sqrt(64), and
+        // the decision thresholds (delta = 1/4 between types) are 2 sd away.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let n = 1 << 17;
+        let z: Vec<f64> = (0..n).map(|_| StandardNormal.sample(&mut rng)).collect();
+        let rw: Vec<f64> = z
+            .iter()
+            .scan(0.0, |b, v| {
+                *b += v;
+                Some(*b)
+            })
+            .collect();
+        let a = (-1.0f64 / 200.0).exp();
+        let gm: Vec<f64> = z
+            .iter()
+            .scan(0.0, |b, v| {
+                *b = a * *b + (1.0 - a * a).sqrt() * v;
+                Some(*b)
+            })
+            .collect();
+        for m in [1, 16, 256, 2048] {
+            assert_eq!(noise_id(&z, m), Some(PowerLawNoise::WhiteFm), "white m {m}");
+            assert_eq!(
+                noise_id(&rw, m),
+                Some(PowerLawNoise::RandomWalkFm),
+                "walk m {m}"
+            );
+        }
+        assert_eq!(noise_id(&gm, 1), Some(PowerLawNoise::RandomWalkFm));
+        assert_eq!(noise_id(&gm, n / 64), Some(PowerLawNoise::WhiteFm));
+        assert_eq!(noise_id(&z, n / 29), None);
     }
 
     /// The definition, term by term (O(N m)), to check the cumulative-sum form against.
@@ -340,6 +644,10 @@ pub struct AxisCurve {
     pub adev_lo: Vec<f64>,
     /// Upper confidence bound.
     pub adev_hi: Vec<f64>,
+    /// Equivalent degrees of freedom of each point (Greenhall, for `noise`).
+    pub edf: Vec<f64>,
+    /// The noise type identified at each point (lag-1 autocorrelation).
+    pub noise: Vec<PowerLawNoise>,
     /// White-noise density N (unit per sqrt(Hz)): the slope -1/2 line read at tau = 1 s.
     pub white_noise_density: Option<f64>,
     /// Random walk K (unit per sqrt(s)): the slope +1/2 line read at tau = 3 s.
@@ -419,6 +727,7 @@ pub fn selections(tau_s: &[f64], adev: &[f64]) -> Selections {
             adev_lo: adev,
             adev_hi: adev,
             edf: 0.0,
+            noise: PowerLawNoise::WhiteFm,
         })
         .collect();
     let s = slopes(&p);
@@ -457,12 +766,21 @@ pub fn read_bias_instability(adev: &[f64], sel: &[usize]) -> Option<f64> {
         .map(|m| m / 0.664)
 }
 
+/// Fewest equivalent degrees of freedom a curve point needs to be kept: at 95% and edf 3
+/// the band is `[0.58, 3.73] x ADEV` (at edf 1 it was `[0.45, 31.9] x`, a point that
+/// says next to nothing). The octave taus beyond it (the last one or two of a record) are
+/// left out of the curve, its readings and its checks.
+pub const MIN_EDF: f64 = 3.0;
+
 /// The curve of one axis and its identified terms (IEEE Std 952 practice: white noise on
 /// the slope -1/2 part read at tau = 1 s, random walk on the slope +1/2 part read at
 /// tau = 3 s, bias instability from the flat part). A term whose slope does not appear
 /// (within 0.1; the flat part within 0.25) is not identified (`None`); see [`selections`].
 pub fn axis_curve(y: &[f64], rate_hz: f64, confidence: f64) -> AxisCurve {
-    let p = overlapping_adev(y, rate_hz, &octave_factors(y.len()), confidence);
+    let p: Vec<AllanPoint> = overlapping_adev(y, rate_hz, &octave_factors(y.len()), confidence)
+        .into_iter()
+        .filter(|q| q.edf >= MIN_EDF)
+        .collect();
     let tau_s: Vec<f64> = p.iter().map(|q| q.tau_s).collect();
     let adev: Vec<f64> = p.iter().map(|q| q.adev).collect();
     let sel = selections(&tau_s, &adev);
@@ -472,6 +790,8 @@ pub fn axis_curve(y: &[f64], rate_hz: f64, confidence: f64) -> AxisCurve {
         bias_instability: read_bias_instability(&adev, &sel.flat),
         adev_lo: p.iter().map(|q| q.adev_lo).collect(),
         adev_hi: p.iter().map(|q| q.adev_hi).collect(),
+        edf: p.iter().map(|q| q.edf).collect(),
+        noise: p.iter().map(|q| q.noise).collect(),
         tau_s,
         adev,
     }

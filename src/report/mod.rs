@@ -143,6 +143,8 @@ mod tests {
             adev: adev_hi.clone(),
             adev_lo: adev_hi.clone(),
             tau_s,
+            edf: vec![10.0; adev_hi.len()],
+            noise: vec![crate::estimate::allan::PowerLawNoise::WhiteFm; adev_hi.len()],
             adev_hi,
             white_noise_density: None,
             random_walk: None,
