@@ -281,3 +281,101 @@ fn the_injected_curve_lies_outside_the_95_percent_band_at_about_5_percent_of_tau
     let (n, out, _) = band_coverage(15.0, 40.0, 300..304, 1.5);
     assert!(out as f64 > 0.5 * n as f64, "{out} of {n}");
 }
+
+/// A wrong manifest truth of one sensor of `ds`.
+type Perturbation = fn(&mut imubench::sensor::SensorTruth);
+
+fn gm_half(t: &mut imubench::sensor::SensorTruth) {
+    t.bias_instability.std = t.bias_instability.std.map(|q| 0.5 * q);
+}
+
+fn gm_one_and_a_half(t: &mut imubench::sensor::SensorTruth) {
+    t.bias_instability.std = t.bias_instability.std.map(|q| 1.5 * q);
+}
+
+fn rw_one_and_a_half(t: &mut imubench::sensor::SensorTruth) {
+    t.random_walk = t.random_walk.map(|k| 1.5 * k);
+}
+
+const PERTURBATIONS: [(&str, Perturbation); 3] = [
+    ("Gauss-Markov std 0.5x", gm_half),
+    ("Gauss-Markov std 1.5x", gm_one_and_a_half),
+    ("random walk 1.5x", rw_one_and_a_half),
+];
+
+/// The failed checks of `ds` analysed with sensor `kind`'s truth perturbed by `f`.
+fn failed_with(ds: &read::Dataset, kind: SensorKind, f: Perturbation) -> Vec<String> {
+    let mut d = ds.clone();
+    f(d.manifest.truth.as_mut().unwrap().get_mut(&kind).unwrap());
+    let r = build(&d);
+    r.validation
+        .as_ref()
+        .unwrap()
+        .checks
+        .iter()
+        .filter(|c| !c.passed())
+        .map(|c| c.check.to_string())
+        .collect()
+}
+
+/// static-6h with `sets` (e.g. a shorter hold): the correct truth must pass; returns the
+/// perturbations (sensor, what) whose wrong truth fails no check.
+fn static_6h_passing_wrong_truths(sets: &[&str]) -> Vec<(SensorKind, &'static str)> {
+    let ds = pipeline::simulate_in_memory(&load(&preset("static-6h"), sets));
+    let good = build(&ds);
+    let bad: Vec<_> = good
+        .validation
+        .as_ref()
+        .unwrap()
+        .checks
+        .iter()
+        .filter(|c| !c.passed())
+        .map(|c| c.check.to_string())
+        .collect();
+    assert!(bad.is_empty(), "correct truth fails {bad:?}");
+    let mut passing = Vec::new();
+    for kind in [SensorKind::Accelerometer, SensorKind::Gyroscope] {
+        for (what, f) in PERTURBATIONS {
+            let failed = failed_with(&ds, kind, f);
+            eprintln!("{kind:?} {what}: {} failed {failed:?}", failed.len());
+            if failed.is_empty() {
+                passing.push((kind, what));
+            }
+        }
+    }
+    passing
+}
+
+#[test]
+fn static_6h_at_50_hz_passes_and_fails_a_wrong_random_walk() {
+    // 3 h at 50 Hz (about 6 s in release): the correct truth passes, a random walk 1.5x
+    // too large fails on both sensors (the per-tau checks at 20-160 s, where it dominates
+    // and the edf is still ~100). A Gauss-Markov std 0.5x or 1.5x is not caught on a
+    // record this short (module docs of validate::allan: below the record's information).
+    let passing = static_6h_passing_wrong_truths(&[
+        "arm.segments.0.duration_s=10800",
+        "accelerometer.rate_hz=50.0",
+        "gyroscope.rate_hz=50.0",
+    ]);
+    assert!(
+        passing
+            .iter()
+            .all(|(_, what)| what.starts_with("Gauss-Markov")),
+        "{passing:?}"
+    );
+}
+
+#[test]
+#[ignore = "static-6h in memory: 4.3 M samples per sensor, about a minute"]
+fn static_6h_fails_a_wrong_gauss_markov_or_random_walk() {
+    // The full record: a random walk 1.5x fails on both sensors, a Gauss-Markov std 1.5x
+    // on the gyroscope. The accelerometer's Gauss-Markov (0.5x, 1.5x) and the gyroscope's
+    // 0.5x are below what the Allan curve of one 6-h record resolves per tau (module docs).
+    let passing = static_6h_passing_wrong_truths(&[]);
+    let known = [
+        (SensorKind::Accelerometer, "Gauss-Markov std 0.5x"),
+        (SensorKind::Accelerometer, "Gauss-Markov std 1.5x"),
+        (SensorKind::Gyroscope, "Gauss-Markov std 0.5x"),
+    ];
+    assert!(passing.iter().all(|p| known.contains(p)), "{passing:?}");
+}

@@ -29,10 +29,10 @@
 //! and the axis gets no check.
 //!
 //! **Bands.** The AVAR estimate at m is taken as `AVAR chi2_edf / edf`. Its equivalent
-//! degrees of freedom depend on the noise type: NIST SP 1065 (Howe, Allan and Barnes) for
-//! N phase points (N = samples + 1): white FM
-//! `(3 (N - 1)/(2m) - 2 (N - 2)/N) 4 m^2 / (4 m^2 + 5)`, random walk FM
-//! `(N - 2)/m ((N - 1)^2 - 3 m (N - 1) + 4 m^2) / (N - 3)^2`; a Gauss-Markov term behaves
+//! degrees of freedom depend on the noise type: Greenhall and Riley 2004
+//! (`estimate::allan::edf_greenhall`, N = samples + 1 phase points) for white FM and
+//! random-walk FM (the NIST SP 1065 approximations [`edf_white`], [`edf_random_walk`]
+//! overstate white FM by ~9% at m = 8); a Gauss-Markov term behaves
 //! like random walk for tau << T_c and like white noise for tau >> T_c, and is given the
 //! smaller of the two. For the mixed curve the sd of a sum is at most the sum of the sds
 //! (Minkowski), `sd <= sum_c AVAR_c sqrt(2 / edf_c)`, so `edf = 2 AVAR^2 / sd^2` is
@@ -44,18 +44,25 @@
 //! rate is below the stated one).
 //!
 //! **Identified terms.** Each reading (estimate::allan) is applied to the predicted curve
-//! at the same points the measured curve selected: the difference between that and the
-//! injected term is the bias of reading a mixed curve (the `LSB^2/12` of quantization, the
-//! leakage of random walk and Gauss-Markov near tau = 1 s, of white noise and Gauss-Markov
-//! on the +1/2 line, and the 0.664 flicker convention against a Gauss-Markov bump), a
-//! fixed part of the tolerance. The reading's own uncertainty: `sd(ln ADEV_i) =
-//! 1 / sqrt(2 edf_i)`; a geometric mean over correlated points has at most the mean of
-//! their sds (Minkowski, full correlation), and the minimum of the flat points moves by
-//! at most the largest deviation of any of them, bounded at the same confidence by the
-//! root-sum-square of their sds (union bound; the Gaussian tail is convex in the variance
-//! for z >= 2). Tolerance: `|R - truth|` plus `R (exp(z s) - 1)` for an estimate above R
-//! or `R (1 - exp(-z s))` below it, R the predicted reading and s that log-sd: the
-//! log-normal interval `[R e^(-z s), R e^(z s)]` widened by the reading's bias.
+//! at the same points the measured curve selected, which gives R, what the estimator
+//! converges to (the injected term plus the bias of reading a mixed curve: the `LSB^2/12`
+//! of quantization, the output filter's correlation, the leakage of random walk and
+//! Gauss-Markov near tau = 1 s, of white noise and Gauss-Markov on the +1/2 line, the
+//! 0.664 flicker convention against a Gauss-Markov bump). The check is centred on R (the
+//! injected value is reported beside it); a tolerance that included `|R - injected|`
+//! let any estimate between 0 and twice the injected value pass where R was far off.
+//! The reading's own uncertainty: `sd(ln ADEV_i) = 1 / sqrt(2 edf_i)`; a geometric mean
+//! over correlated points has at most the mean of their sds (Minkowski, full
+//! correlation), and the minimum of the flat points moves by at most the largest
+//! deviation of any of them, bounded at the same confidence by the root-sum-square of
+//! their sds (union bound; the Gaussian tail is convex in the variance for z >= 2).
+//! Tolerance: `R (exp(z s) - 1)` for an estimate above R or `R (1 - exp(-z s))` below
+//! it: the log-normal interval `[R e^(-z s), R e^(z s)]`.
+//!
+//! **Power.** On static-6h a Gauss-Markov std 0.5x on the accelerometer moves the AVAR
+//! by at most 11% at any tau (the term is under random walk and white noise everywhere)
+//! against a per-tau sd of 5-18%: one 6-h record does not resolve it, and neither check
+//! kind (per tau, identified) can fail it reliably; see tests/allan_validation.rs.
 
 use super::quantized::{HERMITE7, moments};
 use super::{Axis, CheckId, Estimator, Measurement, Part, Quantity, Tolerance};
@@ -292,10 +299,13 @@ pub fn edf_random_walk(n_phase: f64, m: f64) -> f64 {
         .max(1.0)
 }
 
-/// The conservative EDF of the mixed curve at m for `samples` samples (module docs).
+/// The conservative EDF of the mixed curve at m for `samples` samples (module docs):
+/// Greenhall's edf of the overlapping estimator for white FM and random-walk FM (the
+/// ones the report's bounds use), the smaller of the two for the Gauss-Markov term.
 pub fn edf_mixed(terms: &[f64; 3], samples: usize, m: usize) -> f64 {
-    let (n, mf) = (samples as f64 + 1.0, m as f64);
-    let (ew, er) = (edf_white(n, mf), edf_random_walk(n, mf));
+    let n = samples + 1;
+    let ew = est::edf_greenhall(est::PowerLawNoise::WhiteFm, m, n, true);
+    let er = est::edf_greenhall(est::PowerLawNoise::RandomWalkFm, m, n, true);
     let edfs = [ew, er, ew.min(er)];
     let total: f64 = terms.iter().sum();
     let sd: f64 = terms
@@ -326,9 +336,10 @@ pub fn predicted_curve(noise: &AxisNoise, curve: &AxisCurve, samples: usize) -> 
         .collect()
 }
 
-/// An identified noise term against the injected one: the log-normal interval about
-/// `reading` (the same reading applied to the predicted curve, with its log-sd), widened by
-/// how far that reading is from the injected value.
+/// An identified noise term against what the reading converges to: `reading` (R, the same
+/// reading applied to the predicted curve) with the log-normal spread of its log-sd; the
+/// injected value is reported beside it (R differs from it by the bias of reading a mixed
+/// curve, which is not a tolerance).
 fn identified(
     id: CheckId,
     estimate: f64,
@@ -340,11 +351,11 @@ fn identified(
         injected: Some(injected),
         id,
         estimate,
-        truth: injected,
+        truth: reading,
         tolerance: Tolerance::LogNormal {
             reading,
             log_sd,
-            bound: (reading - injected).abs(),
+            bound: 0.0,
         },
         note,
     }
@@ -430,7 +441,7 @@ pub(crate) fn allan_checks(
                     injected,
                     (r, mean_sd(points)),
                     format!(
-                        "{what}; the same reading on the predicted curve gives {r:.6e} ({leakage}: the bound); log-sd the mean of 1/sqrt(2 edf) over the {} points read",
+                        "truth: the same reading on the predicted curve ({leakage} included); {what} {injected:.6e}; log-sd the mean of 1/sqrt(2 edf) over the {} points read",
                         points.len()
                     ),
                 ));
@@ -452,7 +463,8 @@ pub(crate) fn allan_checks(
                 nz.gm_std,
                 (r, rss),
                 format!(
-                    "injected Gauss-Markov std; the flat part's minimum / 0.664 on the predicted curve gives {r:.6e} (the flicker convention against a Gauss-Markov bump plus the other terms: the bound); log-sd the root-sum-square of 1/sqrt(2 edf) over the {} flat points",
+                    "truth: the flat part's minimum / 0.664 on the predicted curve (the flicker convention against a Gauss-Markov bump plus the other terms); injected Gauss-Markov std {:.6e}; log-sd the root-sum-square of 1/sqrt(2 edf) over the {} flat points",
+                    nz.gm_std,
                     sel.flat.len()
                 ),
             ));
@@ -564,9 +576,17 @@ mod tests {
         assert!((edf_white(n, 1.0) / (2.0 * n / 3.0) - 1.0).abs() < 1e-3);
         assert!((edf_random_walk(n, 5000.0) - 1.0).abs() < 0.01);
         // A pure term keeps its own edf; a mix lies below the larger.
+        use est::PowerLawNoise::{RandomWalkFm, WhiteFm};
+        let (gw, gr) = (
+            est::edf_greenhall(WhiteFm, 8, 10001, true),
+            est::edf_greenhall(RandomWalkFm, 8, 10001, true),
+        );
+        // Greenhall's exact edf for white FM is 9% below the NIST SP 1065 approximation
+        // here (1676.5 vs 1837.1; allantools gives the same 1676.49).
+        assert!((gw / edf_white(n, 8.0) - 0.9126).abs() < 1e-3, "{gw}");
         let w = edf_mixed(&[1.0, 0.0, 0.0], 10000, 8);
-        assert!((w - edf_white(n, 8.0)).abs() < 1e-9);
+        assert!((w - gw).abs() < 1e-9);
         let mix = edf_mixed(&[1.0, 1.0, 0.0], 10000, 8);
-        assert!(mix < edf_white(n, 8.0) && mix > edf_random_walk(n, 8.0));
+        assert!(mix < gw && mix > gr);
     }
 }
