@@ -333,6 +333,23 @@ fn static_6h_passing_wrong_truths(sets: &[&str]) -> Vec<(SensorKind, &'static st
         .map(|c| c.check.to_string())
         .collect();
     assert!(bad.is_empty(), "correct truth fails {bad:?}");
+    // Every tau's upper bound finite and within the edf-3 factor of the estimate (at 95%,
+    // sqrt(3 / chi2_3(0.025)) = 3.73), the lower one above 0.58 x.
+    for kind in [SensorKind::Accelerometer, SensorKind::Gyroscope] {
+        let a = good.benchmark(kind).unwrap().allan.as_ref().unwrap();
+        for c in [&a.x, &a.y, &a.z] {
+            assert!(c.tau_s.len() >= 15, "{kind:?}: {} taus", c.tau_s.len());
+            for i in 0..c.tau_s.len() {
+                let (hi, lo) = (c.adev_hi[i] / c.adev[i], c.adev_lo[i] / c.adev[i]);
+                assert!(
+                    hi.is_finite() && hi <= 3.74 && lo >= 0.577,
+                    "{kind:?} tau {}: [{lo}, {hi}] x, edf {}",
+                    c.tau_s[i],
+                    c.edf[i]
+                );
+            }
+        }
+    }
     let mut passing = Vec::new();
     for kind in [SensorKind::Accelerometer, SensorKind::Gyroscope] {
         for (what, f) in PERTURBATIONS {
