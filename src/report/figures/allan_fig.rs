@@ -70,8 +70,8 @@ fn sig3(v: f64) -> String {
 pub const MIN_ALLAN_TAUS: usize = 3;
 
 /// The y range of an Allan figure: the measured deviations and the predicted curve, never
-/// the confidence bounds (at the longest taus, with edf near 1, the upper bound is ~30x
-/// the estimate and would stretch the axis; bounds are drawn clipped to this range).
+/// the confidence bounds (at the longest taus kept, edf >= 3, the upper bound is up to
+/// 3.7x the estimate and would stretch the axis; bounds are drawn clipped to this range).
 fn allan_y_span(adev: impl IntoIterator<Item = f64>) -> Option<Span> {
     let s = log_span(adev)?;
     // Half a decade of room above and below for the bounds' whiskers.
