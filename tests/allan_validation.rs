@@ -396,3 +396,25 @@ fn static_6h_fails_a_wrong_gauss_markov_or_random_walk() {
     ];
     assert!(passing.iter().all(|p| known.contains(p)), "{passing:?}");
 }
+
+#[test]
+#[ignore = "static-6h in memory over 5 seeds: about two minutes"]
+fn static_6h_correct_truth_passes_over_seeds() {
+    // Size on the full record: the Allan and drift checks of the correct truth pass at run
+    // confidence 0.99, so two or more of 5 seeds fail with probability under 0.1%. Seed
+    // 65 fails one check: the gyroscope's y AVAR at tau = 0.01 s is 0.27% below the
+    // prediction, 4.5 sd at edf 2.1e6 (not explained: a rare draw or a 0.3% error of the
+    // white variance model at sigma = 1.16 LSB).
+    let mut failing = Vec::new();
+    for seed in 61..66 {
+        let set = format!("scenario.seed={seed}");
+        let ds = pipeline::simulate_in_memory(&load(&preset("static-6h"), &[&set]));
+        let r = build(&ds);
+        let bad = [failed(&r, any_allan), failed(&r, dead_reckoning)].concat();
+        eprintln!("seed {seed}: {bad:?}");
+        if !bad.is_empty() {
+            failing.push(seed);
+        }
+    }
+    assert!(failing.len() <= 1, "{failing:?}");
+}

@@ -29,10 +29,11 @@
 //! and the axis gets no check.
 //!
 //! **Bands.** The AVAR estimate at m is taken as `AVAR chi2_edf / edf`. Its equivalent
-//! degrees of freedom depend on the noise type: Greenhall and Riley 2004
-//! (`estimate::allan::edf_greenhall`, N = samples + 1 phase points) for white FM and
-//! random-walk FM (the NIST SP 1065 approximations [`edf_white`], [`edf_random_walk`]
-//! overstate white FM by ~9% at m = 8); a Gauss-Markov term behaves
+//! degrees of freedom depend on the noise type (N = samples + 1 phase points): white FM
+//! by NIST SP 1065 (Howe, Allan and Barnes), [`edf_white`], random-walk FM by Greenhall
+//! and Riley 2004 (`estimate::allan::edf_greenhall`), each the one that equals the exact
+//! edf of the discrete process (a unit test against the quadratic form); a Gauss-Markov
+//! term behaves
 //! like random walk for tau << T_c and like white noise for tau >> T_c, and is given the
 //! smaller of the two. For the mixed curve the sd of a sum is at most the sum of the sds
 //! (Minkowski), `sd <= sum_c AVAR_c sqrt(2 / edf_c)`, so `edf = 2 AVAR^2 / sd^2` is
@@ -300,11 +301,14 @@ pub fn edf_random_walk(n_phase: f64, m: f64) -> f64 {
 }
 
 /// The conservative EDF of the mixed curve at m for `samples` samples (module docs):
-/// Greenhall's edf of the overlapping estimator for white FM and random-walk FM (the
-/// ones the report's bounds use), the smaller of the two for the Gauss-Markov term.
+/// white FM by the NIST SP 1065 formula ([`edf_white`]) and random-walk FM by Greenhall's
+/// edf, each the one that equals the exact edf of the discrete process (the quadratic
+/// form `2 tr(C)^2 / (2 tr(C^2))` of the overlapping estimator; unit test
+/// `edf_formulas_match_the_exact_quadratic_form`); the smaller of the two for the
+/// Gauss-Markov term.
 pub fn edf_mixed(terms: &[f64; 3], samples: usize, m: usize) -> f64 {
     let n = samples + 1;
-    let ew = est::edf_greenhall(est::PowerLawNoise::WhiteFm, m, n, true);
+    let ew = edf_white(n as f64, m as f64);
     let er = est::edf_greenhall(est::PowerLawNoise::RandomWalkFm, m, n, true);
     let edfs = [ew, er, ew.min(er)];
     let total: f64 = terms.iter().sum();
@@ -568,6 +572,46 @@ mod tests {
         assert!((gm[0] / cont - 1.0).abs() > 0.2);
     }
 
+    /// The exact edf of the overlapping AVAR of 1000 samples, `2 tr(C)^2 / (2 tr(C^2))`
+    /// with C the covariance of the differences of m-averages, from
+    /// `D[j, j+m:j+2m] += 1/m; D[j, j:j+m] -= 1/m; C = D D^T` (white) and `C = (D L)(D L)^T`
+    /// with L the lower-triangular ones (random walk), in numpy. NIST's white-FM formula
+    /// equals it to 0.5%, Greenhall's random-walk edf to 1.5% from m = 8 (at m = 1 it is
+    /// 24% low, on the safe side); Greenhall's white-FM edf (allantools) is 17% high at
+    /// m = 1 and 9% low at m = 8, hence the choice in [`edf_mixed`].
+    #[test]
+    fn edf_formulas_match_the_exact_quadratic_form() {
+        use est::PowerLawNoise::{RandomWalkFm, WhiteFm};
+        let n = 1001.0;
+        for (m, exact) in [
+            (1usize, 666.2222963951936),
+            (2, 570.2045030833214),
+            (8, 181.87953275298474),
+            (32, 44.62985664280954),
+        ] {
+            let w = edf_white(n, m as f64);
+            assert!(
+                (w / exact - 1.0).abs() < 0.005,
+                "white m {m}: {w} vs {exact}"
+            );
+        }
+        for (m, exact) in [
+            (8usize, 115.41861057080507),
+            (32, 27.4822245680713),
+            (128, 5.732382074349896),
+        ] {
+            let g = est::edf_greenhall(RandomWalkFm, m, 1001, true);
+            assert!(
+                (g / exact - 1.0).abs() < 0.015,
+                "walk m {m}: {g} vs {exact}"
+            );
+        }
+        // Power: the formulas that do not match are off by more than these tolerances.
+        let g1 = est::edf_greenhall(WhiteFm, 1, 1001, true);
+        assert!((g1 / 666.2222963951936 - 1.0).abs() > 0.1);
+        assert!((edf_random_walk(n, 8.0) / 115.41861057080507 - 1.0).abs() > 0.05);
+    }
+
     #[test]
     fn edf_formulas_at_their_known_points() {
         // White FM at m = 1: about 2 (N - 1) / 3 differences' worth; random walk at the
@@ -581,12 +625,12 @@ mod tests {
             est::edf_greenhall(WhiteFm, 8, 10001, true),
             est::edf_greenhall(RandomWalkFm, 8, 10001, true),
         );
-        // Greenhall's exact edf for white FM is 9% below the NIST SP 1065 approximation
-        // here (1676.5 vs 1837.1; allantools gives the same 1676.49).
+        // Greenhall's white-FM edf (allantools: 1676.49) is 9% below NIST's 1837.1 here;
+        // NIST's is the exact one (see the quadratic-form test).
         assert!((gw / edf_white(n, 8.0) - 0.9126).abs() < 1e-3, "{gw}");
         let w = edf_mixed(&[1.0, 0.0, 0.0], 10000, 8);
-        assert!((w - gw).abs() < 1e-9);
+        assert!((w - edf_white(n, 8.0)).abs() < 1e-9);
         let mix = edf_mixed(&[1.0, 1.0, 0.0], 10000, 8);
-        assert!(mix < gw && mix > gr);
+        assert!(mix < edf_white(n, 8.0) && mix > gr);
     }
 }
