@@ -207,3 +207,214 @@ fn monte_carlo_pass_rate_of_the_allan_checks() {
     assert!(any_fail as f64 / seeds as f64 <= 0.03, "{any_fail}/{seeds}");
     assert!(power as f64 / seeds as f64 >= 0.95, "{power}/{seeds}");
 }
+
+/// Over `seeds` seeds of static-6h's model cut to `minutes` at `rate` Hz: the number of
+/// curve points (taus x axes x sensors) and how many of them have the injected
+/// (predicted) ADEV outside the report's 95% band, with the Greenhall edf the report uses
+/// and with the white-FM edf at every tau (the bands before).
+/// `scale` multiplies the predicted curve (1: the injected model; else a wrong one, for
+/// power).
+fn band_coverage(
+    minutes: f64,
+    rate: f64,
+    seeds: std::ops::Range<u64>,
+    scale: f64,
+) -> (usize, usize, usize) {
+    use imubench::estimate::allan::chi2_quantile;
+    use imubench::validate::allan::{Stretch, axis_noise, edf_white, predicted_curve};
+    let (mut points, mut outside, mut outside_white) = (0, 0, 0);
+    for seed in seeds {
+        let ds = dataset(&short_static(minutes, rate, seed));
+        let r = build(&ds);
+        for kind in [SensorKind::Accelerometer, SensorKind::Gyroscope] {
+            let bench = r.benchmark(kind).unwrap();
+            let a = bench.allan.as_ref().unwrap();
+            let truth = &ds.manifest.truth.as_ref().unwrap()[&kind];
+            let st = Stretch::of(bench, a.segment, a.samples as f64 / a.rate_hz).unwrap();
+            let noise = axis_noise(kind, truth, &st);
+            for (j, c) in [&a.x, &a.y, &a.z].into_iter().enumerate() {
+                let pred = predicted_curve(&noise[j], c, a.samples);
+                for i in 0..c.tau_s.len() {
+                    let p = scale * pred[i].0;
+                    points += 1;
+                    if p < c.adev_lo[i] || p > c.adev_hi[i] {
+                        outside += 1;
+                    }
+                    let m = (c.tau_s[i] * a.rate_hz).round();
+                    let e = edf_white(a.samples as f64 + 1.0, m);
+                    let lo = c.adev[i] * (e / chi2_quantile(0.975, e)).sqrt();
+                    let hi = c.adev[i] * (e / chi2_quantile(0.025, e)).sqrt();
+                    if p < lo || p > hi {
+                        outside_white += 1;
+                    }
+                }
+            }
+        }
+    }
+    (points, outside, outside_white)
+}
+
+#[test]
+#[ignore = "Monte Carlo over 100 seeds of 60-minute records: about two minutes"]
+fn monte_carlo_band_coverage() {
+    let (n, out, white) = band_coverage(60.0, 50.0, 2000..2100, 1.0);
+    eprintln!(
+        "points {n}: predicted curve outside the 95% band at {out} ({:.2}%), with white-FM edf at {white} ({:.2}%)",
+        100.0 * out as f64 / n as f64,
+        100.0 * white as f64 / n as f64
+    );
+}
+
+#[test]
+fn the_injected_curve_lies_outside_the_95_percent_band_at_about_5_percent_of_taus() {
+    // 12 seeds of 15 minutes at 40 Hz: about 1000 points, 5% of them ~ 50 with a binomial
+    // sd of 7 were they independent; adjacent taus share data (positively correlated), so
+    // the count spreads wider: 2.5% to 8% is a 3-sd window for twice the binomial sd.
+    let (n, out, white) = band_coverage(15.0, 40.0, 300..312, 1.0);
+    let f = out as f64 / n as f64;
+    assert!(n >= 900, "{n} points");
+    assert!(
+        (0.025..=0.08).contains(&f),
+        "{out} of {n} outside, white-FM edf {white}"
+    );
+    // Power: a curve 1.5x the injected one is outside the band at most taus.
+    let (n, out, _) = band_coverage(15.0, 40.0, 300..304, 1.5);
+    assert!(out as f64 > 0.5 * n as f64, "{out} of {n}");
+}
+
+/// A wrong manifest truth of one sensor of `ds`.
+type Perturbation = fn(&mut imubench::sensor::SensorTruth);
+
+fn gm_half(t: &mut imubench::sensor::SensorTruth) {
+    t.bias_instability.std = t.bias_instability.std.map(|q| 0.5 * q);
+}
+
+fn gm_one_and_a_half(t: &mut imubench::sensor::SensorTruth) {
+    t.bias_instability.std = t.bias_instability.std.map(|q| 1.5 * q);
+}
+
+fn rw_one_and_a_half(t: &mut imubench::sensor::SensorTruth) {
+    t.random_walk = t.random_walk.map(|k| 1.5 * k);
+}
+
+const PERTURBATIONS: [(&str, Perturbation); 3] = [
+    ("Gauss-Markov std 0.5x", gm_half),
+    ("Gauss-Markov std 1.5x", gm_one_and_a_half),
+    ("random walk 1.5x", rw_one_and_a_half),
+];
+
+/// The failed checks of `ds` analysed with sensor `kind`'s truth perturbed by `f`.
+fn failed_with(ds: &read::Dataset, kind: SensorKind, f: Perturbation) -> Vec<String> {
+    let mut d = ds.clone();
+    f(d.manifest.truth.as_mut().unwrap().get_mut(&kind).unwrap());
+    let r = build(&d);
+    r.validation
+        .as_ref()
+        .unwrap()
+        .checks
+        .iter()
+        .filter(|c| !c.passed())
+        .map(|c| c.check.to_string())
+        .collect()
+}
+
+/// static-6h with `sets` (e.g. a shorter hold): the correct truth must pass; returns the
+/// perturbations (sensor, what) whose wrong truth fails no check.
+fn static_6h_passing_wrong_truths(sets: &[&str]) -> Vec<(SensorKind, &'static str)> {
+    let ds = pipeline::simulate_in_memory(&load(&preset("static-6h"), sets));
+    let good = build(&ds);
+    let bad: Vec<_> = good
+        .validation
+        .as_ref()
+        .unwrap()
+        .checks
+        .iter()
+        .filter(|c| !c.passed())
+        .map(|c| c.check.to_string())
+        .collect();
+    assert!(bad.is_empty(), "correct truth fails {bad:?}");
+    // Every tau's upper bound finite and within the edf-3 factor of the estimate (at 95%,
+    // sqrt(3 / chi2_3(0.025)) = 3.73), the lower one above 0.58 x.
+    for kind in [SensorKind::Accelerometer, SensorKind::Gyroscope] {
+        let a = good.benchmark(kind).unwrap().allan.as_ref().unwrap();
+        for c in [&a.x, &a.y, &a.z] {
+            assert!(c.tau_s.len() >= 15, "{kind:?}: {} taus", c.tau_s.len());
+            for i in 0..c.tau_s.len() {
+                let (hi, lo) = (c.adev_hi[i] / c.adev[i], c.adev_lo[i] / c.adev[i]);
+                assert!(
+                    hi.is_finite() && hi <= 3.74 && lo >= 0.577,
+                    "{kind:?} tau {}: [{lo}, {hi}] x, edf {}",
+                    c.tau_s[i],
+                    c.edf[i]
+                );
+            }
+        }
+    }
+    let mut passing = Vec::new();
+    for kind in [SensorKind::Accelerometer, SensorKind::Gyroscope] {
+        for (what, f) in PERTURBATIONS {
+            let failed = failed_with(&ds, kind, f);
+            eprintln!("{kind:?} {what}: {} failed {failed:?}", failed.len());
+            if failed.is_empty() {
+                passing.push((kind, what));
+            }
+        }
+    }
+    passing
+}
+
+#[test]
+fn static_6h_at_50_hz_passes_and_fails_a_wrong_random_walk() {
+    // 3 h at 50 Hz (about 6 s in release): the correct truth passes, a random walk 1.5x
+    // too large fails on both sensors (the per-tau checks at 20-160 s, where it dominates
+    // and the edf is still ~100). A Gauss-Markov std 0.5x or 1.5x is not caught on a
+    // record this short (module docs of validate::allan: below the record's information).
+    let passing = static_6h_passing_wrong_truths(&[
+        "arm.segments.0.duration_s=10800",
+        "accelerometer.rate_hz=50.0",
+        "gyroscope.rate_hz=50.0",
+    ]);
+    assert!(
+        passing
+            .iter()
+            .all(|(_, what)| what.starts_with("Gauss-Markov")),
+        "{passing:?}"
+    );
+}
+
+#[test]
+#[ignore = "static-6h in memory: 4.3 M samples per sensor, about a minute"]
+fn static_6h_fails_a_wrong_gauss_markov_or_random_walk() {
+    // The full record: a random walk 1.5x fails on both sensors, a Gauss-Markov std 1.5x
+    // on the gyroscope. The accelerometer's Gauss-Markov (0.5x, 1.5x) and the gyroscope's
+    // 0.5x are below what the Allan curve of one 6-h record resolves per tau (module docs).
+    let passing = static_6h_passing_wrong_truths(&[]);
+    let known = [
+        (SensorKind::Accelerometer, "Gauss-Markov std 0.5x"),
+        (SensorKind::Accelerometer, "Gauss-Markov std 1.5x"),
+        (SensorKind::Gyroscope, "Gauss-Markov std 0.5x"),
+    ];
+    assert!(passing.iter().all(|p| known.contains(p)), "{passing:?}");
+}
+
+#[test]
+#[ignore = "static-6h in memory over 5 seeds: about two minutes"]
+fn static_6h_correct_truth_passes_over_seeds() {
+    // Size on the full record: the Allan and drift checks of the correct truth pass at run
+    // confidence 0.99, so two or more of 5 seeds fail with probability under 0.1%. Seed
+    // 65 fails one check: the gyroscope's y AVAR at tau = 0.01 s is 0.27% below the
+    // prediction, 4.5 sd at edf 2.1e6 (not explained: a rare draw or a 0.3% error of the
+    // white variance model at sigma = 1.16 LSB).
+    let mut failing = Vec::new();
+    for seed in 61..66 {
+        let set = format!("scenario.seed={seed}");
+        let ds = pipeline::simulate_in_memory(&load(&preset("static-6h"), &[&set]));
+        let r = build(&ds);
+        let bad = [failed(&r, any_allan), failed(&r, dead_reckoning)].concat();
+        eprintln!("seed {seed}: {bad:?}");
+        if !bad.is_empty() {
+            failing.push(seed);
+        }
+    }
+    assert!(failing.len() <= 1, "{failing:?}");
+}

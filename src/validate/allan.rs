@@ -29,10 +29,11 @@
 //! and the axis gets no check.
 //!
 //! **Bands.** The AVAR estimate at m is taken as `AVAR chi2_edf / edf`. Its equivalent
-//! degrees of freedom depend on the noise type: NIST SP 1065 (Howe, Allan and Barnes) for
-//! N phase points (N = samples + 1): white FM
-//! `(3 (N - 1)/(2m) - 2 (N - 2)/N) 4 m^2 / (4 m^2 + 5)`, random walk FM
-//! `(N - 2)/m ((N - 1)^2 - 3 m (N - 1) + 4 m^2) / (N - 3)^2`; a Gauss-Markov term behaves
+//! degrees of freedom depend on the noise type (N = samples + 1 phase points): white FM
+//! by NIST SP 1065 (Howe, Allan and Barnes), [`edf_white`], random-walk FM by Greenhall
+//! and Riley 2004 (`estimate::allan::edf_greenhall`), each the one that equals the exact
+//! edf of the discrete process (a unit test against the quadratic form); a Gauss-Markov
+//! term behaves
 //! like random walk for tau << T_c and like white noise for tau >> T_c, and is given the
 //! smaller of the two. For the mixed curve the sd of a sum is at most the sum of the sds
 //! (Minkowski), `sd <= sum_c AVAR_c sqrt(2 / edf_c)`, so `edf = 2 AVAR^2 / sd^2` is
@@ -44,18 +45,25 @@
 //! rate is below the stated one).
 //!
 //! **Identified terms.** Each reading (estimate::allan) is applied to the predicted curve
-//! at the same points the measured curve selected: the difference between that and the
-//! injected term is the bias of reading a mixed curve (the `LSB^2/12` of quantization, the
-//! leakage of random walk and Gauss-Markov near tau = 1 s, of white noise and Gauss-Markov
-//! on the +1/2 line, and the 0.664 flicker convention against a Gauss-Markov bump), a
-//! fixed part of the tolerance. The reading's own uncertainty: `sd(ln ADEV_i) =
-//! 1 / sqrt(2 edf_i)`; a geometric mean over correlated points has at most the mean of
-//! their sds (Minkowski, full correlation), and the minimum of the flat points moves by
-//! at most the largest deviation of any of them, bounded at the same confidence by the
-//! root-sum-square of their sds (union bound; the Gaussian tail is convex in the variance
-//! for z >= 2). Tolerance: `|R - truth|` plus `R (exp(z s) - 1)` for an estimate above R
-//! or `R (1 - exp(-z s))` below it, R the predicted reading and s that log-sd: the
-//! log-normal interval `[R e^(-z s), R e^(z s)]` widened by the reading's bias.
+//! at the same points the measured curve selected, which gives R, what the estimator
+//! converges to (the injected term plus the bias of reading a mixed curve: the `LSB^2/12`
+//! of quantization, the output filter's correlation, the leakage of random walk and
+//! Gauss-Markov near tau = 1 s, of white noise and Gauss-Markov on the +1/2 line, the
+//! 0.664 flicker convention against a Gauss-Markov bump). The check is centred on R (the
+//! injected value is reported beside it); a tolerance that included `|R - injected|`
+//! let any estimate between 0 and twice the injected value pass where R was far off.
+//! The reading's own uncertainty: `sd(ln ADEV_i) = 1 / sqrt(2 edf_i)`; a geometric mean
+//! over correlated points has at most the mean of their sds (Minkowski, full
+//! correlation), and the minimum of the flat points moves by at most the largest
+//! deviation of any of them, bounded at the same confidence by the root-sum-square of
+//! their sds (union bound; the Gaussian tail is convex in the variance for z >= 2).
+//! Tolerance: `R (exp(z s) - 1)` for an estimate above R or `R (1 - exp(-z s))` below
+//! it: the log-normal interval `[R e^(-z s), R e^(z s)]`.
+//!
+//! **Power.** On static-6h a Gauss-Markov std 0.5x on the accelerometer moves the AVAR
+//! by at most 11% at any tau (the term is under random walk and white noise everywhere)
+//! against a per-tau sd of 5-18%: one 6-h record does not resolve it, and neither check
+//! kind (per tau, identified) can fail it reliably; see tests/allan_validation.rs.
 
 use super::quantized::{HERMITE7, moments};
 use super::{Axis, CheckId, Estimator, Measurement, Part, Quantity, Tolerance};
@@ -292,10 +300,16 @@ pub fn edf_random_walk(n_phase: f64, m: f64) -> f64 {
         .max(1.0)
 }
 
-/// The conservative EDF of the mixed curve at m for `samples` samples (module docs).
+/// The conservative EDF of the mixed curve at m for `samples` samples (module docs):
+/// white FM by the NIST SP 1065 formula ([`edf_white`]) and random-walk FM by Greenhall's
+/// edf, each the one that equals the exact edf of the discrete process (the quadratic
+/// form `2 tr(C)^2 / (2 tr(C^2))` of the overlapping estimator; unit test
+/// `edf_formulas_match_the_exact_quadratic_form`); the smaller of the two for the
+/// Gauss-Markov term.
 pub fn edf_mixed(terms: &[f64; 3], samples: usize, m: usize) -> f64 {
-    let (n, mf) = (samples as f64 + 1.0, m as f64);
-    let (ew, er) = (edf_white(n, mf), edf_random_walk(n, mf));
+    let n = samples + 1;
+    let ew = edf_white(n as f64, m as f64);
+    let er = est::edf_greenhall(est::PowerLawNoise::RandomWalkFm, m, n, true);
     let edfs = [ew, er, ew.min(er)];
     let total: f64 = terms.iter().sum();
     let sd: f64 = terms
@@ -326,9 +340,10 @@ pub fn predicted_curve(noise: &AxisNoise, curve: &AxisCurve, samples: usize) -> 
         .collect()
 }
 
-/// An identified noise term against the injected one: the log-normal interval about
-/// `reading` (the same reading applied to the predicted curve, with its log-sd), widened by
-/// how far that reading is from the injected value.
+/// An identified noise term against what the reading converges to: `reading` (R, the same
+/// reading applied to the predicted curve) with the log-normal spread of its log-sd; the
+/// injected value is reported beside it (R differs from it by the bias of reading a mixed
+/// curve, which is not a tolerance).
 fn identified(
     id: CheckId,
     estimate: f64,
@@ -340,11 +355,11 @@ fn identified(
         injected: Some(injected),
         id,
         estimate,
-        truth: injected,
+        truth: reading,
         tolerance: Tolerance::LogNormal {
             reading,
             log_sd,
-            bound: (reading - injected).abs(),
+            bound: 0.0,
         },
         note,
     }
@@ -430,7 +445,7 @@ pub(crate) fn allan_checks(
                     injected,
                     (r, mean_sd(points)),
                     format!(
-                        "{what}; the same reading on the predicted curve gives {r:.6e} ({leakage}: the bound); log-sd the mean of 1/sqrt(2 edf) over the {} points read",
+                        "truth: the same reading on the predicted curve ({leakage} included); {what} {injected:.6e}; log-sd the mean of 1/sqrt(2 edf) over the {} points read",
                         points.len()
                     ),
                 ));
@@ -452,7 +467,8 @@ pub(crate) fn allan_checks(
                 nz.gm_std,
                 (r, rss),
                 format!(
-                    "injected Gauss-Markov std; the flat part's minimum / 0.664 on the predicted curve gives {r:.6e} (the flicker convention against a Gauss-Markov bump plus the other terms: the bound); log-sd the root-sum-square of 1/sqrt(2 edf) over the {} flat points",
+                    "truth: the flat part's minimum / 0.664 on the predicted curve (the flicker convention against a Gauss-Markov bump plus the other terms); injected Gauss-Markov std {:.6e}; log-sd the root-sum-square of 1/sqrt(2 edf) over the {} flat points",
+                    nz.gm_std,
                     sel.flat.len()
                 ),
             ));
@@ -556,6 +572,46 @@ mod tests {
         assert!((gm[0] / cont - 1.0).abs() > 0.2);
     }
 
+    /// The exact edf of the overlapping AVAR of 1000 samples, `2 tr(C)^2 / (2 tr(C^2))`
+    /// with C the covariance of the differences of m-averages, from
+    /// `D[j, j+m:j+2m] += 1/m; D[j, j:j+m] -= 1/m; C = D D^T` (white) and `C = (D L)(D L)^T`
+    /// with L the lower-triangular ones (random walk), in numpy. NIST's white-FM formula
+    /// equals it to 0.5%, Greenhall's random-walk edf to 1.5% from m = 8 (at m = 1 it is
+    /// 24% low, on the safe side); Greenhall's white-FM edf (allantools) is 17% high at
+    /// m = 1 and 9% low at m = 8, hence the choice in [`edf_mixed`].
+    #[test]
+    fn edf_formulas_match_the_exact_quadratic_form() {
+        use est::PowerLawNoise::{RandomWalkFm, WhiteFm};
+        let n = 1001.0;
+        for (m, exact) in [
+            (1usize, 666.2222963951936),
+            (2, 570.2045030833214),
+            (8, 181.87953275298474),
+            (32, 44.62985664280954),
+        ] {
+            let w = edf_white(n, m as f64);
+            assert!(
+                (w / exact - 1.0).abs() < 0.005,
+                "white m {m}: {w} vs {exact}"
+            );
+        }
+        for (m, exact) in [
+            (8usize, 115.41861057080507),
+            (32, 27.4822245680713),
+            (128, 5.732382074349896),
+        ] {
+            let g = est::edf_greenhall(RandomWalkFm, m, 1001, true);
+            assert!(
+                (g / exact - 1.0).abs() < 0.015,
+                "walk m {m}: {g} vs {exact}"
+            );
+        }
+        // Power: the formulas that do not match are off by more than these tolerances.
+        let g1 = est::edf_greenhall(WhiteFm, 1, 1001, true);
+        assert!((g1 / 666.2222963951936 - 1.0).abs() > 0.1);
+        assert!((edf_random_walk(n, 8.0) / 115.41861057080507 - 1.0).abs() > 0.05);
+    }
+
     #[test]
     fn edf_formulas_at_their_known_points() {
         // White FM at m = 1: about 2 (N - 1) / 3 differences' worth; random walk at the
@@ -564,9 +620,17 @@ mod tests {
         assert!((edf_white(n, 1.0) / (2.0 * n / 3.0) - 1.0).abs() < 1e-3);
         assert!((edf_random_walk(n, 5000.0) - 1.0).abs() < 0.01);
         // A pure term keeps its own edf; a mix lies below the larger.
+        use est::PowerLawNoise::{RandomWalkFm, WhiteFm};
+        let (gw, gr) = (
+            est::edf_greenhall(WhiteFm, 8, 10001, true),
+            est::edf_greenhall(RandomWalkFm, 8, 10001, true),
+        );
+        // Greenhall's white-FM edf (allantools: 1676.49) is 9% below NIST's 1837.1 here;
+        // NIST's is the exact one (see the quadratic-form test).
+        assert!((gw / edf_white(n, 8.0) - 0.9126).abs() < 1e-3, "{gw}");
         let w = edf_mixed(&[1.0, 0.0, 0.0], 10000, 8);
         assert!((w - edf_white(n, 8.0)).abs() < 1e-9);
         let mix = edf_mixed(&[1.0, 1.0, 0.0], 10000, 8);
-        assert!(mix < edf_white(n, 8.0) && mix > edf_random_walk(n, 8.0));
+        assert!(mix < edf_white(n, 8.0) && mix > gr);
     }
 }
