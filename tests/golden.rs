@@ -21,7 +21,7 @@ const PINNED: &[(&str, &str)] = &[
     ),
     (
         "report.json",
-        "388f312ac5e70164092d15d883c12810a63809076829b6231b47330f7f5c28d7",
+        "0e1aa7fd235e63683c4c2b938a4da66accbfa62e177b7c70323ca5cf9be5e7ba",
     ),
 ];
 

@@ -3,7 +3,7 @@
 //!
 //! | check | converges to (closed form, from the truth) | tolerance |
 //! | --- | --- | --- |
-//! | `terms.time_jitter_ns` | `sqrt(Var(clamp(N(0, s^2), +-c)) + 1/12)`: the generator clamps the jitter to `c = floor(period / 2) - 1` ns and rounds it to whole ns | `z(p)` times `sqrt(3 v / 4n)`, the sd of the estimate from n consecutive differences (Gaussian moments; the clamp only lowers them) |
+//! | `terms.time_jitter_ns` | `sqrt(Var(clamp(N(0, s^2), +-c)) + 1/12)`: the generator clamps the jitter to `c = floor(period / 2) - 1` ns and rounds it to whole ns | `z(p)` times `sqrt(3 v / 4n)`, the sd of the estimate from n consecutive differences (Gaussian moments; the clamp only lowers them), plus 0.5 ns: the stamps are whole ns |
 //! | `terms.lowpass_lag1_autocorrelation.<axis>` | `E[S1] / E[S0]` of the blockwise estimator on white noise through the filter (autocorrelation `r_k` closed form) plus white quantization noise `LSB^2 / 12`, block means removed exactly | `z(p)` times Bartlett's sd `sqrt(sum_k (rho_(k+1) + rho_(k-1) - 2 rho_1 rho_k)^2 / N)`, plus a bound on what drift and a temperature ramp add inside a block |
 //! | `terms.lever_arm_centripetal_m.<axis>` | the same slope on the closed-form segment means `D T R_SA (g_A + omega^2 P r / g) + b + dT (k_b + k_s (T R_SA x_A))`, `dT` the window's mean temperature offset | `z(p)` times the slope's sd from the means' covariance (white and filtered noise, quantization, repeatability, settling, random walk, Gauss-Markov), plus the quantization bias bound |
 //!
@@ -358,12 +358,10 @@ fn jitter_check(kind: SensorKind, t: &SensorTruth, n: u64, rms_ns: f64) -> Measu
     let (v, sd) = jitter_prediction(t.time_jitter_ns, clamp_ns, n);
     // Round-off of the streamed variance of n differences (Welford), relative.
     let floor = 4.0 * f64::EPSILON * n as f64 * rms_ns;
-    // Below 1 ns the rounding's variance is not 1/12: bound its error by the step.
-    let small = if t.time_jitter_ns > 0.0 && t.time_jitter_ns < 1.0 {
-        0.5
-    } else {
-        0.0
-    };
+    // The stamps are whole ns: a jitter is resolved only to half that step (below 1 ns
+    // the rounding's variance is not 1/12, and with no jitter at all the estimate is an
+    // exact 0 that a jitter of a fraction of a ns would also give).
+    let stamp_resolution_ns = 0.5;
     Measurement {
         id: id(kind, Quantity::TimeJitterNs),
         estimate: rms_ns,
@@ -372,11 +370,11 @@ fn jitter_check(kind: SensorKind, t: &SensorTruth, n: u64, rms_ns: f64) -> Measu
         tolerance: Tolerance::Gaussian {
             normal_sd: sd,
             chi3_sd: 0.0,
-            bound: floor + small,
+            bound: floor + stamp_resolution_ns,
             chi1_scale: 0.0,
         },
         note: format!(
-            "sqrt((Var(d) - Var(P)) / 2) over {n} consecutive stamp differences d (the first row, clamped at 0, left out; P the nominal grid's differences); predicted as the std of a normal jitter clamped to +-{clamp_ns} ns and rounded to whole ns (closed form); tolerance z(p) * its sd (Gaussian moments of the differences' MA(1))"
+            "sqrt((Var(d) - Var(P)) / 2) over {n} consecutive stamp differences d (the first row, clamped at 0, left out; P the nominal grid's differences); predicted as the std of a normal jitter clamped to +-{clamp_ns} ns and rounded to whole ns (closed form); tolerance z(p) * its sd (Gaussian moments of the differences' MA(1)) plus half the stamps' 1 ns step"
         ),
     }
 }
