@@ -108,6 +108,7 @@ fn load_scenario(
         max_samples,
         quiet: true,
         euroc: false,
+        mcap: Default::default(),
     };
     let loaded = py.detach(|| load(&args)).map_err(bad_input)?;
     Ok(NativeScenario { loaded })
