@@ -23,6 +23,7 @@ mod output_safety;
 mod physics;
 mod properties;
 mod reading_limits;
+mod rtfix;
 mod score;
 mod selftest;
 mod stability;

@@ -69,32 +69,73 @@ enum Command {
     Scenarios,
 }
 
-/// True if a panic payload is the standard library's report of a write to a closed
-/// stdout or stderr (`println!` panics on EPIPE, since Rust ignores SIGPIPE).
-fn is_closed_pipe(payload: &(dyn std::any::Any + Send)) -> bool {
+/// Which standard stream a panic payload reports a failed write to: the standard
+/// library's `println!`/`eprintln!` panic ("failed printing to stdout: ..."), with the
+/// rest of its message (the I/O error).
+fn failed_print(payload: &(dyn std::any::Any + Send)) -> Option<(&'static str, &str)> {
     let text = payload
         .downcast_ref::<String>()
         .map(String::as_str)
-        .or_else(|| payload.downcast_ref::<&str>().copied())
-        .unwrap_or("");
-    (text.starts_with("failed printing to stdout") || text.starts_with("failed printing to stderr"))
-        && text.contains("Broken pipe")
+        .or_else(|| payload.downcast_ref::<&str>().copied())?;
+    ["stdout", "stderr"].into_iter().find_map(|stream| {
+        text.strip_prefix("failed printing to ")
+            .and_then(|t| t.strip_prefix(stream))
+            .map(|rest| (stream, rest.trim_start_matches(':').trim()))
+    })
+}
+
+/// True if a panic payload is the report of a write to a closed stdout or stderr (EPIPE,
+/// since Rust ignores SIGPIPE): the reader asked for no more.
+fn is_closed_pipe(payload: &(dyn std::any::Any + Send)) -> bool {
+    failed_print(payload).is_some_and(|(_, why)| why.contains("Broken pipe"))
 }
 
 /// Runs the command line and returns the process exit code. A closed output pipe
 /// (`imubench scenarios | head -1`) ends any command quietly with exit 0, as the reader
-/// asked for no more; staged outputs are cleaned up on the way out.
+/// asked for no more; any other failed write to stdout or stderr (a full disk,
+/// `>/dev/full`) is an I/O error, exit 2, reported on stderr if stderr still takes it.
+/// Both are caught here, once, rather than at every print; staged outputs are cleaned up
+/// on the way out (their drop runs during the unwind).
 pub fn main() -> ExitCode {
     let default_hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(move |info| {
-        if !is_closed_pipe(info.payload()) {
+        if failed_print(info.payload()).is_none() {
             default_hook(info);
         }
     }));
-    match std::panic::catch_unwind(dispatch) {
+    match std::panic::catch_unwind(dispatch_and_flush) {
         Ok(code) => code,
         Err(payload) if is_closed_pipe(payload.as_ref()) => ExitCode::SUCCESS,
-        Err(payload) => std::panic::resume_unwind(payload),
+        Err(payload) => match failed_print(payload.as_ref()) {
+            Some((stream, why)) => {
+                report_write_failure(stream, why);
+                ExitCode::from(2)
+            }
+            None => std::panic::resume_unwind(payload),
+        },
+    }
+}
+
+/// Tells stderr that `stream` could not be written, unless stderr is the broken one.
+fn report_write_failure(stream: &str, why: &str) {
+    use std::io::Write;
+    if stream != "stderr" {
+        let _ = writeln!(std::io::stderr(), "error: cannot write to {stream}: {why}");
+    }
+}
+
+/// [`dispatch`], then stdout flushed: text printed without a final newline is still
+/// buffered, and a failure to write it is the command's failure too.
+fn dispatch_and_flush() -> ExitCode {
+    use std::io::Write;
+    let code = dispatch();
+    match std::io::stdout().flush() {
+        Ok(()) => code,
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => code,
+        Err(e) => {
+            report_write_failure("stdout", &e.to_string());
+            ExitCode::from(2)
+        }
     }
 }
 

@@ -1,0 +1,79 @@
+//! Findings of a red-team run of the CLI: each test runs the binary the way the finding
+//! did and checks the exit code and message.
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+/// Runs the binary in `cwd` with stdout and/or stderr sent to `/dev/full` (every write
+/// fails with ENOSPC); returns (exit code, stderr where it was captured).
+fn run_into_full(args: &[&str], cwd: &Path, stdout_full: bool, stderr_full: bool) -> (i32, String) {
+    let full = || {
+        Stdio::from(
+            std::fs::OpenOptions::new()
+                .write(true)
+                .open("/dev/full")
+                .expect("/dev/full opens"),
+        )
+    };
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_imubench"));
+    cmd.args(args).current_dir(cwd);
+    cmd.stdout(if stdout_full { full() } else { Stdio::null() });
+    cmd.stderr(if stderr_full { full() } else { Stdio::piped() });
+    let out = cmd.output().expect("binary runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn a_failed_write_to_stdout_or_stderr_is_exit_2_not_a_panic() {
+    if !Path::new("/dev/full").exists() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    // stdout full: exit 2 and the reason on stderr, no panic message.
+    let (code, err) = run_into_full(&["scenarios"], dir.path(), true, false);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("cannot write to stdout"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    // stderr full on a bad-input error: still exit 2, not 101.
+    let (code, _) = run_into_full(
+        &["selftest", "whatif-bits", "--trials", "0"],
+        dir.path(),
+        false,
+        true,
+    );
+    assert_eq!(code, 2);
+    // Both full, on a command that writes a dataset and prints after it.
+    let out = dir.path().join("g");
+    let (code, _) = run_into_full(
+        &[
+            "generate",
+            "static-6h",
+            "--set",
+            "arm.segments.0.duration_s=2",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        dir.path(),
+        true,
+        true,
+    );
+    assert_eq!(code, 2);
+    // A closed pipe still ends quietly with exit 0 (the reader asked for no more).
+    let mut child = Command::new(env!("CARGO_BIN_EXE_imubench"))
+        .arg("scenarios")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
