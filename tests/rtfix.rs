@@ -77,3 +77,35 @@ fn a_failed_write_to_stdout_or_stderr_is_exit_2_not_a_panic() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// Runs the binary in `cwd`; returns (exit code, stdout, stderr).
+fn run(args: &[&str], cwd: &Path) -> (i32, String, String) {
+    crate::common::imubench(args, cwd)
+}
+
+#[test]
+fn a_scenario_argument_that_exists_but_is_no_regular_file_is_named_as_such() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("fifo.toml");
+    let made = Command::new("mkfifo").arg(&fifo).status();
+    let mut cases = vec![("/dev/zero".to_string(), "a character device")];
+    if made.is_ok_and(|s| s.success()) {
+        cases.push((fifo.to_str().unwrap().to_string(), "a FIFO (named pipe)"));
+    }
+    cases.push((dir.path().to_str().unwrap().to_string(), "a directory"));
+    for (arg, kind) in &cases {
+        for cmd in ["generate", "run", "sweep", "selftest"] {
+            let (code, _, err) = run(&[cmd, arg, "--quiet"], dir.path());
+            assert_eq!(code, 2, "{cmd} {arg}: {err}");
+            assert!(
+                err.contains(&format!("is {kind}, not a regular file")),
+                "{cmd} {arg}: {err}"
+            );
+            assert!(!err.contains("no such file"), "{cmd} {arg}: {err}");
+        }
+    }
+    // A path that does not exist still says so.
+    let (code, _, err) = run(&["generate", "absent.toml"], dir.path());
+    assert_eq!(code, 2);
+    assert!(err.contains("no such file"), "{err}");
+}

@@ -62,9 +62,12 @@ pub fn resolve(arg: &str) -> anyhow::Result<(PathBuf, String)> {
         // Errors name the preset: outside the repository there is no scenarios/ file.
         return Ok((PathBuf::from(format!("preset {name}")), text.to_string()));
     }
-    if path.is_dir() {
+    // Something exists there but cannot be a scenario file: say what it is, as the
+    // dataset reader does (a FIFO or a device would block or never end).
+    if let Ok(meta) = std::fs::metadata(path) {
         anyhow::bail!(
-            "{arg} is a directory, not a scenario file (imubench scenarios lists the presets)"
+            "{arg} is {}, not a regular file: not a scenario file (imubench scenarios lists the presets)",
+            crate::dataset::read::kind_of(meta.file_type())
         );
     }
     anyhow::bail!(

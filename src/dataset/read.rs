@@ -46,7 +46,7 @@ pub const MAX_MANIFEST_BYTES: u64 = 64 << 20;
 pub const MAX_JSON_BYTES: u64 = 64 << 20;
 
 /// What a path is when it is not a regular file.
-fn kind_of(t: std::fs::FileType) -> &'static str {
+pub fn kind_of(t: std::fs::FileType) -> &'static str {
     use std::os::unix::fs::FileTypeExt;
     if t.is_dir() {
         "a directory"
