@@ -109,3 +109,32 @@ fn a_scenario_argument_that_exists_but_is_no_regular_file_is_named_as_such() {
     assert_eq!(code, 2);
     assert!(err.contains("no such file"), "{err}");
 }
+
+#[test]
+fn a_scenario_named_dot_or_dot_dot_is_refused_naming_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    for name in [".", ".."] {
+        let set = format!("scenario.name=\"{name}\"");
+        for cmd in ["generate", "selftest", "sweep"] {
+            let (code, _, err) = run(&[cmd, "whatif-bits", "--quiet", "--set", &set], dir.path());
+            assert_eq!(code, 2, "{cmd} {name}: {err}");
+            assert!(err.contains("scenario.name"), "{cmd} {name}: {err}");
+        }
+    }
+    assert!(!dir.path().join("runs").exists(), "nothing was written");
+    // A name with dots in it is still a name.
+    let out = dir.path().join("ok");
+    let (code, _, err) = run(
+        &[
+            "generate",
+            "whatif-bits",
+            "--quiet",
+            "--set",
+            "scenario.name=\"v1.2\"",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{err}");
+}

@@ -814,6 +814,16 @@ pub fn validate(raw: &mut RawScenario) -> Result<Scenario> {
             ),
         );
     }
+    // `.` and `..` are the directory itself and its parent, not a directory of their own:
+    // `runs/.` would replace `runs/`, and `selftest-..` reads as a path trick.
+    if name == "." || name == ".." {
+        return fail(
+            "scenario.name",
+            format!(
+                "\"{name}\" is not allowed: it names the current or parent directory, not one of its own"
+            ),
+        );
+    }
     let gravity_mps2 = within(
         "scenario.gravity_mps2",
         *raw.scenario.gravity_mps2.get_or_insert(9.80665),
