@@ -138,3 +138,16 @@ fn a_scenario_named_dot_or_dot_dot_is_refused_naming_the_field() {
     );
     assert_eq!(code, 0, "{err}");
 }
+
+#[test]
+fn selftest_over_its_sample_budget_says_it_simulates_in_memory() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, _, err) = run(
+        &["selftest", "whatif-bits", "--quiet", "--max-samples", "0"],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--max-samples"), "{err}");
+    assert!(err.contains("in memory"), "{err}");
+    assert!(!err.contains("write it"), "{err}");
+}

@@ -71,11 +71,20 @@ pub fn run(args: &SelftestArgs) -> CmdResult {
         loaded.scenario.seed = seed;
     }
     let per_trial = loaded.scenario.total_samples();
-    super::generate::check_samples(&path, per_trial, args.max_samples, args.allow_large)?;
+    // Selftest writes no samples: each trial is simulated and analysed in memory, so the
+    // budget guards memory and time, and the message says so.
+    if per_trial > args.max_samples && !args.allow_large {
+        return Err(anyhow::anyhow!(
+            "{}: one trial simulates {per_trial} samples in memory, more than {} (--max-samples); pass --allow-large to simulate it anyway, or shorten the scenario",
+            path.display(),
+            args.max_samples
+        )
+        .into());
+    }
     let total = per_trial.saturating_mul(args.trials);
     if total > args.max_total_samples && !args.allow_large {
         return Err(anyhow::anyhow!(
-            "{}: the selftest's trials produce {total} samples together, more than {} (--max-total-samples); pass --allow-large or fewer --trials",
+            "{}: the selftest's trials produce {total} samples together, more than {} (--max-total-samples); pass --allow-large to simulate them anyway, or fewer --trials",
             path.display(),
             args.max_total_samples
         )
