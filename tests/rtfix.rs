@@ -151,3 +151,88 @@ fn selftest_over_its_sample_budget_says_it_simulates_in_memory() {
     assert!(err.contains("in memory"), "{err}");
     assert!(!err.contains("write it"), "{err}");
 }
+
+#[test]
+fn replacing_another_kind_of_imubench_output_is_refused_as_such() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let st = dir.path().join("st");
+    let p = |d: &Path| d.to_str().unwrap().to_string();
+    let (code, _, err) = run(
+        &["generate", "whatif-bits", "--quiet", "--out", &p(&data)],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = run(
+        &[
+            "selftest",
+            "whatif-bits",
+            "--quiet",
+            "--trials",
+            "2",
+            "--out",
+            &p(&st),
+        ],
+        dir.path(),
+    );
+    assert!(code == 0 || code == 1, "{err}");
+    let (code, _, err) = run(
+        &[
+            "selftest",
+            "whatif-bits",
+            "--quiet",
+            "--trials",
+            "2",
+            "--out",
+            &p(&data),
+            "--force",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("another kind of imubench output (a dataset)"),
+        "{err}"
+    );
+    assert!(!err.contains("did not write"), "{err}");
+    let (code, _, err) = run(
+        &[
+            "generate",
+            "whatif-bits",
+            "--quiet",
+            "--out",
+            &p(&st),
+            "--force",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("another kind of imubench output (a selftest)"),
+        "{err}"
+    );
+    // Both were left as they were.
+    assert!(data.join("manifest.json").is_file() && st.join("selftest.json").is_file());
+    // A user's file in a directory imubench did not commit is still named as foreign.
+    let mine = dir.path().join("mine");
+    std::fs::create_dir(&mine).unwrap();
+    std::fs::write(mine.join("manifest.json"), "{}").unwrap();
+    let (code, _, err) = run(
+        &[
+            "selftest",
+            "whatif-bits",
+            "--quiet",
+            "--trials",
+            "2",
+            "--out",
+            &p(&mine),
+            "--force",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("imubench did not write (manifest.json)"),
+        "{err}"
+    );
+}

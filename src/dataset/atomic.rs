@@ -58,6 +58,13 @@ pub const DATASET_NAMES: &[&str] = &[
     "figures",
 ];
 
+/// The file that tells each kind of output imubench commits from the others, and the kind.
+const OUTPUT_KINDS: &[(&str, &str)] = &[
+    ("manifest.json", "a dataset"),
+    ("sweep.json", "a sweep"),
+    ("selftest.json", "a selftest"),
+];
+
 /// True if `dir` holds imubench's ownership marker ([`OWNER_FILE`]).
 pub fn is_imubench_output(dir: &Path) -> bool {
     std::fs::symlink_metadata(dir.join(OWNER_FILE)).is_ok_and(|m| m.is_file())
@@ -104,6 +111,20 @@ pub fn check_destination_of(
         .filter(|n| *n != OWNER_FILE && !names.contains(&n.as_str()))
         .collect();
     foreign.sort();
+    // A directory imubench committed that is of another kind (a dataset where a selftest
+    // goes) is refused too, but its files are imubench's: say what it is instead.
+    if own
+        && let Some((_, kind)) = OUTPUT_KINDS
+            .iter()
+            .find(|(marker, _)| foreign.iter().any(|n| n == marker))
+    {
+        return Err(DestinationError::Refused(
+            dest.to_path_buf(),
+            format!(
+                "holds another kind of imubench output ({kind}): move it away or choose another --out"
+            ),
+        ));
+    }
     if let Some(first) = foreign.first() {
         return Err(DestinationError::Refused(
             dest.to_path_buf(),
