@@ -236,3 +236,49 @@ fn replacing_another_kind_of_imubench_output_is_refused_as_such() {
         "{err}"
     );
 }
+
+#[test]
+fn mcap_topic_and_frame_id_are_capped_and_follow_the_ros2_underscore_rule() {
+    use imubench::dataset::mcap::{
+        MAX_FRAME_ID_BYTES, MAX_TOPIC_BYTES, frame_id_problem, topic_problem,
+    };
+    // At the limit passes, one byte over fails.
+    let at = format!("/{}", "a".repeat(MAX_TOPIC_BYTES - 1));
+    assert_eq!(topic_problem(&at), None);
+    assert!(topic_problem(&format!("{at}b")).is_some());
+    assert_eq!(frame_id_problem(&"f".repeat(MAX_FRAME_ID_BYTES)), None);
+    assert!(frame_id_problem(&"f".repeat(MAX_FRAME_ID_BYTES + 1)).is_some());
+    assert_eq!(topic_problem("/a_b/c_"), None);
+    assert!(topic_problem("/a__b").is_some());
+
+    let dir = tempfile::tempdir().unwrap();
+    let long_topic = format!("/{}", "a".repeat(100_000));
+    let long_frame = "f".repeat(100_000);
+    for (flag, value) in [
+        ("--topic", long_topic.as_str()),
+        ("--topic", "/a__b"),
+        ("--frame-id", long_frame.as_str()),
+    ] {
+        let out = dir.path().join("g");
+        let (code, _, err) = run(
+            &[
+                "generate",
+                "static-6h",
+                "--quiet",
+                "--set",
+                "arm.segments.0.duration_s=2",
+                "--mcap",
+                flag,
+                value,
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            dir.path(),
+        );
+        assert_eq!(code, 2, "{flag}: {err}");
+        assert!(err.contains(flag), "{err}");
+        // The long value is echoed cut short, not whole.
+        assert!(err.len() < 400, "{} bytes of error", err.len());
+        assert!(!out.exists());
+    }
+}

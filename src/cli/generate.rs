@@ -84,10 +84,10 @@ pub fn exports(args: &SimArgs, loaded: &Loaded) -> anyhow::Result<pipeline::Expo
         );
     }
     if let Some(why) = mcap::topic_problem(&args.mcap.topic) {
-        anyhow::bail!("--topic {:?}: {why}", args.mcap.topic);
+        anyhow::bail!("--topic {}: {why}", super::echo(&args.mcap.topic));
     }
     if let Some(why) = mcap::frame_id_problem(&args.mcap.frame_id) {
-        anyhow::bail!("--frame-id {:?}: {why}", args.mcap.frame_id);
+        anyhow::bail!("--frame-id {}: {why}", super::echo(&args.mcap.frame_id));
     }
     Ok(pipeline::Exports {
         mcap: Some(mcap::McapOptions {

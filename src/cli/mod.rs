@@ -69,6 +69,19 @@ enum Command {
     Scenarios,
 }
 
+/// A user's argument as an error message echoes it: quoted, and cut to its first
+/// characters when long, so that a 100 000-character `--topic` or a 300-digit number
+/// does not bury the message.
+pub fn echo(arg: &str) -> String {
+    const SHOWN_CHARS: usize = 40;
+    if arg.chars().count() <= SHOWN_CHARS {
+        format!("{arg:?}")
+    } else {
+        let head: String = arg.chars().take(SHOWN_CHARS).collect();
+        format!("{head:?}... ({} bytes)", arg.len())
+    }
+}
+
 /// Which standard stream a panic payload reports a failed write to: the standard
 /// library's `println!`/`eprintln!` panic ("failed printing to stdout: ..."), with the
 /// rest of its message (the I/O error).

@@ -102,10 +102,31 @@ impl Default for McapOptions {
     }
 }
 
+/// The longest topic name, bytes: rmw's `RMW_TOPIC_MAX_NAME_LENGTH` (255 - 8; RTPS bounds a
+/// DDS topic name at 256 characters and ROS 2 reserves 8 of them for its `rt/`-style prefixes),
+/// so any topic written can be replayed onto a live ROS 2 graph.
+pub const MAX_TOPIC_BYTES: usize = 255 - 8;
+
+/// The longest frame id, bytes. ROS 2 sets none, but every message repeats it, so a long one
+/// multiplies the bag's size (a 100 kB id makes each 300-byte sample 100 kB); 255 bytes is
+/// the same bound as a topic's and far beyond any real frame name.
+pub const MAX_FRAME_ID_BYTES: usize = 255;
+
 /// Why a topic name is not a valid ROS 2 topic, if it is not: it follows the rules of
 /// rcl's validator for a fully qualified name (`/`, then tokens of letters, digits and
-/// `_` separated by single `/`, no token starting with a digit, no trailing `/`).
+/// `_` separated by single `/`, no token starting with a digit, no trailing `/`), the ROS 2
+/// naming rule against repeated underscores (`__` is reserved), and rmw's length limit
+/// ([`MAX_TOPIC_BYTES`]).
 pub fn topic_problem(topic: &str) -> Option<String> {
+    if topic.len() > MAX_TOPIC_BYTES {
+        return Some(format!(
+            "is {} bytes long, more than ROS 2's limit of {MAX_TOPIC_BYTES}",
+            topic.len()
+        ));
+    }
+    if topic.contains("__") {
+        return Some("holds `__`: ROS 2 names may not repeat underscores".into());
+    }
     let Some(rest) = topic.strip_prefix('/') else {
         return Some("must start with `/`".into());
     };
@@ -129,11 +150,17 @@ pub fn topic_problem(topic: &str) -> Option<String> {
     None
 }
 
-/// Why a frame id cannot be written, if it cannot: it must be non-empty and printable
-/// (no control characters, so no NUL, which CDR strings cannot hold).
+/// Why a frame id cannot be written, if it cannot: it must be non-empty, at most
+/// [`MAX_FRAME_ID_BYTES`] long, and printable (no control characters, so no NUL, which
+/// CDR strings cannot hold).
 pub fn frame_id_problem(frame_id: &str) -> Option<String> {
     if frame_id.is_empty() {
         Some("must not be empty".into())
+    } else if frame_id.len() > MAX_FRAME_ID_BYTES {
+        Some(format!(
+            "is {} bytes long, more than the limit of {MAX_FRAME_ID_BYTES}",
+            frame_id.len()
+        ))
     } else if frame_id.chars().any(char::is_control) {
         Some("must not hold control characters".into())
     } else {
