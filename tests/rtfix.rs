@@ -282,3 +282,70 @@ fn mcap_topic_and_frame_id_are_capped_and_follow_the_ros2_underscore_rule() {
         assert!(!out.exists());
     }
 }
+
+/// The staging directories (`.NAME.tmp-PID`) beside `dest`.
+fn staging_dirs(dest: &Path) -> Vec<String> {
+    let prefix = format!(".{}.", dest.file_name().unwrap().to_string_lossy());
+    std::fs::read_dir(dest.parent().unwrap())
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(&prefix))
+        .collect()
+}
+
+#[test]
+fn an_interrupt_removes_the_staging_directory_and_exits_128_plus_the_signal() {
+    for (signal, code) in [("INT", 130), ("TERM", 143)] {
+        let dir = tempfile::tempdir().unwrap();
+        let dest = dir.path().join("big");
+        // Long enough that it is still writing when the signal comes.
+        let mut child = Command::new(env!("CARGO_BIN_EXE_imubench"))
+            .args([
+                "generate",
+                "static-6h",
+                "--quiet",
+                "--set",
+                "arm.segments.0.duration_s=3600",
+                "--mcap",
+                "--out",
+                dest.to_str().unwrap(),
+            ])
+            .current_dir(dir.path())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let started = std::time::Instant::now();
+        while staging_dirs(&dest).is_empty() {
+            assert!(
+                started.elapsed().as_secs() < 20,
+                "no staging directory appeared"
+            );
+            assert!(
+                child.try_wait().unwrap().is_none(),
+                "finished before the signal"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        // Let it write into the staging directory a little.
+        std::thread::sleep(std::time::Duration::from_millis(200));
+        let sent = Command::new("kill")
+            .args(["-s", signal, &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(sent.success());
+        let out = child.wait_with_output().unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(code),
+            "SIG{signal}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_eq!(staging_dirs(&dest), Vec::<String>::new(), "SIG{signal}");
+        assert!(
+            !dest.exists(),
+            "SIG{signal}: a partial output was committed"
+        );
+    }
+}

@@ -110,6 +110,7 @@ fn is_closed_pipe(payload: &(dyn std::any::Any + Send)) -> bool {
 /// Both are caught here, once, rather than at every print; staged outputs are cleaned up
 /// on the way out (their drop runs during the unwind).
 pub fn main() -> ExitCode {
+    remove_staging_on_interrupt();
     let default_hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(move |info| {
         if failed_print(info.payload()).is_none() {
@@ -127,6 +128,24 @@ pub fn main() -> ExitCode {
             None => std::panic::resume_unwind(payload),
         },
     }
+}
+
+/// On SIGINT (Ctrl-C) or SIGTERM, removes the staging directories this process created
+/// ([`crate::dataset::atomic::remove_live_staging`]) and exits 128 + the signal (130, 143),
+/// as a shell reports a process the signal ended. A watcher thread does it (signal-hook's
+/// iterator), not the signal handler itself, since removing files is not async-signal-safe.
+/// Where the handler cannot be installed the signal keeps its default action.
+fn remove_staging_on_interrupt() {
+    use signal_hook::consts::signal::{SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) else {
+        return;
+    };
+    std::thread::spawn(move || {
+        if let Some(signal) = signals.forever().next() {
+            crate::dataset::atomic::remove_live_staging();
+            std::process::exit(128 + signal);
+        }
+    });
 }
 
 /// Tells stderr that `stream` could not be written, unless stderr is the broken one.

@@ -368,6 +368,40 @@ fn remove_stale_siblings(dest: &Path) {
     }
 }
 
+/// The staging directories this process is writing, which an interrupt removes
+/// ([`remove_live_staging`]); `None` once that has begun, so that none is added after.
+static LIVE_STAGING: std::sync::Mutex<Option<Vec<PathBuf>>> =
+    std::sync::Mutex::new(Some(Vec::new()));
+
+fn live_staging() -> std::sync::MutexGuard<'static, Option<Vec<PathBuf>>> {
+    LIVE_STAGING
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+fn forget_staging(tmp: &Path) {
+    if let Some(live) = live_staging().as_mut() {
+        live.retain(|p| p != tmp);
+    }
+}
+
+/// Removes every staging directory this process created and has not committed or dropped
+/// (the resumable ones excepted: they are meant to survive), and refuses new ones from then
+/// on. For a signal handler that then ends the process: a commit in progress finishes
+/// first (it holds the same lock across its renames), so the destination is never left
+/// half replaced.
+pub fn remove_live_staging() {
+    let live = live_staging().take().unwrap_or_default();
+    for tmp in live {
+        // A writer still adding files can make one pass fail with "not empty".
+        for _ in 0..3 {
+            if std::fs::remove_dir_all(&tmp).is_ok() || !tmp.exists() {
+                break;
+            }
+        }
+    }
+}
+
 impl StagedDir {
     /// Creates the hidden staging directory of an output directory beside `dest` (and
     /// `dest`'s parents). It holds [`STAGING_FILE`], so nothing reads it as a dataset, until
@@ -389,7 +423,17 @@ impl StagedDir {
         if tmp.exists() {
             std::fs::remove_dir_all(&tmp).map_err(io(&tmp))?;
         }
-        std::fs::create_dir(&tmp).map_err(io(&tmp))?;
+        {
+            let mut live = live_staging();
+            let Some(live) = live.as_mut() else {
+                return Err(DestinationError::Refused(
+                    dest.to_path_buf(),
+                    "not written: imubench is being interrupted".into(),
+                ));
+            };
+            std::fs::create_dir(&tmp).map_err(io(&tmp))?;
+            live.push(tmp.clone());
+        }
         Ok(StagedDir {
             tmp,
             dest: dest.to_path_buf(),
@@ -450,15 +494,30 @@ impl StagedDir {
             }
         }
         let old = sibling(&self.dest, "old");
-        let had_old = self.dest.exists();
-        if had_old {
-            std::fs::rename(&self.dest, &old).map_err(io(&self.dest))?;
+        {
+            // Held across both renames, so an interrupt never falls between them.
+            let mut live = live_staging();
+            if !self.keep && live.is_none() {
+                return Err(DestinationError::Refused(
+                    self.dest.clone(),
+                    "not replaced: imubench is being interrupted".into(),
+                ));
+            }
+            let had_old = self.dest.exists();
+            if had_old {
+                std::fs::rename(&self.dest, &old).map_err(io(&self.dest))?;
+            }
+            std::fs::rename(&self.tmp, &self.dest).map_err(io(&self.dest))?;
+            self.done = true;
+            if let Some(live) = live.as_mut() {
+                live.retain(|p| p != &self.tmp);
+            }
+            drop(live);
+            if !had_old {
+                return Ok(());
+            }
         }
-        std::fs::rename(&self.tmp, &self.dest).map_err(io(&self.dest))?;
-        self.done = true;
-        if had_old {
-            std::fs::remove_dir_all(&old).map_err(io(&old))?;
-        }
+        std::fs::remove_dir_all(&old).map_err(io(&old))?;
         Ok(())
     }
 }
@@ -477,6 +536,7 @@ impl Drop for StagedDir {
     fn drop(&mut self) {
         if !self.done && !self.keep {
             let _ = std::fs::remove_dir_all(&self.tmp);
+            forget_staging(&self.tmp);
         }
     }
 }
