@@ -349,3 +349,38 @@ fn an_interrupt_removes_the_staging_directory_and_exits_128_plus_the_signal() {
         );
     }
 }
+
+#[test]
+fn selftest_prints_percentages_and_confidences_short() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, _, err) = run(
+        &["selftest", "whatif-bits", "--quiet", "--confidence=1e300"],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--confidence 1e300"), "{err}");
+    assert!(!err.contains("00000"), "{err}");
+    for (trials, confidence) in [("5", "0.9973"), ("2", "1e-300")] {
+        let out = dir.path().join(format!("st{trials}"));
+        let (code, stdout, err) = run(
+            &[
+                "selftest",
+                "whatif-bits",
+                "--trials",
+                trials,
+                &format!("--confidence={confidence}"),
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            dir.path(),
+        );
+        assert!(code == 0 || code == 1, "{err}");
+        let md = std::fs::read_to_string(out.join("selftest.md")).unwrap();
+        for text in [&md, &stdout] {
+            assert!(!text.contains("00000"), "a row of zeros:\n{text}");
+            assert!(!text.contains("100.0%"), "four digits at 100%:\n{text}");
+            // No false alarm in 2 or 5 trials: the interval starts at exactly 0.
+            assert!(!text.contains("e-1"), "a rounding residue shown:\n{text}");
+        }
+    }
+}

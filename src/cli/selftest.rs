@@ -61,7 +61,7 @@ pub fn run(args: &SelftestArgs) -> CmdResult {
     if !(args.confidence > 0.0 && args.confidence < 1.0) {
         return Err(anyhow::anyhow!(
             "--confidence {}: must lie strictly between 0 and 1",
-            args.confidence
+            selftest::number(args.confidence)
         )
         .into());
     }

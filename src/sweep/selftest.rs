@@ -308,7 +308,7 @@ pub fn run(
     if !(req.confidence > 0.0 && req.confidence < 1.0) {
         return Err(input(format!(
             "--confidence {}: must lie strictly between 0 and 1",
-            req.confidence
+            number(req.confidence)
         )));
     }
     let counter = AtomicU64::new(0);
@@ -548,14 +548,38 @@ pub fn clopper_pearson(k: u64, n: u64, confidence: f64) -> [f64; 2] {
     [lo, hi]
 }
 
-/// A rate as a percentage, three significant digits (`0.0667%`, `12.5%`, `0%`).
-fn percent(x: f64) -> String {
-    if x == 0.0 {
-        return "0%".into();
+/// A rate as a percentage, three significant digits after rounding (`0.0667%`, `12.5%`,
+/// `100%`, never `100.0%`), in exponent form below 0.001% (`1.11e-14%`: a bound of a few
+/// trials or a nominal of `1 - 0.9999999999999999` is not zero), `0%` only for zero. The one
+/// percent formatter of selftest.md and the terminal.
+pub fn percent(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return if x == 0.0 {
+            "0%".into()
+        } else {
+            format!("{x}%")
+        };
     }
     let v = x * 100.0;
-    let digits = (2 - v.abs().log10().floor() as i32).clamp(0, 8) as usize;
-    format!("{v:.digits$}%")
+    // Rounded to three significant digits first, so that 99.96 counts as 100.
+    let rounded: f64 = format!("{v:.2e}").parse().unwrap_or(v);
+    let e = rounded.abs().log10().floor() as i32;
+    if e < -3 {
+        format!("{v:.2e}%")
+    } else {
+        format!("{rounded:.*}%", (2 - e).max(0) as usize)
+    }
+}
+
+/// A number the user gave (a confidence) as output echoes it: exact (Rust's shortest
+/// round-trip form), in exponent form when plain decimals would run long (`1e300`,
+/// `1e-300`, not 300 digits).
+pub fn number(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e6).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
 }
 
 fn power(x: f64) -> String {
@@ -645,9 +669,9 @@ impl SelfTest {
             self.scenario,
             self.trials,
             self.seed,
-            self.confidence,
+            number(self.confidence),
             self.families.len(),
-            self.interval_confidence,
+            number(self.interval_confidence),
         );
         s.push_str(&self.family_table());
         s.push_str(&format!("\n{}\n\n## Checks\n\n", self.verdict_line()));
@@ -832,5 +856,20 @@ mod tests {
         assert_eq!(percent(0.000667), "0.0667%");
         assert_eq!(percent(0.125), "12.5%");
         assert_eq!(percent(1.0), "100%");
+        // Rounding up to the next decade keeps three digits, not four.
+        assert_eq!(percent(0.9996), "100%");
+        assert_eq!(percent(0.09996), "10.0%");
+        // Tiny but not zero: an exponent, not a row of zeros.
+        assert_eq!(percent(1.0 - 0.9999999999999999), "1.11e-14%");
+        assert_eq!(percent(3e-9), "3.00e-7%");
+        assert_eq!(percent(0.0000123), "0.00123%");
+    }
+
+    #[test]
+    fn numbers_are_echoed_exact_and_short() {
+        assert_eq!(number(0.95), "0.95");
+        assert_eq!(number(1e300), "1e300");
+        assert_eq!(number(1e-300), "1e-300");
+        assert_eq!(number(-2.5), "-2.5");
     }
 }
