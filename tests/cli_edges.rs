@@ -1,5 +1,6 @@
-//! Findings of a red-team run of the CLI: each test runs the binary the way the finding
-//! did and checks the exit code and message.
+//! Edges of the command line: failed writes to stdout/stderr, interrupts, odd scenario
+//! paths and names, long topics, another kind of output: each test runs the binary and
+//! checks the exit code and message.
 
 use std::path::Path;
 use std::process::{Command, Stdio};
