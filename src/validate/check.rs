@@ -444,12 +444,7 @@ impl Tolerance {
                 chi3_sd,
                 bound,
                 chi1_scale,
-            } => {
-                z * normal_sd
-                    + sidak.sqrt_chi2_3 * chi3_sd
-                    + bound
-                    + (z * z - 1.0).max(0.0) * chi1_scale
-            }
+            } => gaussian_width(sidak, normal_sd, chi3_sd, bound, chi1_scale, false),
             Tolerance::LogNormal {
                 reading,
                 log_sd,
@@ -477,11 +472,30 @@ impl Tolerance {
                 bound,
                 chi1_scale,
             } if estimate < truth => {
-                sidak.z * normal_sd + sidak.sqrt_chi2_3 * chi3_sd + bound + chi1_scale
+                gaussian_width(sidak, normal_sd, chi3_sd, bound, chi1_scale, true)
             }
             _ => self.width(estimate, sidak),
         }
     }
+}
+
+/// A [`Tolerance::Gaussian`]'s width; `below_truth`: on the side where the chi-square
+/// term can fall at most its scale (chi2_1 >= 0), instead of its `(z^2 - 1)` upper quantile.
+fn gaussian_width(
+    sidak: &Sidak,
+    normal_sd: f64,
+    chi3_sd: f64,
+    bound: f64,
+    chi1_scale: f64,
+    below_truth: bool,
+) -> f64 {
+    let z = sidak.z;
+    let chi1 = if below_truth {
+        chi1_scale
+    } else {
+        (z * z - 1.0).max(0.0) * chi1_scale
+    };
+    z * normal_sd + sidak.sqrt_chi2_3 * chi3_sd + bound + chi1
 }
 
 /// The arithmetic floor of every prediction-based tolerance, on the quantity they all
