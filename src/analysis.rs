@@ -27,7 +27,7 @@ use nalgebra::Vector3;
 use serde::Serialize;
 
 /// Layout version of the serialised analysis (`report.json`).
-pub const REPORT_VERSION: u32 = 3;
+pub const REPORT_VERSION: u32 = 4;
 
 /// Everything the estimators found on one dataset, and its validation. Serialised as
 /// `report.json`.

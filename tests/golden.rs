@@ -21,7 +21,7 @@ const PINNED: &[(&str, &str)] = &[
     ),
     (
         "report.json",
-        "388f312ac5e70164092d15d883c12810a63809076829b6231b47330f7f5c28d7",
+        "3e02a86c1d48adfb5a1f677e0b32d5bbfe227c340a3cb23e79c70740db75c132",
     ),
 ];
 

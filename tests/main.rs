@@ -20,6 +20,7 @@ mod independent_reader;
 mod limited;
 mod limits;
 mod mcap;
+mod misalignment_spread;
 mod output_safety;
 mod physics;
 mod properties;

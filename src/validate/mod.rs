@@ -11,8 +11,10 @@
 //! - **misalignment** (Horn): the rotation Horn converges to is Horn on the predicted
 //!   means (it absorbs whatever part of the bias, bias field and non-orthogonality looks
 //!   like a rotation on this grid); the estimate's small-angle error has covariance
-//!   `C = H^-1 (sum A_i^T S_i A_i) H^-1`, `A_i = -[v_i]x`, `H = sum A_i^T A_i`, `S_i` the
-//!   variance of segment i's mean per axis. Tolerance: `sqrt(chi2_3(p) lambda_max(C))`.
+//!   `C = H^-1 (sum_i sum_k A_i^T S_ik A_k) H^-1`, `A_i = -[v_i]x`, `H = sum A_i^T A_i`,
+//!   `S_ik` the covariance of segment i's and k's means per axis (diagonal in i without
+//!   drift; drift shared by the poses makes it full). Tolerance:
+//!   `sqrt(chi2_3(p) lambda_max(C))`.
 //! - **noise_std** (Eq. 3.1): predicted `sqrt(sum (n_i - 1) Var_i / N)`; the sampling sd of
 //!   the pooled variance from the fourth moments; tolerance `z(p)` times the sd of the std.
 //! - **bias_rms.after_mean_removal**: predicted from the re-aligned predicted means plus
@@ -547,35 +549,69 @@ impl Prediction {
         let pred_means: Vec<Vector3<f64>> = pred.iter().map(|p| p.mean).collect();
         let injected = truth.r_sa();
         let converged = horn::horn(&truths, &pred_means).ok();
-        let mut horn_cov = Matrix3::zeros();
-        let mut horn_sd_rad = 0.0;
-        if let Some(r_conv) = converged {
-            let mut h = Matrix3::zeros();
-            let mut b = Matrix3::zeros();
-            for (t, p) in truths.iter().zip(&pred) {
-                let a = -skew(&(r_conv * t));
-                h += a.transpose() * a;
-                b += a.transpose() * Matrix3::from_diagonal(&p.var_of_mean) * a;
-            }
-            let h_inv = h.try_inverse().unwrap_or_else(Matrix3::zeros);
-            horn_cov = h_inv * b * h_inv;
-            let lambda_max = horn_cov.symmetric_eigenvalues().max().max(0.0);
-            horn_sd_rad = lambda_max.sqrt();
-        }
-        Prediction {
+        let mut prediction = Prediction {
             kind,
             pred,
             truths,
             pred_means,
             injected,
             converged,
-            horn_cov,
-            horn_sd_rad,
+            horn_cov: Matrix3::zeros(),
+            horn_sd_rad: 0.0,
             truth_quat: truth.misalignment_quat,
             counts: data.segments.iter().map(|s| s.count as f64).collect(),
             physics,
             drift_across: DriftAcross::of(truth, data, scenario),
+        };
+        if let Some(r_conv) = converged {
+            prediction.horn_cov = prediction.horn_covariance(&r_conv);
+            let lambda_max = prediction.horn_cov.symmetric_eigenvalues().max().max(0.0);
+            prediction.horn_sd_rad = lambda_max.sqrt();
         }
+        prediction
+    }
+
+    /// Horn's small-angle error covariance about `r_conv` (left perturbation in S):
+    /// `C = H^-1 B H^-1`, `H = sum A_i^T A_i`, `A_i = -[R t_i]x`, and
+    /// `B = sum_i sum_k A_i^T Cov(eps_i, eps_k) A_k` over the segment means' errors.
+    /// Drift shared by segments (a random walk, a Gauss-Markov term of a minute) makes
+    /// `Cov(eps_i, eps_k)` non-zero off the diagonal: on a grid visited in order of
+    /// elevation a slow drift looks like a rotation and does not average out over the
+    /// poses, so the cross terms are taken in full (as the calibration's covariance does),
+    /// up to [`calibration::MAX_SEGMENTS_DRIFT_ACROSS`] segments.
+    fn horn_covariance(&self, r_conv: &UnitQuaternion<f64>) -> Matrix3<f64> {
+        let a: Vec<Matrix3<f64>> = self.truths.iter().map(|t| -skew(&(r_conv * t))).collect();
+        let h: Matrix3<f64> = a.iter().map(|a| a.transpose() * a).sum();
+        let h_inv = h.try_inverse().unwrap_or_else(Matrix3::zeros);
+        let across = self
+            .drift_across
+            .as_ref()
+            .filter(|_| self.pred.len() <= calibration::MAX_SEGMENTS_DRIFT_ACROSS);
+        let mut b = Matrix3::zeros();
+        match across {
+            None => {
+                for (a, p) in a.iter().zip(&self.pred) {
+                    b += a.transpose() * Matrix3::from_diagonal(&p.var_of_mean) * a;
+                }
+            }
+            Some(d) => {
+                let errors: [calibration::SegmentErrors; 3] =
+                    std::array::from_fn(|j| calibration::SegmentErrors::of(self, j, Some(d)));
+                for (i, ai) in a.iter().enumerate() {
+                    let own = Vector3::from_fn(|j, _| errors[j].independent[i]);
+                    // y_i = sum_k Cov(eps_i, eps_k) A_k, one sensor axis (row) at a time.
+                    let mut y = Matrix3::from_diagonal(&own) * ai;
+                    for (k, ak) in a.iter().enumerate() {
+                        let c = Vector3::from_fn(|j, _| errors[j].common(d, j, i, k));
+                        y += Matrix3::from_diagonal(&c) * ak;
+                    }
+                    b += ai.transpose() * y;
+                }
+            }
+        }
+        let c = h_inv * b * h_inv;
+        // Symmetric up to rounding; the eigenvalues want it exactly so.
+        0.5 * (c + c.transpose())
     }
 
     /// What the affine least-squares calibration (no bias field, no g-sensitivity)
