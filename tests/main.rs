@@ -32,3 +32,4 @@ mod stability;
 mod sweep;
 mod terms;
 mod thesis;
+mod undefined_statistics;

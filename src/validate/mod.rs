@@ -989,6 +989,50 @@ fn calibration_checks(
 /// Appended to every check's note when a physics term is on.
 pub(crate) const PHYSICS_NOTE: &str = "; physics terms on: the truth is the chain averaged over each window's own samples at the commanded motion and time (lever arm, Earth rate, temperature and a time offset reaching across a segment boundary are part of what the per-segment bias and Horn converge to: these estimators cannot separate them from the sensor's bias), and Eq. 3.1 measures the noise after the output low-pass filter (sigma^2 times its closed-form variance ratio, with the dof lost to its correlation), not the white noise before it";
 
+/// Why `quantity`'s statistic is undefined on `data`'s used samples, if it is: a standard
+/// deviation needs two samples in one segment (Eq. 3.1 pools `sum (n_i - 1)` degrees of
+/// freedom), a spread over segments two segments. The estimators then report a number
+/// (0) that tests nothing, so no check is made of it. (A rotation from fewer than two
+/// directions and a calibration from fewer poses than unknowns are refused where they
+/// are estimated, with their own reasons.)
+fn undefined_reason(data: &SensorData, quantity: Quantity) -> Option<String> {
+    let used: u64 = data.segments.iter().map(|s| s.count).sum();
+    let dof: u64 = data
+        .segments
+        .iter()
+        .map(|s| s.count.saturating_sub(1))
+        .sum();
+    let segments = data.segments.iter().filter(|s| s.count > 0).count();
+    match quantity {
+        Quantity::NoiseStd if dof == 0 => Some(format!(
+            "undefined on these data: a standard deviation needs two samples in one segment, and the {segments} used segment(s) hold {used} sample(s) together (0 degrees of freedom)"
+        )),
+        Quantity::BiasRmsAfterMeanRemoval if segments < 2 => Some(format!(
+            "undefined on these data: a spread over segments needs two segments, and {segments} holds used samples"
+        )),
+        _ => None,
+    }
+}
+
+/// Splits a sensor's measurements into those whose statistic `data` determines and, for
+/// the others, a not-applicable check of their family with the reason.
+fn defined_checks(data: &SensorData, checks: Vec<Measurement>) -> (Vec<Measurement>, Vec<Check>) {
+    let mut na: Vec<Check> = Vec::new();
+    let mut defined = Vec::new();
+    for m in checks {
+        match undefined_reason(data, m.id.quantity) {
+            None => defined.push(m),
+            Some(reason) => {
+                let family = m.id.with(Part::Whole);
+                if !na.iter().any(|c| c.check == family) {
+                    na.push(Check::not_made(family, Status::NotApplicable(reason)));
+                }
+            }
+        }
+    }
+    (defined, na)
+}
+
 /// Validates each sensor's benchmark (with the steady segments it was computed on)
 /// against the manifest's truth.
 pub fn validate(
@@ -998,14 +1042,29 @@ pub fn validate(
     confidence: f64,
 ) -> Validation {
     let mut made = Vec::new();
+    let mut undefined = Vec::new();
     for (data, bench) in benches {
         if let Some(t) = truth.get(&data.kind) {
-            made.extend(sensor_checks(data.kind, data, bench, t, scenario));
+            let (defined, not) =
+                defined_checks(data, sensor_checks(data.kind, data, bench, t, scenario));
+            made.extend(defined);
+            undefined.extend(not);
         }
     }
     made.extend(long_stretch_checks(truth, scenario, benches));
-    let (term_checks, not_applicable) = terms::term_checks(truth, scenario, benches, &made);
+    let (term_checks, terms_na) = terms::term_checks(truth, scenario, benches, &made);
     made.extend(term_checks);
+    // A statistic left undefined is listed once, with the reason it is undefined.
+    let listed: Vec<(SensorKind, Quantity)> = undefined
+        .iter()
+        .map(|c| (c.check.sensor, c.check.quantity))
+        .collect();
+    let mut not_applicable = undefined;
+    not_applicable.extend(
+        terms_na
+            .into_iter()
+            .filter(|c| !listed.contains(&(c.check.sensor, c.check.quantity))),
+    );
     // Sidak over the checks actually made.
     let (sidak, checks) = check::finish(confidence, made.into_iter().map(Item::Made).collect());
     Validation {
