@@ -21,7 +21,7 @@ const PINNED: &[(&str, &str)] = &[
     ),
     (
         "report.json",
-        "0e1aa7fd235e63683c4c2b938a4da66accbfa62e177b7c70323ca5cf9be5e7ba",
+        "66a3ff09487a897f19d336067e58cd5aa14d7b57063a9fc4bc90bd92f25d2b59",
     ),
 ];
 

@@ -11,8 +11,10 @@
 //! - **misalignment** (Horn): the rotation Horn converges to is Horn on the predicted
 //!   means (it absorbs whatever part of the bias, bias field and non-orthogonality looks
 //!   like a rotation on this grid); the estimate's small-angle error has covariance
-//!   `C = H^-1 (sum A_i^T S_i A_i) H^-1`, `A_i = -[v_i]x`, `H = sum A_i^T A_i`, `S_i` the
-//!   variance of segment i's mean per axis. Tolerance: `sqrt(chi2_3(p) lambda_max(C))`.
+//!   `C = H^-1 (sum_i sum_k A_i^T S_ik A_k) H^-1`, `A_i = -[v_i]x`, `H = sum A_i^T A_i`,
+//!   `S_ik` the covariance of segment i's and k's means per axis (diagonal in i without
+//!   drift; drift shared by the poses makes it full). Tolerance:
+//!   `sqrt(chi2_3(p) lambda_max(C))`.
 //! - **noise_std** (Eq. 3.1): predicted `sqrt(sum (n_i - 1) Var_i / N)`; the sampling sd of
 //!   the pooled variance from the fourth moments; tolerance `z(p)` times the sd of the std.
 //! - **bias_rms.after_mean_removal**: predicted from the re-aligned predicted means plus
@@ -547,35 +549,69 @@ impl Prediction {
         let pred_means: Vec<Vector3<f64>> = pred.iter().map(|p| p.mean).collect();
         let injected = truth.r_sa();
         let converged = horn::horn(&truths, &pred_means).ok();
-        let mut horn_cov = Matrix3::zeros();
-        let mut horn_sd_rad = 0.0;
-        if let Some(r_conv) = converged {
-            let mut h = Matrix3::zeros();
-            let mut b = Matrix3::zeros();
-            for (t, p) in truths.iter().zip(&pred) {
-                let a = -skew(&(r_conv * t));
-                h += a.transpose() * a;
-                b += a.transpose() * Matrix3::from_diagonal(&p.var_of_mean) * a;
-            }
-            let h_inv = h.try_inverse().unwrap_or_else(Matrix3::zeros);
-            horn_cov = h_inv * b * h_inv;
-            let lambda_max = horn_cov.symmetric_eigenvalues().max().max(0.0);
-            horn_sd_rad = lambda_max.sqrt();
-        }
-        Prediction {
+        let mut prediction = Prediction {
             kind,
             pred,
             truths,
             pred_means,
             injected,
             converged,
-            horn_cov,
-            horn_sd_rad,
+            horn_cov: Matrix3::zeros(),
+            horn_sd_rad: 0.0,
             truth_quat: truth.misalignment_quat,
             counts: data.segments.iter().map(|s| s.count as f64).collect(),
             physics,
             drift_across: DriftAcross::of(truth, data, scenario),
+        };
+        if let Some(r_conv) = converged {
+            prediction.horn_cov = prediction.horn_covariance(&r_conv);
+            let lambda_max = prediction.horn_cov.symmetric_eigenvalues().max().max(0.0);
+            prediction.horn_sd_rad = lambda_max.sqrt();
         }
+        prediction
+    }
+
+    /// Horn's small-angle error covariance about `r_conv` (left perturbation in S):
+    /// `C = H^-1 B H^-1`, `H = sum A_i^T A_i`, `A_i = -[R t_i]x`, and
+    /// `B = sum_i sum_k A_i^T Cov(eps_i, eps_k) A_k` over the segment means' errors.
+    /// Drift shared by segments (a random walk, a Gauss-Markov term of a minute) makes
+    /// `Cov(eps_i, eps_k)` non-zero off the diagonal: on a grid visited in order of
+    /// elevation a slow drift looks like a rotation and does not average out over the
+    /// poses, so the cross terms are taken in full (as the calibration's covariance does),
+    /// up to [`calibration::MAX_SEGMENTS_DRIFT_ACROSS`] segments.
+    fn horn_covariance(&self, r_conv: &UnitQuaternion<f64>) -> Matrix3<f64> {
+        let a: Vec<Matrix3<f64>> = self.truths.iter().map(|t| -skew(&(r_conv * t))).collect();
+        let h: Matrix3<f64> = a.iter().map(|a| a.transpose() * a).sum();
+        let h_inv = h.try_inverse().unwrap_or_else(Matrix3::zeros);
+        let across = self
+            .drift_across
+            .as_ref()
+            .filter(|_| self.pred.len() <= calibration::MAX_SEGMENTS_DRIFT_ACROSS);
+        let mut b = Matrix3::zeros();
+        match across {
+            None => {
+                for (a, p) in a.iter().zip(&self.pred) {
+                    b += a.transpose() * Matrix3::from_diagonal(&p.var_of_mean) * a;
+                }
+            }
+            Some(d) => {
+                let errors: [calibration::SegmentErrors; 3] =
+                    std::array::from_fn(|j| calibration::SegmentErrors::of(self, j, Some(d)));
+                for (i, ai) in a.iter().enumerate() {
+                    let own = Vector3::from_fn(|j, _| errors[j].independent[i]);
+                    // y_i = sum_k Cov(eps_i, eps_k) A_k, one sensor axis (row) at a time.
+                    let mut y = Matrix3::from_diagonal(&own) * ai;
+                    for (k, ak) in a.iter().enumerate() {
+                        let c = Vector3::from_fn(|j, _| errors[j].common(d, j, i, k));
+                        y += Matrix3::from_diagonal(&c) * ak;
+                    }
+                    b += ai.transpose() * y;
+                }
+            }
+        }
+        let c = h_inv * b * h_inv;
+        // Symmetric up to rounding; the eigenvalues want it exactly so.
+        0.5 * (c + c.transpose())
     }
 
     /// What the affine least-squares calibration (no bias field, no g-sensitivity)
@@ -953,6 +989,50 @@ fn calibration_checks(
 /// Appended to every check's note when a physics term is on.
 pub(crate) const PHYSICS_NOTE: &str = "; physics terms on: the truth is the chain averaged over each window's own samples at the commanded motion and time (lever arm, Earth rate, temperature and a time offset reaching across a segment boundary are part of what the per-segment bias and Horn converge to: these estimators cannot separate them from the sensor's bias), and Eq. 3.1 measures the noise after the output low-pass filter (sigma^2 times its closed-form variance ratio, with the dof lost to its correlation), not the white noise before it";
 
+/// Why `quantity`'s statistic is undefined on `data`'s used samples, if it is: a standard
+/// deviation needs two samples in one segment (Eq. 3.1 pools `sum (n_i - 1)` degrees of
+/// freedom), a spread over segments two segments. The estimators then report a number
+/// (0) that tests nothing, so no check is made of it. (A rotation from fewer than two
+/// directions and a calibration from fewer poses than unknowns are refused where they
+/// are estimated, with their own reasons.)
+fn undefined_reason(data: &SensorData, quantity: Quantity) -> Option<String> {
+    let used: u64 = data.segments.iter().map(|s| s.count).sum();
+    let dof: u64 = data
+        .segments
+        .iter()
+        .map(|s| s.count.saturating_sub(1))
+        .sum();
+    let segments = data.segments.iter().filter(|s| s.count > 0).count();
+    match quantity {
+        Quantity::NoiseStd if dof == 0 => Some(format!(
+            "undefined on these data: a standard deviation needs two samples in one segment, and the {segments} used segment(s) hold {used} sample(s) together (0 degrees of freedom)"
+        )),
+        Quantity::BiasRmsAfterMeanRemoval if segments < 2 => Some(format!(
+            "undefined on these data: a spread over segments needs two segments, and {segments} holds used samples"
+        )),
+        _ => None,
+    }
+}
+
+/// Splits a sensor's measurements into those whose statistic `data` determines and, for
+/// the others, a not-applicable check of their family with the reason.
+fn defined_checks(data: &SensorData, checks: Vec<Measurement>) -> (Vec<Measurement>, Vec<Check>) {
+    let mut na: Vec<Check> = Vec::new();
+    let mut defined = Vec::new();
+    for m in checks {
+        match undefined_reason(data, m.id.quantity) {
+            None => defined.push(m),
+            Some(reason) => {
+                let family = m.id.with(Part::Whole);
+                if !na.iter().any(|c| c.check == family) {
+                    na.push(Check::not_made(family, Status::NotApplicable(reason)));
+                }
+            }
+        }
+    }
+    (defined, na)
+}
+
 /// Validates each sensor's benchmark (with the steady segments it was computed on)
 /// against the manifest's truth.
 pub fn validate(
@@ -962,14 +1042,29 @@ pub fn validate(
     confidence: f64,
 ) -> Validation {
     let mut made = Vec::new();
+    let mut undefined = Vec::new();
     for (data, bench) in benches {
         if let Some(t) = truth.get(&data.kind) {
-            made.extend(sensor_checks(data.kind, data, bench, t, scenario));
+            let (defined, not) =
+                defined_checks(data, sensor_checks(data.kind, data, bench, t, scenario));
+            made.extend(defined);
+            undefined.extend(not);
         }
     }
     made.extend(long_stretch_checks(truth, scenario, benches));
-    let (term_checks, not_applicable) = terms::term_checks(truth, scenario, benches, &made);
+    let (term_checks, terms_na) = terms::term_checks(truth, scenario, benches, &made);
     made.extend(term_checks);
+    // A statistic left undefined is listed once, with the reason it is undefined.
+    let listed: Vec<(SensorKind, Quantity)> = undefined
+        .iter()
+        .map(|c| (c.check.sensor, c.check.quantity))
+        .collect();
+    let mut not_applicable = undefined;
+    not_applicable.extend(
+        terms_na
+            .into_iter()
+            .filter(|c| !listed.contains(&(c.check.sensor, c.check.quantity))),
+    );
     // Sidak over the checks actually made.
     let (sidak, checks) = check::finish(confidence, made.into_iter().map(Item::Made).collect());
     Validation {
