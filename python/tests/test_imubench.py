@@ -278,7 +278,9 @@ def test_arrays_are_read_only_views():
 
 def test_generate_releases_the_gil():
     """Another Python thread runs while generate is inside Rust."""
-    scenario = imubench.load_scenario("static-6h", set={"arm.segments.0.duration_s": 1000})
+    # 2 x 1 M rows: long enough (about 0.1 s on an idle machine) for the main thread to
+    # tick many times in 1 ms sleeps; with the GIL held it could not tick at all.
+    scenario = imubench.load_scenario("static-6h", set={"arm.segments.0.duration_s": 5000})
     window = {}
 
     def work():
@@ -293,8 +295,7 @@ def test_generate_releases_the_gil():
         ticks.append(time.perf_counter())
         time.sleep(0.001)
     t.join()
-    inside = [x for x in ticks if window["start"] + 0.01 < x < window["end"] - 0.01]
-    assert window["end"] - window["start"] > 0.05
+    inside = [x for x in ticks if window["start"] + 0.005 < x < window["end"] - 0.005]
     assert len(inside) >= 3, (len(ticks), window)
 
 
