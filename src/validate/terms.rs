@@ -12,7 +12,9 @@
 //! yet), a jitter on a dataset reduced in memory, a low-pass where the noise is below the
 //! LSB.
 
-use super::{Check, CheckId, Estimator, Measurement, Part, Quantity, Status, Tolerance};
+use super::{
+    Check, CheckId, Estimator, Measurement, Part, Quantity, Status, Tolerance, normal_cdf,
+};
 use crate::dataset::read::SensorData;
 use crate::estimate::benchmark::Benchmark;
 use crate::estimate::terms::{self, LeverArmEstimate, LowpassEstimate};
@@ -328,10 +330,6 @@ pub fn earth_rate_reason(t: &SensorTruth) -> String {
         ));
     }
     why
-}
-
-fn normal_cdf(x: f64) -> f64 {
-    0.5 * libm::erfc(-x / std::f64::consts::SQRT_2)
 }
 
 /// `(E[e^2], sd of the estimate)` of the written jitter: a normal draw of std
