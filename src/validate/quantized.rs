@@ -5,9 +5,7 @@
 use crate::scenario::Rounding;
 use crate::sensor::adc::Adc;
 
-fn normal_cdf(x: f64) -> f64 {
-    0.5 * libm::erfc(-x / std::f64::consts::SQRT_2)
-}
+use super::normal_cdf;
 
 /// Mean, variance and fourth central moment of the converter's output.
 #[derive(Debug, Clone, Copy, PartialEq)]
