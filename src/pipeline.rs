@@ -135,14 +135,7 @@ pub fn simulate_in_memory(loaded: &Loaded) -> read::Dataset {
             (read::ALLAN_MIN_S * truth.rate_hz).ceil() as u64,
         );
         let n = generate::simulate::<std::convert::Infallible>(scn, *kind, truth, |row| {
-            acc.stamp(row.t_ns);
-            acc.push(
-                row.segment,
-                [row.phi_deg, row.psi_deg, row.theta_deg, row.rate_dps],
-                row.used,
-                row.true_a.into(),
-                row.meas.into(),
-            );
+            acc.push_row(row);
             Ok(())
         })
         .unwrap_or_else(|never| match never {});

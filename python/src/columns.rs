@@ -130,14 +130,7 @@ impl Columns {
             None => SegmentAccumulator::default(),
         };
         self.for_each_row::<std::convert::Infallible>(|row| {
-            acc.stamp(row.t_ns);
-            acc.push(
-                row.segment,
-                [row.phi_deg, row.psi_deg, row.theta_deg, row.rate_dps],
-                row.used,
-                row.true_a.into(),
-                row.meas.into(),
-            );
+            acc.push_row(row);
             Ok(())
         })
         .unwrap_or_else(|never| match never {});

@@ -628,6 +628,18 @@ impl SegmentAccumulator {
         self.stamps.push(t_ns);
     }
 
+    /// [`Self::stamp`] and [`Self::push`] of one simulated row.
+    pub fn push_row(&mut self, row: &crate::sensor::Row) {
+        self.stamp(row.t_ns);
+        self.push(
+            row.segment,
+            [row.phi_deg, row.psi_deg, row.theta_deg, row.rate_dps],
+            row.used,
+            row.true_a.into(),
+            row.meas.into(),
+        );
+    }
+
     /// True if a used row of `segment` would start a new segment.
     pub fn opens_segment(&self, segment: u64) -> bool {
         self.segments.last().is_none_or(|s| s.segment != segment)
