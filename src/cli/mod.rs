@@ -3,6 +3,7 @@
 
 pub mod analyze;
 pub mod generate;
+pub mod import;
 pub mod presets;
 pub mod progress;
 pub mod score;
@@ -55,6 +56,8 @@ enum Command {
     Run(analyze::RunArgs),
     /// Benchmark a dataset (synthetic or recorded); validate it where it has truth.
     Analyze(analyze::AnalyzeArgs),
+    /// Import a real recording (csv table, phyphox, Sensor Logger, EuRoC) as a dataset.
+    Import(import::ImportArgs),
     /// CI mode: simulate and validate scenarios, one line per check.
     Validate(analyze::ValidateArgs),
     /// Score an external estimate file against a dataset's truth (same tolerances as validate).
@@ -184,6 +187,7 @@ fn dispatch() -> ExitCode {
         Command::Generate(args) => generate::run(&args),
         Command::Run(args) => analyze::run(&args),
         Command::Analyze(args) => analyze::analyze(&args),
+        Command::Import(args) => import::run(&args),
         Command::Validate(args) => analyze::validate(&args),
         Command::Score(args) => score::run(&args),
         Command::Sweep(args) => sweep::run(&args),

@@ -138,6 +138,20 @@ pub fn push_row(out: &mut Vec<u8>, row: &Row) {
     out.push(b'\n');
 }
 
+/// Appends one row of an imported recording (with its newline) to `out`: segment 0 at a
+/// pose of zeros (no pose is commanded), used, `true_*` and `raw_*` empty (unknown: the
+/// reader accepts exactly three empty fields for each, docs/dataset.md), `meas_*` in
+/// shortest round-trip form.
+pub fn push_recording_row(out: &mut Vec<u8>, buf: &mut ryu::Buffer, t_ns: i64, meas: [f64; 3]) {
+    push_int(out, t_ns);
+    out.extend_from_slice(b",0,0,0,0,0,1,,,");
+    for v in meas {
+        out.push(b',');
+        out.extend_from_slice(buf.format(v).as_bytes());
+    }
+    out.extend_from_slice(b",,,\n");
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

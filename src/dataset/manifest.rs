@@ -35,6 +35,10 @@ pub struct Manifest {
     /// Sensor -> injected parameters; absent for a recording.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub truth: Option<BTreeMap<SensorKind, SensorTruth>>,
+    /// For an imported recording: its source and everything the import assumed (units,
+    /// sign convention, columns, time base, rate); absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub import: Option<super::import::ImportRecord>,
 }
 
 impl Manifest {

@@ -9,6 +9,7 @@ pub mod atomic;
 pub mod cdr;
 pub mod csv;
 pub mod euroc;
+pub mod import;
 pub mod manifest;
 pub mod mcap;
 pub mod read;
@@ -44,6 +45,7 @@ pub fn manifest_of(loaded: &Loaded) -> (Manifest, BTreeMap<SensorKind, SensorTru
             .collect(),
         samples: BTreeMap::new(),
         truth: Some(truths.clone()),
+        import: None,
     };
     (manifest, truths)
 }

@@ -159,7 +159,15 @@ impl SegmentStats {
     /// condition under which the thesis' per-segment statistics (Eqs. 3.1, 3.2) measure
     /// the sensor and not the motion.
     pub fn is_steady(&self) -> bool {
-        self.true_span.amax() <= 1e-9 * (1.0 + self.mean_true.amax())
+        // A recording's rows may carry no truth: its segment is the hold the importer
+        // declared (the record taken as at rest), so it counts as steady.
+        !self.truth_known() || self.true_span.amax() <= 1e-9 * (1.0 + self.mean_true.amax())
+    }
+
+    /// False when some used row of the segment had empty `true_*` (a recording): its
+    /// `mean_true` and `true_span` are then NaN.
+    pub fn truth_known(&self) -> bool {
+        !self.mean_true.iter().any(|v| v.is_nan())
     }
 }
 
@@ -307,6 +315,7 @@ pub fn read_dataset_staged(dir: &Path) -> Result<Dataset, DatasetError> {
         sensors.push(read_sensor_keeping(reader, &path, kind, keep)?);
     }
     if let Some(truth) = &manifest.truth {
+        check_truth_columns(&mpath, &sensors)?;
         for (kind, t) in truth {
             t.check(*kind).map_err(|e| {
                 err(
@@ -326,12 +335,57 @@ pub fn read_dataset_staged(dir: &Path) -> Result<Dataset, DatasetError> {
             }
         }
     }
+    if manifest.truth.is_none() {
+        for s in &mut sensors {
+            assume_at_rest(s);
+        }
+    }
     Ok(Dataset {
         dir: dir.to_path_buf(),
         manifest,
         scenario,
         sensors,
     })
+}
+
+/// The reference a recording's segments without `true_*` are benchmarked against: the
+/// segment taken as at rest (as the importer declared it), so the gyroscope's ideal
+/// reading is zero rate (the Earth's rotation, up to 0.0042 deg/s, is then part of its
+/// bias) and the accelerometer's is 1 g along its own mean reading (gravity's direction
+/// is not known from anything else, so only the magnitude's error |mean| - 1 g is
+/// measured; misalignment is not observable). docs/dataset.md states it; segments with
+/// recorded truth are left alone.
+pub fn assume_at_rest(data: &mut SensorData) {
+    for s in data.segments.iter_mut().filter(|s| !s.truth_known()) {
+        s.mean_true = match data.kind {
+            SensorKind::Gyroscope => Vector3::zeros(),
+            SensorKind::Accelerometer => s
+                .mean_meas
+                .try_normalize(0.0)
+                .unwrap_or_else(Vector3::zeros),
+        };
+        s.true_span = Vector3::zeros();
+    }
+}
+
+/// A dataset with `truth` in its manifest is synthetic: every used row must carry
+/// `true_*` (only a recording may leave them empty).
+fn check_truth_columns(mpath: &Path, sensors: &[SensorData]) -> Result<(), DatasetError> {
+    for s in sensors {
+        if let Some(seg) = s.segments.iter().find(|seg| !seg.truth_known()) {
+            return Err(err(
+                mpath,
+                None,
+                format!(
+                    "the manifest has `truth`, but {} segment {} has rows with empty true_*: \
+                     only a recording (no `truth`) may leave them empty",
+                    s.kind.file_name(),
+                    seg.segment
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Reads one sensor CSV, checking the contract on every line.
@@ -488,11 +542,9 @@ pub fn read_sensor_keeping(
                 ));
             }
         };
-        let tr = Vector3::new(num(7)?, num(8)?, num(9)?);
+        let tr = recorded_truth(&fields, path, lineno)?;
         let me = Vector3::new(num(10)?, num(11)?, num(12)?);
-        for i in 13..16 {
-            int(i)?;
-        }
+        recorded_counts(&fields, path, lineno)?;
         if used && acc.opens_segment(seg) && acc.segment_count() >= MAX_SEGMENTS {
             return Err(err(
                 path,
@@ -509,6 +561,74 @@ pub fn read_sensor_keeping(
         return Err(err(path, Some(2), "no data rows after the header"));
     }
     Ok(acc.finish(kind))
+}
+
+/// `true_x, true_y, true_z` (fields 7..10) of a row: three finite numbers, or all three
+/// empty where the truth is unknown (an imported recording, docs/dataset.md), read as NaN.
+fn recorded_truth(fields: &[&str], path: &Path, lineno: u64) -> Result<Vector3<f64>, DatasetError> {
+    const NAMES: [&str; 3] = ["true_x", "true_y", "true_z"];
+    let cols = &fields[7..10];
+    if cols.iter().all(|f| f.is_empty()) {
+        return Ok(Vector3::repeat(f64::NAN));
+    }
+    let mut v = [0.0; 3];
+    for (i, f) in cols.iter().enumerate() {
+        v[i] = match f.parse::<f64>() {
+            Ok(x) if x.is_finite() => x,
+            Ok(x) => {
+                return Err(err(
+                    path,
+                    Some(lineno),
+                    format!("column {}: {x} is not finite", NAMES[i]),
+                ));
+            }
+            Err(_) if f.is_empty() => {
+                return Err(err(
+                    path,
+                    Some(lineno),
+                    format!(
+                        "column {}: empty while another true_* column is not: all three or none",
+                        NAMES[i]
+                    ),
+                ));
+            }
+            Err(_) => {
+                return Err(err(
+                    path,
+                    Some(lineno),
+                    format!("column {}: {f:?} is not a number", NAMES[i]),
+                ));
+            }
+        };
+    }
+    Ok(Vector3::from(v))
+}
+
+/// `raw_x, raw_y, raw_z` (fields 13..16) of a row: three integers, or all three empty
+/// where the counts are unknown (an imported recording).
+fn recorded_counts(fields: &[&str], path: &Path, lineno: u64) -> Result<(), DatasetError> {
+    const NAMES: [&str; 3] = ["raw_x", "raw_y", "raw_z"];
+    let cols = &fields[13..16];
+    if cols.iter().all(|f| f.is_empty()) {
+        return Ok(());
+    }
+    for (i, f) in cols.iter().enumerate() {
+        if f.parse::<i64>().is_err() {
+            return Err(err(
+                path,
+                Some(lineno),
+                if f.is_empty() {
+                    format!(
+                        "column {}: empty while another raw_* column is not: all three or none",
+                        NAMES[i]
+                    )
+                } else {
+                    format!("column {}: {f:?} is not an integer", NAMES[i])
+                },
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Reduces a sensor's rows, in file order, to the per-segment statistics of their used

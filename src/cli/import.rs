@@ -1,0 +1,198 @@
+//! `imubench import FORMAT INPUT --out DIR`: a real recording as a dataset `analyze` reads.
+
+use super::CmdResult;
+use crate::dataset::import::formats::{self, ImportOptions};
+use crate::dataset::import::{
+    self, AccelConvention, Decided, Format, ImportRecord, SourceUnit, TimeBase, TimeUnit,
+};
+use clap::Args;
+use std::path::PathBuf;
+
+/// An accelerometer unit as the flag spells it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum AccelUnitArg {
+    /// Metres per second squared.
+    #[value(name = "m/s^2")]
+    MetresPerSecondSquared,
+    /// Standard gravities.
+    #[value(name = "g")]
+    StandardGravity,
+}
+
+/// A gyroscope unit as the flag spells it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum GyroUnitArg {
+    /// Degrees per second.
+    #[value(name = "deg/s")]
+    DegreesPerSecond,
+    /// Radians per second.
+    #[value(name = "rad/s")]
+    RadiansPerSecond,
+}
+
+/// `imubench import` arguments.
+#[derive(Debug, Clone, Args)]
+pub struct ImportArgs {
+    /// The source format.
+    #[arg(value_enum)]
+    pub format: Format,
+    /// The recording: a table (csv, phyphox's Raw Data.csv, EuRoC's data.csv) or a folder
+    /// (Sensor Logger's export; a phyphox or EuRoC folder holding its file).
+    pub input: PathBuf,
+    /// The dataset directory to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Replace an existing dataset directory (only imubench's own files are ever removed).
+    #[arg(long)]
+    pub force: bool,
+    /// csv: the accelerometer's three columns, imubench's x,y,z (e.g. acc_x,acc_y,acc_z).
+    #[arg(long, value_name = "X,Y,Z")]
+    pub accel: Option<String>,
+    /// The accelerometer's unit (where the header does not state it).
+    #[arg(long, value_enum)]
+    pub accel_unit: Option<AccelUnitArg>,
+    /// The accelerometer's sign: specific-force (+1 g up at rest: Android, IMU boards,
+    /// EuRoC, Kalibr) or gravity (-1 g up at rest: iOS CoreMotion, the thesis).
+    #[arg(long, value_enum)]
+    pub accel_convention: Option<AccelConvention>,
+    /// csv: the gyroscope's three columns, imubench's x,y,z.
+    #[arg(long, value_name = "X,Y,Z")]
+    pub gyro: Option<String>,
+    /// The gyroscope's unit (where the header does not state it).
+    #[arg(long, value_enum)]
+    pub gyro_unit: Option<GyroUnitArg>,
+    /// csv, phyphox: the gyroscope's own table (csv: same time column or rate).
+    #[arg(long)]
+    pub gyro_file: Option<PathBuf>,
+    /// csv: the time column.
+    #[arg(long, value_name = "COL")]
+    pub time: Option<String>,
+    /// csv: the time column's unit (where the header does not state it).
+    #[arg(long, value_enum)]
+    pub time_unit: Option<TimeUnit>,
+    /// csv: a constant sample rate instead of a time column, Hz.
+    #[arg(long, value_name = "R")]
+    pub rate_hz: Option<f64>,
+    /// The accelerometer's full scale written into the scenario, g (not recorded by the
+    /// sources; a reading beyond it is refused).
+    #[arg(long, value_name = "G")]
+    pub accel_range_g: Option<f64>,
+    /// The gyroscope's full scale written into the scenario, deg/s.
+    #[arg(long, value_name = "DPS")]
+    pub gyro_range_dps: Option<f64>,
+    /// Print nothing but errors (the assumptions are still in the manifest).
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Three comma-separated column names.
+fn columns(flag: &str, text: &str) -> anyhow::Result<[String; 3]> {
+    let cols: Vec<String> = text.split(',').map(|c| c.trim().to_string()).collect();
+    match <[String; 3]>::try_from(cols) {
+        Ok(c) if c.iter().all(|n| !n.is_empty()) => Ok(c),
+        _ => anyhow::bail!(
+            "{flag} {}: expected three column names separated by commas, x,y,z",
+            super::echo(text)
+        ),
+    }
+}
+
+/// The options of the command line, as the importer takes them.
+fn options(a: &ImportArgs) -> anyhow::Result<ImportOptions> {
+    Ok(ImportOptions {
+        accel: a.accel.as_deref().map(|t| columns("--accel", t)).transpose()?,
+        accel_unit: a.accel_unit.map(|u| match u {
+            AccelUnitArg::MetresPerSecondSquared => SourceUnit::MetresPerSecondSquared,
+            AccelUnitArg::StandardGravity => SourceUnit::StandardGravity,
+        }),
+        gyro: a.gyro.as_deref().map(|t| columns("--gyro", t)).transpose()?,
+        gyro_unit: a.gyro_unit.map(|u| match u {
+            GyroUnitArg::DegreesPerSecond => SourceUnit::DegreesPerSecond,
+            GyroUnitArg::RadiansPerSecond => SourceUnit::RadiansPerSecond,
+        }),
+        time: a.time.clone(),
+        time_unit: a.time_unit,
+        rate_hz: a.rate_hz,
+        accel_convention: a.accel_convention,
+        gyro_file: a.gyro_file.clone(),
+        accel_range_g: a.accel_range_g,
+        gyro_range_dps: a.gyro_range_dps,
+    })
+}
+
+fn decided(d: Decided) -> &'static str {
+    match d {
+        Decided::Header => "from the header",
+        Decided::Flag => "from a flag",
+        Decided::Format => "as the format documents",
+    }
+}
+
+/// The block on stderr that says what an import assumed (the manifest's `import` key,
+/// short).
+pub fn assumptions(rec: &ImportRecord) -> String {
+    let mut s = format!("import {}: {}\n", rec.format.key(), rec.input);
+    for (kind, i) in &rec.sensors {
+        let time = match &i.time {
+            TimeBase::Column { name, unit } => format!(
+                "time {name:?} in {} ({})",
+                unit.key(),
+                i.time_unit_from.map(decided).unwrap_or("")
+            ),
+            TimeBase::Rate { rate_hz } => format!("constant rate {rate_hz} Hz (no time column)"),
+        };
+        s.push_str(&format!(
+            "  {}: {} <- columns {} of {}\n",
+            kind.key(),
+            kind.file_name(),
+            i.columns
+                .iter()
+                .map(|c| format!("{c:?}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            i.file
+        ));
+        s.push_str(&format!(
+            "    unit {} ({}){}; {}\n",
+            i.unit.key(),
+            decided(i.unit_from),
+            match (i.convention, i.convention_from) {
+                (Some(c), Some(d)) => format!(", sign {} ({})", c.key(), decided(d)),
+                _ => String::new(),
+            },
+            i.conversion
+        ));
+        s.push_str(&format!(
+            "    {}; {} rows over {:.3} s, rate {:.6} Hz (steps {}..{} ns)\n",
+            time, i.rows, i.span_s, i.rate_hz, i.step_ns[0], i.step_ns[1]
+        ));
+        match i.mean_magnitude_g {
+            Some(m) => s.push_str(&format!(
+                "    mean [{:.5}, {:.5}, {:.5}] g, mean magnitude {m:.5} g\n",
+                i.mean[0], i.mean[1], i.mean[2]
+            )),
+            None => s.push_str(&format!(
+                "    mean [{:.5}, {:.5}, {:.5}] deg/s\n",
+                i.mean[0], i.mean[1], i.mean[2]
+            )),
+        }
+    }
+    for n in &rec.notes {
+        s.push_str(&format!("  note: {n}\n"));
+    }
+    s
+}
+
+/// `imubench import`.
+pub fn run(args: &ImportArgs) -> CmdResult {
+    let opts = options(args)?;
+    let plan = formats::plan(args.format, &args.input, &opts)?;
+    let done = import::import(&plan, &args.out, args.force)?;
+    if !args.quiet
+        && let Some(rec) = &done.manifest.import
+    {
+        eprint!("{}", assumptions(rec));
+        println!("wrote {}", args.out.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,223 @@
+//! A foreign CSV table, streamed: the header line read first (a UTF-8 byte-order mark
+//! dropped, the delimiter found from it), then one record at a time through the `csv`
+//! crate (quoted fields, CRLF), every line bounded in length so that a file of one
+//! endless line is refused instead of read into memory.
+
+use crate::dataset::read::{DatasetError, open_regular};
+use std::io::{BufRead, Read};
+use std::path::{Path, PathBuf};
+
+/// The longest line of a foreign table, bytes: a row of a few dozen numbers is far
+/// shorter; a longer one is not a row of sensor values.
+pub const MAX_LINE_BYTES: usize = 64 << 10;
+
+/// The delimiters a table may use (phyphox exports comma, tab or semicolon).
+const DELIMITERS: [u8; 3] = [b',', b';', b'\t'];
+
+fn err(path: &Path, line: Option<u64>, message: impl Into<String>) -> DatasetError {
+    DatasetError {
+        path: path.to_path_buf(),
+        line,
+        message: message.into(),
+    }
+}
+
+/// A reader that fails once a line runs past [`MAX_LINE_BYTES`] without a newline.
+struct LineLimit<R> {
+    inner: R,
+    since_newline: usize,
+}
+
+impl<R: Read> Read for LineLimit<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        for &b in &buf[..n] {
+            if b == b'\n' {
+                self.since_newline = 0;
+            } else {
+                self.since_newline += 1;
+                if self.since_newline > MAX_LINE_BYTES {
+                    return Err(std::io::Error::other(format!(
+                        "a line longer than {MAX_LINE_BYTES} bytes: not a table of sensor values"
+                    )));
+                }
+            }
+        }
+        Ok(n)
+    }
+}
+
+type Source = std::io::Chain<std::io::Cursor<Vec<u8>>, LineLimit<std::io::BufReader<std::fs::File>>>;
+
+/// An open table: its header, and its records one at a time.
+pub struct Table {
+    path: PathBuf,
+    reader: csv::Reader<Source>,
+    /// Column names as written (quotes removed, surrounding spaces trimmed).
+    pub headers: Vec<String>,
+    /// The delimiter found in the header line.
+    pub delimiter: u8,
+    record: csv::StringRecord,
+}
+
+impl Table {
+    /// Opens `path` (a regular file) and reads its header line.
+    pub fn open(path: &Path) -> Result<Table, DatasetError> {
+        let file = open_regular(path)?;
+        let mut rest = std::io::BufReader::with_capacity(1 << 20, file);
+        let mut first = Vec::new();
+        (&mut rest)
+            .take(MAX_LINE_BYTES as u64 + 1)
+            .read_until(b'\n', &mut first)
+            .map_err(|e| err(path, Some(1), format!("cannot read: {e}")))?;
+        if first.len() > MAX_LINE_BYTES {
+            return Err(err(
+                path,
+                Some(1),
+                format!("header line longer than {MAX_LINE_BYTES} bytes: not a table"),
+            ));
+        }
+        if let Some(stripped) = first.strip_prefix(b"\xEF\xBB\xBF") {
+            first = stripped.to_vec();
+        }
+        if first.iter().all(|b| b.is_ascii_whitespace()) {
+            return Err(err(path, Some(1), "empty file: expected a header line"));
+        }
+        let delimiter = delimiter_of(&first);
+        let source = std::io::Cursor::new(first).chain(LineLimit {
+            inner: rest,
+            since_newline: 0,
+        });
+        let mut reader = csv::ReaderBuilder::new()
+            .delimiter(delimiter)
+            .has_headers(true)
+            .trim(csv::Trim::All)
+            .from_reader(source);
+        let headers = reader
+            .headers()
+            .map_err(|e| csv_err(path, e))?
+            .iter()
+            .map(str::to_string)
+            .collect();
+        Ok(Table {
+            path: path.to_path_buf(),
+            reader,
+            headers,
+            delimiter,
+            record: csv::StringRecord::new(),
+        })
+    }
+
+    /// The index of the column named `name`, or an error naming the columns there are.
+    pub fn column(&self, name: &str) -> Result<usize, DatasetError> {
+        self.headers.iter().position(|h| h == name).ok_or_else(|| {
+            err(
+                &self.path,
+                Some(1),
+                format!(
+                    "no column {name:?}; the header has {}",
+                    self.headers
+                        .iter()
+                        .map(|h| format!("{h:?}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            )
+        })
+    }
+
+    /// The next record and its 1-based line number, or `None` at the end.
+    pub fn next_record(&mut self) -> Result<Option<(u64, &csv::StringRecord)>, DatasetError> {
+        match self.reader.read_record(&mut self.record) {
+            Ok(true) => {
+                let line = self.record.position().map_or(0, |p| p.line());
+                Ok(Some((line, &self.record)))
+            }
+            Ok(false) => Ok(None),
+            Err(e) => Err(csv_err(&self.path, e)),
+        }
+    }
+
+    /// The file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+/// The delimiter that occurs most often in the header line, outside quotes (a comma when
+/// none does: a one-column table).
+fn delimiter_of(header: &[u8]) -> u8 {
+    let mut counts = [0usize; 3];
+    let mut quoted = false;
+    for &b in header {
+        if b == b'"' {
+            quoted = !quoted;
+        } else if !quoted && let Some(i) = DELIMITERS.iter().position(|d| *d == b) {
+            counts[i] += 1;
+        }
+    }
+    let best = (0..3).max_by_key(|&i| (counts[i], std::cmp::Reverse(i))).unwrap_or(0);
+    DELIMITERS[best]
+}
+
+fn csv_err(path: &Path, e: csv::Error) -> DatasetError {
+    let line = e.position().map(|p| p.line());
+    match e.into_kind() {
+        csv::ErrorKind::Utf8 { .. } => err(path, line, "not UTF-8 text"),
+        csv::ErrorKind::UnequalLengths {
+            expected_len, len, ..
+        } => err(
+            path,
+            line,
+            format!(
+                "{len} fields, expected {expected_len} as in the header (a truncated line, or a \
+                 decimal comma in a comma-separated file: export with a decimal point)"
+            ),
+        ),
+        csv::ErrorKind::Io(io) => err(path, line, format!("cannot read: {io}")),
+        other => err(path, line, format!("not a readable table: {other:?}")),
+    }
+}
+
+/// A field as a finite number, or why not; `column` names it in the message.
+pub fn number(field: &str, column: &str) -> Result<f64, String> {
+    match field.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(v) => Err(format!("column {column:?}: {v} is not a finite number")),
+        Err(_) if field.is_empty() => Err(format!("column {column:?}: empty field")),
+        Err(_) if field.contains(',') && field.replace(',', ".").parse::<f64>().is_ok() => Err(
+            format!(
+                "column {column:?}: {field:?} has a decimal comma: export with a decimal point \
+                 (phyphox: \"CSV (Comma, decimal point)\")"
+            ),
+        ),
+        Err(_) => Err(format!(
+            "column {column:?}: {:?} is not a number",
+            crate::dataset::import::shown(field)
+        )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_delimiter_is_the_one_the_header_uses_outside_quotes() {
+        assert_eq!(delimiter_of(b"\"Time (s)\",\"a, b\"\n"), b',');
+        assert_eq!(delimiter_of(b"\"Time (s)\";\"a,b\";\"c,d\"\n"), b';');
+        assert_eq!(delimiter_of(b"Time (s)\tx\ty\n"), b'\t');
+        assert_eq!(delimiter_of(b"t\n"), b',');
+    }
+
+    #[test]
+    fn numbers_refuse_nan_infinity_and_decimal_commas() {
+        assert_eq!(number("1e300", "x"), Ok(1e300));
+        assert!(number("NaN", "x").unwrap_err().contains("not a finite"));
+        assert!(number("inf", "x").unwrap_err().contains("not a finite"));
+        assert!(number("1e400", "x").unwrap_err().contains("not a finite"));
+        assert!(number("0,5", "x").unwrap_err().contains("decimal comma"));
+        assert!(number("", "x").unwrap_err().contains("empty"));
+        assert!(number("abc", "x").unwrap_err().contains("not a number"));
+    }
+}
