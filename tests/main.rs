@@ -17,6 +17,7 @@ mod figures;
 mod fuzz_regressions;
 mod golden;
 mod ideal;
+mod import;
 mod independent_reader;
 mod limited;
 mod limits;

@@ -100,12 +100,20 @@ fn columns(flag: &str, text: &str) -> anyhow::Result<[String; 3]> {
 /// The options of the command line, as the importer takes them.
 fn options(a: &ImportArgs) -> anyhow::Result<ImportOptions> {
     Ok(ImportOptions {
-        accel: a.accel.as_deref().map(|t| columns("--accel", t)).transpose()?,
+        accel: a
+            .accel
+            .as_deref()
+            .map(|t| columns("--accel", t))
+            .transpose()?,
         accel_unit: a.accel_unit.map(|u| match u {
             AccelUnitArg::MetresPerSecondSquared => SourceUnit::MetresPerSecondSquared,
             AccelUnitArg::StandardGravity => SourceUnit::StandardGravity,
         }),
-        gyro: a.gyro.as_deref().map(|t| columns("--gyro", t)).transpose()?,
+        gyro: a
+            .gyro
+            .as_deref()
+            .map(|t| columns("--gyro", t))
+            .transpose()?,
         gyro_unit: a.gyro_unit.map(|u| match u {
             GyroUnitArg::DegreesPerSecond => SourceUnit::DegreesPerSecond,
             GyroUnitArg::RadiansPerSecond => SourceUnit::RadiansPerSecond,

@@ -26,6 +26,8 @@ pub(crate) fn is_accelerometer(b: &Benchmark) -> bool {
 struct TableUnit {
     /// Unit name.
     name: &'static str,
+    /// What the values' row is called: "simulated", or "recorded" for a recording.
+    source: &'static str,
     /// Factor from the dataset unit.
     per_dataset_unit: f64,
     /// Decimals.
@@ -37,12 +39,14 @@ impl TableUnit {
         if is_accelerometer(b) {
             TableUnit {
                 name: "milli-g",
+                source: "simulated",
                 per_dataset_unit: 1e3,
                 digits: 3,
             }
         } else {
             TableUnit {
                 name: "deg/s",
+                source: "simulated",
                 per_dataset_unit: 1.0,
                 digits: 4,
             }
@@ -75,7 +79,7 @@ fn simulated_and_published(
     published: Option<(&str, [f64; 3])>,
 ) {
     t.rows.push(Row::computed(triple(
-        format!("{prefix}simulated"),
+        format!("{prefix}{}", u.source),
         simulated,
         |v| u.show(v),
     )));
@@ -101,8 +105,11 @@ fn quaternion(q: [f64; 4]) -> String {
     format!("[{:.6}, {:.6}, {:.6}, {:.6}]", q[0], q[1], q[2], q[3])
 }
 
-fn sensor(title: &str, b: &Benchmark, fig: Option<&ThesisFigures>) -> Section {
-    let u = TableUnit::of(b);
+fn sensor(title: &str, b: &Benchmark, fig: Option<&ThesisFigures>, recorded: bool) -> Section {
+    let mut u = TableUnit::of(b);
+    if recorded {
+        u.source = "recorded";
+    }
     let (noise_table, bias_table) = if is_accelerometer(b) {
         ("3.1", "3.2")
     } else {
@@ -473,7 +480,10 @@ fn validation(v: Option<&Validation>) -> Section {
     let Some(v) = v else {
         return Section {
             title: "Validation".into(),
-            notes: vec!["A recording (no truth in the manifest): benchmark tables only.".into()],
+            notes: vec![
+                "A recording (no truth in the manifest): benchmark tables only, nothing to validate against.".into(),
+                "Where its rows carry no true_* (an imported recording), each segment is taken as at rest: the bias is against zero rate (gyroscope; the Earth's rotation, up to 0.0042 deg/s, is part of it) and against 1 g along the segment's own mean reading (accelerometer: only the magnitude's error is measured); misalignment is not observable from one pose.".into(),
+            ],
             tables: Vec::new(),
         };
     };
@@ -522,10 +532,20 @@ pub fn sections(report: &Report) -> Vec<Section> {
     let of = |kind: SensorKind| fig.as_ref().filter(|f| f.sensor == kind);
     let mut out = Vec::new();
     if let Some(b) = &report.accelerometer {
-        out.push(sensor("Accelerometer", b, of(SensorKind::Accelerometer)));
+        out.push(sensor(
+            "Accelerometer",
+            b,
+            of(SensorKind::Accelerometer),
+            report.validation.is_none(),
+        ));
     }
     if let Some(b) = &report.gyroscope {
-        out.push(sensor("Gyroscope", b, of(SensorKind::Gyroscope)));
+        out.push(sensor(
+            "Gyroscope",
+            b,
+            of(SensorKind::Gyroscope),
+            report.validation.is_none(),
+        ));
         out.extend(b.dead_reckoning.as_ref().map(dead_reckoning));
     }
     let noise: Vec<Table> = [&report.accelerometer, &report.gyroscope]

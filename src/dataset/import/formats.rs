@@ -16,8 +16,8 @@
 //!   `#timestamp [ns],w_RS_S_x [rad s^-1],...,a_RS_S_x [m s^-2],...`, specific force.
 
 use super::{
-    AccelConvention, Decided, Format, ImportPlan, PlannedTime, SensorSource, SourceUnit,
-    TimeUnit, input_err,
+    AccelConvention, Decided, Format, ImportPlan, PlannedTime, SensorSource, SourceUnit, TimeUnit,
+    input_err,
 };
 use crate::dataset::read::DatasetError;
 use crate::scenario::SensorKind;
@@ -72,7 +72,10 @@ pub fn plan(format: Format, input: &Path, o: &ImportOptions) -> Result<ImportPla
         if let Some(v) = given
             && !(v.is_finite() && v > 0.0)
         {
-            return Err(refuse(input, format!("{flag} {v}: must be a finite number > 0")));
+            return Err(refuse(
+                input,
+                format!("{flag} {v}: must be a finite number > 0"),
+            ));
         }
     }
     let only_csv = [
@@ -102,7 +105,10 @@ pub fn plan(format: Format, input: &Path, o: &ImportOptions) -> Result<ImportPla
             ),
         ));
     }
-    if input.extension().is_some_and(|e| e.eq_ignore_ascii_case("zip")) {
+    if input
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("zip"))
+    {
         return Err(refuse(
             input,
             "a zip archive: unpack it first (`unzip FILE -d DIR`) and import the folder; imubench \
@@ -131,7 +137,10 @@ pub fn plan(format: Format, input: &Path, o: &ImportOptions) -> Result<ImportPla
         Format::Csv => {
             let time = match (&o.time, o.rate_hz) {
                 (Some(_), Some(_)) => {
-                    return Err(refuse(input, "--time and --rate-hz: give one time base, not both"));
+                    return Err(refuse(
+                        input,
+                        "--time and --rate-hz: give one time base, not both",
+                    ));
                 }
                 (None, None) => {
                     return Err(refuse(
@@ -173,7 +182,10 @@ pub fn plan(format: Format, input: &Path, o: &ImportOptions) -> Result<ImportPla
                     notes: Vec::new(),
                 });
             } else if o.accel_unit.is_some() || o.accel_convention.is_some() {
-                return Err(refuse(input, "--accel-unit / --accel-convention without --accel COLS"));
+                return Err(refuse(
+                    input,
+                    "--accel-unit / --accel-convention without --accel COLS",
+                ));
             }
             if let Some(cols) = &o.gyro {
                 sensors.push(SensorSource {
@@ -187,15 +199,27 @@ pub fn plan(format: Format, input: &Path, o: &ImportOptions) -> Result<ImportPla
                     notes: Vec::new(),
                 });
             } else if o.gyro_unit.is_some() || o.gyro_file.is_some() {
-                return Err(refuse(input, "--gyro-unit / --gyro-file without --gyro COLS"));
+                return Err(refuse(
+                    input,
+                    "--gyro-unit / --gyro-file without --gyro COLS",
+                ));
             }
             if sensors.is_empty() {
-                return Err(refuse(input, "no sensor: pass --accel COLS and/or --gyro COLS"));
+                return Err(refuse(
+                    input,
+                    "no sensor: pass --accel COLS and/or --gyro COLS",
+                ));
             }
             sensors
         }
         Format::Phyphox => {
-            let mut sensors = vec![phyphox(input, &range, accel_unit, gyro_unit, flag_convention)?];
+            let mut sensors = vec![phyphox(
+                input,
+                &range,
+                accel_unit,
+                gyro_unit,
+                flag_convention,
+            )?];
             if let Some(g) = &o.gyro_file {
                 sensors.push(phyphox(g, &range, accel_unit, gyro_unit, flag_convention)?);
             }
@@ -218,7 +242,14 @@ pub fn plan(format: Format, input: &Path, o: &ImportOptions) -> Result<ImportPla
             sensors.sort_by_key(|s| s.kind);
             sensors
         }
-        Format::SensorLogger => sensor_logger(input, &range, accel_unit, gyro_unit, flag_convention, &mut notes)?,
+        Format::SensorLogger => sensor_logger(
+            input,
+            &range,
+            accel_unit,
+            gyro_unit,
+            flag_convention,
+            &mut notes,
+        )?,
         Format::Euroc => euroc(input, &range, accel_unit, gyro_unit, flag_convention)?,
     };
     Ok(ImportPlan {
@@ -278,7 +309,9 @@ fn phyphox(
             time,
             columns: cols(ACCEL),
             unit: accel_unit,
-            convention: Some(convention.unwrap_or((AccelConvention::SpecificForce, Decided::Format))),
+            convention: Some(
+                convention.unwrap_or((AccelConvention::SpecificForce, Decided::Format)),
+            ),
             range: range(SensorKind::Accelerometer),
             notes: vec![
                 "phyphox \"Acceleration with g\": specific force in m/s^2 (+9.81 on the up axis \
@@ -415,7 +448,10 @@ fn sensor_logger(
         ));
     }
     if sensors.len() == 1 && sensors[0].kind == SensorKind::Gyroscope && convention.is_some() {
-        return Err(refuse(input, "--accel-convention without TotalAcceleration.csv"));
+        return Err(refuse(
+            input,
+            "--accel-convention without TotalAcceleration.csv",
+        ));
     }
     Ok(sensors)
 }
@@ -454,7 +490,9 @@ fn euroc(
             time: time.clone(),
             columns: axes("a_RS_S", "m s^-2"),
             unit: accel_unit,
-            convention: Some(convention.unwrap_or((AccelConvention::SpecificForce, Decided::Format))),
+            convention: Some(
+                convention.unwrap_or((AccelConvention::SpecificForce, Decided::Format)),
+            ),
             range: range(SensorKind::Accelerometer),
             notes: vec!["EuRoC imu0/data.csv: specific force in m/s^2, time in ns".into()],
         },

@@ -367,7 +367,11 @@ pub enum ImportError {
     Destination(#[from] DestinationError),
 }
 
-pub(crate) fn input_err(path: &Path, line: Option<u64>, message: impl Into<String>) -> DatasetError {
+pub(crate) fn input_err(
+    path: &Path,
+    line: Option<u64>,
+    message: impl Into<String>,
+) -> DatasetError {
     DatasetError {
         path: path.to_path_buf(),
         line,
@@ -656,10 +660,12 @@ fn import_sensor(
         last_line = line;
         let at = |m: String| input_err(&path, Some(line), m);
         let t_src = match (src.time, &plan.time) {
-            (Some((c, tu, _)), _) => {
-                time_ns(rec.get(c).unwrap_or(""), tu, time_name.as_deref().unwrap_or(""))
-                    .map_err(at)?
-            }
+            (Some((c, tu, _)), _) => time_ns(
+                rec.get(c).unwrap_or(""),
+                tu,
+                time_name.as_deref().unwrap_or(""),
+            )
+            .map_err(at)?,
             (None, PlannedTime::Rate(r)) => origin_ns + crate::time::sample_time_ns(st.rows, *r),
             (None, PlannedTime::Column { .. }) => unreachable!("a time column is opened"),
         };
@@ -771,7 +777,8 @@ fn import_sensor(
     let span_s = (st.t_last - st.t_first) as f64 * 1e-9;
     let rate_hz = match plan.time {
         PlannedTime::Rate(r) => r,
-        PlannedTime::Column { .. } => (n - 1.0) / span_s,
+        // From the integer span, one rounding: 100 samples 10 ms apart give 100 Hz exactly.
+        PlannedTime::Column { .. } => (n - 1.0) * 1e9 / (st.t_last - st.t_first) as f64,
     };
     let mean = st.sum.map(|s| s / n);
     let mean_magnitude_g = (plan.kind == SensorKind::Accelerometer).then(|| st.sum_magnitude / n);
@@ -868,7 +875,10 @@ fn unit_out(kind: SensorKind) -> &'static str {
 /// pose is known; the segment is taken as at rest), each sensor at its estimated rate with
 /// the assumed full scale and 16 bits (neither is recorded; a recording's analysis uses
 /// neither: the converter's LSB comes only from a truth).
-fn scenario_of(plan: &ImportPlan, sensors: &BTreeMap<SensorKind, SensorImport>) -> serde_json::Value {
+fn scenario_of(
+    plan: &ImportPlan,
+    sensors: &BTreeMap<SensorKind, SensorImport>,
+) -> serde_json::Value {
     let duration_s = sensors
         .values()
         .map(|s| s.rows as f64 / s.rate_hz)
@@ -894,7 +904,8 @@ fn scenario_of(plan: &ImportPlan, sensors: &BTreeMap<SensorKind, SensorImport>) 
             SensorKind::Accelerometer => ("accelerometer", "range_g"),
             SensorKind::Gyroscope => ("gyroscope", "range_dps"),
         };
-        scn[key] = serde_json::json!({ range_key: s.range_assumed, "bits": 16, "rate_hz": s.rate_hz });
+        scn[key] =
+            serde_json::json!({ range_key: s.range_assumed, "bits": 16, "rate_hz": s.rate_hz });
     }
     scn
 }
@@ -967,7 +978,10 @@ pub fn import(plan: &ImportPlan, dest: &Path, force: bool) -> Result<Imported, I
         input_err(
             &plan.input,
             None,
-            format!("the recording does not fit a scenario: {}: {}", e.field, e.message),
+            format!(
+                "the recording does not fit a scenario: {}: {}",
+                e.field, e.message
+            ),
         )
     })?;
     manifest.scenario = resolved;
@@ -1016,7 +1030,11 @@ mod tests {
         );
         assert_eq!(time_ns("12", TimeUnit::Ms, "t"), Ok(12_000_000));
         assert_eq!(time_ns("0.0125", TimeUnit::S, "t"), Ok(12_500_000));
-        assert!(time_ns("1e300", TimeUnit::S, "t").unwrap_err().contains("does not fit"));
+        assert!(
+            time_ns("1e300", TimeUnit::S, "t")
+                .unwrap_err()
+                .contains("does not fit")
+        );
         assert!(
             time_ns("9223372036854775807", TimeUnit::Us, "t")
                 .unwrap_err()

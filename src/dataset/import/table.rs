@@ -47,7 +47,8 @@ impl<R: Read> Read for LineLimit<R> {
     }
 }
 
-type Source = std::io::Chain<std::io::Cursor<Vec<u8>>, LineLimit<std::io::BufReader<std::fs::File>>>;
+type Source =
+    std::io::Chain<std::io::Cursor<Vec<u8>>, LineLimit<std::io::BufReader<std::fs::File>>>;
 
 /// An open table: its header, and its records one at a time.
 pub struct Table {
@@ -156,7 +157,9 @@ fn delimiter_of(header: &[u8]) -> u8 {
             counts[i] += 1;
         }
     }
-    let best = (0..3).max_by_key(|&i| (counts[i], std::cmp::Reverse(i))).unwrap_or(0);
+    let best = (0..3)
+        .max_by_key(|&i| (counts[i], std::cmp::Reverse(i)))
+        .unwrap_or(0);
     DELIMITERS[best]
 }
 
@@ -185,12 +188,12 @@ pub fn number(field: &str, column: &str) -> Result<f64, String> {
         Ok(v) if v.is_finite() => Ok(v),
         Ok(v) => Err(format!("column {column:?}: {v} is not a finite number")),
         Err(_) if field.is_empty() => Err(format!("column {column:?}: empty field")),
-        Err(_) if field.contains(',') && field.replace(',', ".").parse::<f64>().is_ok() => Err(
-            format!(
+        Err(_) if field.contains(',') && field.replace(',', ".").parse::<f64>().is_ok() => {
+            Err(format!(
                 "column {column:?}: {field:?} has a decimal comma: export with a decimal point \
                  (phyphox: \"CSV (Comma, decimal point)\")"
-            ),
-        ),
+            ))
+        }
         Err(_) => Err(format!(
             "column {column:?}: {:?} is not a number",
             crate::dataset::import::shown(field)

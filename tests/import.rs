@@ -1,0 +1,898 @@
+//! `imubench import`: each source format on small files the tests write in the tool's
+//! documented layout, the conversion to imubench's units and sign on hand values, every
+//! refusal (exit 2, the file and line named, nothing written), determinism, and `analyze`
+//! on an imported static recording giving the Allan numbers of the original.
+
+use crate::common::*;
+use imubench::dataset::import::{AccelConvention, STANDARD_GRAVITY_MPS2, SourceUnit, to_imubench};
+use std::path::{Path, PathBuf};
+
+/// phyphox "Acceleration with g" Raw Data.csv header, as phyphox exports it (comma
+/// separated, decimal point; e.g. github.com/phyphox exports read by many analysis scripts).
+const PHYPHOX_ACCEL: &str = "\"Time (s)\",\"Acceleration x (m/s^2)\",\"Acceleration y (m/s^2)\",\"Acceleration z (m/s^2)\",\"Absolute acceleration (m/s^2)\"";
+/// phyphox "Gyroscope" Raw Data.csv header.
+const PHYPHOX_GYRO: &str = "\"Time (s)\",\"Gyroscope x (rad/s)\",\"Gyroscope y (rad/s)\",\"Gyroscope z (rad/s)\",\"Absolute (rad/s)\"";
+/// phyphox "Acceleration (without g)" header: refused (gravity removed).
+const PHYPHOX_LINEAR: &str = "\"Time (s)\",\"Linear Acceleration x (m/s^2)\",\"Linear Acceleration y (m/s^2)\",\"Linear Acceleration z (m/s^2)\",\"Absolute acceleration (m/s^2)\"";
+/// Sensor Logger's TotalAcceleration.csv / Gyroscope.csv header (awesome-sensor-logger
+/// UNITS.md: `time` ns since the epoch, `seconds_elapsed` s; axes written z, y, x).
+const SENSOR_LOGGER: &str = "time,seconds_elapsed,z,y,x";
+
+/// A sensor CSV's `(t_ns, meas)` rows.
+fn meas_rows(path: &Path) -> Vec<(i64, [f64; 3])> {
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (
+                f[0].parse().unwrap(),
+                std::array::from_fn(|i| f[10 + i].parse().unwrap()),
+            )
+        })
+        .collect()
+}
+
+/// A static recording of both sensors, 200 Hz, at the home pose (accelerometer +1 g on
+/// z, imubench's sign), `seconds` long, written by `imubench generate static-6h`.
+fn static_dataset(dir: &Path, seconds: f64) -> PathBuf {
+    let out = dir.join("original");
+    generate_cli(
+        &preset_path("static-6h"),
+        &out,
+        &["--set", &format!("arm.segments.0.duration_s={seconds}")],
+        dir,
+    );
+    out
+}
+
+/// Writes the original's rows as a phyphox pair (specific force m/s^2 = -g * meas, rad/s),
+/// with `gravity_mps2` as the exporter's constant.
+fn export_phyphox(original: &Path, dir: &Path, gravity_mps2: f64) -> (PathBuf, PathBuf) {
+    let (acc, gyr) = (dir.join("acc-raw.csv"), dir.join("gyr-raw.csv"));
+    let mut a = format!("{PHYPHOX_ACCEL}\n");
+    for (t, m) in meas_rows(&original.join("accel.csv")) {
+        let f = m.map(|v| -gravity_mps2 * v);
+        let abs = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+        a.push_str(&format!(
+            "{:?},{:?},{:?},{:?},{abs:?}\n",
+            t as f64 / 1e9,
+            f[0],
+            f[1],
+            f[2]
+        ));
+    }
+    let mut g = format!("{PHYPHOX_GYRO}\n");
+    for (t, m) in meas_rows(&original.join("gyro.csv")) {
+        let w = m.map(f64::to_radians);
+        g.push_str(&format!(
+            "{:?},{:?},{:?},{:?},0.0\n",
+            t as f64 / 1e9,
+            w[0],
+            w[1],
+            w[2]
+        ));
+    }
+    std::fs::write(&acc, a).unwrap();
+    std::fs::write(&gyr, g).unwrap();
+    (acc, gyr)
+}
+
+fn import(args: &[&str], cwd: &Path) -> (i32, String, String) {
+    let mut all = vec!["import"];
+    all.extend_from_slice(args);
+    imubench(&all, cwd)
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn report(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap()
+}
+
+/// The Allan points of one sensor axis: `(tau_s, adev)`.
+fn allan(report: &serde_json::Value, sensor: &str, axis: &str) -> Vec<(f64, f64)> {
+    let a = &report[sensor]["allan"][axis];
+    let tau = a["tau_s"].as_array().unwrap();
+    let adev = a["adev"].as_array().unwrap();
+    tau.iter()
+        .zip(adev)
+        .map(|(t, d)| (t.as_f64().unwrap(), d.as_f64().unwrap()))
+        .collect()
+}
+
+/// The largest difference any Allan point of the copy may show against the original:
+/// the import's round trip (a multiplication by the exporter, a division by the importer,
+/// each rounded once) moves each sample by at most `delta = 2 eps max|y|`; the deviation
+/// is an RMS of differences of cluster means, so by the triangle inequality it moves by
+/// at most `sqrt(2) delta`; the computation's own floor is that of its cumulative sums
+/// (`n` additions of deviations up to `spread` each, error `<= n eps spread` per sum,
+/// four sums per term, divided by `m` samples per cluster), for each of the two runs.
+fn allan_tolerance(delta: f64, n: usize, spread: f64, m: f64) -> f64 {
+    2f64.sqrt() * delta + 2.0 * 4.0 * n as f64 * f64::EPSILON * spread / m
+}
+
+/// Checks every Allan point of `copy` against `original` (both sensors, three axes)
+/// within [`allan_tolerance`]; returns the first violation.
+fn compare_allan(original: &Path, copy: &Path) -> Result<(), String> {
+    let (ro, rc) = (report(original), report(copy));
+    for (sensor, file) in [("accelerometer", "accel.csv"), ("gyroscope", "gyro.csv")] {
+        let a = meas_rows(&original.join(file));
+        let rate = ro[sensor]["allan"]["rate_hz"].as_f64().unwrap();
+        for (axis_i, axis) in ["x", "y", "z"].into_iter().enumerate() {
+            let largest = a.iter().map(|p| p.1[axis_i].abs()).fold(0.0, f64::max);
+            let delta = 2.0 * f64::EPSILON * largest;
+            let mean = a.iter().map(|p| p.1[axis_i]).sum::<f64>() / a.len() as f64;
+            let spread = a
+                .iter()
+                .map(|p| (p.1[axis_i] - mean).abs())
+                .fold(0.0, f64::max);
+            let (po, pc) = (allan(&ro, sensor, axis), allan(&rc, sensor, axis));
+            if po.len() != pc.len() {
+                return Err(format!(
+                    "{sensor}.{axis}: {} against {} points",
+                    po.len(),
+                    pc.len()
+                ));
+            }
+            for ((tau, d0), (tau_c, d1)) in po.iter().zip(&pc) {
+                let tol = allan_tolerance(delta, a.len(), spread, tau * rate);
+                if tau != tau_c || (d0 - d1).abs() > tol {
+                    return Err(format!(
+                        "{sensor}.{axis} at tau {tau} s: {d0:e} against {d1:e} (tolerance {tol:e})"
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn conversions_to_imubench_units_and_sign_are_exact_on_hand_values() {
+    use AccelConvention::*;
+    use SourceUnit::*;
+    // Specific force +g up at rest is imubench's -1 g; the gravity direction keeps its sign.
+    assert_eq!(
+        to_imubench(
+            STANDARD_GRAVITY_MPS2,
+            MetresPerSecondSquared,
+            Some(SpecificForce)
+        ),
+        -1.0
+    );
+    assert_eq!(
+        to_imubench(
+            -STANDARD_GRAVITY_MPS2,
+            MetresPerSecondSquared,
+            Some(SpecificForce)
+        ),
+        1.0
+    );
+    assert_eq!(
+        to_imubench(
+            -STANDARD_GRAVITY_MPS2,
+            MetresPerSecondSquared,
+            Some(Gravity)
+        ),
+        -1.0
+    );
+    assert_eq!(to_imubench(0.25, StandardGravity, Some(Gravity)), 0.25);
+    assert_eq!(
+        to_imubench(0.25, StandardGravity, Some(SpecificForce)),
+        -0.25
+    );
+    assert_eq!(
+        to_imubench(0.0, MetresPerSecondSquared, Some(SpecificForce)),
+        0.0
+    );
+    // rad/s -> deg/s is one multiplication by 180/pi: exact to the last bit on pi and pi/2
+    // (the product rounds once; checked against the literal).
+    assert_eq!(
+        to_imubench(std::f64::consts::PI, RadiansPerSecond, None),
+        180.0
+    );
+    assert_eq!(
+        to_imubench(std::f64::consts::FRAC_PI_2, RadiansPerSecond, None),
+        90.0
+    );
+    assert_eq!(to_imubench(-1.5, DegreesPerSecond, None), -1.5);
+    // Power: a wrong convention or unit does not pass for the right one.
+    assert_ne!(
+        to_imubench(STANDARD_GRAVITY_MPS2, MetresPerSecondSquared, Some(Gravity)),
+        -1.0
+    );
+    assert_ne!(to_imubench(1.0, StandardGravity, Some(SpecificForce)), 1.0);
+    assert_ne!(
+        to_imubench(std::f64::consts::PI, DegreesPerSecond, None),
+        180.0
+    );
+}
+
+#[test]
+fn an_imported_phyphox_static_recording_gives_the_original_allan_numbers() {
+    let tmp = tempfile::tempdir().unwrap();
+    // Ten minutes is the shortest static stretch the Allan deviation takes; 700 s of both
+    // sensors at 200 Hz.
+    let original = static_dataset(tmp.path(), 700.0);
+    let (acc, gyr) = export_phyphox(&original, tmp.path(), STANDARD_GRAVITY_MPS2);
+    let copy = tmp.path().join("imported");
+    let (code, stdout, stderr) = import(
+        &[
+            "phyphox",
+            s(&acc),
+            "--gyro-file",
+            s(&gyr),
+            "--out",
+            s(&copy),
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("wrote"), "{stdout}");
+    // The assumptions, on stderr: unit, sign, conversion, time base, rate.
+    for needle in [
+        "unit m/s^2 (from the header)",
+        "sign specific-force",
+        "meas = -(value / 9.80665)",
+        "unit rad/s",
+        "rate 200.000000 Hz",
+        "taken as at rest",
+    ] {
+        assert!(stderr.contains(needle), "{needle}: {stderr}");
+    }
+    // Each sample back to imubench's units and sign within the two roundings of the
+    // round trip (multiply, divide): 2 eps of the largest value.
+    for file in ["accel.csv", "gyro.csv"] {
+        let (a, b) = (meas_rows(&original.join(file)), meas_rows(&copy.join(file)));
+        assert_eq!(a.len(), 140_000);
+        assert_eq!(a.len(), b.len());
+        for (p, q) in a.iter().zip(&b) {
+            assert_eq!(p.0, q.0, "{file}: stamps");
+            for i in 0..3 {
+                assert!(
+                    (p.1[i] - q.1[i]).abs() <= 2.0 * f64::EPSILON * p.1[i].abs(),
+                    "{file}: {:?} against {:?}",
+                    p.1,
+                    q.1
+                );
+            }
+        }
+    }
+    let m = read_manifest(&copy);
+    assert!(m.get("truth").is_none());
+    assert_eq!(m["import"]["format"], "phyphox");
+    assert_eq!(
+        m["import"]["sensors"]["accelerometer"]["convention"],
+        "specific-force"
+    );
+    assert_eq!(m["import"]["sensors"]["gyroscope"]["unit"], "rad/s");
+    assert_eq!(m["scenario"]["arm"]["segments"][0]["kind"], "hold");
+    for dir in [&original, &copy] {
+        let (code, stdout, stderr) = imubench(&["analyze", s(dir), "--quiet"], tmp.path());
+        assert_eq!(code, 0, "{stdout}{stderr}");
+        assert!(dir.join("imu.yaml").is_file());
+    }
+    compare_allan(&original, &copy).unwrap();
+    let r = report(&copy);
+    assert!(r["validation"].is_null());
+    // The thesis tables: noise per axis equal to the original's (the same samples).
+    let ro = report(&original);
+    for sensor in ["accelerometer", "gyroscope"] {
+        let (a, b) = (&ro[sensor]["noise_std"], &r[sensor]["noise_std"]);
+        for i in 0..3 {
+            let (x, y) = (a[i].as_f64().unwrap(), b[i].as_f64().unwrap());
+            assert!((x - y).abs() <= 1e-12 * x, "{sensor} noise {x} against {y}");
+        }
+    }
+    let md = std::fs::read_to_string(copy.join("report.md")).unwrap();
+    assert!(
+        md.contains("A recording (no truth in the manifest)"),
+        "{md}"
+    );
+    assert!(
+        md.contains("recorded"),
+        "the tables say where the values come from"
+    );
+    // imu.yaml of the copy: the same noise figures as the original's.
+    assert_eq!(
+        std::fs::read_to_string(copy.join("imu.yaml")).unwrap(),
+        std::fs::read_to_string(original.join("imu.yaml")).unwrap()
+    );
+    // Power: an exporter that used 9.81 for g gives a copy 3.5e-4 off in scale, which the
+    // comparison catches.
+    let (acc2, gyr2) = export_phyphox(&original, tmp.path(), 9.81);
+    let wrong = tmp.path().join("wrong-g");
+    let (code, _, stderr) = import(
+        &[
+            "phyphox",
+            s(&acc2),
+            "--gyro-file",
+            s(&gyr2),
+            "--out",
+            s(&wrong),
+            "--quiet",
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 0, "{stderr}");
+    let (code, _, stderr) = imubench(&["analyze", s(&wrong), "--quiet"], tmp.path());
+    assert_eq!(code, 0, "{stderr}");
+    let e = compare_allan(&original, &wrong).unwrap_err();
+    assert!(e.starts_with("accelerometer"), "{e}");
+}
+
+#[test]
+fn sensor_logger_folders_import_by_column_name_in_ns_since_the_epoch() {
+    let tmp = tempfile::tempdir().unwrap();
+    let folder = tmp.path().join("Recording 2026-12-16");
+    std::fs::create_dir(&folder).unwrap();
+    // 50 Hz, stamps in ns since the epoch (too large for f64 to carry exactly).
+    let t0: i64 = 1_765_000_000_123_456_789;
+    let (mut acc, mut gyr) = (format!("{SENSOR_LOGGER}\n"), format!("{SENSOR_LOGGER}\n"));
+    for k in 0..200i64 {
+        let t = t0 + k * 20_000_000;
+        let el = (k * 20_000_000) as f64 / 1e9;
+        // Phone flat, screen up, Android: +9.80665 on z; small x, y. Written z, y, x.
+        acc.push_str(&format!("{t},{el},9.80665,-0.0980665,0.196133\n"));
+        // The gyroscope starts 5 ms later.
+        gyr.push_str(&format!("{},{el},0.5,0.25,-1.0\n", t + 5_000_000));
+    }
+    std::fs::write(folder.join("TotalAcceleration.csv"), &acc).unwrap();
+    std::fs::write(folder.join("Gyroscope.csv"), &gyr).unwrap();
+    // Without a convention: refused, naming both platforms' conventions.
+    let out = tmp.path().join("out");
+    let (code, _, stderr) = import(&["sensor-logger", s(&folder), "--out", s(&out)], tmp.path());
+    assert_eq!(code, 2);
+    assert!(
+        stderr.contains("TotalAcceleration.csv") && stderr.contains("iOS"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+    let (code, _, stderr) = import(
+        &[
+            "sensor-logger",
+            s(&folder),
+            "--out",
+            s(&out),
+            "--accel-convention",
+            "specific-force",
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 0, "{stderr}");
+    let a = meas_rows(&out.join("accel.csv"));
+    let g = meas_rows(&out.join("gyro.csv"));
+    // x, y, z by name (the file's order is z, y, x), sign flipped, m/s^2 -> g.
+    assert_eq!(a[0], (0, [-0.02, 0.01, -1.0]));
+    assert_eq!(a[199].0, 199 * 20_000_000);
+    // The gyroscope shares the accelerometer's origin: 5 ms later, exactly.
+    assert_eq!(g[0].0, 5_000_000);
+    assert_eq!(
+        g[0].1,
+        [
+            (-1.0f64).to_degrees(),
+            0.25f64.to_degrees(),
+            0.5f64.to_degrees()
+        ]
+    );
+    let m = read_manifest(&out);
+    assert_eq!(m["import"]["time_origin_ns"], t0);
+    assert_eq!(m["scenario"]["accelerometer"]["rate_hz"], 50.0);
+    assert_eq!(
+        m["import"]["sensors"]["accelerometer"]["columns"],
+        serde_json::json!(["x", "y", "z"])
+    );
+    // iOS default (the opposite sign): the same file read as the gravity direction.
+    let ios = tmp.path().join("ios");
+    let (code, _, stderr) = import(
+        &[
+            "sensor-logger",
+            s(&folder),
+            "--out",
+            s(&ios),
+            "--accel-convention",
+            "gravity",
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 0, "{stderr}");
+    assert_eq!(meas_rows(&ios.join("accel.csv"))[0].1, [0.02, -0.01, 1.0]);
+    // Only the gravity-free Accelerometer.csv: refused, saying why.
+    let linear = tmp.path().join("linear");
+    std::fs::create_dir(&linear).unwrap();
+    std::fs::write(linear.join("Accelerometer.csv"), &acc).unwrap();
+    let (code, _, stderr) = import(
+        &[
+            "sensor-logger",
+            s(&linear),
+            "--out",
+            s(&tmp.path().join("o2")),
+            "--accel-convention",
+            "gravity",
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 2);
+    assert!(
+        stderr.contains("gravity removed") && stderr.contains("TotalAcceleration"),
+        "{stderr}"
+    );
+    // A zip: refused with what to do instead.
+    let zip = tmp.path().join("rec.zip");
+    std::fs::write(&zip, b"PK\x03\x04").unwrap();
+    let (code, _, stderr) = import(
+        &["sensor-logger", s(&zip), "--out", s(&tmp.path().join("o3"))],
+        tmp.path(),
+    );
+    assert_eq!(code, 2);
+    assert!(stderr.contains("unzip"), "{stderr}");
+    // A short recording is still analysed: tables, no Allan (under ten minutes).
+    let (code, stdout, stderr) = imubench(&["analyze", s(&out)], tmp.path());
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    assert!(
+        stdout.contains("A recording (no truth in the manifest)"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn generic_csv_tables_take_units_time_and_convention_from_flags_or_headers() {
+    let tmp = tempfile::tempdir().unwrap();
+    // One table, both sensors, g and deg/s, the gravity convention, time in ms; CRLF line
+    // ends, a byte-order mark, quoted headers, a last line without its newline.
+    let mut t = String::from("\u{feff}\"t\",\"ax\",\"ay\",\"az\",\"gx\",\"gy\",\"gz\"\r\n");
+    for k in 0..100 {
+        t.push_str(&format!("{},0.0,0.5,-0.875,1.5,-2.0,0.25\r\n", 10 * k));
+    }
+    t.truncate(t.len() - 2);
+    let table = tmp.path().join("imu.csv");
+    std::fs::write(&table, &t).unwrap();
+    let out = tmp.path().join("csv");
+    let args = |out: &Path| {
+        vec![
+            "csv".to_string(),
+            s(&table).to_string(),
+            "--out".into(),
+            s(out).to_string(),
+            "--accel".into(),
+            "ax,ay,az".into(),
+            "--accel-unit".into(),
+            "g".into(),
+            "--accel-convention".into(),
+            "gravity".into(),
+            "--gyro".into(),
+            "gx,gy,gz".into(),
+            "--gyro-unit".into(),
+            "deg/s".into(),
+            "--time".into(),
+            "t".into(),
+            "--time-unit".into(),
+            "ms".into(),
+        ]
+    };
+    let a = args(&out);
+    let a: Vec<&str> = a.iter().map(String::as_str).collect();
+    let (code, _, stderr) = import(&a, tmp.path());
+    assert_eq!(code, 0, "{stderr}");
+    let acc = meas_rows(&out.join("accel.csv"));
+    assert_eq!(acc.len(), 100);
+    assert_eq!(acc[1], (10_000_000, [0.0, 0.5, -0.875]));
+    assert_eq!(
+        meas_rows(&out.join("gyro.csv"))[99],
+        (990_000_000, [1.5, -2.0, 0.25])
+    );
+    assert_eq!(
+        read_manifest(&out)["scenario"]["gyroscope"]["rate_hz"],
+        100.0
+    );
+    // Determinism: the same import gives the same bytes.
+    let again = tmp.path().join("again");
+    let b = args(&again);
+    let b: Vec<&str> = b.iter().map(String::as_str).collect();
+    let (code, _, stderr) = import(&b, tmp.path());
+    assert_eq!(code, 0, "{stderr}");
+    for f in ["accel.csv", "gyro.csv", "manifest.json"] {
+        assert_eq!(
+            std::fs::read(out.join(f)).unwrap(),
+            std::fs::read(again.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    // The replaced output needs --force; with it, the same bytes again.
+    let (code, _, stderr) = import(&b, tmp.path());
+    assert_eq!(code, 2);
+    assert!(stderr.contains("--force"), "{stderr}");
+    let mut c = b.clone();
+    c.push("--force");
+    let (code, _, stderr) = import(&c, tmp.path());
+    assert_eq!(code, 0, "{stderr}");
+    // Units from the headers, a constant rate, the gyroscope in a file of its own.
+    let acc_t = tmp.path().join("acc.csv");
+    let gyr_t = tmp.path().join("gyr.csv");
+    let mut a = String::from("acc_x (m/s^2);acc_y (m/s^2);acc_z (m/s^2)\n");
+    let mut g = String::from("w_x [rad/s];w_y [rad/s];w_z [rad/s]\n");
+    for _ in 0..10 {
+        a.push_str("0;0;9.80665\n");
+        g.push_str("0;3.141592653589793;0\n");
+    }
+    std::fs::write(&acc_t, a).unwrap();
+    std::fs::write(&gyr_t, g).unwrap();
+    let out2 = tmp.path().join("split");
+    let (code, _, stderr) = import(
+        &[
+            "csv",
+            s(&acc_t),
+            "--out",
+            s(&out2),
+            "--accel",
+            "acc_x (m/s^2),acc_y (m/s^2),acc_z (m/s^2)",
+            "--accel-convention",
+            "specific-force",
+            "--gyro",
+            "w_x [rad/s],w_y [rad/s],w_z [rad/s]",
+            "--gyro-file",
+            s(&gyr_t),
+            "--rate-hz",
+            "400",
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stderr.contains("unit m/s^2 (from the header)"), "{stderr}");
+    assert_eq!(
+        meas_rows(&out2.join("accel.csv"))[9],
+        (22_500_000, [-0.0, -0.0, -1.0])
+    );
+    assert_eq!(meas_rows(&out2.join("gyro.csv"))[0].1, [0.0, 180.0, 0.0]);
+}
+
+#[test]
+fn euroc_files_written_by_imubench_import_back_to_its_own_samples() {
+    let tmp = tempfile::tempdir().unwrap();
+    let original = tmp.path().join("orig");
+    generate_cli(
+        &preset_path("static-6h"),
+        &original,
+        &["--set", "arm.segments.0.duration_s=5", "--euroc"],
+        tmp.path(),
+    );
+    let out = tmp.path().join("back");
+    let (code, _, stderr) = import(
+        &["euroc", s(&original.join("euroc")), "--out", s(&out)],
+        tmp.path(),
+    );
+    assert_eq!(code, 0, "{stderr}");
+    for file in ["accel.csv", "gyro.csv"] {
+        let (a, b) = (meas_rows(&original.join(file)), meas_rows(&out.join(file)));
+        assert_eq!(a.len(), 1000);
+        assert_eq!(a.len(), b.len());
+        for (p, q) in a.iter().zip(&b) {
+            assert_eq!(p.0, q.0);
+            for i in 0..3 {
+                // Two roundings (export, import), 2 eps of the value.
+                assert!(
+                    (p.1[i] - q.1[i]).abs() <= 2.0 * f64::EPSILON * p.1[i].abs(),
+                    "{p:?} {q:?}"
+                );
+            }
+        }
+    }
+}
+
+/// Expects `import ARGS` to fail with exit 2, stderr holding every `needle`, and no
+/// output directory.
+fn refused(args: &[&str], out: &Path, needles: &[&str], cwd: &Path) {
+    let (code, stdout, stderr) = import(args, cwd);
+    assert_eq!(code, 2, "{args:?}: {stdout}{stderr}");
+    for n in needles {
+        assert!(stderr.contains(n), "{args:?}: expected {n:?} in: {stderr}");
+    }
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(!out.exists(), "{args:?} left {}", out.display());
+}
+
+#[test]
+fn ambiguous_or_malformed_input_is_refused_naming_file_line_and_column() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let write = |name: &str, text: &str| {
+        let p = tmp.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let rows = |n: usize, az: &str| {
+        let mut t = format!("{PHYPHOX_ACCEL}\n");
+        for k in 0..n {
+            t.push_str(&format!("{},0.0,0.0,{az},9.8\n", k as f64 * 0.01));
+        }
+        t
+    };
+    let phyphox = |p: &Path| {
+        vec![
+            "phyphox".to_string(),
+            s(p).to_string(),
+            "--out".into(),
+            s(&out).to_string(),
+        ]
+    };
+    let check = |p: &Path, needles: &[&str]| {
+        let a = phyphox(p);
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        refused(&a, &out, needles, tmp.path());
+    };
+    check(&write("empty.csv", ""), &["empty.csv:1", "empty file"]);
+    check(
+        &write("header.csv", &format!("{PHYPHOX_ACCEL}\n")),
+        &["header.csv:2", "no data rows"],
+    );
+    let mut t = rows(5, "9.80665");
+    t.push_str("0.05,0.0,NaN,9.8,9.8\n");
+    check(
+        &write("nan.csv", &t),
+        &["nan.csv:7", "Acceleration y (m/s^2)", "not a finite"],
+    );
+    let mut t = rows(5, "9.80665");
+    t.push_str("0.05,0.0,1e300,9.8,9.8\n");
+    check(
+        &write("huge.csv", &t),
+        &["huge.csv:7", "Acceleration y (m/s^2)", "full scale"],
+    );
+    let mut t = rows(5, "9.80665");
+    t.push_str("0.05,0.0,0.0");
+    check(
+        &write("truncated.csv", &t),
+        &["truncated.csv:7", "3 fields, expected 5"],
+    );
+    let mut t = rows(5, "9.80665");
+    t.push_str("0.04,0.0,0.0,9.8,9.8\n");
+    check(
+        &write("dup.csv", &t),
+        &["dup.csv:7", "Time (s)", "duplicate time"],
+    );
+    let mut t = rows(5, "9.80665");
+    t.push_str("0.01,0.0,0.0,9.8,9.8\n");
+    check(&write("back.csv", &t), &["back.csv:7", "time goes back"]);
+    let semi = format!(
+        "{}\n0;0,1;0,2;9,8;9,8\n0,01;0,1;0,2;9,8;9,8\n",
+        PHYPHOX_ACCEL.replace(',', ";")
+    );
+    check(
+        &write("comma.csv", &semi),
+        &["comma.csv:2", "decimal comma"],
+    );
+    check(
+        &write("linear.csv", &format!("{PHYPHOX_LINEAR}\n0,0,0,0,0\n")),
+        &["linear.csv:1", "without g"],
+    );
+    check(
+        &write("other.csv", "a,b\n1,2\n"),
+        &["other.csv:1", "not a phyphox"],
+    );
+    // A magnitude at rest near 9.8 read as g, near 0.1 read as m/s^2 (csv with the units
+    // declared), and a gravity-free record.
+    let g_table = |az: &str| {
+        let mut t = String::from("t,ax,ay,az\n");
+        for k in 0..10 {
+            t.push_str(&format!("{k},0,0,{az}\n"));
+        }
+        t
+    };
+    let csv = |p: &Path, unit: &str| {
+        vec![
+            "csv",
+            s(p),
+            "--out",
+            s(&out),
+            "--accel",
+            "ax,ay,az",
+            "--accel-unit",
+            unit,
+            "--accel-convention",
+            "specific-force",
+            "--time",
+            "t",
+            "--time-unit",
+            "s",
+        ]
+        .into_iter()
+        .map(String::from)
+        .collect::<Vec<_>>()
+    };
+    let run_csv = |p: &Path, unit: &str, needles: &[&str]| {
+        let a = csv(p, unit);
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        refused(&a, &out, needles, tmp.path());
+    };
+    let mps2 = write("mps2.csv", &g_table("9.81"));
+    run_csv(&mps2, "g", &["mps2.csv", "9.81", "m/s^2 read as g"]);
+    let g = write("g.csv", &g_table("1.0"));
+    run_csv(&g, "m/s^2", &["g.csv", "g read as m/s^2"]);
+    let zero = write("zero.csv", &g_table("0.0"));
+    run_csv(&zero, "g", &["zero.csv", "gravity-free"]);
+    // Power of the window: the right declarations pass.
+    for (p, unit) in [(&mps2, "m/s^2"), (&g, "g")] {
+        let mut a = csv(p, unit);
+        a.push("--force".into());
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        let (code, _, stderr) = import(&a, tmp.path());
+        assert_eq!(code, 0, "{stderr}");
+        std::fs::remove_dir_all(&out).unwrap();
+    }
+    // A unit no one states; a unit the header contradicts; a missing column; no time base;
+    // no convention.
+    let base = [
+        "csv",
+        s(&g),
+        "--out",
+        s(&out),
+        "--accel",
+        "ax,ay,az",
+        "--accel-convention",
+        "gravity",
+    ];
+    let mut a = base.to_vec();
+    a.extend(["--time", "t", "--time-unit", "s"]);
+    refused(
+        &a,
+        &out,
+        &["g.csv:1", "not given", "--accel-unit"],
+        tmp.path(),
+    );
+    let mut a = base.to_vec();
+    a.extend(["--accel-unit", "g", "--rate-hz", "100"]);
+    a[5] = "ax,ay,aq";
+    refused(&a, &out, &["g.csv:1", "no column \"aq\""], tmp.path());
+    let mut a = base.to_vec();
+    a.extend(["--accel-unit", "g"]);
+    refused(&a, &out, &["no time base"], tmp.path());
+    let mut a = base.to_vec();
+    a.extend(["--accel-unit", "g", "--time", "t"]);
+    refused(&a, &out, &["g.csv:1", "--time-unit"], tmp.path());
+    let a = [
+        "csv",
+        s(&mps2),
+        "--out",
+        s(&out),
+        "--accel",
+        "ax,ay,az",
+        "--accel-unit",
+        "g",
+        "--rate-hz",
+        "100",
+    ];
+    refused(&a, &out, &["--accel-convention is required"], tmp.path());
+    let stated = write(
+        "stated.csv",
+        "t,ax (m/s^2),ay (m/s^2),az (m/s^2)\n0,0,0,9.8\n1,0,0,9.8\n",
+    );
+    let a = [
+        "csv",
+        s(&stated),
+        "--out",
+        s(&out),
+        "--accel",
+        "ax (m/s^2),ay (m/s^2),az (m/s^2)",
+        "--accel-unit",
+        "g",
+        "--accel-convention",
+        "gravity",
+        "--rate-hz",
+        "100",
+    ];
+    refused(
+        &a,
+        &out,
+        &["stated.csv:1", "header states m/s^2"],
+        tmp.path(),
+    );
+    // Mixed sample rates: 1000 samples at 100 Hz, then 1000 at 50 Hz.
+    let mut t = String::from("t,ax,ay,az\n");
+    let mut time = 0.0;
+    for k in 0..2001 {
+        t.push_str(&format!("{time:.3},0,0,1\n"));
+        time += if k < 1000 { 0.01 } else { 0.02 };
+    }
+    let mixed = write("mixed.csv", &t);
+    let a = [
+        "csv",
+        s(&mixed),
+        "--out",
+        s(&out),
+        "--accel",
+        "ax,ay,az",
+        "--accel-unit",
+        "g",
+        "--accel-convention",
+        "gravity",
+        "--time",
+        "t",
+        "--time-unit",
+        "s",
+    ];
+    refused(
+        &a,
+        &out,
+        &["mixed.csv:2002", "the sample rate changes"],
+        tmp.path(),
+    );
+    // A FIFO, a directory without the file, a line that never ends.
+    let fifo = tmp.path().join("fifo.csv");
+    if std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|s| s.success())
+    {
+        check(&fifo, &["fifo.csv", "FIFO"]);
+    }
+    check(tmp.path(), &["Raw Data.csv", "cannot open"]);
+    let long = write(
+        "long.csv",
+        &format!("{PHYPHOX_ACCEL}\n{}", "1".repeat(70_000)),
+    );
+    check(&long, &["long.csv", "longer than"]);
+    // Flags that do not apply.
+    let a = ["phyphox", s(&g), "--out", s(&out), "--rate-hz", "100"];
+    refused(
+        &a,
+        &out,
+        &["--rate-hz applies to the csv format only"],
+        tmp.path(),
+    );
+    let a = [
+        "csv",
+        s(&g),
+        "--out",
+        s(&out),
+        "--accel",
+        "ax,ay",
+        "--rate-hz",
+        "100",
+    ];
+    refused(&a, &out, &["three column names"], tmp.path());
+    for bad in ["-5", "0", "NaN", "inf"] {
+        let flag = format!("--rate-hz={bad}");
+        let a = ["csv", s(&g), "--out", s(&out), "--accel", "ax,ay,az", &flag];
+        refused(&a, &out, &[&format!("--rate-hz {bad}")], tmp.path());
+    }
+}
+
+#[test]
+fn a_dataset_with_truth_must_carry_true_values_on_every_row() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("d");
+    generate_cli(
+        &preset_path("static-6h"),
+        &dir,
+        &["--set", "arm.segments.0.duration_s=1"],
+        tmp.path(),
+    );
+    let path = dir.join("accel.csv");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let blank_true = |l: &str, keep: usize| {
+        let mut f: Vec<String> = l.split(',').map(String::from).collect();
+        for i in 7..10 {
+            if i - 7 >= keep {
+                f[i].clear();
+            }
+        }
+        f.join(",")
+    };
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    lines[5] = blank_true(&lines[5], 0);
+    std::fs::write(&path, lines.join("\n") + "\n").unwrap();
+    let (code, _, stderr) = imubench(&["analyze", s(&dir)], tmp.path());
+    assert_eq!(code, 2);
+    assert!(stderr.contains("has rows with empty true_*"), "{stderr}");
+    // One of three empty: refused whatever the manifest.
+    lines[5] = blank_true(&text.lines().nth(5).unwrap().to_string(), 2);
+    std::fs::write(&path, lines.join("\n") + "\n").unwrap();
+    let (code, _, stderr) = imubench(&["analyze", s(&dir)], tmp.path());
+    assert_eq!(code, 2);
+    assert!(
+        stderr.contains("accel.csv:6") && stderr.contains("true_z"),
+        "{stderr}"
+    );
+}
