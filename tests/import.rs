@@ -429,6 +429,55 @@ fn sensor_logger_folders_import_by_column_name_in_ns_since_the_epoch() {
     );
     assert_eq!(code, 2);
     assert!(stderr.contains("unzip"), "{stderr}");
+    // --trim-s leaves out each sensor's first and last second (both ends of the window
+    // kept): 50 rows at each end of 200 at 50 Hz.
+    let trimmed = tmp.path().join("trimmed");
+    let (code, _, stderr) = import(
+        &[
+            "sensor-logger",
+            s(&folder),
+            "--out",
+            s(&trimmed),
+            "--accel-convention",
+            "specific-force",
+            "--trim-s",
+            "1",
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        stderr.contains("left out 50 rows at the start, 50 at the end"),
+        "{stderr}"
+    );
+    let a = meas_rows(&trimmed.join("accel.csv"));
+    let g = meas_rows(&trimmed.join("gyro.csv"));
+    assert_eq!(
+        (a.len(), a[0].0, a[99].0),
+        (100, 1_000_000_000, 2_980_000_000)
+    );
+    assert_eq!((g.len(), g[0].0), (100, 1_005_000_000));
+    let m = read_manifest(&trimmed);
+    assert_eq!(
+        m["import"]["sensors"]["gyroscope"]["rows_trimmed"],
+        serde_json::json!([50, 50])
+    );
+    // Trimming everything away: refused, saying so.
+    let (code, _, stderr) = import(
+        &[
+            "sensor-logger",
+            s(&folder),
+            "--out",
+            s(&tmp.path().join("nothing")),
+            "--accel-convention",
+            "specific-force",
+            "--trim-s",
+            "2",
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 2);
+    assert!(stderr.contains("left after --trim-s"), "{stderr}");
     // A short recording is still analysed: tables, no Allan (under ten minutes).
     let (code, stdout, stderr) = imubench(&["analyze", s(&out)], tmp.path());
     assert_eq!(code, 0, "{stdout}{stderr}");
@@ -547,6 +596,37 @@ fn generic_csv_tables_take_units_time_and_convention_from_flags_or_headers() {
         (22_500_000, [-0.0, -0.0, -1.0])
     );
     assert_eq!(meas_rows(&out2.join("gyro.csv"))[0].1, [0.0, 180.0, 0.0]);
+    // --trim-s on a constant rate: 5 ms at each end of 10 samples 2.5 ms apart keeps the
+    // samples at 5.0 ms ..= 17.5 ms.
+    let out3 = tmp.path().join("split-trimmed");
+    let (code, _, stderr) = import(
+        &[
+            "csv",
+            s(&acc_t),
+            "--out",
+            s(&out3),
+            "--accel",
+            "acc_x (m/s^2),acc_y (m/s^2),acc_z (m/s^2)",
+            "--accel-convention",
+            "specific-force",
+            "--rate-hz",
+            "400",
+            "--trim-s",
+            "0.005",
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 0, "{stderr}");
+    let kept: Vec<i64> = meas_rows(&out3.join("accel.csv"))
+        .iter()
+        .map(|r| r.0)
+        .collect();
+    assert_eq!(
+        kept,
+        [
+            5_000_000, 7_500_000, 10_000_000, 12_500_000, 15_000_000, 17_500_000
+        ]
+    );
 }
 
 #[test]

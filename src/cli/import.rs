@@ -80,6 +80,10 @@ pub struct ImportArgs {
     /// The gyroscope's full scale written into the scenario, deg/s.
     #[arg(long, value_name = "DPS")]
     pub gyro_range_dps: Option<f64>,
+    /// Seconds left out at each end of each sensor's record: the touch that starts and
+    /// stops a phone's recording moves it.
+    #[arg(long, value_name = "S", default_value_t = 0.0)]
+    pub trim_s: f64,
     /// Print nothing but errors (the assumptions are still in the manifest).
     #[arg(long, short)]
     pub quiet: bool,
@@ -125,6 +129,7 @@ fn options(a: &ImportArgs) -> anyhow::Result<ImportOptions> {
         gyro_file: a.gyro_file.clone(),
         accel_range_g: a.accel_range_g,
         gyro_range_dps: a.gyro_range_dps,
+        trim_s: a.trim_s,
     })
 }
 
@@ -171,8 +176,21 @@ pub fn assumptions(rec: &ImportRecord) -> String {
             i.conversion
         ));
         s.push_str(&format!(
-            "    {}; {} rows over {:.3} s, rate {:.6} Hz (steps {}..{} ns)\n",
-            time, i.rows, i.span_s, i.rate_hz, i.step_ns[0], i.step_ns[1]
+            "    {}; {} rows over {:.3} s, rate {:.6} Hz (steps {}..{} ns){}\n",
+            time,
+            i.rows,
+            i.span_s,
+            i.rate_hz,
+            i.step_ns[0],
+            i.step_ns[1],
+            if i.rows_trimmed.iter().sum::<u64>() > 0 {
+                format!(
+                    "; --trim-s {} left out {} rows at the start, {} at the end",
+                    rec.trim_s, i.rows_trimmed[0], i.rows_trimmed[1]
+                )
+            } else {
+                String::new()
+            }
         ));
         match i.mean_magnitude_g {
             Some(m) => s.push_str(&format!(

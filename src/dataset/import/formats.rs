@@ -56,6 +56,8 @@ pub struct ImportOptions {
     pub accel_range_g: Option<f64>,
     /// `--gyro-range-dps`.
     pub gyro_range_dps: Option<f64>,
+    /// `--trim-s`: seconds left out at each end of each record.
+    pub trim_s: f64,
 }
 
 fn refuse(path: &Path, message: impl Into<String>) -> DatasetError {
@@ -257,6 +259,7 @@ pub fn plan(format: Format, input: &Path, o: &ImportOptions) -> Result<ImportPla
         input: input.to_path_buf(),
         sensors,
         notes,
+        trim_s: o.trim_s,
     })
 }
 

@@ -281,6 +281,9 @@ pub struct ImportPlan {
     pub sensors: Vec<SensorSource>,
     /// Notes on the whole import (what was refused or assumed).
     pub notes: Vec<String>,
+    /// Seconds left out at each end of each sensor's record (the touch that starts and
+    /// stops a phone's recording), 0 for none.
+    pub trim_s: f64,
 }
 
 /// The manifest's `import` key: everything an import assumed.
@@ -298,6 +301,8 @@ pub struct ImportRecord {
     pub time_origin_ns: i64,
     /// The standard gravity used for m/s^2 -> g.
     pub gravity_mps2: f64,
+    /// Seconds left out at each end of each sensor's record (`--trim-s`).
+    pub trim_s: f64,
     /// What the dataset is and is not: one hold taken as at rest, no truth.
     pub notes: Vec<String>,
 }
@@ -329,8 +334,10 @@ pub struct SensorImport {
     /// How the time unit was decided (a time column).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time_unit_from: Option<Decided>,
-    /// Data rows read.
+    /// Data rows written.
     pub rows: u64,
+    /// Rows read but left out by `--trim-s`, at the start and at the end.
+    pub rows_trimmed: [u64; 2],
     /// Line of the first data row in the source.
     pub first_line: u64,
     /// Last stamp minus first, seconds.
@@ -587,21 +594,37 @@ fn decided_text(d: Decided) -> &'static str {
     }
 }
 
-/// The first data row's stamp of a source in ns (None for a constant rate), read before
-/// any row is written so that both sensors share one origin.
-fn first_stamp(plan: &SensorSource) -> Result<Option<i64>, DatasetError> {
+/// The first data row's stamp of a source in ns (0 for a constant rate), read before any
+/// row is written so that both sensors share one origin; with `to_end`, also the last
+/// row's (one more pass over the file, for `--trim-s`).
+fn stamp_span(plan: &SensorSource, to_end: bool) -> Result<(i64, i64), DatasetError> {
     let mut src = open_source(plan)?;
-    let Some((c, unit, _)) = src.time else {
-        return Ok(None);
-    };
-    let name = src.table.headers[c].clone();
     let path = plan.file.clone();
-    match src.table.next_record()? {
-        None => Err(input_err(&path, Some(2), "no data rows after the header")),
-        Some((line, rec)) => time_ns(rec.get(c).unwrap_or(""), unit, &name)
-            .map(Some)
+    let time = src
+        .time
+        .map(|(c, unit, _)| (c, unit, src.table.headers[c].clone()));
+    let stamp = |rec: &csv::StringRecord, line: u64, rows: u64| match (&time, &plan.time) {
+        (Some((c, unit, name)), _) => time_ns(rec.get(*c).unwrap_or(""), *unit, name)
             .map_err(|m| input_err(&path, Some(line), m)),
+        (None, PlannedTime::Rate(r)) => Ok(crate::time::sample_time_ns(rows, *r)),
+        (None, PlannedTime::Column { .. }) => unreachable!("a time column is opened"),
+    };
+    let (first, mut last, mut rows) = match src.table.next_record()? {
+        None => return Err(input_err(&path, Some(2), "no data rows after the header")),
+        Some((line, rec)) => {
+            let t = stamp(rec, line, 0)?;
+            (t, t, 1u64)
+        }
+    };
+    if to_end {
+        let mut src2 = open_source(plan)?;
+        src2.table.next_record()?;
+        while let Some((line, rec)) = src2.table.next_record()? {
+            last = stamp(rec, line, rows)?;
+            rows += 1;
+        }
     }
+    Ok((first, last))
 }
 
 /// Running figures of one sensor's pass.
@@ -619,9 +642,12 @@ struct PassStats {
 }
 
 /// Streams one source into `out` (imubench's sensor CSV), returning what it found.
+/// Rows stamped outside `window` (source ns, both ends included) are checked but not
+/// written (`--trim-s`).
 fn import_sensor(
     plan: &SensorSource,
     origin_ns: i64,
+    window: Option<(i64, i64)>,
     out: &Path,
 ) -> Result<SensorImport, ImportError> {
     let mut src = open_source(plan)?;
@@ -656,6 +682,9 @@ fn import_sensor(
     let names: [String; 3] = plan.columns.clone();
     let time_name = src.time.map(|(c, _, _)| src.table.headers[c].clone());
     let mut last_line = 1;
+    // Every row read (kept or trimmed), and the stamp of the one before.
+    let (mut seen, mut prev_t): (u64, Option<i64>) = (0, None);
+    let mut dropped = [0u64; 2];
     while let Some((line, rec)) = src.table.next_record()? {
         last_line = line;
         let at = |m: String| input_err(&path, Some(line), m);
@@ -666,7 +695,7 @@ fn import_sensor(
                 time_name.as_deref().unwrap_or(""),
             )
             .map_err(at)?,
-            (None, PlannedTime::Rate(r)) => origin_ns + crate::time::sample_time_ns(st.rows, *r),
+            (None, PlannedTime::Rate(r)) => origin_ns + crate::time::sample_time_ns(seen, *r),
             (None, PlannedTime::Column { .. }) => unreachable!("a time column is opened"),
         };
         let t = t_src.checked_sub(origin_ns).ok_or_else(|| {
@@ -674,8 +703,8 @@ fn import_sensor(
                 "time {t_src} ns is too far from the first stamp {origin_ns} ns"
             ))
         })?;
-        if st.rows > 0 {
-            let step = t - st.t_last;
+        if let Some(p) = prev_t {
+            let step = t - p;
             if step <= 0 {
                 let col = time_name.as_deref().unwrap_or("time");
                 return Err(at(if step == 0 {
@@ -693,12 +722,9 @@ fn import_sensor(
                 })
                 .into());
             }
-            st.step = [st.step[0].min(step), st.step[1].max(step)];
-        } else {
-            st.t_first = t;
-            st.first_line = line;
-            st.block_start = t;
         }
+        prev_t = Some(t);
+        seen += 1;
         let mut meas = [0.0; 3];
         for i in 0..3 {
             let field = rec.get(src.value_cols[i]).unwrap_or("");
@@ -731,6 +757,22 @@ fn import_sensor(
                 ))
                 .into());
             }
+        }
+        if let Some((lo, hi)) = window
+            && !(lo..=hi).contains(&t_src)
+        {
+            dropped[(t_src > hi) as usize] += 1;
+            continue;
+        }
+        if st.rows > 0 {
+            let step = t - st.t_last;
+            st.step = [st.step[0].min(step), st.step[1].max(step)];
+        } else {
+            st.t_first = t;
+            st.first_line = line;
+            st.block_start = t;
+        }
+        for i in 0..3 {
             st.sum[i] += meas[i];
             st.max_abs[i] = st.max_abs[i].max(meas[i].abs());
         }
@@ -762,14 +804,22 @@ fn import_sensor(
         w.write_all(&line_buf).map_err(io)?;
     }
     w.flush().map_err(io)?;
-    if st.rows == 0 {
+    if seen == 0 {
         return Err(input_err(&path, Some(2), "no data rows after the header").into());
     }
     if st.rows < 2 {
         return Err(input_err(
             &path,
             Some(last_line),
-            "one data row: a rate needs at least two",
+            if dropped.iter().sum::<u64>() > 0 {
+                format!(
+                    "{} data row(s) left after --trim-s dropped {} at the start and {} at the end: a \
+                     rate needs at least two",
+                    st.rows, dropped[0], dropped[1]
+                )
+            } else {
+                "one data row: a rate needs at least two".to_string()
+            },
         )
         .into());
     }
@@ -851,6 +901,7 @@ fn import_sensor(
         },
         time_unit_from: src.time.map(|t| t.2),
         rows: st.rows,
+        rows_trimmed: dropped,
         first_line: st.first_line,
         span_s,
         rate_hz,
@@ -924,18 +975,33 @@ pub fn import(plan: &ImportPlan, dest: &Path, force: bool) -> Result<Imported, I
     if plan.sensors.is_empty() {
         return Err(input_err(&plan.input, None, "no sensor to import").into());
     }
-    let mut firsts = Vec::new();
-    for s in &plan.sensors {
-        if let Some(t) = first_stamp(s)? {
-            firsts.push(t);
-        }
+    if !(plan.trim_s.is_finite() && plan.trim_s >= 0.0 && plan.trim_s < 1e9) {
+        return Err(input_err(
+            &plan.input,
+            None,
+            format!("--trim-s {}: must be a number of seconds >= 0", plan.trim_s),
+        )
+        .into());
     }
-    let origin_ns = firsts.iter().copied().min().unwrap_or(0);
+    let trim_ns = crate::time::round_ties_away(plan.trim_s * 1e9);
+    let mut spans = Vec::new();
+    for s in &plan.sensors {
+        spans.push(stamp_span(s, trim_ns > 0)?);
+    }
+    // A constant-rate source starts at 0 in its own (and so the shared) time base.
+    let origin_ns = spans.iter().map(|s| s.0).min().unwrap_or(0);
     let staged = StagedDir::new(dest)?;
     let mut sensors = BTreeMap::new();
-    for s in &plan.sensors {
+    for (s, span) in plan.sensors.iter().zip(&spans) {
         let out = staged.path().join(s.kind.file_name());
-        sensors.insert(s.kind, import_sensor(s, origin_ns, &out)?);
+        let window = (trim_ns > 0).then(|| {
+            let rate_origin = matches!(s.time, PlannedTime::Rate(_)) as i64 * origin_ns;
+            (
+                span.0 + rate_origin + trim_ns,
+                span.1 + rate_origin - trim_ns,
+            )
+        });
+        sensors.insert(s.kind, import_sensor(s, origin_ns, window, &out)?);
     }
     let mut notes = plan.notes.clone();
     notes.push(
@@ -969,6 +1035,7 @@ pub fn import(plan: &ImportPlan, dest: &Path, force: bool) -> Result<Imported, I
             sensors,
             time_origin_ns: origin_ns,
             gravity_mps2: STANDARD_GRAVITY_MPS2,
+            trim_s: plan.trim_s,
             notes,
         }),
     };
