@@ -967,7 +967,7 @@ fn a_dataset_with_truth_must_carry_true_values_on_every_row() {
     assert_eq!(code, 2);
     assert!(stderr.contains("has rows with empty true_*"), "{stderr}");
     // One of three empty: refused whatever the manifest.
-    lines[5] = blank_true(&text.lines().nth(5).unwrap().to_string(), 2);
+    lines[5] = blank_true(text.lines().nth(5).unwrap(), 2);
     std::fs::write(&path, lines.join("\n") + "\n").unwrap();
     let (code, _, stderr) = imubench(&["analyze", s(&dir)], tmp.path());
     assert_eq!(code, 2);

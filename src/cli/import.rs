@@ -8,6 +8,41 @@ use crate::dataset::import::{
 use clap::Args;
 use std::path::PathBuf;
 
+/// A source format as the command line spells it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FormatArg {
+    /// A generic table: columns, units, time base and sign convention given as flags.
+    Csv,
+    /// phyphox's "Raw Data.csv" (accelerometer and gyroscope experiments).
+    Phyphox,
+    /// The Sensor Logger app's unpacked export folder.
+    SensorLogger,
+    /// EuRoC MAV's imu0/data.csv (the layout imubench writes with --euroc).
+    Euroc,
+}
+
+/// An accelerometer sign convention as the flag spells it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ConventionArg {
+    /// +1 g on the up axis at rest.
+    SpecificForce,
+    /// -1 g on the up axis at rest.
+    Gravity,
+}
+
+/// A time unit as the flag spells it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TimeUnitArg {
+    /// Seconds.
+    S,
+    /// Milliseconds.
+    Ms,
+    /// Microseconds.
+    Us,
+    /// Nanoseconds.
+    Ns,
+}
+
 /// An accelerometer unit as the flag spells it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum AccelUnitArg {
@@ -35,7 +70,7 @@ pub enum GyroUnitArg {
 pub struct ImportArgs {
     /// The source format.
     #[arg(value_enum)]
-    pub format: Format,
+    pub format: FormatArg,
     /// The recording: a table (csv, phyphox's Raw Data.csv, EuRoC's data.csv) or a folder
     /// (Sensor Logger's export; a phyphox or EuRoC folder holding its file).
     pub input: PathBuf,
@@ -54,7 +89,7 @@ pub struct ImportArgs {
     /// The accelerometer's sign: specific-force (+1 g up at rest: Android, IMU boards,
     /// EuRoC, Kalibr) or gravity (-1 g up at rest: iOS CoreMotion, the thesis).
     #[arg(long, value_enum)]
-    pub accel_convention: Option<AccelConvention>,
+    pub accel_convention: Option<ConventionArg>,
     /// csv: the gyroscope's three columns, imubench's x,y,z.
     #[arg(long, value_name = "X,Y,Z")]
     pub gyro: Option<String>,
@@ -69,7 +104,7 @@ pub struct ImportArgs {
     pub time: Option<String>,
     /// csv: the time column's unit (where the header does not state it).
     #[arg(long, value_enum)]
-    pub time_unit: Option<TimeUnit>,
+    pub time_unit: Option<TimeUnitArg>,
     /// csv: a constant sample rate instead of a time column, Hz.
     #[arg(long, value_name = "R")]
     pub rate_hz: Option<f64>,
@@ -123,9 +158,17 @@ fn options(a: &ImportArgs) -> anyhow::Result<ImportOptions> {
             GyroUnitArg::RadiansPerSecond => SourceUnit::RadiansPerSecond,
         }),
         time: a.time.clone(),
-        time_unit: a.time_unit,
+        time_unit: a.time_unit.map(|u| match u {
+            TimeUnitArg::S => TimeUnit::S,
+            TimeUnitArg::Ms => TimeUnit::Ms,
+            TimeUnitArg::Us => TimeUnit::Us,
+            TimeUnitArg::Ns => TimeUnit::Ns,
+        }),
         rate_hz: a.rate_hz,
-        accel_convention: a.accel_convention,
+        accel_convention: a.accel_convention.map(|c| match c {
+            ConventionArg::SpecificForce => AccelConvention::SpecificForce,
+            ConventionArg::Gravity => AccelConvention::Gravity,
+        }),
         gyro_file: a.gyro_file.clone(),
         accel_range_g: a.accel_range_g,
         gyro_range_dps: a.gyro_range_dps,
@@ -212,7 +255,13 @@ pub fn assumptions(rec: &ImportRecord) -> String {
 /// `imubench import`.
 pub fn run(args: &ImportArgs) -> CmdResult {
     let opts = options(args)?;
-    let plan = formats::plan(args.format, &args.input, &opts)?;
+    let format = match args.format {
+        FormatArg::Csv => Format::Csv,
+        FormatArg::Phyphox => Format::Phyphox,
+        FormatArg::SensorLogger => Format::SensorLogger,
+        FormatArg::Euroc => Format::Euroc,
+    };
+    let plan = formats::plan(format, &args.input, &opts)?;
     let done = import::import(&plan, &args.out, args.force)?;
     if !args.quiet
         && let Some(rec) = &done.manifest.import

@@ -46,7 +46,7 @@ pub const MAX_BLOCK_RATE_RATIO: f64 = 1.05;
 pub const MAGNITUDE_WINDOW_G: (f64, f64) = (0.319_336_4, 3.131_557_5);
 
 /// The source formats.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Format {
     /// A generic table: columns, units, time base and sign convention given as flags.
@@ -129,7 +129,7 @@ impl SourceUnit {
 }
 
 /// Which way an accelerometer's sign points at rest.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum AccelConvention {
     /// Specific force: +1 g on the up axis at rest (Android, most IMU boards, EuRoC,
@@ -151,7 +151,7 @@ impl AccelConvention {
 }
 
 /// A time column's unit.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum TimeUnit {
     /// Seconds.
@@ -1008,6 +1008,11 @@ pub fn import(plan: &ImportPlan, dest: &Path, force: bool) -> Result<Imported, I
         "The whole record is one segment (a hold) taken as at rest: `analyze` benchmarks it \
          against zero rate (gyroscope) and 1 g along the mean reading (accelerometer); \
          `true_*` and `raw_*` are empty (unknown)."
+            .into(),
+    );
+    notes.push(
+        "The axes are the source's own (a phone's: x to the right of the screen, y up its \
+         long side, z out of the screen), not remapped to the thesis' frame A."
             .into(),
     );
     notes.push(
