@@ -43,7 +43,7 @@ pub const MAX_BLOCK_RATE_RATIO: f64 = 1.05;
 /// are the geometric midpoints `9.80665^(-1/2)` and `9.80665^(1/2)` (0.319 and 3.13): a
 /// magnitude outside is nearer, by ratio, to a mistake than to gravity. A gravity-free
 /// ("linear") acceleration also falls below.
-pub const MAGNITUDE_WINDOW_G: (f64, f64) = (0.319_336_4, 3.131_557_5);
+pub const MAGNITUDE_WINDOW_G: (f64, f64) = (0.319_329_957, 3.131_557_121);
 
 /// The source formats.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -1092,6 +1092,17 @@ mod tests {
         ] {
             assert_eq!(TimeUnit::in_header(h), u, "{h}");
         }
+    }
+
+    #[test]
+    fn the_magnitude_window_is_the_geometric_midpoints_of_the_unit_mistakes() {
+        let mid = STANDARD_GRAVITY_MPS2.sqrt();
+        assert!((MAGNITUDE_WINDOW_G.1 - mid).abs() < 1e-7);
+        assert!((MAGNITUDE_WINDOW_G.0 - 1.0 / mid).abs() < 1e-7);
+        // Gravity is inside; both unit mistakes are outside.
+        let inside = |m: f64| (MAGNITUDE_WINDOW_G.0..=MAGNITUDE_WINDOW_G.1).contains(&m);
+        assert!(inside(1.0) && inside(0.95) && inside(1.05));
+        assert!(!inside(STANDARD_GRAVITY_MPS2) && !inside(1.0 / STANDARD_GRAVITY_MPS2));
     }
 
     #[test]
