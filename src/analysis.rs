@@ -24,6 +24,7 @@ use crate::estimate::{allan, dead_reckoning, horn, tilt};
 use crate::scenario::SensorKind;
 use crate::validate::Validation;
 use nalgebra::Vector3;
+use rayon::prelude::*;
 use serde::Serialize;
 
 /// Layout version of the serialised analysis (`report.json`).
@@ -107,9 +108,18 @@ pub fn analyze(dataset: &Dataset, confidence: f64) -> Result<Analysis, AnalysisE
     let m = &dataset.manifest;
     let mut benches = Vec::new();
     let mut not_applicable = Vec::new();
-    for data in &dataset.sensors {
-        let (steady, left_out) = data.steady();
-        match analyze_sensor(dataset, data, &steady, left_out) {
+    // The sensors are analysed independently (in parallel), then taken in file order.
+    let analysed: Vec<_> = dataset
+        .sensors
+        .par_iter()
+        .map(|data| {
+            let (steady, left_out) = data.steady();
+            let result = analyze_sensor(dataset, data, &steady, left_out);
+            (data, steady, result)
+        })
+        .collect();
+    for (data, steady, result) in analysed {
+        match result {
             Ok(b) => benches.push((steady, b)),
             Err(reason) => not_applicable.push(NotApplicable {
                 sensor: data.kind,
@@ -161,10 +171,17 @@ fn analyze_sensor(
     }
     b.terms = crate::estimate::terms::estimate_terms(dataset, data, steady);
     if let (Some(rec), Some(rate)) = (&data.longest_static, dataset.rate_hz(data.kind)) {
-        b.allan = Some(allan::allan_report(rec.segment, &rec.samples, rate));
-        if data.kind == SensorKind::Gyroscope {
-            b.dead_reckoning = gyro_dead_reckoning(dataset, &b, rec, rate);
-        }
+        // Two independent passes over the long record, side by side.
+        let (allan, dead_reckoning) = rayon::join(
+            || allan::allan_report(rec.segment, &rec.samples, rate),
+            || {
+                (data.kind == SensorKind::Gyroscope)
+                    .then(|| gyro_dead_reckoning(dataset, &b, rec, rate))
+                    .flatten()
+            },
+        );
+        b.allan = Some(allan);
+        b.dead_reckoning = dead_reckoning;
     }
     Ok(b)
 }

@@ -11,6 +11,7 @@ pub mod csv;
 pub mod euroc;
 pub mod manifest;
 pub mod mcap;
+pub mod parse;
 pub mod read;
 pub mod stamps;
 

@@ -3,6 +3,7 @@
 
 use super::csv::HEADER;
 use super::manifest::Manifest;
+use super::parse::{self, FaultStage, Line};
 use crate::scenario::{Scenario, SensorKind};
 use nalgebra::Vector3;
 use std::io::{BufRead, Read};
@@ -352,163 +353,323 @@ pub fn read_sensor_from(
 /// As [`read_sensor_from`], also keeping the samples of the longest steady segment of at
 /// least `keep_min_rows` used rows ([`SensorData::longest_static`]).
 pub fn read_sensor_keeping(
-    mut reader: impl BufRead,
+    reader: impl BufRead,
     path: &Path,
     kind: SensorKind,
     keep_min_rows: Option<u64>,
 ) -> Result<SensorData, DatasetError> {
-    let mut line = String::new();
-    let mut lineno: u64 = 0;
-    let mut next_line = |line: &mut String, lineno: &mut u64| -> Result<bool, DatasetError> {
-        line.clear();
-        *lineno += 1;
-        let mut buf = Vec::new();
-        let n = (&mut reader)
-            .take(MAX_LINE_BYTES as u64 + 1)
-            .read_until(b'\n', &mut buf)
-            .map_err(|e| err(path, Some(*lineno), format!("cannot read: {e}")))?;
-        if n == 0 {
-            return Ok(false);
-        }
-        if n > MAX_LINE_BYTES {
-            return Err(err(
-                path,
-                Some(*lineno),
-                format!("line longer than {MAX_LINE_BYTES} bytes: not a sensor row"),
-            ));
-        }
-        let s =
-            std::str::from_utf8(&buf).map_err(|_| err(path, Some(*lineno), "not UTF-8 text"))?;
-        line.push_str(s.trim_end_matches(['\n', '\r']));
-        Ok(true)
+    read_in_blocks(reader, path, kind, keep_min_rows, BlockSizes::DEFAULT)
+}
+
+/// How the reader cuts its input: block and chunk sizes (tests make them tiny, so that
+/// lines cross every boundary).
+#[derive(Debug, Clone, Copy)]
+struct BlockSizes {
+    /// Bytes read per block (at least; a block ends after a line's end).
+    block: usize,
+    /// The smallest chunk worth a parallel task.
+    min_chunk: usize,
+}
+
+impl BlockSizes {
+    /// 2 MB blocks (memory: this buffer plus two blocks of parsed rows, about 1.1 parsed
+    /// bytes per text byte, whatever the file's size); chunks of at least 128 kB (a few
+    /// thousand rows: a task's cost dwarfs rayon's).
+    const DEFAULT: BlockSizes = BlockSizes {
+        block: 2 << 20,
+        min_chunk: 128 << 10,
     };
-    if !next_line(&mut line, &mut lineno)? {
-        return Err(err(path, Some(1), "empty file: expected the header"));
-    }
-    if line != HEADER {
+}
+
+/// [`read_sensor_keeping`] with the given block sizes.
+fn read_in_blocks(
+    reader: impl Read,
+    path: &Path,
+    kind: SensorKind,
+    keep_min_rows: Option<u64>,
+    sizes: BlockSizes,
+) -> Result<SensorData, DatasetError> {
+    let mut source = BlockSource::new(reader, sizes.block);
+    let mut end = source.fill();
+    let complete = source.complete_len(&end);
+    // The header: line 1.
+    let header = match memchr::memchr(b'\n', &source.buf[..complete]) {
+        Some(i) => Line {
+            content: &source.buf[..i],
+            terminated: true,
+        },
+        None if complete > 0 => Line {
+            content: &source.buf[..complete],
+            terminated: false,
+        },
+        None => {
+            return Err(match end {
+                BlockEnd::ReadError(e) => err(path, Some(1), format!("cannot read: {e}")),
+                BlockEnd::LineTooLong => err(path, Some(1), line_too_long()),
+                BlockEnd::Eof | BlockEnd::More => {
+                    err(path, Some(1), "empty file: expected the header")
+                }
+            });
+        }
+    };
+    let header_bytes = header.content.len() + header.terminated as usize;
+    let text = parse::line_text(&header, MAX_LINE_BYTES).map_err(|m| err(path, Some(1), m))?;
+    if text != HEADER {
         return Err(err(
             path,
             Some(1),
             format!("wrong header: expected exactly\n  {HEADER}"),
         ));
     }
-    let names: Vec<&str> = HEADER.split(',').collect();
-    let mut acc = match keep_min_rows {
-        Some(n) => SegmentAccumulator::keeping_longest(n),
-        None => SegmentAccumulator::default(),
+    let mut rows = RowChecker {
+        path,
+        lineno: 1,
+        acc: match keep_min_rows {
+            Some(n) => SegmentAccumulator::keeping_longest(n),
+            None => SegmentAccumulator::default(),
+        },
+        last_t: None,
+        last_seg: None,
     };
-    let mut last_t: Option<i64> = None;
-    let mut last_seg: Option<(u64, [f64; 4])> = None;
-    while next_line(&mut line, &mut lineno)? {
-        if line.is_empty() {
-            return Err(err(path, Some(lineno), "empty line"));
-        }
-        let fields: Vec<&str> = line.split(',').collect();
-        if fields.len() != names.len() {
-            return Err(err(
-                path,
-                Some(lineno),
-                format!("{} fields, expected {}", fields.len(), names.len()),
-            ));
-        }
-        let int = |i: usize| -> Result<i64, DatasetError> {
-            fields[i].parse::<i64>().map_err(|_| {
-                err(
-                    path,
-                    Some(lineno),
-                    format!("column {}: {:?} is not an integer", names[i], fields[i]),
-                )
-            })
-        };
-        let num = |i: usize| -> Result<f64, DatasetError> {
-            let v = fields[i].parse::<f64>().map_err(|_| {
-                err(
-                    path,
-                    Some(lineno),
-                    format!("column {}: {:?} is not a number", names[i], fields[i]),
-                )
-            })?;
-            if v.is_finite() {
-                Ok(v)
-            } else {
-                Err(err(
-                    path,
-                    Some(lineno),
-                    format!("column {}: {v} is not finite", names[i]),
-                ))
+    // Block k is parsed (in parallel chunks) while block k - 1 is checked and reduced
+    // in file order: the order of the reduction, and so every bit, is the file's.
+    let mut parsed = ParsedBlock::default();
+    let mut previous = ParsedBlock::default();
+    let mut start = header_bytes;
+    loop {
+        let complete = source.complete_len(&end);
+        let region = &source.buf[start..complete];
+        let (checked, ()) = rayon::join(
+            || rows.check_block(&previous),
+            || parsed.parse(region, sizes.min_chunk),
+        );
+        checked?;
+        std::mem::swap(&mut parsed, &mut previous);
+        match end {
+            BlockEnd::More => {
+                source.consume(complete);
+                start = 0;
+                end = source.fill();
             }
-        };
-        let t = int(0)?;
-        if let Some(p) = last_t
+            terminal => {
+                rows.check_block(&previous)?;
+                let next_line = Some(rows.lineno + 1);
+                match terminal {
+                    BlockEnd::ReadError(e) => {
+                        return Err(err(path, next_line, format!("cannot read: {e}")));
+                    }
+                    BlockEnd::LineTooLong => return Err(err(path, next_line, line_too_long())),
+                    BlockEnd::Eof | BlockEnd::More => break,
+                }
+            }
+        }
+    }
+    if rows.acc.rows() == 0 {
+        return Err(err(path, Some(2), "no data rows after the header"));
+    }
+    Ok(rows.acc.finish(kind))
+}
+
+fn line_too_long() -> String {
+    format!("line longer than {MAX_LINE_BYTES} bytes: not a sensor row")
+}
+
+/// How a block read ended.
+enum BlockEnd {
+    /// More may follow.
+    More,
+    /// The end of the data.
+    Eof,
+    /// The unfinished last line is already longer than a line may be.
+    LineTooLong,
+    /// Reading failed after the block's bytes.
+    ReadError(std::io::Error),
+}
+
+/// A reader's bytes in blocks of whole lines (the unfinished last line carried over).
+struct BlockSource<R> {
+    reader: R,
+    /// `block + MAX_LINE_BYTES + 1` bytes: a block and the longest line carried over.
+    buf: Vec<u8>,
+    len: usize,
+    block: usize,
+}
+
+impl<R: Read> BlockSource<R> {
+    fn new(reader: R, block: usize) -> Self {
+        BlockSource {
+            reader,
+            buf: vec![0; block + MAX_LINE_BYTES + 1],
+            len: 0,
+            block,
+        }
+    }
+
+    /// Reads until the buffer holds a block, the data ends or reading fails. An
+    /// unfinished line already longer than a line may be ends the reading
+    /// ([`BlockEnd::LineTooLong`]): that line is refused whatever follows, before any
+    /// failure to read past it.
+    fn fill(&mut self) -> BlockEnd {
+        let mut end = BlockEnd::More;
+        // A block, ending after a line's end (or a full buffer: then a line too long).
+        while self.len < self.block
+            || (self.len < self.buf.len()
+                && memchr::memrchr(b'\n', &self.buf[..self.len]).is_none())
+        {
+            match self.reader.read(&mut self.buf[self.len..]) {
+                Ok(0) => return BlockEnd::Eof,
+                Ok(n) => self.len += n,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => {
+                    end = BlockEnd::ReadError(e);
+                    break;
+                }
+            }
+        }
+        if self.len - self.complete_len(&end) > MAX_LINE_BYTES {
+            return BlockEnd::LineTooLong;
+        }
+        end
+    }
+
+    /// The length of the buffer's whole lines: all of it at the end of the data, else up
+    /// to its last `\n`.
+    fn complete_len(&self, end: &BlockEnd) -> usize {
+        match end {
+            BlockEnd::Eof => self.len,
+            _ => memchr::memrchr(b'\n', &self.buf[..self.len]).map_or(0, |i| i + 1),
+        }
+    }
+
+    /// Drops the first `n` bytes, keeping the unfinished line.
+    fn consume(&mut self, n: usize) {
+        self.buf.copy_within(n..self.len, 0);
+        self.len -= n;
+    }
+}
+
+/// A block of lines parsed in chunks.
+#[derive(Default)]
+struct ParsedBlock {
+    chunks: Vec<parse::ParsedChunk>,
+    used: usize,
+}
+
+impl ParsedBlock {
+    /// Parses `region` (whole lines) in chunks cut at line ends, in parallel.
+    fn parse(&mut self, region: &[u8], min_chunk: usize) {
+        use rayon::prelude::*;
+        let want = (rayon::current_num_threads() * 4).clamp(1, region.len() / min_chunk + 1);
+        let mut slices: Vec<&[u8]> = Vec::with_capacity(want);
+        let mut rest = region;
+        for k in 0..want {
+            if rest.is_empty() {
+                break;
+            }
+            let target = rest.len() / (want - k);
+            let cut = if k + 1 == want {
+                rest.len()
+            } else {
+                memchr::memchr(b'\n', &rest[target..]).map_or(rest.len(), |i| target + i + 1)
+            };
+            slices.push(&rest[..cut]);
+            rest = &rest[cut..];
+        }
+        if self.chunks.len() < slices.len() {
+            self.chunks.resize_with(slices.len(), Default::default);
+        }
+        self.used = slices.len();
+        self.chunks[..slices.len()]
+            .par_iter_mut()
+            .zip(slices.par_iter())
+            .for_each(|(out, s)| parse::parse_chunk(s, MAX_LINE_BYTES, out));
+    }
+}
+
+/// The checks of each row against the previous one, and the reduction, in file order.
+struct RowChecker<'p> {
+    path: &'p Path,
+    /// Lines checked so far (the header is line 1).
+    lineno: u64,
+    acc: SegmentAccumulator,
+    last_t: Option<i64>,
+    last_seg: Option<(u64, [f64; 4])>,
+}
+
+impl RowChecker<'_> {
+    fn fail(&self, message: impl Into<String>) -> DatasetError {
+        err(self.path, Some(self.lineno), message)
+    }
+
+    /// The rows of a parsed block, then its first faulty line, if any.
+    fn check_block(&mut self, block: &ParsedBlock) -> Result<(), DatasetError> {
+        for chunk in &block.chunks[..block.used] {
+            for row in &chunk.rows {
+                self.lineno += 1;
+                self.check_stamp(row.t_ns)?;
+                self.check_segment(row.segment, row.pose)?;
+                self.check_cap(row.segment, row.used)?;
+                self.acc.stamp(row.t_ns);
+                self.acc.push(
+                    row.segment,
+                    row.pose,
+                    row.used,
+                    row.true_xyz.into(),
+                    row.meas_xyz.into(),
+                );
+            }
+            if let Some(f) = &chunk.fault {
+                self.lineno += 1;
+                // The order checks that come before the fault's column, then the fault.
+                if f.stage != FaultStage::BeforeStampOrder {
+                    self.check_stamp(f.t_ns)?;
+                }
+                if f.stage == FaultStage::BeforeSegmentCap {
+                    self.check_segment(f.segment, f.pose)?;
+                }
+                return Err(self.fail(f.message.clone()));
+            }
+        }
+        Ok(())
+    }
+
+    #[inline]
+    fn check_stamp(&mut self, t: i64) -> Result<(), DatasetError> {
+        if let Some(p) = self.last_t
             && t <= p
         {
-            return Err(err(
-                path,
-                Some(lineno),
-                format!("t_ns {t} does not increase (previous {p})"),
-            ));
+            return Err(self.fail(format!("t_ns {t} does not increase (previous {p})")));
         }
-        last_t = Some(t);
-        let seg = int(1)?;
-        if seg < 0 {
-            return Err(err(
-                path,
-                Some(lineno),
-                format!("column segment: {seg} is negative"),
-            ));
-        }
-        let seg = seg as u64;
-        let pose = [num(2)?, num(3)?, num(4)?, num(5)?];
-        match last_seg {
+        self.last_t = Some(t);
+        Ok(())
+    }
+
+    #[inline]
+    fn check_segment(&mut self, seg: u64, pose: [f64; 4]) -> Result<(), DatasetError> {
+        match self.last_seg {
             Some((s, _)) if seg < s => {
-                return Err(err(
-                    path,
-                    Some(lineno),
-                    format!("segment {seg} after segment {s}: segments must not decrease"),
-                ));
+                return Err(self.fail(format!(
+                    "segment {seg} after segment {s}: segments must not decrease"
+                )));
             }
             Some((s, p)) if seg == s && p != pose => {
-                return Err(err(
-                    path,
-                    Some(lineno),
-                    format!("the pose columns change inside segment {seg}"),
-                ));
+                return Err(self.fail(format!("the pose columns change inside segment {seg}")));
             }
             _ => {}
         }
-        last_seg = Some((seg, pose));
-        let used = match fields[6] {
-            "1" => true,
-            "0" => false,
-            other => {
-                return Err(err(
-                    path,
-                    Some(lineno),
-                    format!("column used: {other:?} must be 0 or 1"),
-                ));
-            }
-        };
-        let tr = Vector3::new(num(7)?, num(8)?, num(9)?);
-        let me = Vector3::new(num(10)?, num(11)?, num(12)?);
-        for i in 13..16 {
-            int(i)?;
-        }
-        if used && acc.opens_segment(seg) && acc.segment_count() >= MAX_SEGMENTS {
-            return Err(err(
-                path,
-                Some(lineno),
-                format!(
-                    "segment {seg}: more than {MAX_SEGMENTS} segments with used rows, the most one file may hold"
-                ),
-            ));
-        }
-        acc.stamp(t);
-        acc.push(seg, pose, used, tr, me);
+        self.last_seg = Some((seg, pose));
+        Ok(())
     }
-    if acc.rows() == 0 {
-        return Err(err(path, Some(2), "no data rows after the header"));
+
+    #[inline]
+    fn check_cap(&self, seg: u64, used: bool) -> Result<(), DatasetError> {
+        if used && self.acc.opens_segment(seg) && self.acc.segment_count() >= MAX_SEGMENTS {
+            return Err(self.fail(format!(
+                "segment {seg}: more than {MAX_SEGMENTS} segments with used rows, the most one file may hold"
+            )));
+        }
+        Ok(())
     }
-    Ok(acc.finish(kind))
 }
 
 /// Reduces a sensor's rows, in file order, to the per-segment statistics of their used

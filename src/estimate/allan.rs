@@ -20,6 +20,8 @@
 //! injected curve fell outside the 95% band at 6.35% of the points, 4.53% with the
 //! identified type. Points with edf below [`MIN_EDF`] are left out of the curves.
 
+use rayon::prelude::*;
+
 /// One point of an Allan deviation curve.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct AllanPoint {
@@ -182,6 +184,32 @@ fn detrend_linear(x: &[f64]) -> Vec<f64> {
         .collect()
 }
 
+/// The means of consecutive blocks of `m` samples (`y.len()` a multiple of `m`), each
+/// block summed in order from its first sample, as `iter().sum()` does (which starts at
+/// -0.0, and `-0.0 + y0 = y0` for every `y0`). Four blocks are summed side by side: their
+/// sums are independent chains, so the adds overlap, and each block's bits are those of
+/// its own sequential sum.
+fn block_means(y: &[f64], m: usize) -> Vec<f64> {
+    let mf = m as f64;
+    let mut out = Vec::with_capacity(y.len() / m);
+    let mut quads = y.chunks_exact(4 * m);
+    for q in &mut quads {
+        let (b0, b1, b2, b3) = (&q[..m], &q[m..2 * m], &q[2 * m..3 * m], &q[3 * m..]);
+        let mut s = [b0[0], b1[0], b2[0], b3[0]];
+        for i in 1..m {
+            s[0] += b0[i];
+            s[1] += b1[i];
+            s[2] += b2[i];
+            s[3] += b3[i];
+        }
+        out.extend(s.iter().map(|v| v / mf));
+    }
+    for b in quads.remainder().chunks_exact(m) {
+        out.push(b.iter().sum::<f64>() / mf);
+    }
+    out
+}
+
 /// Fewest averages the lag-1 autocorrelation identification works on (Riley and
 /// Greenhall 2004 recommend about 30).
 pub const MIN_NOISE_ID_POINTS: usize = 30;
@@ -196,10 +224,7 @@ pub fn noise_id(y: &[f64], m: usize) -> Option<PowerLawNoise> {
     if m == 0 || blocks < MIN_NOISE_ID_POINTS {
         return None;
     }
-    let avg: Vec<f64> = y[..blocks * m]
-        .chunks_exact(m)
-        .map(|c| c.iter().sum::<f64>() / m as f64)
-        .collect();
+    let avg = block_means(&y[..blocks * m], m);
     let mut x = detrend_linear(&avg);
     let dmax = 2;
     let mut d = 0;
@@ -356,24 +381,30 @@ pub fn overlapping_adev(
     // Identification in increasing m, so the last identified type carries forward.
     let mut order: Vec<usize> = (0..valid.len()).collect();
     order.sort_by_key(|&i| valid[i]);
+    // Each factor's identification and sum is independent of the others: computed in
+    // parallel, collected in order, so the result is the same for any thread count.
+    let identified: Vec<Option<PowerLawNoise>> =
+        valid.par_iter().map(|&m| noise_id(y, m)).collect();
     let mut noise = vec![PowerLawNoise::WhiteFm; valid.len()];
     let mut last = PowerLawNoise::WhiteFm;
     for &i in &order {
-        if let Some(t) = noise_id(y, valid[i]) {
+        if let Some(t) = identified[i] {
             last = t;
         }
         noise[i] = last;
     }
+    let sums: Vec<f64> = valid
+        .par_chunks(SUMS_SIDE_BY_SIDE)
+        .flat_map_iter(|ms| second_difference_sums(&x, n, ms))
+        .collect();
     valid
         .drain(..)
         .zip(noise)
-        .map(|(m, noise)| {
+        .zip(sums)
+        .collect::<Vec<_>>()
+        .into_par_iter()
+        .map(|((m, noise), sum)| {
             let terms = n - 2 * m + 1;
-            let mut sum = 0.0;
-            for j in 0..terms {
-                let d = x[j + 2 * m] - 2.0 * x[j + m] + x[j];
-                sum += d * d;
-            }
             let mf = m as f64;
             let adev = (sum / (2.0 * mf * mf * terms as f64)).sqrt();
             let edf = edf_greenhall(noise, m, n + 1, true);
@@ -386,6 +417,46 @@ pub fn overlapping_adev(
                 edf,
                 noise,
             }
+        })
+        .collect()
+}
+
+/// Factors whose sums run side by side in one pass (independent chains overlap).
+const SUMS_SIDE_BY_SIDE: usize = 4;
+
+/// For each factor m of `ms` (at most [`SUMS_SIDE_BY_SIDE`]), the sum over
+/// `j = 0..=n-2m` of `(x[j+2m] - 2 x[j+m] + x[j])^2`, in increasing `j` from 0.0: the
+/// same operations in the same order as one factor at a time, so the same bits.
+fn second_difference_sums(x: &[f64], n: usize, ms: &[usize]) -> Vec<f64> {
+    let terms: Vec<usize> = ms.iter().map(|&m| n - 2 * m + 1).collect();
+    let common = terms.iter().copied().min().unwrap_or(0);
+    let mut sums = [0.0f64; SUMS_SIDE_BY_SIDE];
+    let mut lanes = [1usize; SUMS_SIDE_BY_SIDE];
+    lanes[..ms.len()].copy_from_slice(ms);
+    let k = ms.len();
+    if k == SUMS_SIDE_BY_SIDE {
+        let [m0, m1, m2, m3] = lanes;
+        for j in 0..common {
+            let d0 = x[j + 2 * m0] - 2.0 * x[j + m0] + x[j];
+            let d1 = x[j + 2 * m1] - 2.0 * x[j + m1] + x[j];
+            let d2 = x[j + 2 * m2] - 2.0 * x[j + m2] + x[j];
+            let d3 = x[j + 2 * m3] - 2.0 * x[j + m3] + x[j];
+            sums[0] += d0 * d0;
+            sums[1] += d1 * d1;
+            sums[2] += d2 * d2;
+            sums[3] += d3 * d3;
+        }
+    }
+    let done = if k == SUMS_SIDE_BY_SIDE { common } else { 0 };
+    (0..k)
+        .map(|i| {
+            let m = ms[i];
+            let mut sum = sums[i];
+            for j in done..terms[i] {
+                let d = x[j + 2 * m] - 2.0 * x[j + m] + x[j];
+                sum += d * d;
+            }
+            sum
         })
         .collect()
 }
@@ -803,14 +874,16 @@ pub fn allan_report(segment: u64, samples: &[[f64; 3]], rate_hz: f64) -> AllanRe
         let y: Vec<f64> = samples.iter().map(|s| s[i]).collect();
         axis_curve(&y, rate_hz, 0.95)
     };
+    // The axes are independent: in parallel, each the same bits as alone.
+    let (x, (y, z)) = rayon::join(|| axis(0), || rayon::join(|| axis(1), || axis(2)));
     AllanReport {
         segment,
         samples: samples.len(),
         rate_hz,
         confidence: 0.95,
-        x: axis(0),
-        y: axis(1),
-        z: axis(2),
+        x,
+        y,
+        z,
     }
 }
 
