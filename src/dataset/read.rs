@@ -828,3 +828,390 @@ impl SegmentAccumulator {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// The line-by-line reader this module had before the block reader (kept verbatim as
+    /// the reference: every message, line number and value must be the same).
+    fn reference_read(
+        mut reader: impl BufRead,
+        path: &Path,
+        kind: SensorKind,
+        keep_min_rows: Option<u64>,
+    ) -> Result<SensorData, DatasetError> {
+        let mut line = String::new();
+        let mut lineno: u64 = 0;
+        let mut next_line = |line: &mut String, lineno: &mut u64| -> Result<bool, DatasetError> {
+            line.clear();
+            *lineno += 1;
+            let mut buf = Vec::new();
+            let n = (&mut reader)
+                .take(MAX_LINE_BYTES as u64 + 1)
+                .read_until(b'\n', &mut buf)
+                .map_err(|e| err(path, Some(*lineno), format!("cannot read: {e}")))?;
+            if n == 0 {
+                return Ok(false);
+            }
+            if n > MAX_LINE_BYTES {
+                return Err(err(
+                    path,
+                    Some(*lineno),
+                    format!("line longer than {MAX_LINE_BYTES} bytes: not a sensor row"),
+                ));
+            }
+            let s = std::str::from_utf8(&buf)
+                .map_err(|_| err(path, Some(*lineno), "not UTF-8 text"))?;
+            line.push_str(s.trim_end_matches(['\n', '\r']));
+            Ok(true)
+        };
+        if !next_line(&mut line, &mut lineno)? {
+            return Err(err(path, Some(1), "empty file: expected the header"));
+        }
+        if line != HEADER {
+            return Err(err(
+                path,
+                Some(1),
+                format!("wrong header: expected exactly\n  {HEADER}"),
+            ));
+        }
+        let names: Vec<&str> = HEADER.split(',').collect();
+        let mut acc = match keep_min_rows {
+            Some(n) => SegmentAccumulator::keeping_longest(n),
+            None => SegmentAccumulator::default(),
+        };
+        let mut last_t: Option<i64> = None;
+        let mut last_seg: Option<(u64, [f64; 4])> = None;
+        while next_line(&mut line, &mut lineno)? {
+            if line.is_empty() {
+                return Err(err(path, Some(lineno), "empty line"));
+            }
+            let fields: Vec<&str> = line.split(',').collect();
+            if fields.len() != names.len() {
+                return Err(err(
+                    path,
+                    Some(lineno),
+                    format!("{} fields, expected {}", fields.len(), names.len()),
+                ));
+            }
+            let int = |i: usize| -> Result<i64, DatasetError> {
+                fields[i].parse::<i64>().map_err(|_| {
+                    err(
+                        path,
+                        Some(lineno),
+                        format!("column {}: {:?} is not an integer", names[i], fields[i]),
+                    )
+                })
+            };
+            let num = |i: usize| -> Result<f64, DatasetError> {
+                let v = fields[i].parse::<f64>().map_err(|_| {
+                    err(
+                        path,
+                        Some(lineno),
+                        format!("column {}: {:?} is not a number", names[i], fields[i]),
+                    )
+                })?;
+                if v.is_finite() {
+                    Ok(v)
+                } else {
+                    Err(err(
+                        path,
+                        Some(lineno),
+                        format!("column {}: {v} is not finite", names[i]),
+                    ))
+                }
+            };
+            let t = int(0)?;
+            if let Some(p) = last_t
+                && t <= p
+            {
+                return Err(err(
+                    path,
+                    Some(lineno),
+                    format!("t_ns {t} does not increase (previous {p})"),
+                ));
+            }
+            last_t = Some(t);
+            let seg = int(1)?;
+            if seg < 0 {
+                return Err(err(
+                    path,
+                    Some(lineno),
+                    format!("column segment: {seg} is negative"),
+                ));
+            }
+            let seg = seg as u64;
+            let pose = [num(2)?, num(3)?, num(4)?, num(5)?];
+            match last_seg {
+                Some((s, _)) if seg < s => {
+                    return Err(err(
+                        path,
+                        Some(lineno),
+                        format!("segment {seg} after segment {s}: segments must not decrease"),
+                    ));
+                }
+                Some((s, p)) if seg == s && p != pose => {
+                    return Err(err(
+                        path,
+                        Some(lineno),
+                        format!("the pose columns change inside segment {seg}"),
+                    ));
+                }
+                _ => {}
+            }
+            last_seg = Some((seg, pose));
+            let used = match fields[6] {
+                "1" => true,
+                "0" => false,
+                other => {
+                    return Err(err(
+                        path,
+                        Some(lineno),
+                        format!("column used: {other:?} must be 0 or 1"),
+                    ));
+                }
+            };
+            let tr = Vector3::new(num(7)?, num(8)?, num(9)?);
+            let me = Vector3::new(num(10)?, num(11)?, num(12)?);
+            for i in 13..16 {
+                int(i)?;
+            }
+            if used && acc.opens_segment(seg) && acc.segment_count() >= MAX_SEGMENTS {
+                return Err(err(
+                    path,
+                    Some(lineno),
+                    format!(
+                        "segment {seg}: more than {MAX_SEGMENTS} segments with used rows, the most one file may hold"
+                    ),
+                ));
+            }
+            acc.stamp(t);
+            acc.push(seg, pose, used, tr, me);
+        }
+        if acc.rows() == 0 {
+            return Err(err(path, Some(2), "no data rows after the header"));
+        }
+        Ok(acc.finish(kind))
+    }
+
+    /// A small valid sensor file: `segments` segments of `rows` rows, some unused, the
+    /// values formatted as the writer formats them (ryu).
+    fn file(segments: u64, rows: u64, seed: u64) -> Vec<u8> {
+        let mut out = format!("{HEADER}\n");
+        let mut x = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut b = ryu::Buffer::new();
+        let mut t = 0i64;
+        for s in 0..segments {
+            let pose = [10.0 * s as f64, -30.0, 0.5 * s as f64, 0.0];
+            let tr = [next(), 0.25, 1.0];
+            for r in 0..rows {
+                t += 5_000_000;
+                out.push_str(&format!("{t},{s}"));
+                for v in pose {
+                    out.push(',');
+                    out.push_str(b.format(v));
+                }
+                out.push_str(if r == 0 { ",0" } else { ",1" });
+                for v in tr {
+                    out.push(',');
+                    out.push_str(b.format(v));
+                }
+                for k in 0..3 {
+                    let v = if k == 2 {
+                        (next() * 4096.0).round() / 4096.0
+                    } else {
+                        next() * 1e-3
+                    };
+                    out.push(',');
+                    out.push_str(b.format(v));
+                }
+                out.push_str(&format!(",{},-3,{}\n", r % 7, s));
+            }
+        }
+        out.into_bytes()
+    }
+
+    /// A reader that fails after `ok` bytes.
+    struct FailingAfter<'a> {
+        data: &'a [u8],
+        ok: usize,
+    }
+
+    impl Read for FailingAfter<'_> {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            if self.ok == 0 {
+                return Err(std::io::Error::other("device failed"));
+            }
+            let n = buf.len().min(self.ok).min(self.data.len());
+            if n == 0 {
+                return Ok(0);
+            }
+            buf[..n].copy_from_slice(&self.data[..n]);
+            self.data = &self.data[n..];
+            self.ok -= n;
+            Ok(n)
+        }
+    }
+
+    fn outcome(r: Result<SensorData, DatasetError>) -> String {
+        match r {
+            Ok(d) => format!("{d:?}"),
+            Err(e) => format!("error: {e}"),
+        }
+    }
+
+    /// The reference's and the block reader's outcomes on `data`.
+    fn both(
+        data: &[u8],
+        fail_after: Option<usize>,
+        sizes: BlockSizes,
+        keep: Option<u64>,
+    ) -> (String, String) {
+        let path = Path::new("accel.csv");
+        let kind = SensorKind::Accelerometer;
+        let ok = fail_after.unwrap_or(usize::MAX);
+        let old = reference_read(
+            std::io::BufReader::with_capacity(64, FailingAfter { data, ok }),
+            path,
+            kind,
+            keep,
+        );
+        let new = read_in_blocks(FailingAfter { data, ok }, path, kind, keep, sizes);
+        (outcome(old), outcome(new))
+    }
+
+    const TINY: BlockSizes = BlockSizes {
+        block: 97,
+        min_chunk: 31,
+    };
+
+    #[test]
+    fn good_files_read_as_before_whatever_the_block_size() {
+        for (segments, rows) in [(1, 1), (3, 40), (20, 200)] {
+            let data = file(segments, rows, segments);
+            let mid = BlockSizes {
+                block: 1000,
+                min_chunk: 100,
+            };
+            for sizes in [TINY, mid, BlockSizes::DEFAULT] {
+                for keep in [None, Some(5)] {
+                    let (old, new) = both(&data, None, sizes, keep);
+                    assert!(old.starts_with("SensorData"), "{old}");
+                    assert_eq!(old, new, "{sizes:?}");
+                }
+            }
+        }
+        // Windows line ends, a last line without its end, plus signs, long digits.
+        let text = String::from_utf8(file(2, 30, 9)).unwrap();
+        let variants = [
+            text.replace('\n', "\r\n"),
+            text.trim_end().to_string(),
+            text.replace(",-3,", ",+3,")
+                .replace(",0.25,", ",+0.25000000000000000000000,"),
+        ];
+        for v in variants {
+            let (old, new) = both(v.as_bytes(), None, TINY, Some(3));
+            assert!(old.starts_with("SensorData"), "{old}");
+            assert_eq!(old, new);
+        }
+    }
+
+    #[test]
+    fn the_same_result_for_one_and_two_threads() {
+        let data = file(40, 3000, 4); // about 12 MB: several blocks, many chunks
+        let read = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| {
+                    outcome(read_sensor_keeping(
+                        &data[..],
+                        Path::new("a.csv"),
+                        SensorKind::Gyroscope,
+                        Some(100),
+                    ))
+                })
+        };
+        let one = read(1);
+        assert!(one.starts_with("SensorData"), "{one}");
+        assert_eq!(one, read(2));
+        assert_eq!(one, read(3));
+    }
+
+    #[test]
+    fn edge_files_fail_as_before() {
+        let header = format!("{HEADER}\n");
+        let cases: Vec<Vec<u8>> = vec![
+            vec![],
+            b"\n".to_vec(),
+            header.clone().into_bytes(),
+            header.trim_end().as_bytes().to_vec(),
+            format!("{header}\n").into_bytes(),
+            format!("{header}\r\r\n").into_bytes(),
+            format!("{header}{}\n", "1".repeat(MAX_LINE_BYTES)).into_bytes(),
+            format!("{header}{}", "1".repeat(MAX_LINE_BYTES + 1)).into_bytes(),
+            format!("{header}{}", "1".repeat(MAX_LINE_BYTES)).into_bytes(),
+            [header.as_bytes(), b"1,0,\xff\n"].concat(),
+            [b"t_ns\xfe".as_slice(), b"\n"].concat(),
+            vec![b'x'; 3 * MAX_LINE_BYTES],
+        ];
+        for data in cases {
+            for sizes in [TINY, BlockSizes::DEFAULT] {
+                let (old, new) = both(&data, None, sizes, None);
+                assert!(old.starts_with("error"), "{old}");
+                assert_eq!(old, new);
+            }
+        }
+    }
+
+    /// Bytes that make (or break) rows: separators, line ends, signs, digits, letters.
+    const MUTATIONS: &[u8] = b",\n\r-+.eE0159x \xff";
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(3000))]
+
+        /// A good file with a few bytes replaced, inserted or deleted, or cut short, or
+        /// failing to read part-way: the same data or the same error (file, line,
+        /// message) as the reference reader, at any block size.
+        #[test]
+        fn broken_files_fail_as_before(
+            seed in 0u64..1000,
+            edits in prop::collection::vec(
+                (any::<prop::sample::Index>(), 0usize..3, prop::sample::select(MUTATIONS)),
+                1..4,
+            ),
+            cut in prop::option::of(any::<prop::sample::Index>()),
+            fail in prop::option::of(any::<prop::sample::Index>()),
+            block in 60usize..400,
+            min_chunk in 1usize..200,
+        ) {
+            let mut data = file(4, 12, seed);
+            for (at, op, byte) in edits {
+                let i = at.index(data.len());
+                match op {
+                    0 => data[i] = byte,
+                    1 => data.insert(i, byte),
+                    _ => {
+                        data.remove(i);
+                    }
+                }
+            }
+            if let Some(c) = cut {
+                data.truncate(c.index(data.len() + 1));
+            }
+            let fail_after = fail.map(|f| f.index(data.len() + 1));
+            let sizes = BlockSizes { block, min_chunk };
+            let (old, new) = both(&data, fail_after, sizes, Some(4));
+            prop_assert_eq!(old, new);
+        }
+    }
+}

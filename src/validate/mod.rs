@@ -46,6 +46,7 @@ use crate::scenario::{Scenario, SensorKind};
 use crate::sensor::{Inputs, SensorModel, SensorTruth};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use quantized::{HERMITE7, moments};
+use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -268,13 +269,14 @@ fn predict(
 ) -> Vec<Predicted> {
     let model = SensorModel::new(kind, truth);
     let r_sa = truth.r_sa();
-    let mut scratch = Vec::new();
     let drift_var: [f64; 3] = std::array::from_fn(|j| {
         truth.bias_instability.std[j].powi(2) + truth.random_walk[j].powi(2) * duration_s / 2.0
     });
+    // Each segment's prediction depends on that segment alone (the scratch buffer is
+    // working space): in parallel, collected in order.
     data.segments
-        .iter()
-        .map(|s| {
+        .par_iter()
+        .map_init(Vec::new, |scratch, s| {
             let x = s.mean_true;
             let gravity = match kind {
                 SensorKind::Accelerometer => x.normalize(),
@@ -290,9 +292,9 @@ fn predict(
             // With physics terms on, the chain is averaged over the window's own samples
             // (lever arm, Earth rate and temperature vary with motion and time); its spread
             // inside the window is extra within-segment variance.
-            let (y, det_var) = match phys.and_then(|c| c.window(&model, s.segment, &mut scratch)) {
+            let (y, det_var) = match phys.and_then(|c| c.window(&model, s.segment, scratch)) {
                 Some(w) => w,
-                None => (model.deterministic(&inp, &mut scratch), Vector3::zeros()),
+                None => (model.deterministic(&inp, scratch), Vector3::zeros()),
             };
             let n = s.count as f64;
             // The output filter: white noise of variance sigma^2 comes out with

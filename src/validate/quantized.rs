@@ -55,18 +55,27 @@ fn summed_moments(
     let c_max = adc.count(adc.range);
     let (lo_c, hi_c) = (*levels.start(), *levels.end());
     let mut probs = Vec::with_capacity((hi_c - lo_c + 1) as usize);
+    // Level c's upper threshold is level c + 1's lower one, to the bit: `c as f64 + 1.0`
+    // and `(c + 1) as f64` are the same exact integer. So each threshold's CDF (two
+    // erfc's worth of exp) is evaluated once and carried to the next level.
+    let mut carried: Option<f64> = None;
     for c in lo_c..=hi_c {
-        let lower = if c == c_min {
-            f64::NEG_INFINITY
-        } else {
-            ((c as f64 - offset) * lsb - y) / sigma
+        let cdf_lower = match carried {
+            Some(v) => v,
+            None => normal_cdf(if c == c_min {
+                f64::NEG_INFINITY
+            } else {
+                ((c as f64 - offset) * lsb - y) / sigma
+            }),
         };
         let upper = if c == c_max {
             f64::INFINITY
         } else {
             ((c as f64 + 1.0 - offset) * lsb - y) / sigma
         };
-        let p = (normal_cdf(upper) - normal_cdf(lower)).max(0.0);
+        let cdf_upper = normal_cdf(upper);
+        carried = (c != c_max).then_some(cdf_upper);
+        let p = (cdf_upper - cdf_lower).max(0.0);
         probs.push((adc.value(c), p));
     }
     let total: f64 = probs.iter().map(|(_, p)| p).sum();
