@@ -24,7 +24,6 @@ use crate::estimate::{allan, dead_reckoning, horn, tilt};
 use crate::scenario::SensorKind;
 use crate::validate::Validation;
 use nalgebra::Vector3;
-use rayon::prelude::*;
 use serde::Serialize;
 
 /// Layout version of the serialised analysis (`report.json`).
@@ -108,10 +107,11 @@ pub fn analyze(dataset: &Dataset, confidence: f64) -> Result<Analysis, AnalysisE
     let m = &dataset.manifest;
     let mut benches = Vec::new();
     let mut not_applicable = Vec::new();
-    // The sensors are analysed independently (in parallel), then taken in file order.
+    // One sensor at a time (each one's long record analysis is parallel inside, and
+    // one at a time bounds the memory it adds to the records).
     let analysed: Vec<_> = dataset
         .sensors
-        .par_iter()
+        .iter()
         .map(|data| {
             let (steady, left_out) = data.steady();
             let result = analyze_sensor(dataset, data, &steady, left_out);

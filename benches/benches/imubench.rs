@@ -130,7 +130,7 @@ fn preset(name: &str) -> Loaded {
 }
 
 /// The thesis statistics of a dataset already in memory (segment means, Horn, tilt,
-/// validation): `report::build`, per segment.
+/// validation): `analysis::analyze`, per segment.
 fn thesis_statistics(c: &mut Criterion) {
     let mut g = c.benchmark_group("statistics");
     for name in ["thesis-iphone4-accel", "thesis-iphone4-gyro"] {
@@ -138,7 +138,7 @@ fn thesis_statistics(c: &mut Criterion) {
         let segments: usize = ds.sensors.iter().map(|s| s.segments.len()).sum();
         g.throughput(Throughput::Elements(segments as u64));
         g.bench_function(name, |b| {
-            b.iter(|| imubench::report::build(black_box(&ds), 0.99).unwrap())
+            b.iter(|| imubench::analysis::analyze(black_box(&ds), 0.99).unwrap())
         });
     }
     g.finish();

@@ -158,30 +158,45 @@ impl PowerLawNoise {
 }
 
 /// Lag-1 autocorrelation `sum (x_n - mean)(x_(n+1) - mean) / sum (x_n - mean)^2`
-/// (Riley and Greenhall 2004, eq. 2); 0 for a constant series.
-fn lag1_acf(x: &[f64]) -> f64 {
-    let mean = x.iter().sum::<f64>() / x.len() as f64;
-    let num: f64 = x.windows(2).map(|w| (w[0] - mean) * (w[1] - mean)).sum();
-    let den: f64 = x.iter().map(|v| (v - mean).powi(2)).sum();
+/// (Riley and Greenhall 2004, eq. 2) of the `len` values `x(0), x(1), ...`; 0 for a
+/// constant series. The sums run in index order from -0.0, as `iter().sum()` does.
+fn lag1_acf(len: usize, x: impl Fn(usize) -> f64) -> f64 {
+    let mut total = -0.0;
+    for i in 0..len {
+        total += x(i);
+    }
+    let mean = total / len as f64;
+    let (mut num, mut den) = (-0.0, -0.0);
+    let mut prev = x(0) - mean;
+    for i in 0..len {
+        let cur = x(i) - mean;
+        if i > 0 {
+            num += prev * cur;
+        }
+        den += cur.powi(2);
+        prev = cur;
+    }
     if den > 0.0 { num / den } else { 0.0 }
 }
 
-/// `x` minus its least-squares straight line in the index.
-fn detrend_linear(x: &[f64]) -> Vec<f64> {
-    let n = x.len() as f64;
+/// `x` minus its least-squares straight line in the index: `(xm, b, tm)` such that the
+/// detrended value at `i` is `x_i - xm - b (i - tm)`.
+fn linear_trend(len: usize, x: &impl Fn(usize) -> f64) -> (f64, f64, f64) {
+    let n = len as f64;
     let tm = (n - 1.0) / 2.0;
-    let xm = x.iter().sum::<f64>() / n;
+    let mut total = -0.0;
+    for i in 0..len {
+        total += x(i);
+    }
+    let xm = total / n;
     let (mut sxy, mut sxx) = (0.0, 0.0);
-    for (i, v) in x.iter().enumerate() {
+    for i in 0..len {
         let t = i as f64 - tm;
-        sxy += t * (v - xm);
+        sxy += t * (x(i) - xm);
         sxx += t * t;
     }
     let b = if sxx > 0.0 { sxy / sxx } else { 0.0 };
-    x.iter()
-        .enumerate()
-        .map(|(i, v)| v - xm - b * (i as f64 - tm))
-        .collect()
+    (xm, b, tm)
 }
 
 /// The means of consecutive blocks of `m` samples (`y.len()` a multiple of `m`), each
@@ -220,24 +235,40 @@ pub const MIN_NOISE_ID_POINTS: usize = 30;
 /// difference until `delta = r1 / (1 + r1) < 1/4` (at most twice); alpha is
 /// `-round(2 delta) - 2 d`. `None` below [`MIN_NOISE_ID_POINTS`] averages.
 pub fn noise_id(y: &[f64], m: usize) -> Option<PowerLawNoise> {
+    // The detrended and differenced series are evaluated where they are used (each value
+    // by the same operations as when stored), so the only memory is the block means
+    // (none for m = 1, where a block's mean is its sample: `(-0.0 + y) / 1 = y`).
     let blocks = y.len() / m.max(1);
     if m == 0 || blocks < MIN_NOISE_ID_POINTS {
         return None;
     }
-    let avg = block_means(&y[..blocks * m], m);
-    let mut x = detrend_linear(&avg);
+    if m == 1 {
+        return Some(identify(blocks, &|i| y[i]));
+    }
+    let stored = block_means(&y[..blocks * m], m);
+    Some(identify(blocks, &|i| stored[i]))
+}
+
+/// The lag-1 identification on the `blocks` block means `avg(0), avg(1), ...`.
+fn identify(blocks: usize, avg: &impl Fn(usize) -> f64) -> PowerLawNoise {
+    let (xm, b, tm) = linear_trend(blocks, avg);
+    let x0 = |i: usize| avg(i) - xm - b * (i as f64 - tm);
+    let x1 = |i: usize| x0(i + 1) - x0(i);
+    let x2 = |i: usize| x1(i + 1) - x1(i);
     let dmax = 2;
-    let mut d = 0;
-    loop {
-        let r1 = lag1_acf(&x);
+    for d in 0..=dmax {
+        let r1 = match d {
+            0 => lag1_acf(blocks, x0),
+            1 => lag1_acf(blocks - 1, x1),
+            _ => lag1_acf(blocks - 2, x2),
+        };
         let delta = r1 / (1.0 + r1);
         if delta < 0.25 || d >= dmax {
-            let alpha = -(2.0 * delta).round() as i32 - 2 * d;
-            return Some(PowerLawNoise::of_alpha(alpha));
+            let alpha = -(2.0 * delta).round() as i32 - 2 * d as i32;
+            return PowerLawNoise::of_alpha(alpha);
         }
-        x = x.windows(2).map(|w| w[1] - w[0]).collect();
-        d += 1;
     }
+    unreachable!("the loop returns at d = dmax")
 }
 
 /// Greenhall's `sw(t)` for integer alpha (Greenhall and Riley 2004, eq. 7).
@@ -360,17 +391,24 @@ pub fn overlapping_adev(
     factors: &[usize],
     confidence: f64,
 ) -> Vec<AllanPoint> {
-    let n = y.len();
+    let identify = |valid: &[usize]| valid.par_iter().map(|&m| noise_id(y, m)).collect();
+    overlapping_adev_of(y.len(), &|i| y[i], identify, rate_hz, factors, confidence)
+}
+
+/// [`overlapping_adev`] of the `n` samples `y(0), y(1), ...`, with `identify` giving the
+/// noise type of each valid factor ([`noise_id`], or `None`). The identification runs
+/// first, then the cumulative sums are made: the caller's copy of the samples for it can
+/// be dropped before they exist.
+fn overlapping_adev_of(
+    n: usize,
+    y: &impl Fn(usize) -> f64,
+    identify: impl FnOnce(&[usize]) -> Vec<Option<PowerLawNoise>>,
+    rate_hz: f64,
+    factors: &[usize],
+    confidence: f64,
+) -> Vec<AllanPoint> {
     if n < 3 {
         return Vec::new();
-    }
-    let mean = y.iter().sum::<f64>() / n as f64;
-    let mut x = Vec::with_capacity(n + 1);
-    x.push(0.0);
-    let mut acc = 0.0;
-    for v in y {
-        acc += v - mean;
-        x.push(acc);
     }
     let (p_lo, p_hi) = ((1.0 + confidence) / 2.0, (1.0 - confidence) / 2.0);
     let mut valid: Vec<usize> = factors
@@ -383,8 +421,19 @@ pub fn overlapping_adev(
     order.sort_by_key(|&i| valid[i]);
     // Each factor's identification and sum is independent of the others: computed in
     // parallel, collected in order, so the result is the same for any thread count.
-    let identified: Vec<Option<PowerLawNoise>> =
-        valid.par_iter().map(|&m| noise_id(y, m)).collect();
+    let identified = identify(&valid);
+    let mut total = -0.0;
+    for i in 0..n {
+        total += y(i);
+    }
+    let mean = total / n as f64;
+    let mut x = Vec::with_capacity(n + 1);
+    x.push(0.0);
+    let mut acc = 0.0;
+    for i in 0..n {
+        acc += y(i) - mean;
+        x.push(acc);
+    }
     let mut noise = vec![PowerLawNoise::WhiteFm; valid.len()];
     let mut last = PowerLawNoise::WhiteFm;
     for &i in &order {
@@ -848,10 +897,32 @@ pub const MIN_EDF: f64 = 3.0;
 /// tau = 3 s, bias instability from the flat part). A term whose slope does not appear
 /// (within 0.1; the flat part within 0.25) is not identified (`None`); see [`selections`].
 pub fn axis_curve(y: &[f64], rate_hz: f64, confidence: f64) -> AxisCurve {
-    let p: Vec<AllanPoint> = overlapping_adev(y, rate_hz, &octave_factors(y.len()), confidence)
-        .into_iter()
-        .filter(|q| q.edf >= MIN_EDF)
-        .collect();
+    let p = overlapping_adev(y, rate_hz, &octave_factors(y.len()), confidence);
+    curve_of_points(p)
+}
+
+/// [`axis_curve`] of axis `a` of a record, read in place but for one contiguous copy of
+/// the axis while its noise is identified (dropped before the cumulative sums exist).
+fn record_axis_curve(samples: &[[f64; 3]], a: usize, rate_hz: f64, confidence: f64) -> AxisCurve {
+    let n = samples.len();
+    let identify = |valid: &[usize]| {
+        let y: Vec<f64> = samples.iter().map(|s| s[a]).collect();
+        valid.par_iter().map(|&m| noise_id(&y, m)).collect()
+    };
+    let p = overlapping_adev_of(
+        n,
+        &|i| samples[i][a],
+        identify,
+        rate_hz,
+        &octave_factors(n),
+        confidence,
+    );
+    curve_of_points(p)
+}
+
+/// The curve and its readings from the points of [`overlapping_adev`].
+fn curve_of_points(p: Vec<AllanPoint>) -> AxisCurve {
+    let p: Vec<AllanPoint> = p.into_iter().filter(|q| q.edf >= MIN_EDF).collect();
     let tau_s: Vec<f64> = p.iter().map(|q| q.tau_s).collect();
     let adev: Vec<f64> = p.iter().map(|q| q.adev).collect();
     let sel = selections(&tau_s, &adev);
@@ -870,12 +941,10 @@ pub fn axis_curve(y: &[f64], rate_hz: f64, confidence: f64) -> AxisCurve {
 
 /// Allan curves of a long record, 95% bounds.
 pub fn allan_report(segment: u64, samples: &[[f64; 3]], rate_hz: f64) -> AllanReport {
-    let axis = |i: usize| {
-        let y: Vec<f64> = samples.iter().map(|s| s[i]).collect();
-        axis_curve(&y, rate_hz, 0.95)
-    };
-    // The axes are independent: in parallel, each the same bits as alone.
-    let (x, (y, z)) = rayon::join(|| axis(0), || rayon::join(|| axis(1), || axis(2)));
+    // One axis at a time, each read in place and its averaging factors in parallel: the
+    // memory beyond the record is one axis's cumulative sums and two factors' block means.
+    let axis = |a: usize| record_axis_curve(samples, a, rate_hz, 0.95);
+    let (x, y, z) = (axis(0), axis(1), axis(2));
     AllanReport {
         segment,
         samples: samples.len(),
