@@ -264,7 +264,7 @@ fn identify(blocks: usize, avg: &impl Fn(usize) -> f64) -> PowerLawNoise {
         };
         let delta = r1 / (1.0 + r1);
         if delta < 0.25 || d >= dmax {
-            let alpha = -(2.0 * delta).round() as i32 - 2 * d as i32;
+            let alpha = -(2.0 * delta).round() as i32 - 2 * d;
             return PowerLawNoise::of_alpha(alpha);
         }
     }
