@@ -12,6 +12,7 @@ pub mod euroc;
 pub mod import;
 pub mod manifest;
 pub mod mcap;
+pub mod parse;
 pub mod read;
 pub mod stamps;
 

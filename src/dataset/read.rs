@@ -3,6 +3,7 @@
 
 use super::csv::HEADER;
 use super::manifest::Manifest;
+use super::parse::{self, FaultStage, Line};
 use crate::scenario::{Scenario, SensorKind};
 use nalgebra::Vector3;
 use std::io::{BufRead, Read};
@@ -406,229 +407,323 @@ pub fn read_sensor_from(
 /// As [`read_sensor_from`], also keeping the samples of the longest steady segment of at
 /// least `keep_min_rows` used rows ([`SensorData::longest_static`]).
 pub fn read_sensor_keeping(
-    mut reader: impl BufRead,
+    reader: impl BufRead,
     path: &Path,
     kind: SensorKind,
     keep_min_rows: Option<u64>,
 ) -> Result<SensorData, DatasetError> {
-    let mut line = String::new();
-    let mut lineno: u64 = 0;
-    let mut next_line = |line: &mut String, lineno: &mut u64| -> Result<bool, DatasetError> {
-        line.clear();
-        *lineno += 1;
-        let mut buf = Vec::new();
-        let n = (&mut reader)
-            .take(MAX_LINE_BYTES as u64 + 1)
-            .read_until(b'\n', &mut buf)
-            .map_err(|e| err(path, Some(*lineno), format!("cannot read: {e}")))?;
-        if n == 0 {
-            return Ok(false);
-        }
-        if n > MAX_LINE_BYTES {
-            return Err(err(
-                path,
-                Some(*lineno),
-                format!("line longer than {MAX_LINE_BYTES} bytes: not a sensor row"),
-            ));
-        }
-        let s =
-            std::str::from_utf8(&buf).map_err(|_| err(path, Some(*lineno), "not UTF-8 text"))?;
-        line.push_str(s.trim_end_matches(['\n', '\r']));
-        Ok(true)
+    read_in_blocks(reader, path, kind, keep_min_rows, BlockSizes::DEFAULT)
+}
+
+/// How the reader cuts its input: block and chunk sizes (tests make them tiny, so that
+/// lines cross every boundary).
+#[derive(Debug, Clone, Copy)]
+struct BlockSizes {
+    /// Bytes read per block (at least; a block ends after a line's end).
+    block: usize,
+    /// The smallest chunk worth a parallel task.
+    min_chunk: usize,
+}
+
+impl BlockSizes {
+    /// 2 MB blocks (memory: this buffer plus two blocks of parsed rows, about 1.1 parsed
+    /// bytes per text byte, whatever the file's size); chunks of at least 128 kB (a few
+    /// thousand rows: a task's cost dwarfs rayon's).
+    const DEFAULT: BlockSizes = BlockSizes {
+        block: 2 << 20,
+        min_chunk: 128 << 10,
     };
-    if !next_line(&mut line, &mut lineno)? {
-        return Err(err(path, Some(1), "empty file: expected the header"));
-    }
-    if line != HEADER {
+}
+
+/// [`read_sensor_keeping`] with the given block sizes.
+fn read_in_blocks(
+    reader: impl Read,
+    path: &Path,
+    kind: SensorKind,
+    keep_min_rows: Option<u64>,
+    sizes: BlockSizes,
+) -> Result<SensorData, DatasetError> {
+    let mut source = BlockSource::new(reader, sizes.block);
+    let mut end = source.fill();
+    let complete = source.complete_len(&end);
+    // The header: line 1.
+    let header = match memchr::memchr(b'\n', &source.buf[..complete]) {
+        Some(i) => Line {
+            content: &source.buf[..i],
+            terminated: true,
+        },
+        None if complete > 0 => Line {
+            content: &source.buf[..complete],
+            terminated: false,
+        },
+        None => {
+            return Err(match end {
+                BlockEnd::ReadError(e) => err(path, Some(1), format!("cannot read: {e}")),
+                BlockEnd::LineTooLong => err(path, Some(1), line_too_long()),
+                BlockEnd::Eof | BlockEnd::More => {
+                    err(path, Some(1), "empty file: expected the header")
+                }
+            });
+        }
+    };
+    let header_bytes = header.content.len() + header.terminated as usize;
+    let text = parse::line_text(&header, MAX_LINE_BYTES).map_err(|m| err(path, Some(1), m))?;
+    if text != HEADER {
         return Err(err(
             path,
             Some(1),
             format!("wrong header: expected exactly\n  {HEADER}"),
         ));
     }
-    let names: Vec<&str> = HEADER.split(',').collect();
-    let mut acc = match keep_min_rows {
-        Some(n) => SegmentAccumulator::keeping_longest(n),
-        None => SegmentAccumulator::default(),
+    let mut rows = RowChecker {
+        path,
+        lineno: 1,
+        acc: match keep_min_rows {
+            Some(n) => SegmentAccumulator::keeping_longest(n),
+            None => SegmentAccumulator::default(),
+        },
+        last_t: None,
+        last_seg: None,
     };
-    let mut last_t: Option<i64> = None;
-    let mut last_seg: Option<(u64, [f64; 4])> = None;
-    while next_line(&mut line, &mut lineno)? {
-        if line.is_empty() {
-            return Err(err(path, Some(lineno), "empty line"));
-        }
-        let fields: Vec<&str> = line.split(',').collect();
-        if fields.len() != names.len() {
-            return Err(err(
-                path,
-                Some(lineno),
-                format!("{} fields, expected {}", fields.len(), names.len()),
-            ));
-        }
-        let int = |i: usize| -> Result<i64, DatasetError> {
-            fields[i].parse::<i64>().map_err(|_| {
-                err(
-                    path,
-                    Some(lineno),
-                    format!("column {}: {:?} is not an integer", names[i], fields[i]),
-                )
-            })
-        };
-        let num = |i: usize| -> Result<f64, DatasetError> {
-            let v = fields[i].parse::<f64>().map_err(|_| {
-                err(
-                    path,
-                    Some(lineno),
-                    format!("column {}: {:?} is not a number", names[i], fields[i]),
-                )
-            })?;
-            if v.is_finite() {
-                Ok(v)
-            } else {
-                Err(err(
-                    path,
-                    Some(lineno),
-                    format!("column {}: {v} is not finite", names[i]),
-                ))
+    // Block k is parsed (in parallel chunks) while block k - 1 is checked and reduced
+    // in file order: the order of the reduction, and so every bit, is the file's.
+    let mut parsed = ParsedBlock::default();
+    let mut previous = ParsedBlock::default();
+    let mut start = header_bytes;
+    loop {
+        let complete = source.complete_len(&end);
+        let region = &source.buf[start..complete];
+        let (checked, ()) = rayon::join(
+            || rows.check_block(&previous),
+            || parsed.parse(region, sizes.min_chunk),
+        );
+        checked?;
+        std::mem::swap(&mut parsed, &mut previous);
+        match end {
+            BlockEnd::More => {
+                source.consume(complete);
+                start = 0;
+                end = source.fill();
             }
-        };
-        let t = int(0)?;
-        if let Some(p) = last_t
+            terminal => {
+                rows.check_block(&previous)?;
+                let next_line = Some(rows.lineno + 1);
+                match terminal {
+                    BlockEnd::ReadError(e) => {
+                        return Err(err(path, next_line, format!("cannot read: {e}")));
+                    }
+                    BlockEnd::LineTooLong => return Err(err(path, next_line, line_too_long())),
+                    BlockEnd::Eof | BlockEnd::More => break,
+                }
+            }
+        }
+    }
+    if rows.acc.rows() == 0 {
+        return Err(err(path, Some(2), "no data rows after the header"));
+    }
+    Ok(rows.acc.finish(kind))
+}
+
+fn line_too_long() -> String {
+    format!("line longer than {MAX_LINE_BYTES} bytes: not a sensor row")
+}
+
+/// How a block read ended.
+enum BlockEnd {
+    /// More may follow.
+    More,
+    /// The end of the data.
+    Eof,
+    /// The unfinished last line is already longer than a line may be.
+    LineTooLong,
+    /// Reading failed after the block's bytes.
+    ReadError(std::io::Error),
+}
+
+/// A reader's bytes in blocks of whole lines (the unfinished last line carried over).
+struct BlockSource<R> {
+    reader: R,
+    /// `block + MAX_LINE_BYTES + 1` bytes: a block and the longest line carried over.
+    buf: Vec<u8>,
+    len: usize,
+    block: usize,
+}
+
+impl<R: Read> BlockSource<R> {
+    fn new(reader: R, block: usize) -> Self {
+        BlockSource {
+            reader,
+            buf: vec![0; block + MAX_LINE_BYTES + 1],
+            len: 0,
+            block,
+        }
+    }
+
+    /// Reads until the buffer holds a block, the data ends or reading fails. An
+    /// unfinished line already longer than a line may be ends the reading
+    /// ([`BlockEnd::LineTooLong`]): that line is refused whatever follows, before any
+    /// failure to read past it.
+    fn fill(&mut self) -> BlockEnd {
+        let mut end = BlockEnd::More;
+        // A block, ending after a line's end (or a full buffer: then a line too long).
+        while self.len < self.block
+            || (self.len < self.buf.len()
+                && memchr::memrchr(b'\n', &self.buf[..self.len]).is_none())
+        {
+            match self.reader.read(&mut self.buf[self.len..]) {
+                Ok(0) => return BlockEnd::Eof,
+                Ok(n) => self.len += n,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => {
+                    end = BlockEnd::ReadError(e);
+                    break;
+                }
+            }
+        }
+        if self.len - self.complete_len(&end) > MAX_LINE_BYTES {
+            return BlockEnd::LineTooLong;
+        }
+        end
+    }
+
+    /// The length of the buffer's whole lines: all of it at the end of the data, else up
+    /// to its last `\n`.
+    fn complete_len(&self, end: &BlockEnd) -> usize {
+        match end {
+            BlockEnd::Eof => self.len,
+            _ => memchr::memrchr(b'\n', &self.buf[..self.len]).map_or(0, |i| i + 1),
+        }
+    }
+
+    /// Drops the first `n` bytes, keeping the unfinished line.
+    fn consume(&mut self, n: usize) {
+        self.buf.copy_within(n..self.len, 0);
+        self.len -= n;
+    }
+}
+
+/// A block of lines parsed in chunks.
+#[derive(Default)]
+struct ParsedBlock {
+    chunks: Vec<parse::ParsedChunk>,
+    used: usize,
+}
+
+impl ParsedBlock {
+    /// Parses `region` (whole lines) in chunks cut at line ends, in parallel.
+    fn parse(&mut self, region: &[u8], min_chunk: usize) {
+        use rayon::prelude::*;
+        let want = (rayon::current_num_threads() * 4).clamp(1, region.len() / min_chunk + 1);
+        let mut slices: Vec<&[u8]> = Vec::with_capacity(want);
+        let mut rest = region;
+        for k in 0..want {
+            if rest.is_empty() {
+                break;
+            }
+            let target = rest.len() / (want - k);
+            let cut = if k + 1 == want {
+                rest.len()
+            } else {
+                memchr::memchr(b'\n', &rest[target..]).map_or(rest.len(), |i| target + i + 1)
+            };
+            slices.push(&rest[..cut]);
+            rest = &rest[cut..];
+        }
+        if self.chunks.len() < slices.len() {
+            self.chunks.resize_with(slices.len(), Default::default);
+        }
+        self.used = slices.len();
+        self.chunks[..slices.len()]
+            .par_iter_mut()
+            .zip(slices.par_iter())
+            .for_each(|(out, s)| parse::parse_chunk(s, MAX_LINE_BYTES, out));
+    }
+}
+
+/// The checks of each row against the previous one, and the reduction, in file order.
+struct RowChecker<'p> {
+    path: &'p Path,
+    /// Lines checked so far (the header is line 1).
+    lineno: u64,
+    acc: SegmentAccumulator,
+    last_t: Option<i64>,
+    last_seg: Option<(u64, [f64; 4])>,
+}
+
+impl RowChecker<'_> {
+    fn fail(&self, message: impl Into<String>) -> DatasetError {
+        err(self.path, Some(self.lineno), message)
+    }
+
+    /// The rows of a parsed block, then its first faulty line, if any.
+    fn check_block(&mut self, block: &ParsedBlock) -> Result<(), DatasetError> {
+        for chunk in &block.chunks[..block.used] {
+            for row in &chunk.rows {
+                self.lineno += 1;
+                self.check_stamp(row.t_ns)?;
+                self.check_segment(row.segment, row.pose)?;
+                self.check_cap(row.segment, row.used)?;
+                self.acc.stamp(row.t_ns);
+                self.acc.push(
+                    row.segment,
+                    row.pose,
+                    row.used,
+                    row.true_xyz.into(),
+                    row.meas_xyz.into(),
+                );
+            }
+            if let Some(f) = &chunk.fault {
+                self.lineno += 1;
+                // The order checks that come before the fault's column, then the fault.
+                if f.stage != FaultStage::BeforeStampOrder {
+                    self.check_stamp(f.t_ns)?;
+                }
+                if f.stage == FaultStage::BeforeSegmentCap {
+                    self.check_segment(f.segment, f.pose)?;
+                }
+                return Err(self.fail(f.message.clone()));
+            }
+        }
+        Ok(())
+    }
+
+    #[inline]
+    fn check_stamp(&mut self, t: i64) -> Result<(), DatasetError> {
+        if let Some(p) = self.last_t
             && t <= p
         {
-            return Err(err(
-                path,
-                Some(lineno),
-                format!("t_ns {t} does not increase (previous {p})"),
-            ));
+            return Err(self.fail(format!("t_ns {t} does not increase (previous {p})")));
         }
-        last_t = Some(t);
-        let seg = int(1)?;
-        if seg < 0 {
-            return Err(err(
-                path,
-                Some(lineno),
-                format!("column segment: {seg} is negative"),
-            ));
-        }
-        let seg = seg as u64;
-        let pose = [num(2)?, num(3)?, num(4)?, num(5)?];
-        match last_seg {
+        self.last_t = Some(t);
+        Ok(())
+    }
+
+    #[inline]
+    fn check_segment(&mut self, seg: u64, pose: [f64; 4]) -> Result<(), DatasetError> {
+        match self.last_seg {
             Some((s, _)) if seg < s => {
-                return Err(err(
-                    path,
-                    Some(lineno),
-                    format!("segment {seg} after segment {s}: segments must not decrease"),
-                ));
+                return Err(self.fail(format!(
+                    "segment {seg} after segment {s}: segments must not decrease"
+                )));
             }
             Some((s, p)) if seg == s && p != pose => {
-                return Err(err(
-                    path,
-                    Some(lineno),
-                    format!("the pose columns change inside segment {seg}"),
-                ));
+                return Err(self.fail(format!("the pose columns change inside segment {seg}")));
             }
             _ => {}
         }
-        last_seg = Some((seg, pose));
-        let used = match fields[6] {
-            "1" => true,
-            "0" => false,
-            other => {
-                return Err(err(
-                    path,
-                    Some(lineno),
-                    format!("column used: {other:?} must be 0 or 1"),
-                ));
-            }
-        };
-        let tr = recorded_truth(&fields, path, lineno)?;
-        let me = Vector3::new(num(10)?, num(11)?, num(12)?);
-        recorded_counts(&fields, path, lineno)?;
-        if used && acc.opens_segment(seg) && acc.segment_count() >= MAX_SEGMENTS {
-            return Err(err(
-                path,
-                Some(lineno),
-                format!(
-                    "segment {seg}: more than {MAX_SEGMENTS} segments with used rows, the most one file may hold"
-                ),
-            ));
-        }
-        acc.stamp(t);
-        acc.push(seg, pose, used, tr, me);
+        self.last_seg = Some((seg, pose));
+        Ok(())
     }
-    if acc.rows() == 0 {
-        return Err(err(path, Some(2), "no data rows after the header"));
-    }
-    Ok(acc.finish(kind))
-}
 
-/// `true_x, true_y, true_z` (fields 7..10) of a row: three finite numbers, or all three
-/// empty where the truth is unknown (an imported recording, docs/dataset.md), read as NaN.
-fn recorded_truth(fields: &[&str], path: &Path, lineno: u64) -> Result<Vector3<f64>, DatasetError> {
-    const NAMES: [&str; 3] = ["true_x", "true_y", "true_z"];
-    let cols = &fields[7..10];
-    if cols.iter().all(|f| f.is_empty()) {
-        return Ok(Vector3::repeat(f64::NAN));
-    }
-    let mut v = [0.0; 3];
-    for (i, f) in cols.iter().enumerate() {
-        v[i] = match f.parse::<f64>() {
-            Ok(x) if x.is_finite() => x,
-            Ok(x) => {
-                return Err(err(
-                    path,
-                    Some(lineno),
-                    format!("column {}: {x} is not finite", NAMES[i]),
-                ));
-            }
-            Err(_) if f.is_empty() => {
-                return Err(err(
-                    path,
-                    Some(lineno),
-                    format!(
-                        "column {}: empty while another true_* column is not: all three or none",
-                        NAMES[i]
-                    ),
-                ));
-            }
-            Err(_) => {
-                return Err(err(
-                    path,
-                    Some(lineno),
-                    format!("column {}: {f:?} is not a number", NAMES[i]),
-                ));
-            }
-        };
-    }
-    Ok(Vector3::from(v))
-}
-
-/// `raw_x, raw_y, raw_z` (fields 13..16) of a row: three integers, or all three empty
-/// where the counts are unknown (an imported recording).
-fn recorded_counts(fields: &[&str], path: &Path, lineno: u64) -> Result<(), DatasetError> {
-    const NAMES: [&str; 3] = ["raw_x", "raw_y", "raw_z"];
-    let cols = &fields[13..16];
-    if cols.iter().all(|f| f.is_empty()) {
-        return Ok(());
-    }
-    for (i, f) in cols.iter().enumerate() {
-        if f.parse::<i64>().is_err() {
-            return Err(err(
-                path,
-                Some(lineno),
-                if f.is_empty() {
-                    format!(
-                        "column {}: empty while another raw_* column is not: all three or none",
-                        NAMES[i]
-                    )
-                } else {
-                    format!("column {}: {f:?} is not an integer", NAMES[i])
-                },
-            ));
+    #[inline]
+    fn check_cap(&self, seg: u64, used: bool) -> Result<(), DatasetError> {
+        if used && self.acc.opens_segment(seg) && self.acc.segment_count() >= MAX_SEGMENTS {
+            return Err(self.fail(format!(
+                "segment {seg}: more than {MAX_SEGMENTS} segments with used rows, the most one file may hold"
+            )));
         }
+        Ok(())
     }
-    Ok(())
 }
 
 /// Reduces a sensor's rows, in file order, to the per-segment statistics of their used
@@ -784,6 +879,460 @@ impl SegmentAccumulator {
             segments: self.segments,
             longest_static: self.longest,
             stamps: self.stamps,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// The line-by-line reader this module had before the block reader (kept verbatim as
+    /// the reference: every message, line number and value must be the same).
+    /// `true_x, true_y, true_z` (fields 7..10) of a row: three finite numbers, or all three
+    /// empty where the truth is unknown (an imported recording, docs/dataset.md), read as NaN.
+    fn recorded_truth(fields: &[&str], path: &Path, lineno: u64) -> Result<Vector3<f64>, DatasetError> {
+        const NAMES: [&str; 3] = ["true_x", "true_y", "true_z"];
+        let cols = &fields[7..10];
+        if cols.iter().all(|f| f.is_empty()) {
+            return Ok(Vector3::repeat(f64::NAN));
+        }
+        let mut v = [0.0; 3];
+        for (i, f) in cols.iter().enumerate() {
+            v[i] = match f.parse::<f64>() {
+                Ok(x) if x.is_finite() => x,
+                Ok(x) => {
+                    return Err(err(
+                        path,
+                        Some(lineno),
+                        format!("column {}: {x} is not finite", NAMES[i]),
+                    ));
+                }
+                Err(_) if f.is_empty() => {
+                    return Err(err(
+                        path,
+                        Some(lineno),
+                        format!(
+                            "column {}: empty while another true_* column is not: all three or none",
+                            NAMES[i]
+                        ),
+                    ));
+                }
+                Err(_) => {
+                    return Err(err(
+                        path,
+                        Some(lineno),
+                        format!("column {}: {f:?} is not a number", NAMES[i]),
+                    ));
+                }
+            };
+        }
+        Ok(Vector3::from(v))
+    }
+
+    /// `raw_x, raw_y, raw_z` (fields 13..16) of a row: three integers, or all three empty
+    /// where the counts are unknown (an imported recording).
+    fn recorded_counts(fields: &[&str], path: &Path, lineno: u64) -> Result<(), DatasetError> {
+        const NAMES: [&str; 3] = ["raw_x", "raw_y", "raw_z"];
+        let cols = &fields[13..16];
+        if cols.iter().all(|f| f.is_empty()) {
+            return Ok(());
+        }
+        for (i, f) in cols.iter().enumerate() {
+            if f.parse::<i64>().is_err() {
+                return Err(err(
+                    path,
+                    Some(lineno),
+                    if f.is_empty() {
+                        format!(
+                            "column {}: empty while another raw_* column is not: all three or none",
+                            NAMES[i]
+                        )
+                    } else {
+                        format!("column {}: {f:?} is not an integer", NAMES[i])
+                    },
+                ));
+            }
+        }
+        Ok(())
+    }
+
+
+    fn reference_read(
+        mut reader: impl BufRead,
+        path: &Path,
+        kind: SensorKind,
+        keep_min_rows: Option<u64>,
+    ) -> Result<SensorData, DatasetError> {
+        let mut line = String::new();
+        let mut lineno: u64 = 0;
+        let mut next_line = |line: &mut String, lineno: &mut u64| -> Result<bool, DatasetError> {
+            line.clear();
+            *lineno += 1;
+            let mut buf = Vec::new();
+            let n = (&mut reader)
+                .take(MAX_LINE_BYTES as u64 + 1)
+                .read_until(b'\n', &mut buf)
+                .map_err(|e| err(path, Some(*lineno), format!("cannot read: {e}")))?;
+            if n == 0 {
+                return Ok(false);
+            }
+            if n > MAX_LINE_BYTES {
+                return Err(err(
+                    path,
+                    Some(*lineno),
+                    format!("line longer than {MAX_LINE_BYTES} bytes: not a sensor row"),
+                ));
+            }
+            let s = std::str::from_utf8(&buf)
+                .map_err(|_| err(path, Some(*lineno), "not UTF-8 text"))?;
+            line.push_str(s.trim_end_matches(['\n', '\r']));
+            Ok(true)
+        };
+        if !next_line(&mut line, &mut lineno)? {
+            return Err(err(path, Some(1), "empty file: expected the header"));
+        }
+        if line != HEADER {
+            return Err(err(
+                path,
+                Some(1),
+                format!("wrong header: expected exactly\n  {HEADER}"),
+            ));
+        }
+        let names: Vec<&str> = HEADER.split(',').collect();
+        let mut acc = match keep_min_rows {
+            Some(n) => SegmentAccumulator::keeping_longest(n),
+            None => SegmentAccumulator::default(),
+        };
+        let mut last_t: Option<i64> = None;
+        let mut last_seg: Option<(u64, [f64; 4])> = None;
+        while next_line(&mut line, &mut lineno)? {
+            if line.is_empty() {
+                return Err(err(path, Some(lineno), "empty line"));
+            }
+            let fields: Vec<&str> = line.split(',').collect();
+            if fields.len() != names.len() {
+                return Err(err(
+                    path,
+                    Some(lineno),
+                    format!("{} fields, expected {}", fields.len(), names.len()),
+                ));
+            }
+            let int = |i: usize| -> Result<i64, DatasetError> {
+                fields[i].parse::<i64>().map_err(|_| {
+                    err(
+                        path,
+                        Some(lineno),
+                        format!("column {}: {:?} is not an integer", names[i], fields[i]),
+                    )
+                })
+            };
+            let num = |i: usize| -> Result<f64, DatasetError> {
+                let v = fields[i].parse::<f64>().map_err(|_| {
+                    err(
+                        path,
+                        Some(lineno),
+                        format!("column {}: {:?} is not a number", names[i], fields[i]),
+                    )
+                })?;
+                if v.is_finite() {
+                    Ok(v)
+                } else {
+                    Err(err(
+                        path,
+                        Some(lineno),
+                        format!("column {}: {v} is not finite", names[i]),
+                    ))
+                }
+            };
+            let t = int(0)?;
+            if let Some(p) = last_t
+                && t <= p
+            {
+                return Err(err(
+                    path,
+                    Some(lineno),
+                    format!("t_ns {t} does not increase (previous {p})"),
+                ));
+            }
+            last_t = Some(t);
+            let seg = int(1)?;
+            if seg < 0 {
+                return Err(err(
+                    path,
+                    Some(lineno),
+                    format!("column segment: {seg} is negative"),
+                ));
+            }
+            let seg = seg as u64;
+            let pose = [num(2)?, num(3)?, num(4)?, num(5)?];
+            match last_seg {
+                Some((s, _)) if seg < s => {
+                    return Err(err(
+                        path,
+                        Some(lineno),
+                        format!("segment {seg} after segment {s}: segments must not decrease"),
+                    ));
+                }
+                Some((s, p)) if seg == s && p != pose => {
+                    return Err(err(
+                        path,
+                        Some(lineno),
+                        format!("the pose columns change inside segment {seg}"),
+                    ));
+                }
+                _ => {}
+            }
+            last_seg = Some((seg, pose));
+            let used = match fields[6] {
+                "1" => true,
+                "0" => false,
+                other => {
+                    return Err(err(
+                        path,
+                        Some(lineno),
+                        format!("column used: {other:?} must be 0 or 1"),
+                    ));
+                }
+            };
+            let tr = recorded_truth(&fields, path, lineno)?;
+            let me = Vector3::new(num(10)?, num(11)?, num(12)?);
+            recorded_counts(&fields, path, lineno)?;
+            if used && acc.opens_segment(seg) && acc.segment_count() >= MAX_SEGMENTS {
+                return Err(err(
+                    path,
+                    Some(lineno),
+                    format!(
+                        "segment {seg}: more than {MAX_SEGMENTS} segments with used rows, the most one file may hold"
+                    ),
+                ));
+            }
+            acc.stamp(t);
+            acc.push(seg, pose, used, tr, me);
+        }
+        if acc.rows() == 0 {
+            return Err(err(path, Some(2), "no data rows after the header"));
+        }
+        Ok(acc.finish(kind))
+    }
+
+    /// A small valid sensor file: `segments` segments of `rows` rows, some unused, the
+    /// values formatted as the writer formats them (ryu).
+    fn file(segments: u64, rows: u64, seed: u64) -> Vec<u8> {
+        let mut out = format!("{HEADER}\n");
+        let mut x = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut b = ryu::Buffer::new();
+        let mut t = 0i64;
+        for s in 0..segments {
+            let pose = [10.0 * s as f64, -30.0, 0.5 * s as f64, 0.0];
+            let tr = [next(), 0.25, 1.0];
+            for r in 0..rows {
+                t += 5_000_000;
+                out.push_str(&format!("{t},{s}"));
+                for v in pose {
+                    out.push(',');
+                    out.push_str(b.format(v));
+                }
+                out.push_str(if r == 0 { ",0" } else { ",1" });
+                for v in tr {
+                    out.push(',');
+                    out.push_str(b.format(v));
+                }
+                for k in 0..3 {
+                    let v = if k == 2 {
+                        (next() * 4096.0).round() / 4096.0
+                    } else {
+                        next() * 1e-3
+                    };
+                    out.push(',');
+                    out.push_str(b.format(v));
+                }
+                out.push_str(&format!(",{},-3,{}\n", r % 7, s));
+            }
+        }
+        out.into_bytes()
+    }
+
+    /// A reader that fails after `ok` bytes.
+    struct FailingAfter<'a> {
+        data: &'a [u8],
+        ok: usize,
+    }
+
+    impl Read for FailingAfter<'_> {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            if self.ok == 0 {
+                return Err(std::io::Error::other("device failed"));
+            }
+            let n = buf.len().min(self.ok).min(self.data.len());
+            if n == 0 {
+                return Ok(0);
+            }
+            buf[..n].copy_from_slice(&self.data[..n]);
+            self.data = &self.data[n..];
+            self.ok -= n;
+            Ok(n)
+        }
+    }
+
+    fn outcome(r: Result<SensorData, DatasetError>) -> String {
+        match r {
+            Ok(d) => format!("{d:?}"),
+            Err(e) => format!("error: {e}"),
+        }
+    }
+
+    /// The reference's and the block reader's outcomes on `data`.
+    fn both(
+        data: &[u8],
+        fail_after: Option<usize>,
+        sizes: BlockSizes,
+        keep: Option<u64>,
+    ) -> (String, String) {
+        let path = Path::new("accel.csv");
+        let kind = SensorKind::Accelerometer;
+        let ok = fail_after.unwrap_or(usize::MAX);
+        let old = reference_read(
+            std::io::BufReader::with_capacity(64, FailingAfter { data, ok }),
+            path,
+            kind,
+            keep,
+        );
+        let new = read_in_blocks(FailingAfter { data, ok }, path, kind, keep, sizes);
+        (outcome(old), outcome(new))
+    }
+
+    const TINY: BlockSizes = BlockSizes {
+        block: 97,
+        min_chunk: 31,
+    };
+
+    #[test]
+    fn good_files_read_as_before_whatever_the_block_size() {
+        for (segments, rows) in [(1, 1), (3, 40), (20, 200)] {
+            let data = file(segments, rows, segments);
+            let mid = BlockSizes {
+                block: 1000,
+                min_chunk: 100,
+            };
+            for sizes in [TINY, mid, BlockSizes::DEFAULT] {
+                for keep in [None, Some(5)] {
+                    let (old, new) = both(&data, None, sizes, keep);
+                    assert!(old.starts_with("SensorData"), "{old}");
+                    assert_eq!(old, new, "{sizes:?}");
+                }
+            }
+        }
+        // Windows line ends, a last line without its end, plus signs, long digits.
+        let text = String::from_utf8(file(2, 30, 9)).unwrap();
+        let variants = [
+            text.replace('\n', "\r\n"),
+            text.trim_end().to_string(),
+            text.replace(",-3,", ",+3,")
+                .replace(",0.25,", ",+0.25000000000000000000000,"),
+        ];
+        for v in variants {
+            let (old, new) = both(v.as_bytes(), None, TINY, Some(3));
+            assert!(old.starts_with("SensorData"), "{old}");
+            assert_eq!(old, new);
+        }
+    }
+
+    #[test]
+    fn the_same_result_for_one_and_two_threads() {
+        let data = file(40, 3000, 4); // about 12 MB: several blocks, many chunks
+        let read = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| {
+                    outcome(read_sensor_keeping(
+                        &data[..],
+                        Path::new("a.csv"),
+                        SensorKind::Gyroscope,
+                        Some(100),
+                    ))
+                })
+        };
+        let one = read(1);
+        assert!(one.starts_with("SensorData"), "{one}");
+        assert_eq!(one, read(2));
+        assert_eq!(one, read(3));
+    }
+
+    #[test]
+    fn edge_files_fail_as_before() {
+        let header = format!("{HEADER}\n");
+        let cases: Vec<Vec<u8>> = vec![
+            vec![],
+            b"\n".to_vec(),
+            header.clone().into_bytes(),
+            header.trim_end().as_bytes().to_vec(),
+            format!("{header}\n").into_bytes(),
+            format!("{header}\r\r\n").into_bytes(),
+            format!("{header}{}\n", "1".repeat(MAX_LINE_BYTES)).into_bytes(),
+            format!("{header}{}", "1".repeat(MAX_LINE_BYTES + 1)).into_bytes(),
+            format!("{header}{}", "1".repeat(MAX_LINE_BYTES)).into_bytes(),
+            [header.as_bytes(), b"1,0,\xff\n"].concat(),
+            [b"t_ns\xfe".as_slice(), b"\n"].concat(),
+            vec![b'x'; 3 * MAX_LINE_BYTES],
+        ];
+        for data in cases {
+            for sizes in [TINY, BlockSizes::DEFAULT] {
+                let (old, new) = both(&data, None, sizes, None);
+                assert!(old.starts_with("error"), "{old}");
+                assert_eq!(old, new);
+            }
+        }
+    }
+
+    /// Bytes that make (or break) rows: separators, line ends, signs, digits, letters.
+    const MUTATIONS: &[u8] = b",\n\r-+.eE0159x \xff";
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(3000))]
+
+        /// A good file with a few bytes replaced, inserted or deleted, or cut short, or
+        /// failing to read part-way: the same data or the same error (file, line,
+        /// message) as the reference reader, at any block size.
+        #[test]
+        fn broken_files_fail_as_before(
+            seed in 0u64..1000,
+            edits in prop::collection::vec(
+                (any::<prop::sample::Index>(), 0usize..3, prop::sample::select(MUTATIONS)),
+                1..4,
+            ),
+            cut in prop::option::of(any::<prop::sample::Index>()),
+            fail in prop::option::of(any::<prop::sample::Index>()),
+            block in 60usize..400,
+            min_chunk in 1usize..200,
+        ) {
+            let mut data = file(4, 12, seed);
+            for (at, op, byte) in edits {
+                let i = at.index(data.len());
+                match op {
+                    0 => data[i] = byte,
+                    1 => data.insert(i, byte),
+                    _ => {
+                        data.remove(i);
+                    }
+                }
+            }
+            if let Some(c) = cut {
+                data.truncate(c.index(data.len() + 1));
+            }
+            let fail_after = fail.map(|f| f.index(data.len() + 1));
+            let sizes = BlockSizes { block, min_chunk };
+            let (old, new) = both(&data, fail_after, sizes, Some(4));
+            prop_assert_eq!(old, new);
         }
     }
 }
