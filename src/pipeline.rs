@@ -5,7 +5,7 @@
 
 use crate::dataset::atomic::{DestinationError, StagedDir};
 use crate::dataset::manifest::Manifest;
-use crate::dataset::{self, SensorFileWriter, euroc, manifest_of, mcap, read};
+use crate::dataset::{self, Compression, SensorFileWriter, euroc, manifest_of, mcap, read};
 use crate::generate;
 use crate::scenario::{Loaded, SensorKind};
 use crate::sensor::SensorTruth;
@@ -29,10 +29,9 @@ pub struct Written {
 pub struct Exports {
     /// Also write the ROS 2 bag `imu.mcap` ([`mcap::write`]).
     pub mcap: Option<mcap::McapOptions>,
+    /// How the sensor files are stored (`accel.csv` or `accel.csv.zst`).
+    pub compression: Compression,
 }
-
-/// How often [`write_into_with_progress`] reports: every this many rows.
-pub const PROGRESS_EVERY: u64 = 1 << 14;
 
 /// Simulates every sensor of a scenario into `dir` (which must exist and be empty):
 /// the CSV files first, the manifest last.
@@ -40,37 +39,49 @@ pub fn write_into(loaded: &Loaded, dir: &Path) -> Result<Written, DestinationErr
     write_into_with_progress(loaded, dir, &|_, _| {})
 }
 
+/// Rows simulated per batch: one batch is formatted and written while the next is
+/// simulated (about 8 MB of rows and 10 MB of text in flight each).
+pub const BATCH_ROWS: usize = 1 << 16;
+
 /// Simulates one sensor into its CSV file; returns its rows. `done` counts rows over all
 /// sensors.
+///
+/// A pipeline over the threads of the pool: batch `i + 1` is simulated (serially: the drift
+/// and noise streams run through the record) while batch `i` is formatted in parts in
+/// parallel and written, with `rayon::join`, so that a thread done with its side steals
+/// formatting work. The file's bytes are those of formatting every row in order, whatever
+/// the thread count (one thread runs the two sides one after the other).
 fn write_sensor(
     loaded: &Loaded,
     kind: SensorKind,
     truth: &SensorTruth,
     path: &Path,
+    compression: Compression,
     done: &AtomicU64,
     progress: &(dyn Fn(SensorKind, u64) + Sync),
 ) -> Result<u64, DestinationError> {
-    let mut file = SensorFileWriter::create(path)?;
-    generate::simulate(&loaded.scenario, kind, truth, |row| {
-        file.push(row)?;
-        if file.rows().is_multiple_of(PROGRESS_EVERY) {
-            progress(
-                kind,
-                done.fetch_add(PROGRESS_EVERY, Ordering::Relaxed) + PROGRESS_EVERY,
-            );
-        }
-        Ok(())
-    })?;
-    let n = file.finish()?;
-    progress(
-        kind,
-        done.fetch_add(n % PROGRESS_EVERY, Ordering::Relaxed) + n % PROGRESS_EVERY,
-    );
-    Ok(n)
+    let zstd_workers = rayon::current_num_threads() as u32;
+    let mut file = SensorFileWriter::create(path, compression, zstd_workers)?;
+    let mut run = generate::SensorRun::new(&loaded.scenario, kind, truth);
+    let mut current = Vec::with_capacity(BATCH_ROWS);
+    let mut next = Vec::with_capacity(BATCH_ROWS);
+    run.fill(&mut current, BATCH_ROWS);
+    while !current.is_empty() {
+        next.clear();
+        let (_, written) = rayon::join(
+            || run.fill(&mut next, BATCH_ROWS),
+            || file.push_batch(&current),
+        );
+        written?;
+        let n = current.len() as u64;
+        progress(kind, done.fetch_add(n, Ordering::Relaxed) + n);
+        std::mem::swap(&mut current, &mut next);
+    }
+    file.finish()
 }
 
-/// [`write_into`], calling `progress(sensor, rows written so far over all sensors)` every
-/// [`PROGRESS_EVERY`] rows and after each sensor. The sensors' files are written in
+/// [`write_into`], calling `progress(sensor, rows written so far over all sensors)` after
+/// every batch of [`BATCH_ROWS`] rows (and the last, shorter one) of each sensor. The sensors' files are written in
 /// parallel (each from its own streams, so the bytes do not depend on the threads).
 pub fn write_into_with_progress(
     loaded: &Loaded,
@@ -90,6 +101,9 @@ pub fn write_into_with_exports(
     let scn = &loaded.scenario;
     let done = AtomicU64::new(0);
     let (mut manifest, truths) = manifest_of(loaded);
+    for (kind, name) in manifest.files.iter_mut() {
+        *name = exports.compression.file_name(*kind);
+    }
     let counts: Vec<Result<(SensorKind, u64), DestinationError>> = truths
         .par_iter()
         .map(|(kind, truth)| {
@@ -97,7 +111,8 @@ pub fn write_into_with_exports(
                 loaded,
                 *kind,
                 truth,
-                &dir.join(kind.file_name()),
+                &dir.join(exports.compression.file_name(*kind)),
+                exports.compression,
                 &done,
                 progress,
             )?;

@@ -196,6 +196,7 @@ pub fn validate(args: &ValidateArgs) -> CmdResult {
             quiet: true,
             euroc: false,
             mcap: Default::default(),
+            compress: None,
         };
         let loaded = load(&sim)?;
         let tmp = std::env::temp_dir().join(format!(

@@ -1,7 +1,7 @@
 //! `imubench generate`: scenario -> dataset.
 
 use super::{CmdResult, presets};
-use crate::dataset::{atomic, mcap};
+use crate::dataset::{Compression, atomic, mcap};
 use crate::pipeline;
 use crate::scenario::{self, Loaded};
 use clap::Args;
@@ -45,6 +45,26 @@ pub struct SimArgs {
     #[command(flatten)]
     /// The ROS 2 bag flags.
     pub mcap: McapArgs,
+    /// Store the sensor files compressed: `zstd` writes accel.csv.zst / gyro.csv.zst (one zstd frame each).
+    #[arg(long, value_name = "CODEC", value_enum)]
+    pub compress: Option<CompressArg>,
+}
+
+/// The codecs `--compress` takes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum CompressArg {
+    /// zstd, level 3, multithreaded.
+    Zstd,
+}
+
+impl SimArgs {
+    /// How the sensor files are stored.
+    pub fn compression(&self) -> Compression {
+        match self.compress {
+            None => Compression::None,
+            Some(CompressArg::Zstd) => Compression::Zstd,
+        }
+    }
 }
 
 /// `--mcap`, `--topic`, `--frame-id`.
@@ -75,7 +95,10 @@ impl Default for McapArgs {
 /// EuRoC file does), a valid ROS 2 topic and a printable frame id.
 pub fn exports(args: &SimArgs, loaded: &Loaded) -> anyhow::Result<pipeline::Exports> {
     if !args.mcap.mcap {
-        return Ok(pipeline::Exports::default());
+        return Ok(pipeline::Exports {
+            compression: args.compression(),
+            ..Default::default()
+        });
     }
     if let Some(why) = loaded.scenario.euroc_problem() {
         anyhow::bail!(
@@ -94,6 +117,7 @@ pub fn exports(args: &SimArgs, loaded: &Loaded) -> anyhow::Result<pipeline::Expo
             topic: args.mcap.topic.clone(),
             frame_id: args.mcap.frame_id.clone(),
         }),
+        compression: args.compression(),
     })
 }
 
@@ -187,7 +211,7 @@ pub fn run(args: &GenerateArgs) -> CmdResult {
             println!(
                 "{}: {rows} rows over {segments} segments -> {}",
                 kind.key(),
-                dest.join(kind.file_name()).display()
+                dest.join(exports.compression.file_name(*kind)).display()
             );
         }
         if exports.mcap.is_some() {

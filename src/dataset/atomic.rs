@@ -49,6 +49,8 @@ pub const DATASET_NAMES: &[&str] = &[
     "manifest.json",
     "accel.csv",
     "gyro.csv",
+    "accel.csv.zst",
+    "gyro.csv.zst",
     "euroc",
     "imu.mcap",
     "report.json",

@@ -55,46 +55,119 @@ fn write_err(path: &Path) -> impl Fn(std::io::Error) -> DestinationError + '_ {
     }
 }
 
+/// How a sensor file is stored on disk.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Compression {
+    /// Plain CSV (`accel.csv`).
+    #[default]
+    None,
+    /// One zstd frame holding the CSV (`accel.csv.zst`), as `zstd -d` or pandas read it.
+    Zstd,
+}
+
+impl Compression {
+    /// The zstd level: the library's default (3), the speed/size balance it recommends.
+    pub const ZSTD_LEVEL: i32 = 3;
+
+    /// The file name of sensor `kind`'s file stored this way.
+    pub fn file_name(self, kind: SensorKind) -> String {
+        match self {
+            Compression::None => kind.file_name().to_string(),
+            Compression::Zstd => format!("{}.zst", kind.file_name()),
+        }
+    }
+}
+
+/// Where the formatted bytes go.
+enum Sink {
+    Plain(std::fs::File),
+    Zstd(Box<zstd::stream::write::Encoder<'static, std::fs::File>>),
+}
+
+impl Sink {
+    fn write_all(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        match self {
+            Sink::Plain(f) => f.write_all(bytes),
+            Sink::Zstd(z) => z.write_all(bytes),
+        }
+    }
+}
+
 /// Writes one sensor's CSV file from the rows it is handed, in order: the header first,
-/// then one line per [`SensorFileWriter::push`].
+/// then one line per row of each [`SensorFileWriter::push_batch`].
 pub struct SensorFileWriter {
     path: std::path::PathBuf,
-    file: std::fs::File,
-    buf: Vec<u8>,
-    formatter: csv::RowWriter,
+    sink: Sink,
+    /// One text buffer per part of a batch, kept from batch to batch (no fresh pages to
+    /// fault in for every batch).
+    parts: Vec<Vec<u8>>,
     rows: u64,
 }
 
-impl SensorFileWriter {
-    /// Rows are formatted straight into one buffer, written out when it holds this much
-    /// (no per-row copy through a line and a `BufWriter`).
-    const WRITE_AT: usize = 1 << 20;
+/// Rows per part of a batch: the unit of parallel formatting (about 0.7 MB of text, so a
+/// batch splits into enough parts to balance two or more threads).
+const FORMAT_PART_ROWS: usize = 1 << 12;
 
-    /// Creates (or truncates) the file at `path`.
-    pub fn create(path: &Path) -> Result<Self, DestinationError> {
+thread_local! {
+    /// Each thread's formatter: its caches survive from part to part, and the bytes never
+    /// depend on what they hold ([`csv::RowWriter`]).
+    static ROW_WRITER: std::cell::RefCell<csv::RowWriter> =
+        std::cell::RefCell::new(csv::RowWriter::default());
+}
+
+impl SensorFileWriter {
+    /// Creates (or truncates) the file at `path`, stored as `compression` says. A zstd file
+    /// is compressed by `zstd_workers` worker threads of the library's own (0: in the
+    /// caller's thread); its bytes are the same for any number of workers >= 1.
+    pub fn create(
+        path: &Path,
+        compression: Compression,
+        zstd_workers: u32,
+    ) -> Result<Self, DestinationError> {
         let file = std::fs::File::create(path).map_err(write_err(path))?;
-        let mut buf = Vec::with_capacity(Self::WRITE_AT + 512);
-        buf.extend_from_slice(csv::HEADER.as_bytes());
-        buf.push(b'\n');
+        let mut sink = match compression {
+            Compression::None => Sink::Plain(file),
+            Compression::Zstd => {
+                let mut z = zstd::stream::write::Encoder::new(file, Compression::ZSTD_LEVEL)
+                    .map_err(write_err(path))?;
+                z.include_checksum(true).map_err(write_err(path))?;
+                z.multithread(zstd_workers).map_err(write_err(path))?;
+                Sink::Zstd(Box::new(z))
+            }
+        };
+        let mut header = csv::HEADER.as_bytes().to_vec();
+        header.push(b'\n');
+        sink.write_all(&header).map_err(write_err(path))?;
         Ok(SensorFileWriter {
             path: path.to_path_buf(),
-            file,
-            buf,
-            formatter: csv::RowWriter::default(),
+            sink,
+            parts: Vec::new(),
             rows: 0,
         })
     }
 
-    /// Appends one row.
-    pub fn push(&mut self, row: &Row) -> Result<(), DestinationError> {
-        self.formatter.push(&mut self.buf, row);
-        self.rows += 1;
-        if self.buf.len() >= Self::WRITE_AT {
-            self.file
-                .write_all(&self.buf)
-                .map_err(write_err(&self.path))?;
-            self.buf.clear();
+    /// Appends a batch of rows: formatted in parts in parallel (rayon), written in order,
+    /// so the bytes are those of formatting the rows one after the other.
+    pub fn push_batch(&mut self, rows: &[Row]) -> Result<(), DestinationError> {
+        use rayon::prelude::*;
+        let n_parts = rows.len().div_ceil(FORMAT_PART_ROWS);
+        if self.parts.len() < n_parts {
+            self.parts.resize_with(n_parts, Vec::new);
         }
+        rows.par_chunks(FORMAT_PART_ROWS)
+            .zip(self.parts[..n_parts].par_iter_mut())
+            .for_each(|(chunk, text)| {
+                text.clear();
+                ROW_WRITER.with_borrow_mut(|w| {
+                    for row in chunk {
+                        w.push(text, row);
+                    }
+                });
+            });
+        for text in &self.parts[..n_parts] {
+            self.sink.write_all(text).map_err(write_err(&self.path))?;
+        }
+        self.rows += rows.len() as u64;
         Ok(())
     }
 
@@ -103,11 +176,14 @@ impl SensorFileWriter {
         self.rows
     }
 
-    /// Writes out what is buffered; returns the number of rows.
-    pub fn finish(mut self) -> Result<u64, DestinationError> {
-        self.file
-            .write_all(&self.buf)
-            .map_err(write_err(&self.path))?;
+    /// Writes out what is buffered (ends the zstd frame); returns the number of rows.
+    pub fn finish(self) -> Result<u64, DestinationError> {
+        match self.sink {
+            Sink::Plain(_) => {}
+            Sink::Zstd(z) => {
+                z.finish().map_err(write_err(&self.path))?;
+            }
+        }
         Ok(self.rows)
     }
 }

@@ -83,6 +83,62 @@ fn open_regular_to(path: &Path, verb: &str) -> Result<std::fs::File, DatasetErro
     std::fs::File::open(path).map_err(cannot)
 }
 
+/// A sensor file opened for reading: plain CSV, or a `.zst` one decompressed on the fly.
+pub enum SensorFile {
+    /// `accel.csv`.
+    Plain(std::fs::File),
+    /// `accel.csv.zst`: the zstd frame(s) of the CSV, decompressed as it is read. A
+    /// truncated or corrupt frame is a read error (`cannot read: ...` at the line reached).
+    Zstd(Box<zstd::stream::read::Decoder<'static, std::io::BufReader<std::fs::File>>>),
+}
+
+impl Read for SensorFile {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        match self {
+            SensorFile::Plain(f) => f.read(buf),
+            SensorFile::Zstd(z) => z.read(buf),
+        }
+    }
+}
+
+/// The compressed twin of a sensor file's name: `accel.csv` <-> `accel.csv.zst`.
+pub fn compressed_twin(name: &str) -> String {
+    match name.strip_suffix(".zst") {
+        Some(plain) => plain.to_string(),
+        None => format!("{name}.zst"),
+    }
+}
+
+/// Opens the sensor file `path` ([`open_regular`]): a name ending in `.zst` is read
+/// through a zstd decoder. A directory holding both `accel.csv` and `accel.csv.zst` is
+/// refused, as it is ambiguous which one the dataset is.
+pub fn open_sensor_file(path: &Path) -> Result<SensorFile, DatasetError> {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let twin = path.with_file_name(compressed_twin(&name));
+    if std::fs::symlink_metadata(&twin).is_ok() {
+        return Err(err(
+            path,
+            None,
+            format!(
+                "{} is also there: a dataset holds a sensor's file either plain or compressed, \
+                 not both (remove one)",
+                twin.display()
+            ),
+        ));
+    }
+    let file = open_regular(path)?;
+    if name.ends_with(".zst") {
+        let decoder = zstd::stream::read::Decoder::new(file)
+            .map_err(|e| err(path, None, format!("cannot open as zstd: {e}")))?;
+        Ok(SensorFile::Zstd(Box::new(decoder)))
+    } else {
+        Ok(SensorFile::Plain(file))
+    }
+}
+
 /// Reads a whole regular UTF-8 file of at most `max_bytes` bytes.
 pub fn read_small_text(path: &Path, max_bytes: u64) -> Result<String, DatasetError> {
     use std::io::Read;
@@ -302,7 +358,7 @@ pub fn read_dataset_staged(dir: &Path) -> Result<Dataset, DatasetError> {
         // Ten minutes of one steady segment make an Allan record (where the rate is known).
         let keep = rate_hz(&manifest, &scenario, kind).map(|r| (ALLAN_MIN_S * r).ceil() as u64);
         let path = dir.join(name);
-        let file = open_regular(&path)?;
+        let file = open_sensor_file(&path)?;
         let reader = std::io::BufReader::with_capacity(1 << 20, file);
         sensors.push(read_sensor_keeping(reader, &path, kind, keep)?);
     }
@@ -336,7 +392,7 @@ pub fn read_dataset_staged(dir: &Path) -> Result<Dataset, DatasetError> {
 
 /// Reads one sensor CSV, checking the contract on every line.
 pub fn read_sensor(path: &Path, kind: SensorKind) -> Result<SensorData, DatasetError> {
-    let file = open_regular(path)?;
+    let file = open_sensor_file(path)?;
     read_sensor_from(std::io::BufReader::with_capacity(1 << 20, file), path, kind)
 }
 
