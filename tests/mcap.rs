@@ -317,6 +317,7 @@ fn a_bag_that_fails_midway_leaves_no_dataset_behind() {
             topic: "/imu0".into(),
             frame_id: "a\0b".into(),
         }),
+        ..Default::default()
     };
     let err = imubench::pipeline::write_dataset_with_exports(&loaded, &dest, &exports, &|_, _| {})
         .unwrap_err();
@@ -327,6 +328,7 @@ fn a_bag_that_fails_midway_leaves_no_dataset_behind() {
     // The same request with a valid id writes the whole directory.
     let exports = imubench::pipeline::Exports {
         mcap: Some(bag::McapOptions::default()),
+        ..Default::default()
     };
     imubench::pipeline::write_dataset_with_exports(&loaded, &dest, &exports, &|_, _| {}).unwrap();
     assert!(dest.join("imu.mcap").exists() && dest.join("manifest.json").exists());

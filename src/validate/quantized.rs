@@ -19,7 +19,81 @@ pub struct Moments {
 }
 
 /// The moments of `adc(y + n)`, `n ~ N(0, sigma^2)`, rails included.
+///
+/// A pure function of its arguments' bits, remembered per thread ([`MEMO_ENTRIES`]): the
+/// trials of one sweep setting ask for the same levels and noise segment after segment
+/// (the prediction depends on the truth, not on the draws), and a remembered answer is
+/// the same bits as a fresh one.
 pub fn moments(adc: &Adc, y: f64, sigma: f64) -> Moments {
+    let key = MemoKey {
+        range: adc.range.to_bits(),
+        lsb: adc.lsb.to_bits(),
+        truncate: adc.rounding == Rounding::Truncate,
+        y: y.to_bits(),
+        sigma: sigma.to_bits(),
+    };
+    MEMO.with_borrow_mut(|memo| {
+        if let Some(m) = memo.get(&key) {
+            return *m;
+        }
+        let m = compute_moments(adc, y, sigma);
+        if memo.len() >= MEMO_ENTRIES {
+            memo.clear();
+        }
+        memo.insert(key, m);
+        m
+    })
+}
+
+/// The most answers [`moments`] remembers per thread (about 2 MB, so that the memo stays
+/// in cache: a lookup that misses the cache costs as much as a short sum); past it the memo
+/// starts afresh. A 595-segment setting asks for 12 495 (3 axes, 7 Hermite nodes).
+pub const MEMO_ENTRIES: usize = 1 << 15;
+
+/// The bits [`moments`] depends on (`bits` and the rounding fix the rest of the converter).
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+struct MemoKey {
+    range: u64,
+    lsb: u64,
+    truncate: bool,
+    y: u64,
+    sigma: u64,
+}
+
+/// A multiply-rotate hash of the key's words (the FxHash step): the keys are not chosen by
+/// an adversary, and SipHash would cost more than a short sum of levels.
+#[derive(Default)]
+struct WordHasher(u64);
+
+impl std::hash::Hasher for WordHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.write_u64(u64::from(*b));
+        }
+    }
+    fn write_u8(&mut self, v: u8) {
+        self.write_u64(u64::from(v));
+    }
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+}
+
+type Memo = std::collections::HashMap<
+    MemoKey,
+    Moments,
+    std::hash::BuildHasherDefault<WordHasher>,
+>;
+
+thread_local! {
+    static MEMO: std::cell::RefCell<Memo> = std::cell::RefCell::new(Memo::default());
+}
+
+/// [`moments`] computed afresh.
+fn compute_moments(adc: &Adc, y: f64, sigma: f64) -> Moments {
     if sigma <= 0.0 {
         return Moments {
             mean: adc.value(adc.count(y)),
@@ -55,19 +129,23 @@ fn summed_moments(
     let c_max = adc.count(adc.range);
     let (lo_c, hi_c) = (*levels.start(), *levels.end());
     let mut probs = Vec::with_capacity((hi_c - lo_c + 1) as usize);
+    // Level c's upper edge is level c + 1's lower edge, the same bits (`c + 1.0` is exact
+    // for any count), so each edge's CDF is evaluated once and handed on.
+    let mut cdf_lower = normal_cdf(if lo_c == c_min {
+        f64::NEG_INFINITY
+    } else {
+        ((lo_c as f64 - offset) * lsb - y) / sigma
+    });
     for c in lo_c..=hi_c {
-        let lower = if c == c_min {
-            f64::NEG_INFINITY
-        } else {
-            ((c as f64 - offset) * lsb - y) / sigma
-        };
         let upper = if c == c_max {
             f64::INFINITY
         } else {
             ((c as f64 + 1.0 - offset) * lsb - y) / sigma
         };
-        let p = (normal_cdf(upper) - normal_cdf(lower)).max(0.0);
+        let cdf_upper = normal_cdf(upper);
+        let p = (cdf_upper - cdf_lower).max(0.0);
         probs.push((adc.value(c), p));
+        cdf_lower = cdf_upper;
     }
     let total: f64 = probs.iter().map(|(_, p)| p).sum();
     let mean = probs.iter().map(|(v, p)| v * p).sum::<f64>() / total;
