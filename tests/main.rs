@@ -15,6 +15,7 @@ mod determinism;
 mod error_model;
 mod figures;
 mod fuzz_regressions;
+mod generation;
 mod golden;
 mod ideal;
 mod independent_reader;
