@@ -72,7 +72,8 @@ fn a_resumed_run_hands_out_the_rows_of_one_uninterrupted_run() {
     let text = crate::common::preset("thesis-iphone4-gyro");
     let loaded = load(&text, &[]);
     let (rows, truth) = simulate(&loaded, SensorKind::Gyroscope);
-    let mut run = imubench::generate::SensorRun::new(&loaded.scenario, SensorKind::Gyroscope, &truth);
+    let mut run =
+        imubench::generate::SensorRun::new(&loaded.scenario, SensorKind::Gyroscope, &truth);
     let mut resumed = Vec::new();
     // Batch sizes that do not divide a segment: 1, 7, 1000, ...
     for size in [1usize, 7, 1000, 3, 65_536].iter().cycle() {
@@ -107,7 +108,10 @@ fn zstd_files_hold_the_plain_bytes_in_one_frame_the_same_for_any_thread_count() 
         assert_eq!(manifest["files"]["accelerometer"], "accel.csv.zst");
         compressed.push(z);
     }
-    assert!(compressed[0] == compressed[1], "zstd bytes depend on the threads");
+    assert!(
+        compressed[0] == compressed[1],
+        "zstd bytes depend on the threads"
+    );
     // One frame: a reader that stops after the first frame (as python-zstandard's
     // default stream reader does) still sees the whole file.
     let mut dec = zstd::stream::read::Decoder::new(&compressed[0][..])
@@ -120,7 +124,11 @@ fn zstd_files_hold_the_plain_bytes_in_one_frame_the_same_for_any_thread_count() 
 
 fn report_json(dir: &Path) -> serde_json::Value {
     let (code, _, stderr) = imubench(&["analyze", dir.to_str().unwrap(), "--quiet"], dir);
-    assert!(code == 0 || code == 1, "analyze {}: {stderr}", dir.display());
+    assert!(
+        code == 0 || code == 1,
+        "analyze {}: {stderr}",
+        dir.display()
+    );
     serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap()
 }
 
@@ -130,7 +138,12 @@ fn a_compressed_dataset_analyzes_and_exports_as_the_plain_one() {
     let tmp = tempfile::tempdir().unwrap();
     let (plain, zst) = (tmp.path().join("plain"), tmp.path().join("zst"));
     crate::common::generate_cli(&golden, &plain, &["--euroc"], tmp.path());
-    crate::common::generate_cli(&golden, &zst, &["--euroc", "--compress", "zstd"], tmp.path());
+    crate::common::generate_cli(
+        &golden,
+        &zst,
+        &["--euroc", "--compress", "zstd"],
+        tmp.path(),
+    );
     let euroc = |d: &Path| std::fs::read(d.join("euroc/imu0/data.csv")).unwrap();
     assert!(euroc(&plain) == euroc(&zst));
     let mut a = report_json(&plain);
@@ -188,7 +201,10 @@ fn damaged_or_ambiguous_zstd_files_exit_2_naming_the_file() {
     std::fs::write(zst.join("accel.csv"), zstd::decode_all(&good[..]).unwrap()).unwrap();
     let (code, _, stderr) = analyze(&zst);
     assert_eq!(code, 2, "{stderr}");
-    assert!(stderr.contains("accel.csv.zst") && stderr.contains("not both"), "{stderr}");
+    assert!(
+        stderr.contains("accel.csv.zst") && stderr.contains("not both"),
+        "{stderr}"
+    );
     // Size: the intact file alone analyzes.
     std::fs::remove_file(zst.join("accel.csv")).unwrap();
     let (code, _, stderr) = analyze(&zst);
@@ -202,7 +218,11 @@ fn euroc_reference(dir: &Path, gravity: f64) -> Result<Vec<u8>, String> {
     for row in euroc::pairs(dir, gravity).map_err(|e| e.to_string())? {
         let row = row.map_err(|e| e.to_string())?;
         out.extend_from_slice(i.format(row.t_ns).as_bytes());
-        for v in row.angular_velocity_radps.into_iter().chain(row.specific_force_mps2) {
+        for v in row
+            .angular_velocity_radps
+            .into_iter()
+            .chain(row.specific_force_mps2)
+        {
             out.push(b',');
             out.extend_from_slice(f.format(v).as_bytes());
         }
@@ -248,7 +268,12 @@ fn the_euroc_export_reads_odd_files_as_the_line_reader_does() {
         (
             "long and repeated fields",
             format!("h\n{}\n{}\n{}\n", row(0, long), row(1, "0.5"), row(2, long)),
-            format!("h\n{}\n{}\n{}\n", row(0, "0.5"), row(1, long), row(2, "0.5")),
+            format!(
+                "h\n{}\n{}\n{}\n",
+                row(0, "0.5"),
+                row(1, long),
+                row(2, "0.5")
+            ),
         ),
         ("headers only", "h\n".into(), "h\n".into()),
         ("empty files", String::new(), String::new()),
@@ -298,6 +323,9 @@ fn the_euroc_export_reads_odd_files_as_the_line_reader_does() {
         std::fs::write(dir.join("gyro.csv"), &gyro).unwrap();
         let err = written_euroc(&dir, 9.81).unwrap_err();
         assert!(err.contains(names), "{what}: {err}");
-        assert!(euroc_reference(&dir, 9.81).is_err(), "{what}: the reference accepts it");
+        assert!(
+            euroc_reference(&dir, 9.81).is_err(),
+            "{what}: the reference accepts it"
+        );
     }
 }

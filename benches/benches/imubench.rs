@@ -138,7 +138,7 @@ fn thesis_statistics(c: &mut Criterion) {
         let segments: usize = ds.sensors.iter().map(|s| s.segments.len()).sum();
         g.throughput(Throughput::Elements(segments as u64));
         g.bench_function(name, |b| {
-            b.iter(|| imubench::report::build(black_box(&ds), 0.99).unwrap())
+            b.iter(|| imubench::analysis::analyze(black_box(&ds), 0.99).unwrap())
         });
     }
     g.finish();
@@ -159,6 +159,75 @@ fn euroc_writing(c: &mut Criterion) {
     g.finish();
 }
 
+/// Issue 17: a one-sensor dataset written to disk (accelerometer, every term, 1000 s at
+/// 200 Hz) on a pool of 1 and of 2 threads: the batch pipeline's speed-up is the ratio.
+fn one_sensor_generation(c: &mut Criterion) {
+    let loaded = hold(1000.0, ACCEL_ALL);
+    let tmp = tempfile::tempdir().unwrap();
+    let mut g = c.benchmark_group("generate_one_sensor");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(200_000));
+    for threads in [1usize, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let dir = tmp.path().join(format!("t{threads}"));
+        g.bench_function(format!("threads_{threads}"), |b| {
+            b.iter(|| {
+                let _ = std::fs::remove_dir_all(&dir);
+                std::fs::create_dir(&dir).unwrap();
+                pool.install(|| imubench::pipeline::write_into(&loaded, &dir).unwrap())
+            })
+        });
+    }
+    g.finish();
+}
+
+/// Issue 17: EuRoC export of 200 000 paired rows (1000 s at 200 Hz, both sensors).
+fn euroc_writing_large(c: &mut Criterion) {
+    let loaded = hold(1000.0, &format!("{ACCEL_ALL}{GYRO_ALL}"));
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("d");
+    imubench::pipeline::write_dataset(&loaded, &dir).unwrap();
+    let mut g = c.benchmark_group("euroc");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(200_000));
+    g.bench_function("write_200k_rows", |b| {
+        b.iter(|| imubench::dataset::euroc::write(&dir, 9.81).unwrap())
+    });
+    g.finish();
+}
+
+/// Issue 17: `--compress zstd` against plain CSV, writing and reading back 200 000 rows
+/// per sensor (both sensors, 1000 s at 200 Hz): rows per second over both sensors.
+fn zstd_files(c: &mut Criterion) {
+    use imubench::dataset::Compression;
+    let loaded = hold(1000.0, &format!("{ACCEL_ALL}{GYRO_ALL}"));
+    let tmp = tempfile::tempdir().unwrap();
+    let mut g = c.benchmark_group("compression");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(400_000));
+    for (name, compression) in [("plain", Compression::None), ("zstd", Compression::Zstd)] {
+        let exports = imubench::pipeline::Exports {
+            compression,
+            ..Default::default()
+        };
+        let dir = tmp.path().join(name);
+        g.bench_function(format!("write_{name}"), |b| {
+            b.iter(|| {
+                let _ = std::fs::remove_dir_all(&dir);
+                imubench::pipeline::write_dataset_with_exports(&loaded, &dir, &exports, &|_, _| {})
+                    .unwrap()
+            })
+        });
+        g.bench_function(format!("read_{name}"), |b| {
+            b.iter(|| imubench::dataset::read::read_dataset(&dir).unwrap())
+        });
+    }
+    g.finish();
+}
+
 /// One sweep unit (simulate in memory, report, metrics) of the `whatif-bits` settings.
 fn sweep_unit(c: &mut Criterion) {
     let path = format!(
@@ -168,6 +237,7 @@ fn sweep_unit(c: &mut Criterion) {
     let text = std::fs::read_to_string(&path).unwrap();
     let req = imubench::sweep::Request {
         sets: vec![],
+        seed: None,
         vary: vec![],
         trials: Some(1),
         metrics: vec![],
@@ -194,7 +264,13 @@ criterion_group!(
     euroc_writing,
     sweep_unit
 );
-criterion_main!(benches, allan_benches);
+criterion_group!(
+    issue17_benches,
+    one_sensor_generation,
+    euroc_writing_large,
+    zstd_files
+);
+criterion_main!(benches, allan_benches, issue17_benches);
 
 fn allan(c: &mut Criterion) {
     let mut g = c.benchmark_group("allan_octave");

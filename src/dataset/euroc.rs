@@ -79,9 +79,8 @@ pub struct Pairs {
 pub fn pairs(dir: &Path, gravity_mps2: f64) -> Result<Pairs, DestinationError> {
     let accel_path = stored_sensor_path(dir, SensorKind::Accelerometer);
     let gyro_path = stored_sensor_path(dir, SensorKind::Gyroscope);
-    let open = |p: &Path| {
-        open_stored(p).map(|f| std::io::BufReader::with_capacity(1 << 20, f).lines())
-    };
+    let open =
+        |p: &Path| open_stored(p).map(|f| std::io::BufReader::with_capacity(1 << 20, f).lines());
     let (mut accel, mut gyro) = (open(&accel_path)?, open(&gyro_path)?);
     accel.next();
     gyro.next();
@@ -206,7 +205,10 @@ impl LineBlocks {
             let old = self.buf.len();
             let want = (1 << 20).max(self.buf.capacity() - old);
             self.buf.resize(old + want, 0);
-            let n = self.reader.read(&mut self.buf[old..]).map_err(io(&self.path));
+            let n = self
+                .reader
+                .read(&mut self.buf[old..])
+                .map_err(io(&self.path));
             let n = match n {
                 Ok(n) => n,
                 Err(e) => {
@@ -287,8 +289,9 @@ impl ValueCache {
         }
         let mut padded = [0u8; 24];
         padded[..field.len()].copy_from_slice(field);
-        let key: [u64; 3] =
-            std::array::from_fn(|i| u64::from_le_bytes(padded[8 * i..8 * i + 8].try_into().unwrap()));
+        let key: [u64; 3] = std::array::from_fn(|i| {
+            u64::from_le_bytes(padded[8 * i..8 * i + 8].try_into().unwrap())
+        });
         // Fibonacci hashing of the three words; any hash gives the same bytes.
         let h = (key[0] ^ key[1].rotate_left(21) ^ key[2].rotate_left(42))
             .wrapping_mul(0x9E37_79B9_7F4A_7C15);

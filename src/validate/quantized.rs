@@ -82,11 +82,7 @@ impl std::hash::Hasher for WordHasher {
     }
 }
 
-type Memo = std::collections::HashMap<
-    MemoKey,
-    Moments,
-    std::hash::BuildHasherDefault<WordHasher>,
->;
+type Memo = std::collections::HashMap<MemoKey, Moments, std::hash::BuildHasherDefault<WordHasher>>;
 
 thread_local! {
     static MEMO: std::cell::RefCell<Memo> = std::cell::RefCell::new(Memo::default());
