@@ -301,6 +301,81 @@ mod tests {
         assert!((m.var / (1e-6 + adc.lsb * adc.lsb / 12.0) - 1.0).abs() < 1e-9);
     }
 
+    /// The level sum as first written, both edges' CDFs per level: the one-CDF-per-edge
+    /// sum and the memo must give its bits.
+    fn two_cdf_reference(adc: &Adc, y: f64, sigma: f64) -> Moments {
+        let offset = match adc.rounding {
+            Rounding::Nearest => 0.5,
+            Rounding::Truncate => 0.0,
+        };
+        let (c_min, c_max) = (adc.count(-adc.range), adc.count(adc.range));
+        let lo_c = adc.count(y - 8.0 * sigma).max(c_min);
+        let hi_c = adc.count(y + 8.0 * sigma).min(c_max);
+        let lsb = adc.lsb;
+        let probs: Vec<(f64, f64)> = (lo_c..=hi_c)
+            .map(|c| {
+                let lower = if c == c_min {
+                    f64::NEG_INFINITY
+                } else {
+                    ((c as f64 - offset) * lsb - y) / sigma
+                };
+                let upper = if c == c_max {
+                    f64::INFINITY
+                } else {
+                    ((c as f64 + 1.0 - offset) * lsb - y) / sigma
+                };
+                (
+                    adc.value(c),
+                    (normal_cdf(upper) - normal_cdf(lower)).max(0.0),
+                )
+            })
+            .collect();
+        let total: f64 = probs.iter().map(|(_, p)| p).sum();
+        let mean = probs.iter().map(|(v, p)| v * p).sum::<f64>() / total;
+        let var = probs
+            .iter()
+            .map(|(v, p)| (v - mean).powi(2) * p)
+            .sum::<f64>()
+            / total;
+        let m4 = probs
+            .iter()
+            .map(|(v, p)| (v - mean).powi(4) * p)
+            .sum::<f64>()
+            / total;
+        Moments { mean, var, m4 }
+    }
+
+    #[test]
+    fn shared_edges_and_the_memo_give_the_bits_of_the_two_cdf_sum() {
+        let bits_of = |m: Moments| [m.mean, m.var, m.m4].map(f64::to_bits);
+        for (bits, rounding) in [
+            (8, Rounding::Nearest),
+            (12, Rounding::Truncate),
+            (16, Rounding::Nearest),
+        ] {
+            let adc = Adc::new(2.0, bits, rounding);
+            // Mid-range, at both rails, and a level edge; sigma from 0.1 to 50 LSB.
+            for y in [0.3, -2.0, 2.0 - adc.lsb, 0.5 * adc.lsb, 1.9999] {
+                for s in [0.1, 1.0, 7.3, 50.0] {
+                    let sigma = s * adc.lsb;
+                    let reference = bits_of(two_cdf_reference(&adc, y, sigma));
+                    assert_eq!(bits_of(compute_moments(&adc, y, sigma)), reference);
+                    // Twice: a fresh answer, then a remembered one.
+                    assert_eq!(bits_of(moments(&adc, y, sigma)), reference);
+                    assert_eq!(bits_of(moments(&adc, y, sigma)), reference);
+                }
+            }
+        }
+        // Power: the memo keys on every input, so a neighbouring y or another converter
+        // is answered afresh, not with a remembered value.
+        let adc = Adc::new(2.0, 12, Rounding::Nearest);
+        let a = moments(&adc, 0.3, adc.lsb);
+        let b = moments(&adc, 0.3 + adc.lsb / 3.0, adc.lsb);
+        assert_ne!(bits_of(a), bits_of(b));
+        let truncating = Adc::new(2.0, 12, Rounding::Truncate);
+        assert_ne!(bits_of(moments(&truncating, 0.3, adc.lsb)), bits_of(a));
+    }
+
     #[test]
     fn hermite_weights_integrate_the_normal_moments() {
         let m = |k: i32| HERMITE7.iter().map(|(x, w)| w * x.powi(k)).sum::<f64>();
