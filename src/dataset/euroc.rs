@@ -232,12 +232,84 @@ impl LineBlocks {
 }
 
 /// `t_ns` and the text of `meas_*` of one line of an imubench sensor CSV: the same rows
-/// [`fields`] accepts (an integer first field and three more fields after nine).
+/// [`fields`] accepts (an integer first field, then at least 12 more fields: meas_* are
+/// fields 10 to 12, between the 10th and 13th comma or the line's end).
 fn field_slices(line: &[u8]) -> Option<(i64, [&[u8]; 3])> {
-    let mut it = line.split(|b| *b == b',');
-    let t = std::str::from_utf8(it.next()?).ok()?.parse::<i64>().ok()?;
-    let mut it = it.skip(9);
-    Some((t, [it.next()?, it.next()?, it.next()?]))
+    let mut commas = [0usize; 13];
+    let found = first_commas(line, &mut commas);
+    if found < 12 {
+        return None;
+    }
+    let end = if found == 13 { commas[12] } else { line.len() };
+    let t = parse_i64(&line[..commas[0]])?;
+    Some((
+        t,
+        [
+            &line[commas[9] + 1..commas[10]],
+            &line[commas[10] + 1..commas[11]],
+            &line[commas[11] + 1..end],
+        ],
+    ))
+}
+
+/// The positions of the first (up to) 13 commas of `line`; returns how many were found.
+/// Eight bytes at a time: a byte is a comma where `word ^ ",,,,,,,,"` has a zero byte,
+/// found exactly (no false positives) by `!(((x & 0x7f..) + 0x7f..) | x | 0x7f..)`.
+fn first_commas(line: &[u8], out: &mut [usize; 13]) -> usize {
+    const LOW7: u64 = 0x7f7f_7f7f_7f7f_7f7f;
+    let mut found = 0;
+    let chunks = line.chunks_exact(8);
+    let tail = chunks.remainder();
+    for (c, chunk) in chunks.enumerate() {
+        let x = u64::from_le_bytes(chunk.try_into().expect("8 bytes")) ^ 0x2c2c_2c2c_2c2c_2c2c;
+        let mut zero_bytes = !(((x & LOW7).wrapping_add(LOW7)) | x | LOW7);
+        while zero_bytes != 0 {
+            out[found] = 8 * c + zero_bytes.trailing_zeros() as usize / 8;
+            found += 1;
+            if found == out.len() {
+                return found;
+            }
+            zero_bytes &= zero_bytes - 1;
+        }
+    }
+    let base = line.len() - tail.len();
+    for (i, b) in tail.iter().enumerate() {
+        if *b == b',' {
+            out[found] = base + i;
+            found += 1;
+            if found == out.len() {
+                return found;
+            }
+        }
+    }
+    found
+}
+
+/// `str::parse::<i64>` of the bytes: an optional sign, then at least one ASCII digit, no
+/// overflow (accumulated toward the sign, so `i64::MIN` reads).
+fn parse_i64(b: &[u8]) -> Option<i64> {
+    let (negative, digits) = match b.first()? {
+        b'-' => (true, &b[1..]),
+        b'+' => (false, &b[1..]),
+        _ => (false, b),
+    };
+    if digits.is_empty() {
+        return None;
+    }
+    let mut v: i64 = 0;
+    for d in digits {
+        let d = d.wrapping_sub(b'0');
+        if d > 9 {
+            return None;
+        }
+        v = v.checked_mul(10)?;
+        v = if negative {
+            v.checked_sub(i64::from(d))?
+        } else {
+            v.checked_add(i64::from(d))?
+        };
+    }
+    Some(v)
 }
 
 const CACHE_SLOTS: usize = 4096;
@@ -309,7 +381,10 @@ impl ValueCache {
             };
             slot.text[..s.len()].copy_from_slice(s);
         }
-        out.extend_from_slice(&slot.text[..slot.len as usize]);
+        // A fixed 24-byte copy and a truncation: cheaper than a copy of variable length.
+        let end = out.len() + slot.len as usize;
+        out.extend_from_slice(&slot.text);
+        out.truncate(end);
         Some(())
     }
 }
@@ -413,4 +488,61 @@ pub fn write(dir: &Path, gravity_mps2: f64) -> Result<(), DestinationError> {
         n = read_pair(&mut accel, &mut gyro)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_byte_parsers_accept_what_the_str_parsers_accept() {
+        // Comma positions against a plain scan, at every offset within an 8-byte word.
+        for n in 0..40 {
+            let line: Vec<u8> = (0..n)
+                .map(|i| if i % 3 == 1 { b',' } else { b'7' })
+                .collect();
+            let plain: Vec<usize> = (0..n).filter(|i| line[*i] == b',').take(13).collect();
+            let mut out = [0; 13];
+            let k = first_commas(&line, &mut out);
+            assert_eq!(&out[..k], &plain[..], "{n}");
+        }
+        for t in [
+            "0",
+            "17",
+            "-5",
+            "+5",
+            "007",
+            "",
+            "-",
+            "+",
+            "1a",
+            " 1",
+            "9223372036854775807",
+            "9223372036854775808",
+            "-9223372036854775808",
+            "-9223372036854775809",
+            "1.0",
+        ] {
+            assert_eq!(parse_i64(t.as_bytes()), t.parse::<i64>().ok(), "{t:?}");
+        }
+        let rows = [
+            "5,0,0,0,0,0,1,0,0,1,0.5,-0.25,1e-3,1,2,3",
+            "5,0,0,0,0,0,1,0,0,1,0.5,-0.25,1e-3",
+            "5,0,0,0,0,0,1,0,0,1,0.5,-0.25",
+            "5,0,0,0,0,0,1,0,0,1,,,",
+            "5,0,0,0,0,0,1,0,0,1,0.125,-0.000244140625,1.0000000000000002,1,2,3,4,5",
+            "123456789,0,0.5,-0.25,1,0,1,0.1,0.2,0.3,0.4,0.5,0.6",
+            ",,,,,,,,,,,,,,,,",
+            "x,0,0,0,0,0,1,0,0,1,1,2,3",
+            "",
+        ];
+        for r in rows {
+            let by_str = fields(r);
+            let by_bytes = field_slices(r.as_bytes()).and_then(|(t, m)| {
+                let v = m.map(parse_f64);
+                Some((t, [v[0]?, v[1]?, v[2]?]))
+            });
+            assert_eq!(by_bytes, by_str, "{r:?}");
+        }
+    }
 }
