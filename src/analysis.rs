@@ -160,6 +160,13 @@ fn analyze_sensor(
         Err(why) => b.calibration_not_applicable = Some(why.to_string()),
     }
     b.terms = crate::estimate::terms::estimate_terms(dataset, data, steady);
+    if let (Some(cal), Some(rate)) = (&b.calibration, dataset.rate_hz(data.kind)) {
+        match crate::estimate::terms::estimate_temperature(&dataset.scenario, rate, cal, steady) {
+            Some(Ok(t)) => b.terms.temperature = Some(t),
+            Some(Err(why)) => b.terms.temperature_not_applicable = Some(why),
+            None => {}
+        }
+    }
     if let (Some(rec), Some(rate)) = (&data.longest_static, dataset.rate_hz(data.kind)) {
         b.allan = Some(allan::allan_report(rec.segment, &rec.samples, rate));
         if data.kind == SensorKind::Gyroscope {

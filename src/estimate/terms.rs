@@ -6,12 +6,13 @@
 //! | --- | --- | --- |
 //! | time-stamp jitter | `sqrt((Var(d) - Var(P)) / 2)`, `d` the stamps' consecutive differences, `P` the nominal grid's (`round(k 1e9 / rate)`), the first row (clamped at 0) left out | every row's `t_ns`, reduced by the reader |
 //! | output low-pass | lag-1 autocorrelation of the noise, each block of [`LOWPASS_BLOCK`] samples about its own mean | the longest static stretch |
+//! | temperature coefficients | the full calibration's least squares ([`super::calibration::fit`], same segments, regressors and field degree) with two more regressors per axis, `dT_i` and `dT_i (T R_SA t_i)_j` (`dT_i` the window's mean temperature offset from the scenario's profile, `T R_SA` from the calibration's own `M`): the joint fit, so the bias, scale, field and g-sensitivity it is confounded with are fitted with it | the calibration's segment means |
 //! | lever arm (accelerometer) | least-squares slope of the segment means on `omega^2` over the steady segments that share the rotations' gravity direction (rotations about the vertical and holds at their pose): `omega^2 P r / g` in S | steady segment means |
 
 use crate::dataset::read::{Dataset, LongRecord, SegmentStats, SensorData};
 use crate::dataset::stamps::StampStats;
-use crate::scenario::SensorKind;
-use nalgebra::Vector3;
+use crate::scenario::{Scenario, SensorKind, TemperatureSpec};
+use nalgebra::{DMatrix, DVector, Vector3};
 use serde::Serialize;
 
 /// Samples per block of the low-pass estimator: one second at 100 Hz, short enough that
@@ -79,6 +80,13 @@ pub struct TermEstimates {
     /// Why there is no lever-arm estimate (accelerometer).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lever_arm_not_applicable: Option<String>,
+    /// Temperature coefficients (with the full calibration), where the scenario has a
+    /// temperature profile.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub temperature: Option<TemperatureEstimate>,
+    /// Why there is no temperature estimate, where the scenario has a profile.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub temperature_not_applicable: Option<String>,
 }
 
 /// Every estimator of this module on one sensor of a dataset: `steady` its steady
@@ -235,6 +243,213 @@ pub fn ls_slope(x: &[f64], y: &[Vector3<f64>]) -> Option<Vector3<f64>> {
     let a = ls_slope_weights(x)?;
     let y0 = *y.first()?;
     Some(a.iter().zip(y).map(|(a, y)| (y - y0) * *a).sum())
+}
+
+/// Largest variance inflation accepted for a temperature coefficient: its variance over
+/// what an orthogonal design of the same spread would give, `[(X^T X)^-1]_cc
+/// sum (z_ic - mean z_c)^2`. Above it the temperature regressor is nearly a combination
+/// of the calibration's own (a ramp that follows the grid's order is the bias field's
+/// and the drift's shape), and the coefficient is what the noise makes of that remainder.
+pub const MAX_TEMPERATURE_INFLATION: f64 = 100.0;
+
+/// Smallest spread (max - min) of the segments' temperature offsets, K, for a fit.
+pub const MIN_TEMPERATURE_SPREAD_K: f64 = 1e-6;
+
+/// The temperature coefficients, fitted jointly with the full calibration.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TemperatureEstimate {
+    /// Segments fitted (the full calibration's).
+    pub segments: usize,
+    /// Smallest and largest window-mean temperature offset of those segments, K.
+    pub delta_k_range: [f64; 2],
+    /// Bias change per kelvin, per axis, in the sensor's unit.
+    pub bias_per_k: [f64; 3],
+    /// Scale-factor change per kelvin, per axis, 1/K.
+    pub scale_per_k: [f64; 3],
+    /// Variance inflation of the bias and the scale coefficient, per axis.
+    pub inflation: [[f64; 2]; 3],
+}
+
+/// The joint least squares of the calibration model and the temperature terms, per axis.
+#[derive(Debug, Clone)]
+pub struct TemperatureFit {
+    /// Regressors per axis and segment: the calibration's, then `dT`, `dT (T R_SA t)_j`.
+    pub design: [Vec<DVector<f64>>; 3],
+    /// `(X^T X)^-1` per axis.
+    pub normal_inverse: [DMatrix<f64>; 3],
+    /// Parameters per axis; the last two are the bias and scale coefficients.
+    pub theta: [DVector<f64>; 3],
+    /// Variance inflation of the two coefficients per axis.
+    pub inflation: [[f64; 2]; 3],
+}
+
+impl TemperatureFit {
+    /// `(bias_per_k, scale_per_k)` of axis `j`.
+    pub fn coefficients(&self, j: usize) -> (f64, f64) {
+        let t = &self.theta[j];
+        (t[t.len() - 2], t[t.len() - 1])
+    }
+}
+
+/// Mean over segment `index`'s window samples (the sample grid at `rate_hz`) of
+/// `T(t) - T_ref` on the profile; `None` for a segment the scenario does not have or an
+/// empty window.
+pub fn window_delta_k(
+    scenario: &Scenario,
+    temperature: &TemperatureSpec,
+    index: u64,
+    rate_hz: f64,
+) -> Option<f64> {
+    let i = usize::try_from(index).ok()?;
+    let seg = scenario.arm.segments.get(i)?;
+    let t0 = *scenario.arm.boundaries_ns().get(i)?;
+    let (a0, a1) = (t0 + seg.acquire_ns[0], t0 + seg.acquire_ns[1]);
+    let mut k = ((a0 as f64 * rate_hz / 1e9).floor() as u64).saturating_sub(1);
+    while crate::time::sample_time_ns(k, rate_hz) < a0 {
+        k += 1;
+    }
+    let (mut n, mut sum) = (0.0, 0.0);
+    loop {
+        let t = crate::time::sample_time_ns(k, rate_hz);
+        if t >= a1 {
+            break;
+        }
+        n += 1.0;
+        sum += crate::sensor::physics::temperature_at(&temperature.points, t as f64 * 1e-9)
+            - temperature.reference_c;
+        k += 1;
+    }
+    (n > 0.0).then(|| sum / n)
+}
+
+/// The calibration model of `degree` (with g-sensitivity columns where `accel` is given)
+/// fitted jointly with the temperature terms `k_b dT_i + k_s dT_i (T R_SA t_i)_j`, where
+/// `T R_SA` rows are the calibration's own `M` rows over `1 + s_j` (a first fit without
+/// the temperature terms; their second-order error is in what the prediction converges
+/// to, the same function on the predicted means).
+///
+/// # Errors
+/// Why not: the calibration is not determined, the temperature is constant, or a
+/// coefficient's variance inflation exceeds [`MAX_TEMPERATURE_INFLATION`].
+pub fn temperature_fit(
+    truths: &[Vector3<f64>],
+    accel: Option<&[Vector3<f64>]>,
+    means: &[Vector3<f64>],
+    degree: usize,
+    delta_k: &[f64],
+) -> Result<TemperatureFit, String> {
+    let lo = delta_k.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = delta_k.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if delta_k.len() != truths.len() || !(hi - lo >= MIN_TEMPERATURE_SPREAD_K) {
+        return Err(format!(
+            "the temperature is constant over the {} calibrated segments (window means from {lo:.6} to {hi:.6} K off the reference): the coefficients are the bias and the scale",
+            truths.len()
+        ));
+    }
+    let base = super::calibration::fit(truths, accel, means, degree).map_err(|e| {
+        format!(
+            "the calibration the coefficients are fitted with is {}",
+            e.to_string().trim_start_matches("not applicable: ")
+        )
+    })?;
+    let mut design: [Vec<DVector<f64>>; 3] = Default::default();
+    let mut normal_inverse: [DMatrix<f64>; 3] = Default::default();
+    let mut theta: [DVector<f64>; 3] = Default::default();
+    let mut inflation = [[0.0; 2]; 3];
+    let n = truths.len() as f64;
+    for j in 0..3 {
+        let row = base.m.row(j).transpose() / (1.0 + base.scale[j]);
+        let x: Vec<DVector<f64>> = base
+            .design
+            .iter()
+            .zip(truths)
+            .zip(delta_k)
+            .map(|((d, t), dt)| {
+                let p = d.len();
+                let mut v = DVector::zeros(p + 2);
+                v.rows_mut(0, p).copy_from(d);
+                v[p] = *dt;
+                v[p + 1] = dt * row.dot(t);
+                v
+            })
+            .collect();
+        let p = x[0].len();
+        let mut xtx = DMatrix::<f64>::zeros(p, p);
+        for v in &x {
+            xtx.ger(1.0, v, v, 1.0);
+        }
+        let inv = xtx.try_inverse().ok_or_else(|| {
+            "the temperature terms are a combination of the calibration's regressors on these segments (singular normal matrix)".to_string()
+        })?;
+        for (c, out) in [p - 2, p - 1].into_iter().zip(&mut inflation[j]) {
+            let mean = x.iter().map(|v| v[c]).sum::<f64>() / n;
+            let ss: f64 = x.iter().map(|v| (v[c] - mean).powi(2)).sum();
+            *out = inv[(c, c)] * ss;
+        }
+        if let Some(k) = inflation[j]
+            .iter()
+            .position(|v| !(*v <= MAX_TEMPERATURE_INFLATION))
+        {
+            return Err(format!(
+                "the temperature {} regressor of axis {} is nearly a combination of the calibration's (bias, scale, field, g-sensitivity) on these segments: its variance inflation is {:.3e}, above {MAX_TEMPERATURE_INFLATION} (the profile follows the grid's order; a profile that rises and falls across the grid separates them)",
+                ["bias", "scale"][k],
+                ["x", "y", "z"][j],
+                inflation[j][k]
+            ));
+        }
+        let xty = x
+            .iter()
+            .zip(means)
+            .fold(DVector::zeros(p), |acc, (v, m)| acc + v * m[j]);
+        theta[j] = &inv * xty;
+        design[j] = x;
+        normal_inverse[j] = inv;
+    }
+    Ok(TemperatureFit {
+        design,
+        normal_inverse,
+        theta,
+        inflation,
+    })
+}
+
+/// The temperature coefficients on the full calibration's segments of `steady`, with its
+/// field degree and g-sensitivity regressors; `None` where the scenario has no profile.
+pub fn estimate_temperature(
+    scenario: &Scenario,
+    rate_hz: f64,
+    cal: &super::calibration::Calibration,
+    steady: &SensorData,
+) -> Option<Result<TemperatureEstimate, String>> {
+    let profile = scenario.temperature.as_ref()?;
+    let segs: Vec<&SegmentStats> = cal.used.iter().filter_map(|&i| steady.segments.get(i)).collect();
+    let delta_k: Option<Vec<f64>> = segs
+        .iter()
+        .map(|s| window_delta_k(scenario, profile, s.segment, rate_hz))
+        .collect();
+    let Some(delta_k) = delta_k else {
+        return Some(Err("a calibrated segment is not in the scenario".into()));
+    };
+    let truths: Vec<Vector3<f64>> = segs.iter().map(|s| s.mean_true).collect();
+    let means: Vec<Vector3<f64>> = segs.iter().map(|s| s.mean_meas).collect();
+    let degree = cal.bias_field.as_ref().map_or(0, |f| f.degree);
+    Some(
+        temperature_fit(&truths, cal.accel_regressors.as_deref(), &means, degree, &delta_k)
+            .map(|f| temperature_estimate(&f, &delta_k)),
+    )
+}
+
+/// The temperature estimate of a fit.
+pub fn temperature_estimate(fit: &TemperatureFit, delta_k: &[f64]) -> TemperatureEstimate {
+    let lo = delta_k.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = delta_k.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    TemperatureEstimate {
+        segments: delta_k.len(),
+        delta_k_range: [lo, hi],
+        bias_per_k: std::array::from_fn(|j| fit.coefficients(j).0),
+        scale_per_k: std::array::from_fn(|j| fit.coefficients(j).1),
+        inflation: fit.inflation,
+    }
 }
 
 #[cfg(test)]

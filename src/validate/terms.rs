@@ -139,13 +139,27 @@ pub(crate) fn term_checks(
             }
         }
         na.extend(calibration_left_out(kind, t, bench));
-        if t.temperature.is_some() {
-            let why = "not estimated yet: the coefficients need a regression of the static poses' residuals on the temperature profile, jointly with the bias field and the drift the ramp is confounded with on this grid";
-            for q in [
-                Quantity::TemperatureBiasPerK,
-                Quantity::TemperatureScalePerK,
-            ] {
-                na.push(not_applicable(id(kind, q), why));
+        if let Some(tt) = &t.temperature {
+            let checks = match (&est.temperature, &bench.calibration) {
+                (Some(e), Some(cal)) => temperature_checks(kind, t, tt, e, cal, data, scenario),
+                (None, _) => Err(est.temperature_not_applicable.clone().unwrap_or_else(|| {
+                    bench.calibration_not_applicable.as_deref().map_or_else(
+                        || "no full calibration to fit them with".to_string(),
+                        |why| format!("no full calibration to fit them with: {}", plain(why)),
+                    )
+                })),
+                (Some(_), None) => Err("no full calibration to fit them with".into()),
+            };
+            match checks {
+                Ok(m) => made.extend(m),
+                Err(why) => {
+                    for q in [
+                        Quantity::TemperatureBiasPerK,
+                        Quantity::TemperatureScalePerK,
+                    ] {
+                        na.push(not_applicable(id(kind, q), why.clone()));
+                    }
+                }
             }
         }
         if t.earth_rate_w.iter().any(|v| *v != 0.0) {
@@ -349,6 +363,111 @@ pub fn jitter_prediction(sigma_ns: f64, clamp_ns: f64, n: u64) -> (f64, f64) {
     // exp(-2 pi^2 sigma^2) of it for sigma of 1 ns and more).
     let v = clamped + 1.0 / 12.0;
     (v, (0.75 / n as f64).sqrt() * v.sqrt())
+}
+
+/// The temperature coefficients' checks: the joint fit ([`terms::temperature_fit`]) on the
+/// predicted means of the calibration's segments converges to the truth's coefficients
+/// plus what the model's other terms pull them by; its sd is the sandwich
+/// `w^T C w` of the coefficient's weights `w_i = ((X^T X)^-1 x_i)_c` with the segment
+/// means' covariance `C` (each mean's own variance, the drift shared across segments in
+/// full), as the calibration's checks take it.
+///
+/// # Errors
+/// Why the converged fit is not determined.
+fn temperature_checks(
+    kind: SensorKind,
+    t: &SensorTruth,
+    tt: &crate::sensor::physics::TemperatureTruth,
+    e: &terms::TemperatureEstimate,
+    cal: &crate::estimate::calibration::Calibration,
+    data: &SensorData,
+    scenario: &Scenario,
+) -> Result<Vec<Measurement>, String> {
+    let full = super::Prediction::new(kind, data, t, scenario);
+    let pred = full.subset(&cal.used);
+    let profile = crate::scenario::TemperatureSpec {
+        reference_c: tt.reference_c,
+        points: tt.points.clone(),
+    };
+    let used: Vec<u64> = cal
+        .used
+        .iter()
+        .filter_map(|&i| data.segments.get(i).map(|s| s.segment))
+        .collect();
+    let delta_k: Vec<f64> = used
+        .iter()
+        .map(|&seg| terms::window_delta_k(scenario, &profile, seg, t.rate_hz))
+        .collect::<Option<_>>()
+        .ok_or("a calibrated segment is not in the scenario")?;
+    let degree = cal.bias_field.as_ref().map_or(0, |f| f.degree);
+    let accel = cal.accel_regressors.as_deref();
+    let conv = terms::temperature_fit(&pred.truths, accel, &pred.pred_means, degree, &delta_k)
+        .map_err(|why| format!("on the predicted means: {why}"))?;
+    let across = pred
+        .drift_across
+        .as_ref()
+        .filter(|_| pred.pred.len() <= super::calibration::MAX_SEGMENTS_DRIFT_ACROSS);
+    let mut out = Vec::new();
+    for j in 0..3 {
+        let errs = super::calibration::SegmentErrors::of(&pred, j, across);
+        let x = &conv.design[j];
+        let inv = &conv.normal_inverse[j];
+        let p = inv.nrows();
+        let (b_conv, s_conv) = conv.coefficients(j);
+        for (c, quantity, estimate, truth, injected) in [
+            (
+                p - 2,
+                Quantity::TemperatureBiasPerK,
+                e.bias_per_k[j],
+                b_conv,
+                tt.bias_per_k[j],
+            ),
+            (
+                p - 1,
+                Quantity::TemperatureScalePerK,
+                e.scale_per_k[j],
+                s_conv,
+                tt.scale_per_k[j],
+            ),
+        ] {
+            let w: Vec<f64> = x.iter().map(|xi| inv.row(c).dot(&xi.transpose())).collect();
+            let mut var: f64 = w
+                .iter()
+                .zip(&errs.independent)
+                .map(|(w, v)| w * w * v)
+                .sum();
+            if let Some(d) = across {
+                for (i, wi) in w.iter().enumerate() {
+                    for (k, wk) in w.iter().enumerate() {
+                        var += wi * wk * errs.common(d, j, i, k);
+                    }
+                }
+            }
+            // Round-off of the solve, relative to the largest term it sums.
+            let abs_w: f64 = w.iter().map(|v| v.abs()).sum();
+            let scale = pred.pred_means.iter().map(|m| m[j].abs()).fold(0.0, f64::max);
+            let floor = 64.0 * f64::EPSILON * abs_w * scale * (p as f64);
+            out.push(Measurement {
+                id: id(kind, quantity).axis(j),
+                estimate,
+                truth,
+                injected: Some(injected),
+                tolerance: Tolerance::Gaussian {
+                    normal_sd: var.max(0.0).sqrt(),
+                    chi3_sd: 0.0,
+                    bound: floor,
+                    chi1_scale: 0.0,
+                },
+                note: format!(
+                    "the full calibration's least squares on its {} segments with dT and dT (T R_SA t)_j as two more regressors per axis (dT the window's mean offset from {} C on the profile; variance inflation {:.2}); predicted by the same fit on the closed-form predicted means (temperature term included); tolerance z(p) * the sandwich sd over the means' covariance (noise, quantization, repeatability, settling, the drift across segments in full)",
+                    e.segments,
+                    tt.reference_c,
+                    e.inflation[j][c + 2 - p]
+                ),
+            });
+        }
+    }
+    Ok(out)
 }
 
 fn jitter_check(kind: SensorKind, t: &SensorTruth, n: u64, rms_ns: f64) -> Measurement {
