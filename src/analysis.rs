@@ -166,6 +166,12 @@ fn analyze_sensor(
             Some(Err(why)) => b.terms.temperature_not_applicable = Some(why),
             None => {}
         }
+        // The ramps are in segments the steady analysis leaves out: the full record.
+        if data.kind == SensorKind::Gyroscope {
+            b.terms.time_offset =
+                crate::estimate::terms::estimate_time_offset(&dataset.scenario, rate, cal, data, riding)
+                    .ok();
+        }
     }
     if let (Some(rec), Some(rate)) = (&data.longest_static, dataset.rate_hz(data.kind)) {
         b.allan = Some(allan::allan_report(rec.segment, &rec.samples, rate));

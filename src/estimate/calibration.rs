@@ -150,6 +150,40 @@ impl LinearFit {
     }
 }
 
+/// The affine part of a fit, `M t + b (+ G_A a)`, to evaluate at segments it was not
+/// fitted on (the time offset's ramps).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct AffineModel {
+    /// `M = D T R_SA`.
+    pub m: Matrix3<f64>,
+    /// `b0`.
+    pub b: Vector3<f64>,
+    /// g-sensitivity on the acceleration in A (rows: sensor axes), when fitted.
+    pub g_a: Option<Matrix3<f64>>,
+}
+
+impl AffineModel {
+    /// The affine part of `fit`.
+    pub fn of(fit: &LinearFit) -> AffineModel {
+        AffineModel {
+            m: fit.m,
+            b: Vector3::from_fn(|j, _| fit.theta[j][3]),
+            g_a: fit
+                .g_sensitivity
+                .then(|| Matrix3::from_fn(|j, k| fit.theta[j][4 + k])),
+        }
+    }
+
+    /// The model at true input `t` (in A) with mean acceleration `accel_a` (in A, g).
+    pub fn at(&self, t: &Vector3<f64>, accel_a: Option<&Vector3<f64>>) -> Vector3<f64> {
+        let g = match (&self.g_a, accel_a) {
+            (Some(g), Some(a)) => g * a,
+            _ => Vector3::zeros(),
+        };
+        self.m * t + self.b + g
+    }
+}
+
 /// The regressors of one segment; `r_sa` turns the input into S for the field's direction.
 fn regressors(
     t: &Vector3<f64>,
@@ -338,6 +372,10 @@ pub struct Calibration {
     pub residual_bias_rms: [f64; 3],
     /// Segments fitted.
     pub segments: usize,
+    /// The fit's affine part (not written: it is `misalignment`, `scale`,
+    /// `nonorthogonality_rad`, `bias` and `g_sensitivity` above, composed).
+    #[serde(skip)]
+    pub affine: AffineModel,
 }
 
 /// Runs the full calibration on segment means; `horn` is the thesis' rotation, if any.
@@ -430,6 +468,7 @@ pub fn calibrate(
         bias_field_not_fitted,
         residual_bias_rms,
         segments: truths.len(),
+        affine: AffineModel::of(&f),
     })
 }
 

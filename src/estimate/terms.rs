@@ -7,6 +7,7 @@
 //! | time-stamp jitter | `sqrt((Var(d) - Var(P)) / 2)`, `d` the stamps' consecutive differences, `P` the nominal grid's (`round(k 1e9 / rate)`), the first row (clamped at 0) left out | every row's `t_ns`, reduced by the reader |
 //! | output low-pass | lag-1 autocorrelation of the noise, each block of [`LOWPASS_BLOCK`] samples about its own mean | the longest static stretch |
 //! | temperature coefficients | the full calibration's least squares ([`super::calibration::fit`], same segments, regressors and field degree) with two more regressors per axis, `dT_i` and `dT_i (T R_SA t_i)_j` (`dT_i` the window's mean temperature offset from the scenario's profile, `T R_SA` from the calibration's own `M`): the joint fit, so the bias, scale, field and g-sensitivity it is confounded with are fitted with it | the calibration's segment means |
+//! | time offset (gyroscope) | least squares of the calibration residuals `mean - (M t + b + G a)` of the rotations whose window holds part of a spin-up or spin-down, against `M g`, `g` the window mean commanded rate's slope in a time shift (`(omega(end) - omega(start)) / T`): a sample stamped t reading the motion at t + delta moves the window's mean by `delta M g` | the calibration and the ramp segments' means (rows outside the steady segments) |
 //! | lever arm (accelerometer) | least-squares slope of the segment means on `omega^2` over the steady segments that share the rotations' gravity direction (rotations about the vertical and holds at their pose): `omega^2 P r / g` in S | steady segment means |
 
 use crate::dataset::read::{Dataset, LongRecord, SegmentStats, SensorData};
@@ -87,6 +88,9 @@ pub struct TermEstimates {
     /// Why there is no temperature estimate, where the scenario has a profile.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub temperature_not_applicable: Option<String>,
+    /// The time offset (gyroscope), where a rotation's window holds a rate change.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_offset: Option<TimeOffsetEstimate>,
 }
 
 /// Every estimator of this module on one sensor of a dataset: `steady` its steady
@@ -437,6 +441,158 @@ pub fn estimate_temperature(
         temperature_fit(&truths, cal.accel_regressors.as_deref(), &means, degree, &delta_k)
             .map(|f| temperature_estimate(&f, &delta_k)),
     )
+}
+
+/// Half-step of the central difference of a window's mean commanded rate in time, ns.
+pub const RATE_SLOPE_STEP_NS: i64 = 1_000_000;
+
+/// The gyroscope's time offset from the segments whose window holds a rate change.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TimeOffsetEstimate {
+    /// The segments used (rotations whose window holds part of a spin-up or spin-down).
+    pub segments: Vec<u64>,
+    /// Per segment, `d/dtau` of the window's mean commanded rate at a time shift `tau`,
+    /// in A, deg/s per second: `(omega(end) - omega(start)) / T` of the window.
+    pub rate_slope_a_dps_per_s: Vec<[f64; 3]>,
+    /// The offset, ns: the sample stamped t reads the motion at t plus it (an output
+    /// low-pass filter's lag reads as a negative offset).
+    pub offset_ns: f64,
+    /// The used segments' statistics (not written: the report's per-segment table has
+    /// the steady ones; validation predicts these).
+    #[serde(skip)]
+    pub stats: Vec<SegmentStats>,
+    /// The accelerometer's mean true input per used segment (the g-sensitivity's
+    /// regressor), where the calibration has one.
+    #[serde(skip)]
+    pub accel_a: Option<Vec<Vector3<f64>>>,
+}
+
+/// The mean over segment `index`'s window samples of the commanded angular rate in A at
+/// `t + tau_ns` (the next segment's past the end, as the generator takes it), deg/s;
+/// `None` for a segment the scenario does not have or an empty window.
+pub fn window_mean_rate(
+    scenario: &Scenario,
+    index: u64,
+    rate_hz: f64,
+    tau_ns: i64,
+) -> Option<Vector3<f64>> {
+    let i = usize::try_from(index).ok()?;
+    let seg = scenario.arm.segments.get(i)?;
+    let bounds = scenario.arm.boundaries_ns();
+    let (a0, a1) = (bounds[i] + seg.acquire_ns[0], bounds[i] + seg.acquire_ns[1]);
+    let mut k = ((a0 as f64 * rate_hz / 1e9).floor() as u64).saturating_sub(1);
+    while crate::time::sample_time_ns(k, rate_hz) < a0 {
+        k += 1;
+    }
+    let (mut n, mut sum) = (0.0, Vector3::zeros());
+    loop {
+        let t = crate::time::sample_time_ns(k, rate_hz);
+        if t >= a1 {
+            break;
+        }
+        let tp = t + tau_ns;
+        let j = crate::sensor::physics::segment_at(&bounds, tp, i);
+        let tau_s = (tp - bounds[j]) as f64 * 1e-9;
+        sum += crate::arm::commanded(&scenario.arm.segments[j], tau_s).omega_a_dps.v;
+        n += 1.0;
+        k += 1;
+    }
+    (n > 0.0).then(|| sum / n)
+}
+
+/// `d/dtau` at 0 of [`window_mean_rate`] (central difference), deg/s per second.
+pub fn window_rate_slope(scenario: &Scenario, index: u64, rate_hz: f64) -> Option<Vector3<f64>> {
+    let h = RATE_SLOPE_STEP_NS;
+    let up = window_mean_rate(scenario, index, rate_hz, h)?;
+    let down = window_mean_rate(scenario, index, rate_hz, -h)?;
+    Some((up - down) / (2.0 * h as f64 * 1e-9))
+}
+
+/// `d^2/dtau^2` at 0 of [`window_mean_rate`], deg/s per second^2.
+pub fn window_rate_curvature(scenario: &Scenario, index: u64, rate_hz: f64) -> Option<Vector3<f64>> {
+    let h = RATE_SLOPE_STEP_NS;
+    let up = window_mean_rate(scenario, index, rate_hz, h)?;
+    let mid = window_mean_rate(scenario, index, rate_hz, 0)?;
+    let down = window_mean_rate(scenario, index, rate_hz, -h)?;
+    Some((up - 2.0 * mid + down) / (h as f64 * 1e-9).powi(2))
+}
+
+/// The offset's least squares over segments: `r_i = mean_i - model(t_i, a_i)` against
+/// `M g_i` (`g_i` the window's rate slope), `delta = sum (M g_i) . r_i / sum |M g_i|^2`,
+/// seconds, and the weights `w_i = M g_i / sum |M g_i|^2` (delta = sum w_i . r_i);
+/// `None` when every slope is zero.
+pub fn time_offset_fit(
+    model: &super::calibration::AffineModel,
+    truths: &[Vector3<f64>],
+    accel_a: Option<&[Vector3<f64>]>,
+    means: &[Vector3<f64>],
+    slopes: &[Vector3<f64>],
+) -> Option<(f64, Vec<Vector3<f64>>)> {
+    let dirs: Vec<Vector3<f64>> = slopes.iter().map(|g| model.m * g).collect();
+    let ss: f64 = dirs.iter().map(|d| d.norm_squared()).sum();
+    if !(ss > 0.0) {
+        return None;
+    }
+    let w: Vec<Vector3<f64>> = dirs.iter().map(|d| d / ss).collect();
+    let delta = (0..truths.len())
+        .map(|i| {
+            let r = means[i] - model.at(&truths[i], accel_a.map(|a| &a[i]));
+            w[i].dot(&r)
+        })
+        .sum();
+    Some((delta, w))
+}
+
+/// The gyroscope's time offset on `data` (every segment, steady or not) with its full
+/// calibration; `accel` the accelerometer on the same arm (the g-sensitivity's regressor).
+///
+/// # Errors
+/// Why not: no rotation's window holds a rate change.
+pub fn estimate_time_offset(
+    scenario: &Scenario,
+    rate_hz: f64,
+    cal: &super::calibration::Calibration,
+    data: &SensorData,
+    accel: Option<&SensorData>,
+) -> Result<TimeOffsetEstimate, String> {
+    let mut used = Vec::new();
+    let mut slopes = Vec::new();
+    for s in &data.segments {
+        let rotation = scenario
+            .arm
+            .segments
+            .get(s.segment as usize)
+            .is_some_and(|g| matches!(g.motion, crate::scenario::Motion::Rotation { .. }));
+        if !rotation {
+            continue;
+        }
+        if let Some(g) = window_rate_slope(scenario, s.segment, rate_hz).filter(|g| g.norm() > 0.0) {
+            used.push(s.clone());
+            slopes.push(g);
+        }
+    }
+    let none = || "no rotation's acquisition window holds part of a spin-up or spin-down: at a constant rate (and at rest) an offset in time reads the same motion".to_string();
+    if used.is_empty() {
+        return Err(none());
+    }
+    let accel_a = match (&cal.affine.g_a, accel) {
+        (Some(_), Some(a)) => Some(
+            super::benchmark::accel_means(&used, a)
+                .ok_or("the accelerometer has no mean for a ramp segment (the g-sensitivity's regressor)")?,
+        ),
+        _ => None,
+    };
+    let truths: Vec<Vector3<f64>> = used.iter().map(|s| s.mean_true).collect();
+    let means: Vec<Vector3<f64>> = used.iter().map(|s| s.mean_meas).collect();
+    let (delta_s, _) =
+        time_offset_fit(&cal.affine, &truths, accel_a.as_deref(), &means, &slopes).ok_or_else(none)?;
+    Ok(TimeOffsetEstimate {
+        segments: used.iter().map(|s| s.segment).collect(),
+        rate_slope_a_dps_per_s: slopes.iter().map(|g| (*g).into()).collect(),
+        offset_ns: delta_s * 1e9,
+        stats: used,
+        accel_a,
+    })
 }
 
 /// The temperature estimate of a fit.

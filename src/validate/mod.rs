@@ -166,6 +166,10 @@ pub(crate) struct Predicted {
     pub(crate) corr_excess: f64,
     /// `1 + 2 sum r_k^2`: inflation of the variance of a sum of squares (1 without a filter).
     pub(crate) square_sum_factor: f64,
+    /// The deterministic chain's own variance over the window's samples (physics terms,
+    /// a rate that changes), per axis: part of `var` (the spread about the mean), not of
+    /// the mean's error; `var_of_mean` holds it divided by the count.
+    pub(crate) det_var: Vector3<f64>,
 }
 
 /// The optional physics terms as the prediction needs them: the resolved scenario (for
@@ -364,6 +368,7 @@ fn predict(
                 corr_var: Vector3::from(truth.noise_std.map(|v| v * v * rho)),
                 corr_excess,
                 square_sum_factor,
+                det_var,
             };
             let (settle_rad, settle_dps) = arm.settling_at(s.segment);
             // A lever arm turns the settling oscillation into acceleration: at most

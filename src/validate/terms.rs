@@ -21,7 +21,7 @@ use crate::estimate::terms::{self, LeverArmEstimate, LowpassEstimate};
 use crate::scenario::{Scenario, SensorKind};
 use crate::sensor::physics::LowpassTruth;
 use crate::sensor::{SensorTruth, nonorthogonality_matrix};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{DVector, Matrix3, Vector3};
 use std::collections::BTreeMap;
 
 /// Each key of a manifest's `truth.<sensor>` entry and the quantities of the checks (or
@@ -168,14 +168,27 @@ pub(crate) fn term_checks(
                 earth_rate_reason(t),
             ));
         }
-        if t.time_offset_ns != 0 {
-            na.push(not_applicable(
-                id(kind, Quantity::TimeOffsetNs),
-                format!(
-                    "not estimated yet: the sample stamped t measures the motion at t + {} ns, which holds and constant rates cannot show; the rate ramps that do lie outside the acquisition windows, and there the arm's settling oscillation is as large as the offset's effect",
+        if t.time_offset_ns != 0 || est.time_offset.is_some() {
+            let check = match (kind, &est.time_offset, &bench.calibration) {
+                (SensorKind::Accelerometer, _, _) => Err(format!(
+                    "estimated for the gyroscope only: the sample stamped t measures the motion at t + {} ns, which an accelerometer shows only through the centripetal and tangential terms of its lever arm and gravity turning during a rate change, orders of magnitude below its noise on these rates",
                     t.time_offset_ns
-                ),
-            ));
+                )),
+                (_, Some(e), Some(cal)) => time_offset_check(kind, t, e, cal, data, scenario),
+                (_, None, None) => Err("no full calibration to take the ramp segments' residuals from".into()),
+                (_, None, Some(_)) => Err(format!(
+                    "no rotation's acquisition window holds part of a spin-up or spin-down: the sample stamped t measures the motion at t + {} ns, which holds and constant rates cannot show",
+                    t.time_offset_ns
+                )),
+                (_, Some(_), None) => Err("no full calibration to take the ramp segments' residuals from".into()),
+            };
+            match check {
+                Ok(m) => made.push(m),
+                Err(why) if t.time_offset_ns != 0 => {
+                    na.push(not_applicable(id(kind, Quantity::TimeOffsetNs), why))
+                }
+                Err(_) => {}
+            }
         }
         let covered = |q: &Quantity| {
             others
@@ -468,6 +481,127 @@ fn temperature_checks(
         }
     }
     Ok(out)
+}
+
+/// The gyroscope's time-offset check: the same least squares ([`terms::time_offset_fit`])
+/// on the ramp segments' closed-form predicted means (the chain at the commanded motion
+/// at each sample's time plus the offset) and the calibration's converged model, minus
+/// the output filter's lag: `n` sections of pole `p` delay a slowly varying input by
+/// `D = n p / (1 - p)` samples and smooth it by their delay variance `V = n p / (1 - p)^2`
+/// samples^2, so the window's mean reads `M (omega(t - D) + V/2 omega''(t))` to second
+/// order. The sd is exact for a linear estimator: the offset is a fixed combination of
+/// the ramp means and the calibrated segments' means (through the fitted `M`, `b`, `G`),
+/// whose covariance (each mean's own, the drift across all of them) is the calibration's.
+///
+/// # Errors
+/// Why the converged fit is not determined.
+fn time_offset_check(
+    kind: SensorKind,
+    t: &SensorTruth,
+    e: &terms::TimeOffsetEstimate,
+    cal: &crate::estimate::calibration::Calibration,
+    data: &SensorData,
+    scenario: &Scenario,
+) -> Result<Measurement, String> {
+    let mut segments: Vec<_> = cal
+        .used
+        .iter()
+        .filter_map(|&i| data.segments.get(i).cloned())
+        .collect();
+    let n_cal = segments.len();
+    segments.extend(e.stats.iter().cloned());
+    let joint = SensorData {
+        kind,
+        rows: data.rows,
+        segments,
+        longest_static: None,
+        stamps: Default::default(),
+    };
+    let pred = super::Prediction::new(kind, &joint, t, scenario);
+    let cal_pred = pred.subset(&(0..n_cal).collect::<Vec<_>>());
+    let degree = cal.bias_field.as_ref().map_or(0, |f| f.degree);
+    if degree != 0 {
+        return Err("the calibration has a bias field: the ramps' gravity turns through it".into());
+    }
+    let conv = super::calibration::Converged::new(&cal_pred, degree, cal.accel_regressors.as_deref())
+        .map_err(|why| format!("the calibration's converged fit: {}", plain(&why.to_string())))?;
+    let model = crate::estimate::calibration::AffineModel::of(&conv.fit);
+    let slopes: Vec<Vector3<f64>> = e.rate_slope_a_dps_per_s.iter().map(|g| Vector3::from(*g)).collect();
+    let ramp_truths = &pred.truths[n_cal..];
+    let ramp_means = &pred.pred_means[n_cal..];
+    let accel = e.accel_a.as_deref();
+    let (delta_cmd_s, w) = terms::time_offset_fit(&model, ramp_truths, accel, ramp_means, &slopes)
+        .ok_or("no rate change in the ramp windows on the prediction")?;
+    // The filter's lag and smoothing (first two cumulants of its impulse response).
+    let (lag_s, smooth_s2) = t.lowpass.as_ref().map_or((0.0, 0.0), |l| {
+        let (n, p) = (l.order as f64, l.pole);
+        (
+            n * p / (1.0 - p) / t.rate_hz,
+            n * p / (1.0 - p).powi(2) / (t.rate_hz * t.rate_hz),
+        )
+    });
+    let mut smoothing = 0.0;
+    for (i, s) in e.stats.iter().enumerate() {
+        let c = terms::window_rate_curvature(scenario, s.segment, t.rate_hz)
+            .ok_or("a ramp segment is not in the scenario")?;
+        smoothing += w[i].dot(&(model.m * c)) * smooth_s2 / 2.0;
+    }
+    let truth_s = delta_cmd_s - lag_s + smoothing;
+    // Weights of every mean in the estimate: the ramps' directly, the calibrated
+    // segments' through the fitted model the ramps' residuals are taken from.
+    let p = conv.fit.normal_inverse.nrows();
+    let regressor = |i: usize| {
+        let mut x = DVector::<f64>::zeros(p);
+        x.rows_mut(0, 3).copy_from(&ramp_truths[i]);
+        x[3] = 1.0;
+        if let (true, Some(a)) = (conv.fit.g_sensitivity, accel) {
+            x.rows_mut(4, 3).copy_from(&a[i]);
+        }
+        x
+    };
+    let across = pred.drift_across.as_ref();
+    let mut var = 0.0;
+    for j in 0..3 {
+        let mut u = DVector::<f64>::zeros(p);
+        for (i, wi) in w.iter().enumerate() {
+            u.axpy(wi[j], &regressor(i), 1.0);
+        }
+        let a = &conv.fit.normal_inverse * u;
+        let mut v: Vec<f64> = conv.fit.design.iter().map(|x| -a.dot(x)).collect();
+        v.extend(w.iter().map(|wi| wi[j]));
+        let errs = super::calibration::SegmentErrors::of(&pred, j, across);
+        // A ramp's rate sweeps the window: that spread is the signal, not an error of
+        // the mean (the prediction counts it in the within-window variance).
+        for ((va, ind), (pr, n)) in v.iter().zip(&errs.independent).zip(pred.pred.iter().zip(&pred.counts)) {
+            var += va * va * (ind - pr.det_var[j] / n).max(0.0);
+        }
+        if let Some(d) = across {
+            for (a, va) in v.iter().enumerate() {
+                for (b, vb) in v.iter().enumerate() {
+                    var += va * vb * errs.common(d, j, a, b);
+                }
+            }
+        }
+    }
+    // The third cumulant of the filter's delay and the slope's central difference are
+    // left out: both below 1e-3 of the lag on a smooth ramp.
+    Ok(Measurement {
+        id: id(kind, Quantity::TimeOffsetNs),
+        estimate: e.offset_ns,
+        truth: truth_s * 1e9,
+        injected: Some(t.time_offset_ns as f64),
+        tolerance: Tolerance::Gaussian {
+            normal_sd: var.max(0.0).sqrt() * 1e9,
+            chi3_sd: 0.0,
+            bound: 1e-3 * lag_s.abs() * 1e9 + 1.0,
+            chi1_scale: 0.0,
+        },
+        note: format!(
+            "least squares of the calibration residuals of segments {:?} (windows holding a spin-down or spin-up) on M times the window mean rate's slope in a time shift; predicted by the same fit on the closed-form means (the chain at the commanded motion at t + offset) with the calibration's converged model, minus the output filter's lag ({:.0} ns) plus its smoothing's second-order term; tolerance z(p) * the sd over every mean's covariance (ramps and calibrated segments, drift across all of them) plus 1e-3 of the lag and the stamps' 1 ns",
+            e.segments,
+            lag_s * 1e9
+        ),
+    })
 }
 
 fn jitter_check(kind: SensorKind, t: &SensorTruth, n: u64, rms_ns: f64) -> Measurement {
