@@ -168,9 +168,14 @@ fn analyze_sensor(
         }
         // The ramps are in segments the steady analysis leaves out: the full record.
         if data.kind == SensorKind::Gyroscope {
-            b.terms.time_offset =
-                crate::estimate::terms::estimate_time_offset(&dataset.scenario, rate, cal, data, riding)
-                    .ok();
+            b.terms.time_offset = crate::estimate::terms::estimate_time_offset(
+                &dataset.scenario,
+                rate,
+                cal,
+                data,
+                riding,
+            )
+            .ok();
         }
     }
     if let (Some(rec), Some(rate)) = (&data.longest_static, dataset.rate_hz(data.kind)) {

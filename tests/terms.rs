@@ -105,6 +105,11 @@ fn every_injected_truth_key_of_every_term_is_a_check_or_not_applicable_with_a_re
         ),
         (SensorKind::Gyroscope, Quantity::LowpassLag1Autocorrelation),
         (SensorKind::Accelerometer, Quantity::LeverArmCentripetalM),
+        (SensorKind::Accelerometer, Quantity::TemperatureBiasPerK),
+        (SensorKind::Accelerometer, Quantity::TemperatureScalePerK),
+        (SensorKind::Gyroscope, Quantity::TemperatureBiasPerK),
+        (SensorKind::Gyroscope, Quantity::TemperatureScalePerK),
+        (SensorKind::Gyroscope, Quantity::TimeOffsetNs),
     ] {
         assert!(!fails(&a, kind, q));
     }
@@ -118,14 +123,9 @@ fn every_injected_truth_key_of_every_term_is_a_check_or_not_applicable_with_a_re
     assert_eq!(
         left,
         [
-            "accelerometer.terms.temperature_bias_per_k",
-            "accelerometer.terms.temperature_scale_per_k",
             "gyroscope.allan.random_walk",
             "gyroscope.calibration.bias_field",
             "gyroscope.terms.earth_rate",
-            "gyroscope.terms.temperature_bias_per_k",
-            "gyroscope.terms.temperature_scale_per_k",
-            "gyroscope.terms.time_offset_ns",
         ]
     );
     // report.json carries the entries with their reasons.
@@ -195,6 +195,42 @@ fn a_wrong_term_truth_fails_its_check() {
         fails(&a, Accelerometer, LeverArmCentripetalM),
         "lever arm 0"
     );
+    // Temperature coefficients: twice, none, the opposite sign (every axis's check is
+    // made; some axis fails).
+    type Edit = fn(&mut [f64; 3]);
+    let edits: [(&str, Edit); 3] = [
+        ("2x", |v| *v = v.map(|x| 2.0 * x)),
+        ("0", |v| *v = [0.0; 3]),
+        ("sign", |v| *v = v.map(|x| -x)),
+    ];
+    for kind in SensorKind::ALL {
+        for (what, edit) in edits {
+            let a = with_truth(&ds, kind, |t| {
+                edit(&mut t.temperature.as_mut().unwrap().bias_per_k)
+            });
+            assert!(
+                fails(&a, kind, TemperatureBiasPerK),
+                "{kind:?} temperature bias {what}"
+            );
+            let a = with_truth(&ds, kind, |t| {
+                edit(&mut t.temperature.as_mut().unwrap().scale_per_k)
+            });
+            assert!(
+                fails(&a, kind, TemperatureScalePerK),
+                "{kind:?} temperature scale {what}"
+            );
+        }
+    }
+    // The gyroscope's time offset (2.5 ms; tolerance about 0.5 ms).
+    for (what, offset) in [
+        ("2x", 5_000_000),
+        ("0", 0),
+        ("sign", -2_500_000),
+        ("1.5x", 3_750_000),
+    ] {
+        let a = with_truth(&ds, Gyroscope, |t| t.time_offset_ns = offset);
+        assert!(fails(&a, Gyroscope, TimeOffsetNs), "time offset {what}");
+    }
     // A 20% error in the lever arm is caught too: its tolerance is a few mm on 36 mm.
     let a = with_truth(&ds, Accelerometer, |t| {
         t.lever_arm_m = t.lever_arm_m.map(|v| 1.2 * v)
@@ -212,12 +248,16 @@ fn noise_free_data_pass_the_term_checks_exactly() {
     let ds = simulate_in_memory(&l);
     let a = analyze(&ds, CONF).unwrap();
     let checks = terms_checks(&a);
-    // Jitter (both sensors, 0 exactly) and the lever arm's slope (0: no term, identical
-    // quantized means); the low-pass has no noise to read.
-    assert_eq!(checks.len(), 5, "{checks:?}");
+    // Jitter (both sensors, 0 exactly), the lever arm's slope (0: no term, identical
+    // quantized means) and the gyroscope's time offset (no offset; the ramps' quantized
+    // means against a calibration on constant inputs leave a fraction of an LSB, within
+    // the converter's floor); the low-pass has no noise to read, the temperature is off.
+    assert_eq!(checks.len(), 6, "{checks:?}");
     for c in &checks {
         assert!(c.passed(), "{c:?}");
-        assert_eq!(c.numbers().estimate, 0.0, "{c:?}");
+        if c.check.quantity != Quantity::TimeOffsetNs {
+            assert_eq!(c.numbers().estimate, 0.0, "{c:?}");
+        }
     }
     assert!(a.validation.as_ref().unwrap().not_applicable.is_empty());
 }

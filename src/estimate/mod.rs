@@ -21,6 +21,8 @@
 //! | [`calibration::calibrate`] | beyond the thesis | misalignment, scale, non-orthogonality, bias, bias field, g-sensitivity by linear least squares on the segment means |
 //! | [`allan::allan_report`] | beyond the thesis | overlapping Allan deviation of the longest static stretch, noise terms read off its slopes (Kalibr's `imu.yaml`) |
 //! | [`terms::estimate_terms`] | beyond the thesis | time-stamp jitter, the output low-pass filter's lag-1 autocorrelation, the accelerometer's lever arm (closed forms on the data) |
+//! | [`terms::estimate_temperature`], [`terms::estimate_time_offset`] | beyond the thesis | temperature coefficients fitted jointly with the full calibration; the gyroscope's time offset from spin-down windows |
+//! | [`xcorr::subsample_lag`] | beyond the thesis | the lag between two sampled signals from their cross-correlation, to a fraction of a sample (for two streams' offset) |
 //! | [`dead_reckoning::dead_reckoning`] | beyond the thesis | gyroscope-only attitude integrated with quaternions over a static stretch: error angle, heading and tilt drift |
 //!
 //! Where the printed thesis has slips, the SPEC's corrections are used:
@@ -43,6 +45,7 @@ pub mod horn;
 pub mod stats;
 pub mod terms;
 pub mod tilt;
+pub mod xcorr;
 
 pub use horn::{DEGENERACY_THRESHOLD, Degeneracy, HornError, angle_between, horn};
 pub use stats::{

@@ -426,7 +426,11 @@ pub fn estimate_temperature(
     steady: &SensorData,
 ) -> Option<Result<TemperatureEstimate, String>> {
     let profile = scenario.temperature.as_ref()?;
-    let segs: Vec<&SegmentStats> = cal.used.iter().filter_map(|&i| steady.segments.get(i)).collect();
+    let segs: Vec<&SegmentStats> = cal
+        .used
+        .iter()
+        .filter_map(|&i| steady.segments.get(i))
+        .collect();
     let delta_k: Option<Vec<f64>> = segs
         .iter()
         .map(|s| window_delta_k(scenario, profile, s.segment, rate_hz))
@@ -438,8 +442,14 @@ pub fn estimate_temperature(
     let means: Vec<Vector3<f64>> = segs.iter().map(|s| s.mean_meas).collect();
     let degree = cal.bias_field.as_ref().map_or(0, |f| f.degree);
     Some(
-        temperature_fit(&truths, cal.accel_regressors.as_deref(), &means, degree, &delta_k)
-            .map(|f| temperature_estimate(&f, &delta_k)),
+        temperature_fit(
+            &truths,
+            cal.accel_regressors.as_deref(),
+            &means,
+            degree,
+            &delta_k,
+        )
+        .map(|f| temperature_estimate(&f, &delta_k)),
     )
 }
 
@@ -493,7 +503,9 @@ pub fn window_mean_rate(
         let tp = t + tau_ns;
         let j = crate::sensor::physics::segment_at(&bounds, tp, i);
         let tau_s = (tp - bounds[j]) as f64 * 1e-9;
-        sum += crate::arm::commanded(&scenario.arm.segments[j], tau_s).omega_a_dps.v;
+        sum += crate::arm::commanded(&scenario.arm.segments[j], tau_s)
+            .omega_a_dps
+            .v;
         n += 1.0;
         k += 1;
     }
@@ -509,7 +521,11 @@ pub fn window_rate_slope(scenario: &Scenario, index: u64, rate_hz: f64) -> Optio
 }
 
 /// `d^2/dtau^2` at 0 of [`window_mean_rate`], deg/s per second^2.
-pub fn window_rate_curvature(scenario: &Scenario, index: u64, rate_hz: f64) -> Option<Vector3<f64>> {
+pub fn window_rate_curvature(
+    scenario: &Scenario,
+    index: u64,
+    rate_hz: f64,
+) -> Option<Vector3<f64>> {
     let h = RATE_SLOPE_STEP_NS;
     let up = window_mean_rate(scenario, index, rate_hz, h)?;
     let mid = window_mean_rate(scenario, index, rate_hz, 0)?;
@@ -566,26 +582,28 @@ pub fn estimate_time_offset(
         if !rotation {
             continue;
         }
-        if let Some(g) = window_rate_slope(scenario, s.segment, rate_hz).filter(|g| g.norm() > 0.0) {
+        if let Some(g) = window_rate_slope(scenario, s.segment, rate_hz).filter(|g| g.norm() > 0.0)
+        {
             used.push(s.clone());
             slopes.push(g);
         }
     }
-    let none = || "no rotation's acquisition window holds part of a spin-up or spin-down: at a constant rate (and at rest) an offset in time reads the same motion".to_string();
+    let none = || {
+        "no rotation's acquisition window holds part of a spin-up or spin-down: at a constant rate (and at rest) an offset in time reads the same motion".to_string()
+    };
     if used.is_empty() {
         return Err(none());
     }
     let accel_a = match (&cal.affine.g_a, accel) {
-        (Some(_), Some(a)) => Some(
-            super::benchmark::accel_means(&used, a)
-                .ok_or("the accelerometer has no mean for a ramp segment (the g-sensitivity's regressor)")?,
-        ),
+        (Some(_), Some(a)) => Some(super::benchmark::accel_means(&used, a).ok_or(
+            "the accelerometer has no mean for a ramp segment (the g-sensitivity's regressor)",
+        )?),
         _ => None,
     };
     let truths: Vec<Vector3<f64>> = used.iter().map(|s| s.mean_true).collect();
     let means: Vec<Vector3<f64>> = used.iter().map(|s| s.mean_meas).collect();
-    let (delta_s, _) =
-        time_offset_fit(&cal.affine, &truths, accel_a.as_deref(), &means, &slopes).ok_or_else(none)?;
+    let (delta_s, _) = time_offset_fit(&cal.affine, &truths, accel_a.as_deref(), &means, &slopes)
+        .ok_or_else(none)?;
     Ok(TimeOffsetEstimate {
         segments: used.iter().map(|s| s.segment).collect(),
         rate_slope_a_dps_per_s: slopes.iter().map(|g| (*g).into()).collect(),

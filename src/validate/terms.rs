@@ -175,12 +175,16 @@ pub(crate) fn term_checks(
                     t.time_offset_ns
                 )),
                 (_, Some(e), Some(cal)) => time_offset_check(kind, t, e, cal, data, scenario),
-                (_, None, None) => Err("no full calibration to take the ramp segments' residuals from".into()),
+                (_, None, None) => {
+                    Err("no full calibration to take the ramp segments' residuals from".into())
+                }
                 (_, None, Some(_)) => Err(format!(
                     "no rotation's acquisition window holds part of a spin-up or spin-down: the sample stamped t measures the motion at t + {} ns, which holds and constant rates cannot show",
                     t.time_offset_ns
                 )),
-                (_, Some(_), None) => Err("no full calibration to take the ramp segments' residuals from".into()),
+                (_, Some(_), None) => {
+                    Err("no full calibration to take the ramp segments' residuals from".into())
+                }
             };
             match check {
                 Ok(m) => made.push(m),
@@ -458,7 +462,11 @@ fn temperature_checks(
             }
             // Round-off of the solve, relative to the largest term it sums.
             let abs_w: f64 = w.iter().map(|v| v.abs()).sum();
-            let scale = pred.pred_means.iter().map(|m| m[j].abs()).fold(0.0, f64::max);
+            let scale = pred
+                .pred_means
+                .iter()
+                .map(|m| m[j].abs())
+                .fold(0.0, f64::max);
             let floor = 64.0 * f64::EPSILON * abs_w * scale * (p as f64);
             out.push(Measurement {
                 id: id(kind, quantity).axis(j),
@@ -523,10 +531,20 @@ fn time_offset_check(
     if degree != 0 {
         return Err("the calibration has a bias field: the ramps' gravity turns through it".into());
     }
-    let conv = super::calibration::Converged::new(&cal_pred, degree, cal.accel_regressors.as_deref())
-        .map_err(|why| format!("the calibration's converged fit: {}", plain(&why.to_string())))?;
+    let conv =
+        super::calibration::Converged::new(&cal_pred, degree, cal.accel_regressors.as_deref())
+            .map_err(|why| {
+                format!(
+                    "the calibration's converged fit: {}",
+                    plain(&why.to_string())
+                )
+            })?;
     let model = crate::estimate::calibration::AffineModel::of(&conv.fit);
-    let slopes: Vec<Vector3<f64>> = e.rate_slope_a_dps_per_s.iter().map(|g| Vector3::from(*g)).collect();
+    let slopes: Vec<Vector3<f64>> = e
+        .rate_slope_a_dps_per_s
+        .iter()
+        .map(|g| Vector3::from(*g))
+        .collect();
     let ramp_truths = &pred.truths[n_cal..];
     let ramp_means = &pred.pred_means[n_cal..];
     let accel = e.accel_a.as_deref();
@@ -572,7 +590,11 @@ fn time_offset_check(
         let errs = super::calibration::SegmentErrors::of(&pred, j, across);
         // A ramp's rate sweeps the window: that spread is the signal, not an error of
         // the mean (the prediction counts it in the within-window variance).
-        for ((va, ind), (pr, n)) in v.iter().zip(&errs.independent).zip(pred.pred.iter().zip(&pred.counts)) {
+        for ((va, ind), (pr, n)) in v
+            .iter()
+            .zip(&errs.independent)
+            .zip(pred.pred.iter().zip(&pred.counts))
+        {
             var += va * va * (ind - pr.det_var[j] / n).max(0.0);
         }
         if let Some(d) = across {
