@@ -344,7 +344,10 @@ pub fn temperature_fit(
 ) -> Result<TemperatureFit, String> {
     let lo = delta_k.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = delta_k.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    if delta_k.len() != truths.len() || !(hi - lo >= MIN_TEMPERATURE_SPREAD_K) {
+    let spread_ok = (hi - lo)
+        .partial_cmp(&MIN_TEMPERATURE_SPREAD_K)
+        .is_some_and(|o| o.is_ge());
+    if delta_k.len() != truths.len() || !spread_ok {
         return Err(format!(
             "the temperature is constant over the {} calibrated segments (window means from {lo:.6} to {hi:.6} K off the reference): the coefficients are the bias and the scale",
             truths.len()
@@ -392,7 +395,7 @@ pub fn temperature_fit(
         }
         if let Some(k) = inflation[j]
             .iter()
-            .position(|v| !(*v <= MAX_TEMPERATURE_INFLATION))
+            .position(|v| v.is_nan() || *v > MAX_TEMPERATURE_INFLATION)
         {
             return Err(format!(
                 "the temperature {} regressor of axis {} is nearly a combination of the calibration's (bias, scale, field, g-sensitivity) on these segments: its variance inflation is {:.3e}, above {MAX_TEMPERATURE_INFLATION} (the profile follows the grid's order; a profile that rises and falls across the grid separates them)",
@@ -546,7 +549,7 @@ pub fn time_offset_fit(
 ) -> Option<(f64, Vec<Vector3<f64>>)> {
     let dirs: Vec<Vector3<f64>> = slopes.iter().map(|g| model.m * g).collect();
     let ss: f64 = dirs.iter().map(|d| d.norm_squared()).sum();
-    if !(ss > 0.0) {
+    if ss.is_nan() || ss <= 0.0 {
         return None;
     }
     let w: Vec<Vector3<f64>> = dirs.iter().map(|d| d / ss).collect();

@@ -7,10 +7,14 @@
 //! | `terms.lowpass_lag1_autocorrelation.<axis>` | `E[S1] / E[S0]` of the blockwise estimator on white noise through the filter (autocorrelation `r_k` closed form) plus white quantization noise `LSB^2 / 12`, block means removed exactly | `z(p)` times Bartlett's sd `sqrt(sum_k (rho_(k+1) + rho_(k-1) - 2 rho_1 rho_k)^2 / N)`, plus a bound on what drift and a temperature ramp add inside a block |
 //! | `terms.lever_arm_centripetal_m.<axis>` | the same slope on the closed-form segment means `D T R_SA (g_A + omega^2 P r / g) + b + dT (k_b + k_s (T R_SA x_A))`, `dT` the window's mean temperature offset | `z(p)` times the slope's sd from the means' covariance (white and filtered noise, quantization, repeatability, settling, random walk, Gauss-Markov), plus the quantization bias bound |
 //!
+//! | `terms.temperature_bias_per_k.<axis>`, `terms.temperature_scale_per_k.<axis>` | the joint fit of the calibration and the temperature terms on the closed-form predicted means (temperature term included) | `z(p)` times the sandwich sd of the coefficient over the means' covariance (the drift across segments in full), plus the solve's round-off |
+//! | `gyroscope.terms.time_offset_ns` | the same least squares on the ramp windows' closed-form means (the chain at t + offset) with the calibration's converged model, minus the filter's lag `n p / (1 - p)` samples, plus its smoothing's second-order term | `z(p)` times the sd of the estimate as a linear combination of the ramp means and the calibrated means, over their covariance (the drift across all of them), plus 1e-3 of the lag and 1 ns |
+//!
 //! Not applicable, with the reason: the Earth rate (the required averaging is stated),
-//! the time offset between the streams and the temperature coefficients (not estimated
-//! yet), a jitter on a dataset reduced in memory, a low-pass where the noise is below the
-//! LSB.
+//! the accelerometer's time offset, a gyroscope's time offset without a rotation window
+//! holding a rate change, temperature coefficients confounded with the calibration's
+//! regressors (variance inflation above 100) or at a constant temperature, a jitter on a
+//! dataset reduced in memory, a low-pass where the noise is below the LSB.
 
 use super::{
     Check, CheckId, Estimator, Measurement, Part, Quantity, Status, Tolerance, normal_cdf,
