@@ -128,7 +128,8 @@ pub struct Benchmark {
     /// where the data hold one (`<sensor>.allan.<x|y|z>.{tau_s, adev, adev_lo, adev_hi}`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub allan: Option<super::allan::AllanReport>,
-    /// The injected terms beyond the thesis' model: jitter, low-pass, lever arm.
+    /// The injected terms beyond the thesis' model: jitter, low-pass, lever arm,
+    /// temperature coefficients, the gyroscope's time offset.
     pub terms: super::terms::TermEstimates,
     /// Gyroscope only: attitude from the gyroscope alone over the same stretch, where it
     /// is static (`gyroscope.dead_reckoning`, see `estimate::dead_reckoning`).

@@ -1,6 +1,8 @@
 //! Estimators of the injected terms the thesis benchmark does not recover: time-stamp
-//! jitter, the output low-pass filter and the accelerometer's lever arm. Each is a closed
-//! form on the data alone (no truth); [`crate::validate::terms`] checks them.
+//! jitter, the output low-pass filter, the accelerometer's lever arm, the temperature
+//! coefficients and the gyroscope's time offset. Each is a closed form on the data alone
+//! (no truth; the scenario's temperature profile and commanded motion are inputs, as the
+//! lab knows them); [`crate::validate::terms`] checks them.
 //!
 //! | term | estimator | data |
 //! | --- | --- | --- |
@@ -691,5 +693,89 @@ mod tests {
         let s = ls_slope(&x, &y).unwrap();
         assert!((s - Vector3::new(2.0, -1.0, 0.0)).amax() < 1e-15);
         assert!(ls_slope(&[2.0, 2.0], &y[..2]).is_none());
+    }
+    /// A noise-free static grid over the sphere with an affine model, a temperature term
+    /// and per-segment temperature offsets `dt`.
+    fn temperature_grid(
+        dt: impl Fn(usize) -> f64,
+    ) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>, Vec<f64>) {
+        let m = nalgebra::Matrix3::new(1.002, 0.01, -0.02, 0.0, 0.998, 0.015, 0.0, 0.0, 1.001);
+        let b = Vector3::new(0.02, -0.01, 0.005);
+        let (kb, ks) = ([3e-4, -2e-4, 4e-4], [5e-5, -3e-5, 4e-5]);
+        let (mut truths, mut means, mut dts) = (Vec::new(), Vec::new(), Vec::new());
+        for i in 0..60 {
+            let (phi, theta) = (-1.3 + 2.6 * (i / 10) as f64 / 5.0, (i % 10) as f64 * 0.6);
+            let t = Vector3::new(phi.cos() * theta.cos(), phi.cos() * theta.sin(), phi.sin());
+            let d = dt(i);
+            let x = m * t;
+            let y = x + b + Vector3::from_fn(|j, _| d * (kb[j] + ks[j] * x[j]));
+            truths.push(t);
+            means.push(y);
+            dts.push(d);
+        }
+        (truths, means, dts)
+    }
+
+    #[test]
+    fn the_joint_temperature_fit_recovers_the_coefficients_on_a_cycling_profile() {
+        // A cycle of 7 segments, out of step with the grid's rows of 10.
+        let (truths, means, dt) =
+            temperature_grid(|i| 10.0 * (2.0 * std::f64::consts::PI * i as f64 / 7.0).sin());
+        let fit = temperature_fit(&truths, None, &means, 0, &dt).unwrap();
+        let ks = [5e-5, -3e-5, 4e-5];
+        for (j, kb) in [3e-4, -2e-4, 4e-4].into_iter().enumerate() {
+            let (b, s) = fit.coefficients(j);
+            // The bias coefficient exactly; the scale one up to the factor 1 + s_j between
+            // the grid's (M t)_j and the fit's (T R_SA t)_j (s_j a few 1e-3 here).
+            assert!((b - kb).abs() < 1e-9, "axis {j}: {b}");
+            assert!((s / ks[j] - 1.0).abs() < 0.01, "axis {j}: {s}");
+            assert!(
+                fit.inflation[j].iter().all(|v| *v >= 1.0 && *v < 10.0),
+                "{:?}",
+                fit.inflation
+            );
+        }
+    }
+
+    #[test]
+    fn a_constant_or_confounded_temperature_is_refused_with_the_reason() {
+        let (truths, means, dt) = temperature_grid(|_| 5.0);
+        let why = temperature_fit(&truths, None, &means, 0, &dt).unwrap_err();
+        assert!(why.contains("constant"), "{why}");
+        // dT equal to the z input: the bias regressor is M's third column.
+        let (truths, means, _) = temperature_grid(|_| 0.0);
+        let dt: Vec<f64> = truths.iter().map(|t| t.z).collect();
+        let why = temperature_fit(&truths, None, &means, 0, &dt).unwrap_err();
+        assert!(
+            why.contains("combination") || why.contains("inflation"),
+            "{why}"
+        );
+    }
+
+    #[test]
+    fn the_time_offset_fit_is_exact_on_exact_residuals_and_none_without_a_slope() {
+        let model = crate::estimate::calibration::AffineModel {
+            m: nalgebra::Matrix3::new(1.01, 0.0, 0.0, 0.02, 0.99, 0.0, -0.01, 0.03, 1.0),
+            b: Vector3::new(0.3, -0.2, 0.1),
+            g_a: None,
+        };
+        let slopes = [
+            Vector3::new(-57.7, -57.7, -57.7),
+            Vector3::new(57.7, 57.7, -57.7),
+        ];
+        let truths = [
+            Vector3::new(40.0, 40.0, 40.0),
+            Vector3::new(-40.0, -40.0, 40.0),
+        ];
+        let delta = 2.5e-3;
+        let means: Vec<Vector3<f64>> = truths
+            .iter()
+            .zip(&slopes)
+            .map(|(t, g)| model.at(t, None) + model.m * g * delta)
+            .collect();
+        let (d, w) = time_offset_fit(&model, &truths, None, &means, &slopes).unwrap();
+        assert!((d - delta).abs() < 1e-15, "{d}");
+        assert_eq!(w.len(), 2);
+        assert!(time_offset_fit(&model, &truths, None, &means, &[Vector3::zeros(); 2]).is_none());
     }
 }
