@@ -418,3 +418,46 @@ fn static_6h_correct_truth_passes_over_seeds() {
     }
     assert!(failing.len() <= 1, "{failing:?}");
 }
+
+/// The white-noise stream behind static-6h's seed-65 outlier (gyroscope y, AVAR at
+/// tau 0.01 s 0.27 % low): the sample variance of that stream's y draws over the record's
+/// 4.32 M samples, against the spread of the same statistic over seeds 1-200 (`sqrt(2/n)`
+/// for a standard normal sampler). Measured: seed 65's y draws have a variance -4.30 sd
+/// off (x -0.22, z -0.77), and over seeds 1-200 the 600 standardised deviations have mean
+/// -0.054 and sd 1.037, a standard normal's: the sampler is sound and seed 65 is a 4-sd
+/// draw of the noise itself, not an error of the Allan estimator or its prediction (the
+/// run's per-check quantile at 0.99 over 158 checks is about 4.1 sd: a false alarm the
+/// run's 1 % allows).
+#[test]
+#[ignore = "draws 200 x 13 million normals (about a minute)"]
+fn static_6h_seed_65_outlier_is_the_white_noise_draw_itself() {
+    use imubench::rng::{Source, Term, stream};
+    use rand_distr::{Distribution, StandardNormal};
+    let n = 21_600 * 200;
+    let deviation = |seed: u64| -> [f64; 3] {
+        let mut r = stream(seed, Source::Gyroscope, Term::WhiteNoise, 0);
+        let mut s2 = [0.0f64; 3];
+        for _ in 0..n {
+            for v in &mut s2 {
+                let x: f64 = StandardNormal.sample(&mut r);
+                *v += x * x;
+            }
+        }
+        s2.map(|v| (v / n as f64 - 1.0) / (2.0 / n as f64).sqrt())
+    };
+    let z65 = deviation(65);
+    eprintln!("seed 65: standardised variance deviations {z65:?}");
+    assert!(z65[1] < -3.5, "{z65:?}");
+    let zs: Vec<f64> = (1..=200u64).flat_map(deviation).collect();
+    let m = zs.iter().sum::<f64>() / zs.len() as f64;
+    let sd = (zs.iter().map(|z| (z - m).powi(2)).sum::<f64>() / (zs.len() - 1) as f64).sqrt();
+    eprintln!(
+        "seeds 1-200: mean {m:.3}, sd {sd:.3} over {} axes",
+        zs.len()
+    );
+    // 600 values: the mean's sd is 0.041, the sd's about 0.029.
+    assert!(
+        m.abs() < 0.2 && (sd - 1.0).abs() < 0.15,
+        "mean {m}, sd {sd}"
+    );
+}
