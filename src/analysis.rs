@@ -170,6 +170,24 @@ fn analyze_sensor(
         Err(why) => b.calibration_not_applicable = Some(why.to_string()),
     }
     b.terms = crate::estimate::terms::estimate_terms(dataset, data, steady);
+    if let (Some(cal), Some(rate)) = (&b.calibration, dataset.rate_hz(data.kind)) {
+        match crate::estimate::terms::estimate_temperature(&dataset.scenario, rate, cal, steady) {
+            Some(Ok(t)) => b.terms.temperature = Some(t),
+            Some(Err(why)) => b.terms.temperature_not_applicable = Some(why),
+            None => {}
+        }
+        // The ramps are in segments the steady analysis leaves out: the full record.
+        if data.kind == SensorKind::Gyroscope {
+            b.terms.time_offset = crate::estimate::terms::estimate_time_offset(
+                &dataset.scenario,
+                rate,
+                cal,
+                data,
+                riding,
+            )
+            .ok();
+        }
+    }
     if let (Some(rec), Some(rate)) = (&data.longest_static, dataset.rate_hz(data.kind)) {
         // Two independent passes over the long record, side by side.
         let (allan, dead_reckoning) = rayon::join(

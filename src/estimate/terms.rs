@@ -1,17 +1,21 @@
 //! Estimators of the injected terms the thesis benchmark does not recover: time-stamp
-//! jitter, the output low-pass filter and the accelerometer's lever arm. Each is a closed
-//! form on the data alone (no truth); [`crate::validate::terms`] checks them.
+//! jitter, the output low-pass filter, the accelerometer's lever arm, the temperature
+//! coefficients and the gyroscope's time offset. Each is a closed form on the data alone
+//! (no truth; the scenario's temperature profile and commanded motion are inputs, as the
+//! lab knows them); [`crate::validate::terms`] checks them.
 //!
 //! | term | estimator | data |
 //! | --- | --- | --- |
 //! | time-stamp jitter | `sqrt((Var(d) - Var(P)) / 2)`, `d` the stamps' consecutive differences, `P` the nominal grid's (`round(k 1e9 / rate)`), the first row (clamped at 0) left out | every row's `t_ns`, reduced by the reader |
 //! | output low-pass | lag-1 autocorrelation of the noise, each block of [`LOWPASS_BLOCK`] samples about its own mean | the longest static stretch |
+//! | temperature coefficients | the full calibration's least squares ([`super::calibration::fit`], same segments, regressors and field degree) with two more regressors per axis, `dT_i` and `dT_i (T R_SA t_i)_j` (`dT_i` the window's mean temperature offset from the scenario's profile, `T R_SA` from the calibration's own `M`): the joint fit, so the bias, scale, field and g-sensitivity it is confounded with are fitted with it | the calibration's segment means |
+//! | time offset (gyroscope) | least squares of the calibration residuals `mean - (M t + b + G a)` of the rotations whose window holds part of a spin-up or spin-down, against `M g`, `g` the window mean commanded rate's slope in a time shift (`(omega(end) - omega(start)) / T`): a sample stamped t reading the motion at t + delta moves the window's mean by `delta M g` | the calibration and the ramp segments' means (rows outside the steady segments) |
 //! | lever arm (accelerometer) | least-squares slope of the segment means on `omega^2` over the steady segments that share the rotations' gravity direction (rotations about the vertical and holds at their pose): `omega^2 P r / g` in S | steady segment means |
 
 use crate::dataset::read::{Dataset, LongRecord, SegmentStats, SensorData};
 use crate::dataset::stamps::StampStats;
-use crate::scenario::SensorKind;
-use nalgebra::Vector3;
+use crate::scenario::{Scenario, SensorKind, TemperatureSpec};
+use nalgebra::{DMatrix, DVector, Vector3};
 use serde::Serialize;
 
 /// Samples per block of the low-pass estimator: one second at 100 Hz, short enough that
@@ -79,6 +83,16 @@ pub struct TermEstimates {
     /// Why there is no lever-arm estimate (accelerometer).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lever_arm_not_applicable: Option<String>,
+    /// Temperature coefficients (with the full calibration), where the scenario has a
+    /// temperature profile.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub temperature: Option<TemperatureEstimate>,
+    /// Why there is no temperature estimate, where the scenario has a profile.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub temperature_not_applicable: Option<String>,
+    /// The time offset (gyroscope), where a rotation's window holds a rate change.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_offset: Option<TimeOffsetEstimate>,
 }
 
 /// Every estimator of this module on one sensor of a dataset: `steady` its steady
@@ -237,6 +251,386 @@ pub fn ls_slope(x: &[f64], y: &[Vector3<f64>]) -> Option<Vector3<f64>> {
     Some(a.iter().zip(y).map(|(a, y)| (y - y0) * *a).sum())
 }
 
+/// Largest variance inflation accepted for a temperature coefficient: its variance over
+/// what an orthogonal design of the same spread would give, `[(X^T X)^-1]_cc
+/// sum (z_ic - mean z_c)^2`. Above it the temperature regressor is nearly a combination
+/// of the calibration's own (a ramp that follows the grid's order is the bias field's
+/// and the drift's shape), and the coefficient is what the noise makes of that remainder.
+pub const MAX_TEMPERATURE_INFLATION: f64 = 100.0;
+
+/// Smallest spread (max - min) of the segments' temperature offsets, K, for a fit.
+pub const MIN_TEMPERATURE_SPREAD_K: f64 = 1e-6;
+
+/// The temperature coefficients, fitted jointly with the full calibration.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TemperatureEstimate {
+    /// Segments fitted (the full calibration's).
+    pub segments: usize,
+    /// Smallest and largest window-mean temperature offset of those segments, K.
+    pub delta_k_range: [f64; 2],
+    /// Bias change per kelvin, per axis, in the sensor's unit.
+    pub bias_per_k: [f64; 3],
+    /// Scale-factor change per kelvin, per axis, 1/K.
+    pub scale_per_k: [f64; 3],
+    /// Variance inflation of the bias and the scale coefficient, per axis.
+    pub inflation: [[f64; 2]; 3],
+}
+
+/// The joint least squares of the calibration model and the temperature terms, per axis.
+#[derive(Debug, Clone)]
+pub struct TemperatureFit {
+    /// Regressors per axis and segment: the calibration's, then `dT`, `dT (T R_SA t)_j`.
+    pub design: [Vec<DVector<f64>>; 3],
+    /// `(X^T X)^-1` per axis.
+    pub normal_inverse: [DMatrix<f64>; 3],
+    /// Parameters per axis; the last two are the bias and scale coefficients.
+    pub theta: [DVector<f64>; 3],
+    /// Variance inflation of the two coefficients per axis.
+    pub inflation: [[f64; 2]; 3],
+}
+
+impl TemperatureFit {
+    /// `(bias_per_k, scale_per_k)` of axis `j`.
+    pub fn coefficients(&self, j: usize) -> (f64, f64) {
+        let t = &self.theta[j];
+        (t[t.len() - 2], t[t.len() - 1])
+    }
+}
+
+/// Mean over segment `index`'s window samples (the sample grid at `rate_hz`) of
+/// `T(t) - T_ref` on the profile; `None` for a segment the scenario does not have or an
+/// empty window.
+pub fn window_delta_k(
+    scenario: &Scenario,
+    temperature: &TemperatureSpec,
+    index: u64,
+    rate_hz: f64,
+) -> Option<f64> {
+    let i = usize::try_from(index).ok()?;
+    let seg = scenario.arm.segments.get(i)?;
+    let t0 = *scenario.arm.boundaries_ns().get(i)?;
+    let (a0, a1) = (t0 + seg.acquire_ns[0], t0 + seg.acquire_ns[1]);
+    let mut k = ((a0 as f64 * rate_hz / 1e9).floor() as u64).saturating_sub(1);
+    while crate::time::sample_time_ns(k, rate_hz) < a0 {
+        k += 1;
+    }
+    let (mut n, mut sum) = (0.0, 0.0);
+    loop {
+        let t = crate::time::sample_time_ns(k, rate_hz);
+        if t >= a1 {
+            break;
+        }
+        n += 1.0;
+        sum += crate::sensor::physics::temperature_at(&temperature.points, t as f64 * 1e-9)
+            - temperature.reference_c;
+        k += 1;
+    }
+    (n > 0.0).then(|| sum / n)
+}
+
+/// The calibration model of `degree` (with g-sensitivity columns where `accel` is given)
+/// fitted jointly with the temperature terms `k_b dT_i + k_s dT_i (T R_SA t_i)_j`, where
+/// `T R_SA` rows are the calibration's own `M` rows over `1 + s_j` (a first fit without
+/// the temperature terms; their second-order error is in what the prediction converges
+/// to, the same function on the predicted means).
+///
+/// # Errors
+/// Why not: the calibration is not determined, the temperature is constant, or a
+/// coefficient's variance inflation exceeds [`MAX_TEMPERATURE_INFLATION`].
+pub fn temperature_fit(
+    truths: &[Vector3<f64>],
+    accel: Option<&[Vector3<f64>]>,
+    means: &[Vector3<f64>],
+    degree: usize,
+    delta_k: &[f64],
+) -> Result<TemperatureFit, String> {
+    let lo = delta_k.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = delta_k.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let spread_ok = (hi - lo)
+        .partial_cmp(&MIN_TEMPERATURE_SPREAD_K)
+        .is_some_and(|o| o.is_ge());
+    if delta_k.len() != truths.len() || !spread_ok {
+        return Err(format!(
+            "the temperature is constant over the {} calibrated segments (window means from {lo:.6} to {hi:.6} K off the reference): the coefficients are the bias and the scale",
+            truths.len()
+        ));
+    }
+    let base = super::calibration::fit(truths, accel, means, degree).map_err(|e| {
+        format!(
+            "the calibration the coefficients are fitted with is {}",
+            e.to_string().trim_start_matches("not applicable: ")
+        )
+    })?;
+    let mut design: [Vec<DVector<f64>>; 3] = Default::default();
+    let mut normal_inverse: [DMatrix<f64>; 3] = Default::default();
+    let mut theta: [DVector<f64>; 3] = Default::default();
+    let mut inflation = [[0.0; 2]; 3];
+    let n = truths.len() as f64;
+    for j in 0..3 {
+        let row = base.m.row(j).transpose() / (1.0 + base.scale[j]);
+        let x: Vec<DVector<f64>> = base
+            .design
+            .iter()
+            .zip(truths)
+            .zip(delta_k)
+            .map(|((d, t), dt)| {
+                let p = d.len();
+                let mut v = DVector::zeros(p + 2);
+                v.rows_mut(0, p).copy_from(d);
+                v[p] = *dt;
+                v[p + 1] = dt * row.dot(t);
+                v
+            })
+            .collect();
+        let p = x[0].len();
+        let mut xtx = DMatrix::<f64>::zeros(p, p);
+        for v in &x {
+            xtx.ger(1.0, v, v, 1.0);
+        }
+        let inv = xtx.try_inverse().ok_or_else(|| {
+            "the temperature terms are a combination of the calibration's regressors on these segments (singular normal matrix)".to_string()
+        })?;
+        for (c, out) in [p - 2, p - 1].into_iter().zip(&mut inflation[j]) {
+            let mean = x.iter().map(|v| v[c]).sum::<f64>() / n;
+            let ss: f64 = x.iter().map(|v| (v[c] - mean).powi(2)).sum();
+            *out = inv[(c, c)] * ss;
+        }
+        if let Some(k) = inflation[j]
+            .iter()
+            .position(|v| v.is_nan() || *v > MAX_TEMPERATURE_INFLATION)
+        {
+            return Err(format!(
+                "the temperature {} regressor of axis {} is nearly a combination of the calibration's (bias, scale, field, g-sensitivity) on these segments: its variance inflation is {:.3e}, above {MAX_TEMPERATURE_INFLATION} (the profile follows the grid's order; a profile that rises and falls across the grid separates them)",
+                ["bias", "scale"][k],
+                ["x", "y", "z"][j],
+                inflation[j][k]
+            ));
+        }
+        let xty = x
+            .iter()
+            .zip(means)
+            .fold(DVector::zeros(p), |acc, (v, m)| acc + v * m[j]);
+        theta[j] = &inv * xty;
+        design[j] = x;
+        normal_inverse[j] = inv;
+    }
+    Ok(TemperatureFit {
+        design,
+        normal_inverse,
+        theta,
+        inflation,
+    })
+}
+
+/// The temperature coefficients on the full calibration's segments of `steady`, with its
+/// field degree and g-sensitivity regressors; `None` where the scenario has no profile.
+pub fn estimate_temperature(
+    scenario: &Scenario,
+    rate_hz: f64,
+    cal: &super::calibration::Calibration,
+    steady: &SensorData,
+) -> Option<Result<TemperatureEstimate, String>> {
+    let profile = scenario.temperature.as_ref()?;
+    let segs: Vec<&SegmentStats> = cal
+        .used
+        .iter()
+        .filter_map(|&i| steady.segments.get(i))
+        .collect();
+    let delta_k: Option<Vec<f64>> = segs
+        .iter()
+        .map(|s| window_delta_k(scenario, profile, s.segment, rate_hz))
+        .collect();
+    let Some(delta_k) = delta_k else {
+        return Some(Err("a calibrated segment is not in the scenario".into()));
+    };
+    let truths: Vec<Vector3<f64>> = segs.iter().map(|s| s.mean_true).collect();
+    let means: Vec<Vector3<f64>> = segs.iter().map(|s| s.mean_meas).collect();
+    let degree = cal.bias_field.as_ref().map_or(0, |f| f.degree);
+    Some(
+        temperature_fit(
+            &truths,
+            cal.accel_regressors.as_deref(),
+            &means,
+            degree,
+            &delta_k,
+        )
+        .map(|f| temperature_estimate(&f, &delta_k)),
+    )
+}
+
+/// Half-step of the central difference of a window's mean commanded rate in time, ns.
+pub const RATE_SLOPE_STEP_NS: i64 = 1_000_000;
+
+/// The gyroscope's time offset from the segments whose window holds a rate change.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TimeOffsetEstimate {
+    /// The segments used (rotations whose window holds part of a spin-up or spin-down).
+    pub segments: Vec<u64>,
+    /// Per segment, `d/dtau` of the window's mean commanded rate at a time shift `tau`,
+    /// in A, deg/s per second: `(omega(end) - omega(start)) / T` of the window.
+    pub rate_slope_a_dps_per_s: Vec<[f64; 3]>,
+    /// The offset, ns: the sample stamped t reads the motion at t plus it (an output
+    /// low-pass filter's lag reads as a negative offset).
+    pub offset_ns: f64,
+    /// The used segments' statistics (not written: the report's per-segment table has
+    /// the steady ones; validation predicts these).
+    #[serde(skip)]
+    pub stats: Vec<SegmentStats>,
+    /// The accelerometer's mean true input per used segment (the g-sensitivity's
+    /// regressor), where the calibration has one.
+    #[serde(skip)]
+    pub accel_a: Option<Vec<Vector3<f64>>>,
+}
+
+/// The mean over segment `index`'s window samples of the commanded angular rate in A at
+/// `t + tau_ns` (the next segment's past the end, as the generator takes it), deg/s;
+/// `None` for a segment the scenario does not have or an empty window.
+pub fn window_mean_rate(
+    scenario: &Scenario,
+    index: u64,
+    rate_hz: f64,
+    tau_ns: i64,
+) -> Option<Vector3<f64>> {
+    let i = usize::try_from(index).ok()?;
+    let seg = scenario.arm.segments.get(i)?;
+    let bounds = scenario.arm.boundaries_ns();
+    let (a0, a1) = (bounds[i] + seg.acquire_ns[0], bounds[i] + seg.acquire_ns[1]);
+    let mut k = ((a0 as f64 * rate_hz / 1e9).floor() as u64).saturating_sub(1);
+    while crate::time::sample_time_ns(k, rate_hz) < a0 {
+        k += 1;
+    }
+    let (mut n, mut sum) = (0.0, Vector3::zeros());
+    loop {
+        let t = crate::time::sample_time_ns(k, rate_hz);
+        if t >= a1 {
+            break;
+        }
+        let tp = t + tau_ns;
+        let j = crate::sensor::physics::segment_at(&bounds, tp, i);
+        let tau_s = (tp - bounds[j]) as f64 * 1e-9;
+        sum += crate::arm::commanded(&scenario.arm.segments[j], tau_s)
+            .omega_a_dps
+            .v;
+        n += 1.0;
+        k += 1;
+    }
+    (n > 0.0).then(|| sum / n)
+}
+
+/// `d/dtau` at 0 of [`window_mean_rate`] (central difference), deg/s per second.
+pub fn window_rate_slope(scenario: &Scenario, index: u64, rate_hz: f64) -> Option<Vector3<f64>> {
+    let h = RATE_SLOPE_STEP_NS;
+    let up = window_mean_rate(scenario, index, rate_hz, h)?;
+    let down = window_mean_rate(scenario, index, rate_hz, -h)?;
+    Some((up - down) / (2.0 * h as f64 * 1e-9))
+}
+
+/// `d^2/dtau^2` at 0 of [`window_mean_rate`], deg/s per second^2.
+pub fn window_rate_curvature(
+    scenario: &Scenario,
+    index: u64,
+    rate_hz: f64,
+) -> Option<Vector3<f64>> {
+    let h = RATE_SLOPE_STEP_NS;
+    let up = window_mean_rate(scenario, index, rate_hz, h)?;
+    let mid = window_mean_rate(scenario, index, rate_hz, 0)?;
+    let down = window_mean_rate(scenario, index, rate_hz, -h)?;
+    Some((up - 2.0 * mid + down) / (h as f64 * 1e-9).powi(2))
+}
+
+/// The offset's least squares over segments: `r_i = mean_i - model(t_i, a_i)` against
+/// `M g_i` (`g_i` the window's rate slope), `delta = sum (M g_i) . r_i / sum |M g_i|^2`,
+/// seconds, and the weights `w_i = M g_i / sum |M g_i|^2` (delta = sum w_i . r_i);
+/// `None` when every slope is zero.
+pub fn time_offset_fit(
+    model: &super::calibration::AffineModel,
+    truths: &[Vector3<f64>],
+    accel_a: Option<&[Vector3<f64>]>,
+    means: &[Vector3<f64>],
+    slopes: &[Vector3<f64>],
+) -> Option<(f64, Vec<Vector3<f64>>)> {
+    let dirs: Vec<Vector3<f64>> = slopes.iter().map(|g| model.m * g).collect();
+    let ss: f64 = dirs.iter().map(|d| d.norm_squared()).sum();
+    if ss.is_nan() || ss <= 0.0 {
+        return None;
+    }
+    let w: Vec<Vector3<f64>> = dirs.iter().map(|d| d / ss).collect();
+    let delta = (0..truths.len())
+        .map(|i| {
+            let r = means[i] - model.at(&truths[i], accel_a.map(|a| &a[i]));
+            w[i].dot(&r)
+        })
+        .sum();
+    Some((delta, w))
+}
+
+/// The gyroscope's time offset on `data` (every segment, steady or not) with its full
+/// calibration; `accel` the accelerometer on the same arm (the g-sensitivity's regressor).
+///
+/// # Errors
+/// Why not: no rotation's window holds a rate change.
+pub fn estimate_time_offset(
+    scenario: &Scenario,
+    rate_hz: f64,
+    cal: &super::calibration::Calibration,
+    data: &SensorData,
+    accel: Option<&SensorData>,
+) -> Result<TimeOffsetEstimate, String> {
+    let mut used = Vec::new();
+    let mut slopes = Vec::new();
+    for s in &data.segments {
+        let rotation = scenario
+            .arm
+            .segments
+            .get(s.segment as usize)
+            .is_some_and(|g| matches!(g.motion, crate::scenario::Motion::Rotation { .. }));
+        if !rotation {
+            continue;
+        }
+        if let Some(g) = window_rate_slope(scenario, s.segment, rate_hz).filter(|g| g.norm() > 0.0)
+        {
+            used.push(s.clone());
+            slopes.push(g);
+        }
+    }
+    let none = || {
+        "no rotation's acquisition window holds part of a spin-up or spin-down: at a constant rate (and at rest) an offset in time reads the same motion".to_string()
+    };
+    if used.is_empty() {
+        return Err(none());
+    }
+    let accel_a = match (&cal.affine.g_a, accel) {
+        (Some(_), Some(a)) => Some(super::benchmark::accel_means(&used, a).ok_or(
+            "the accelerometer has no mean for a ramp segment (the g-sensitivity's regressor)",
+        )?),
+        _ => None,
+    };
+    let truths: Vec<Vector3<f64>> = used.iter().map(|s| s.mean_true).collect();
+    let means: Vec<Vector3<f64>> = used.iter().map(|s| s.mean_meas).collect();
+    let (delta_s, _) = time_offset_fit(&cal.affine, &truths, accel_a.as_deref(), &means, &slopes)
+        .ok_or_else(none)?;
+    Ok(TimeOffsetEstimate {
+        segments: used.iter().map(|s| s.segment).collect(),
+        rate_slope_a_dps_per_s: slopes.iter().map(|g| (*g).into()).collect(),
+        offset_ns: delta_s * 1e9,
+        stats: used,
+        accel_a,
+    })
+}
+
+/// The temperature estimate of a fit.
+pub fn temperature_estimate(fit: &TemperatureFit, delta_k: &[f64]) -> TemperatureEstimate {
+    let lo = delta_k.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = delta_k.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    TemperatureEstimate {
+        segments: delta_k.len(),
+        delta_k_range: [lo, hi],
+        bias_per_k: std::array::from_fn(|j| fit.coefficients(j).0),
+        scale_per_k: std::array::from_fn(|j| fit.coefficients(j).1),
+        inflation: fit.inflation,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -299,5 +693,89 @@ mod tests {
         let s = ls_slope(&x, &y).unwrap();
         assert!((s - Vector3::new(2.0, -1.0, 0.0)).amax() < 1e-15);
         assert!(ls_slope(&[2.0, 2.0], &y[..2]).is_none());
+    }
+    /// A noise-free static grid over the sphere with an affine model, a temperature term
+    /// and per-segment temperature offsets `dt`.
+    fn temperature_grid(
+        dt: impl Fn(usize) -> f64,
+    ) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>, Vec<f64>) {
+        let m = nalgebra::Matrix3::new(1.002, 0.01, -0.02, 0.0, 0.998, 0.015, 0.0, 0.0, 1.001);
+        let b = Vector3::new(0.02, -0.01, 0.005);
+        let (kb, ks) = ([3e-4, -2e-4, 4e-4], [5e-5, -3e-5, 4e-5]);
+        let (mut truths, mut means, mut dts) = (Vec::new(), Vec::new(), Vec::new());
+        for i in 0..60 {
+            let (phi, theta) = (-1.3 + 2.6 * (i / 10) as f64 / 5.0, (i % 10) as f64 * 0.6);
+            let t = Vector3::new(phi.cos() * theta.cos(), phi.cos() * theta.sin(), phi.sin());
+            let d = dt(i);
+            let x = m * t;
+            let y = x + b + Vector3::from_fn(|j, _| d * (kb[j] + ks[j] * x[j]));
+            truths.push(t);
+            means.push(y);
+            dts.push(d);
+        }
+        (truths, means, dts)
+    }
+
+    #[test]
+    fn the_joint_temperature_fit_recovers_the_coefficients_on_a_cycling_profile() {
+        // A cycle of 7 segments, out of step with the grid's rows of 10.
+        let (truths, means, dt) =
+            temperature_grid(|i| 10.0 * (2.0 * std::f64::consts::PI * i as f64 / 7.0).sin());
+        let fit = temperature_fit(&truths, None, &means, 0, &dt).unwrap();
+        let ks = [5e-5, -3e-5, 4e-5];
+        for (j, kb) in [3e-4, -2e-4, 4e-4].into_iter().enumerate() {
+            let (b, s) = fit.coefficients(j);
+            // The bias coefficient exactly; the scale one up to the factor 1 + s_j between
+            // the grid's (M t)_j and the fit's (T R_SA t)_j (s_j a few 1e-3 here).
+            assert!((b - kb).abs() < 1e-9, "axis {j}: {b}");
+            assert!((s / ks[j] - 1.0).abs() < 0.01, "axis {j}: {s}");
+            assert!(
+                fit.inflation[j].iter().all(|v| *v >= 1.0 && *v < 10.0),
+                "{:?}",
+                fit.inflation
+            );
+        }
+    }
+
+    #[test]
+    fn a_constant_or_confounded_temperature_is_refused_with_the_reason() {
+        let (truths, means, dt) = temperature_grid(|_| 5.0);
+        let why = temperature_fit(&truths, None, &means, 0, &dt).unwrap_err();
+        assert!(why.contains("constant"), "{why}");
+        // dT equal to the z input: the bias regressor is M's third column.
+        let (truths, means, _) = temperature_grid(|_| 0.0);
+        let dt: Vec<f64> = truths.iter().map(|t| t.z).collect();
+        let why = temperature_fit(&truths, None, &means, 0, &dt).unwrap_err();
+        assert!(
+            why.contains("combination") || why.contains("inflation"),
+            "{why}"
+        );
+    }
+
+    #[test]
+    fn the_time_offset_fit_is_exact_on_exact_residuals_and_none_without_a_slope() {
+        let model = crate::estimate::calibration::AffineModel {
+            m: nalgebra::Matrix3::new(1.01, 0.0, 0.0, 0.02, 0.99, 0.0, -0.01, 0.03, 1.0),
+            b: Vector3::new(0.3, -0.2, 0.1),
+            g_a: None,
+        };
+        let slopes = [
+            Vector3::new(-57.7, -57.7, -57.7),
+            Vector3::new(57.7, 57.7, -57.7),
+        ];
+        let truths = [
+            Vector3::new(40.0, 40.0, 40.0),
+            Vector3::new(-40.0, -40.0, 40.0),
+        ];
+        let delta = 2.5e-3;
+        let means: Vec<Vector3<f64>> = truths
+            .iter()
+            .zip(&slopes)
+            .map(|(t, g)| model.at(t, None) + model.m * g * delta)
+            .collect();
+        let (d, w) = time_offset_fit(&model, &truths, None, &means, &slopes).unwrap();
+        assert!((d - delta).abs() < 1e-15, "{d}");
+        assert_eq!(w.len(), 2);
+        assert!(time_offset_fit(&model, &truths, None, &means, &[Vector3::zeros(); 2]).is_none());
     }
 }

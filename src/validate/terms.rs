@@ -7,10 +7,14 @@
 //! | `terms.lowpass_lag1_autocorrelation.<axis>` | `E[S1] / E[S0]` of the blockwise estimator on white noise through the filter (autocorrelation `r_k` closed form) plus white quantization noise `LSB^2 / 12`, block means removed exactly | `z(p)` times Bartlett's sd `sqrt(sum_k (rho_(k+1) + rho_(k-1) - 2 rho_1 rho_k)^2 / N)`, plus a bound on what drift and a temperature ramp add inside a block |
 //! | `terms.lever_arm_centripetal_m.<axis>` | the same slope on the closed-form segment means `D T R_SA (g_A + omega^2 P r / g) + b + dT (k_b + k_s (T R_SA x_A))`, `dT` the window's mean temperature offset | `z(p)` times the slope's sd from the means' covariance (white and filtered noise, quantization, repeatability, settling, random walk, Gauss-Markov), plus the quantization bias bound |
 //!
+//! | `terms.temperature_bias_per_k.<axis>`, `terms.temperature_scale_per_k.<axis>` | the joint fit of the calibration and the temperature terms on the closed-form predicted means (temperature term included) | `z(p)` times the sandwich sd of the coefficient over the means' covariance (the drift across segments in full), plus the solve's round-off |
+//! | `gyroscope.terms.time_offset_ns` | the same least squares on the ramp windows' closed-form means (the chain at t + offset) with the calibration's converged model, minus the filter's lag `n p / (1 - p)` samples, plus its smoothing's second-order term | `z(p)` times the sd of the estimate as a linear combination of the ramp means and the calibrated means, over their covariance (the drift across all of them), plus 1e-3 of the lag and 1 ns |
+//!
 //! Not applicable, with the reason: the Earth rate (the required averaging is stated),
-//! the time offset between the streams and the temperature coefficients (not estimated
-//! yet), a jitter on a dataset reduced in memory, a low-pass where the noise is below the
-//! LSB.
+//! the accelerometer's time offset, a gyroscope's time offset without a rotation window
+//! holding a rate change, temperature coefficients confounded with the calibration's
+//! regressors (variance inflation above 100) or at a constant temperature, a jitter on a
+//! dataset reduced in memory, a low-pass where the noise is below the LSB.
 
 use super::{
     Check, CheckId, Estimator, Measurement, Part, Quantity, Status, Tolerance, normal_cdf,
@@ -21,7 +25,7 @@ use crate::estimate::terms::{self, LeverArmEstimate, LowpassEstimate};
 use crate::scenario::{Scenario, SensorKind};
 use crate::sensor::physics::LowpassTruth;
 use crate::sensor::{SensorTruth, nonorthogonality_matrix};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{DVector, Matrix3, Vector3};
 use std::collections::BTreeMap;
 
 /// Each key of a manifest's `truth.<sensor>` entry and the quantities of the checks (or
@@ -139,13 +143,27 @@ pub(crate) fn term_checks(
             }
         }
         na.extend(calibration_left_out(kind, t, bench));
-        if t.temperature.is_some() {
-            let why = "not estimated yet: the coefficients need a regression of the static poses' residuals on the temperature profile, jointly with the bias field and the drift the ramp is confounded with on this grid";
-            for q in [
-                Quantity::TemperatureBiasPerK,
-                Quantity::TemperatureScalePerK,
-            ] {
-                na.push(not_applicable(id(kind, q), why));
+        if let Some(tt) = &t.temperature {
+            let checks = match (&est.temperature, &bench.calibration) {
+                (Some(e), Some(cal)) => temperature_checks(kind, t, tt, e, cal, data, scenario),
+                (None, _) => Err(est.temperature_not_applicable.clone().unwrap_or_else(|| {
+                    bench.calibration_not_applicable.as_deref().map_or_else(
+                        || "no full calibration to fit them with".to_string(),
+                        |why| format!("no full calibration to fit them with: {}", plain(why)),
+                    )
+                })),
+                (Some(_), None) => Err("no full calibration to fit them with".into()),
+            };
+            match checks {
+                Ok(m) => made.extend(m),
+                Err(why) => {
+                    for q in [
+                        Quantity::TemperatureBiasPerK,
+                        Quantity::TemperatureScalePerK,
+                    ] {
+                        na.push(not_applicable(id(kind, q), why.clone()));
+                    }
+                }
             }
         }
         if t.earth_rate_w.iter().any(|v| *v != 0.0) {
@@ -154,14 +172,31 @@ pub(crate) fn term_checks(
                 earth_rate_reason(t),
             ));
         }
-        if t.time_offset_ns != 0 {
-            na.push(not_applicable(
-                id(kind, Quantity::TimeOffsetNs),
-                format!(
-                    "not estimated yet: the sample stamped t measures the motion at t + {} ns, which holds and constant rates cannot show; the rate ramps that do lie outside the acquisition windows, and there the arm's settling oscillation is as large as the offset's effect",
+        if t.time_offset_ns != 0 || est.time_offset.is_some() {
+            let check = match (kind, &est.time_offset, &bench.calibration) {
+                (SensorKind::Accelerometer, _, _) => Err(format!(
+                    "estimated for the gyroscope only: the sample stamped t measures the motion at t + {} ns, which an accelerometer shows only through the centripetal and tangential terms of its lever arm and gravity turning during a rate change, orders of magnitude below its noise on these rates",
                     t.time_offset_ns
-                ),
-            ));
+                )),
+                (_, Some(e), Some(cal)) => time_offset_check(kind, t, e, cal, data, scenario),
+                (_, None, None) => {
+                    Err("no full calibration to take the ramp segments' residuals from".into())
+                }
+                (_, None, Some(_)) => Err(format!(
+                    "no rotation's acquisition window holds part of a spin-up or spin-down: the sample stamped t measures the motion at t + {} ns, which holds and constant rates cannot show",
+                    t.time_offset_ns
+                )),
+                (_, Some(_), None) => {
+                    Err("no full calibration to take the ramp segments' residuals from".into())
+                }
+            };
+            match check {
+                Ok(m) => made.push(m),
+                Err(why) if t.time_offset_ns != 0 => {
+                    na.push(not_applicable(id(kind, Quantity::TimeOffsetNs), why))
+                }
+                Err(_) => {}
+            }
         }
         let covered = |q: &Quantity| {
             others
@@ -349,6 +384,250 @@ pub fn jitter_prediction(sigma_ns: f64, clamp_ns: f64, n: u64) -> (f64, f64) {
     // exp(-2 pi^2 sigma^2) of it for sigma of 1 ns and more).
     let v = clamped + 1.0 / 12.0;
     (v, (0.75 / n as f64).sqrt() * v.sqrt())
+}
+
+/// The temperature coefficients' checks: the joint fit ([`terms::temperature_fit`]) on the
+/// predicted means of the calibration's segments converges to the truth's coefficients
+/// plus what the model's other terms pull them by; its sd is the sandwich
+/// `w^T C w` of the coefficient's weights `w_i = ((X^T X)^-1 x_i)_c` with the segment
+/// means' covariance `C` (each mean's own variance, the drift shared across segments in
+/// full), as the calibration's checks take it.
+///
+/// # Errors
+/// Why the converged fit is not determined.
+fn temperature_checks(
+    kind: SensorKind,
+    t: &SensorTruth,
+    tt: &crate::sensor::physics::TemperatureTruth,
+    e: &terms::TemperatureEstimate,
+    cal: &crate::estimate::calibration::Calibration,
+    data: &SensorData,
+    scenario: &Scenario,
+) -> Result<Vec<Measurement>, String> {
+    let full = super::Prediction::new(kind, data, t, scenario);
+    let pred = full.subset(&cal.used);
+    let profile = crate::scenario::TemperatureSpec {
+        reference_c: tt.reference_c,
+        points: tt.points.clone(),
+    };
+    let used: Vec<u64> = cal
+        .used
+        .iter()
+        .filter_map(|&i| data.segments.get(i).map(|s| s.segment))
+        .collect();
+    let delta_k: Vec<f64> = used
+        .iter()
+        .map(|&seg| terms::window_delta_k(scenario, &profile, seg, t.rate_hz))
+        .collect::<Option<_>>()
+        .ok_or("a calibrated segment is not in the scenario")?;
+    let degree = cal.bias_field.as_ref().map_or(0, |f| f.degree);
+    let accel = cal.accel_regressors.as_deref();
+    let conv = terms::temperature_fit(&pred.truths, accel, &pred.pred_means, degree, &delta_k)
+        .map_err(|why| format!("on the predicted means: {why}"))?;
+    let across = pred
+        .drift_across
+        .as_ref()
+        .filter(|_| pred.pred.len() <= super::calibration::MAX_SEGMENTS_DRIFT_ACROSS);
+    let mut out = Vec::new();
+    for j in 0..3 {
+        let errs = super::calibration::SegmentErrors::of(&pred, j, across);
+        let x = &conv.design[j];
+        let inv = &conv.normal_inverse[j];
+        let p = inv.nrows();
+        let (b_conv, s_conv) = conv.coefficients(j);
+        for (c, quantity, estimate, truth, injected) in [
+            (
+                p - 2,
+                Quantity::TemperatureBiasPerK,
+                e.bias_per_k[j],
+                b_conv,
+                tt.bias_per_k[j],
+            ),
+            (
+                p - 1,
+                Quantity::TemperatureScalePerK,
+                e.scale_per_k[j],
+                s_conv,
+                tt.scale_per_k[j],
+            ),
+        ] {
+            let w: Vec<f64> = x.iter().map(|xi| inv.row(c).dot(&xi.transpose())).collect();
+            let mut var: f64 = w
+                .iter()
+                .zip(&errs.independent)
+                .map(|(w, v)| w * w * v)
+                .sum();
+            if let Some(d) = across {
+                for (i, wi) in w.iter().enumerate() {
+                    for (k, wk) in w.iter().enumerate() {
+                        var += wi * wk * errs.common(d, j, i, k);
+                    }
+                }
+            }
+            // Round-off of the solve, relative to the largest term it sums.
+            let abs_w: f64 = w.iter().map(|v| v.abs()).sum();
+            let scale = pred
+                .pred_means
+                .iter()
+                .map(|m| m[j].abs())
+                .fold(0.0, f64::max);
+            let floor = 64.0 * f64::EPSILON * abs_w * scale * (p as f64);
+            out.push(Measurement {
+                id: id(kind, quantity).axis(j),
+                estimate,
+                truth,
+                injected: Some(injected),
+                tolerance: Tolerance::Gaussian {
+                    normal_sd: var.max(0.0).sqrt(),
+                    chi3_sd: 0.0,
+                    bound: floor,
+                    chi1_scale: 0.0,
+                },
+                note: format!(
+                    "the full calibration's least squares on its {} segments with dT and dT (T R_SA t)_j as two more regressors per axis (dT the window's mean offset from {} C on the profile; variance inflation {:.2}); predicted by the same fit on the closed-form predicted means (temperature term included); tolerance z(p) * the sandwich sd over the means' covariance (noise, quantization, repeatability, settling, the drift across segments in full)",
+                    e.segments,
+                    tt.reference_c,
+                    e.inflation[j][c + 2 - p]
+                ),
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// The gyroscope's time-offset check: the same least squares ([`terms::time_offset_fit`])
+/// on the ramp segments' closed-form predicted means (the chain at the commanded motion
+/// at each sample's time plus the offset) and the calibration's converged model, minus
+/// the output filter's lag: `n` sections of pole `p` delay a slowly varying input by
+/// `D = n p / (1 - p)` samples and smooth it by their delay variance `V = n p / (1 - p)^2`
+/// samples^2, so the window's mean reads `M (omega(t - D) + V/2 omega''(t))` to second
+/// order. The sd is exact for a linear estimator: the offset is a fixed combination of
+/// the ramp means and the calibrated segments' means (through the fitted `M`, `b`, `G`),
+/// whose covariance (each mean's own, the drift across all of them) is the calibration's.
+///
+/// # Errors
+/// Why the converged fit is not determined.
+fn time_offset_check(
+    kind: SensorKind,
+    t: &SensorTruth,
+    e: &terms::TimeOffsetEstimate,
+    cal: &crate::estimate::calibration::Calibration,
+    data: &SensorData,
+    scenario: &Scenario,
+) -> Result<Measurement, String> {
+    let mut segments: Vec<_> = cal
+        .used
+        .iter()
+        .filter_map(|&i| data.segments.get(i).cloned())
+        .collect();
+    let n_cal = segments.len();
+    segments.extend(e.stats.iter().cloned());
+    let joint = SensorData {
+        kind,
+        rows: data.rows,
+        segments,
+        longest_static: None,
+        stamps: Default::default(),
+    };
+    let pred = super::Prediction::new(kind, &joint, t, scenario);
+    let cal_pred = pred.subset(&(0..n_cal).collect::<Vec<_>>());
+    let degree = cal.bias_field.as_ref().map_or(0, |f| f.degree);
+    if degree != 0 {
+        return Err("the calibration has a bias field: the ramps' gravity turns through it".into());
+    }
+    let conv =
+        super::calibration::Converged::new(&cal_pred, degree, cal.accel_regressors.as_deref())
+            .map_err(|why| {
+                format!(
+                    "the calibration's converged fit: {}",
+                    plain(&why.to_string())
+                )
+            })?;
+    let model = crate::estimate::calibration::AffineModel::of(&conv.fit);
+    let slopes: Vec<Vector3<f64>> = e
+        .rate_slope_a_dps_per_s
+        .iter()
+        .map(|g| Vector3::from(*g))
+        .collect();
+    let ramp_truths = &pred.truths[n_cal..];
+    let ramp_means = &pred.pred_means[n_cal..];
+    let accel = e.accel_a.as_deref();
+    let (delta_cmd_s, w) = terms::time_offset_fit(&model, ramp_truths, accel, ramp_means, &slopes)
+        .ok_or("no rate change in the ramp windows on the prediction")?;
+    // The filter's lag and smoothing (first two cumulants of its impulse response).
+    let (lag_s, smooth_s2) = t.lowpass.as_ref().map_or((0.0, 0.0), |l| {
+        let (n, p) = (l.order as f64, l.pole);
+        (
+            n * p / (1.0 - p) / t.rate_hz,
+            n * p / (1.0 - p).powi(2) / (t.rate_hz * t.rate_hz),
+        )
+    });
+    let mut smoothing = 0.0;
+    for (i, s) in e.stats.iter().enumerate() {
+        let c = terms::window_rate_curvature(scenario, s.segment, t.rate_hz)
+            .ok_or("a ramp segment is not in the scenario")?;
+        smoothing += w[i].dot(&(model.m * c)) * smooth_s2 / 2.0;
+    }
+    let truth_s = delta_cmd_s - lag_s + smoothing;
+    // Weights of every mean in the estimate: the ramps' directly, the calibrated
+    // segments' through the fitted model the ramps' residuals are taken from.
+    let p = conv.fit.normal_inverse.nrows();
+    let regressor = |i: usize| {
+        let mut x = DVector::<f64>::zeros(p);
+        x.rows_mut(0, 3).copy_from(&ramp_truths[i]);
+        x[3] = 1.0;
+        if let (true, Some(a)) = (conv.fit.g_sensitivity, accel) {
+            x.rows_mut(4, 3).copy_from(&a[i]);
+        }
+        x
+    };
+    let across = pred.drift_across.as_ref();
+    let mut var = 0.0;
+    for j in 0..3 {
+        let mut u = DVector::<f64>::zeros(p);
+        for (i, wi) in w.iter().enumerate() {
+            u.axpy(wi[j], &regressor(i), 1.0);
+        }
+        let a = &conv.fit.normal_inverse * u;
+        let mut v: Vec<f64> = conv.fit.design.iter().map(|x| -a.dot(x)).collect();
+        v.extend(w.iter().map(|wi| wi[j]));
+        let errs = super::calibration::SegmentErrors::of(&pred, j, across);
+        // A ramp's rate sweeps the window: that spread is the signal, not an error of
+        // the mean (the prediction counts it in the within-window variance).
+        for ((va, ind), (pr, n)) in v
+            .iter()
+            .zip(&errs.independent)
+            .zip(pred.pred.iter().zip(&pred.counts))
+        {
+            var += va * va * (ind - pr.det_var[j] / n).max(0.0);
+        }
+        if let Some(d) = across {
+            for (a, va) in v.iter().enumerate() {
+                for (b, vb) in v.iter().enumerate() {
+                    var += va * vb * errs.common(d, j, a, b);
+                }
+            }
+        }
+    }
+    // The third cumulant of the filter's delay and the slope's central difference are
+    // left out: both below 1e-3 of the lag on a smooth ramp.
+    Ok(Measurement {
+        id: id(kind, Quantity::TimeOffsetNs),
+        estimate: e.offset_ns,
+        truth: truth_s * 1e9,
+        injected: Some(t.time_offset_ns as f64),
+        tolerance: Tolerance::Gaussian {
+            normal_sd: var.max(0.0).sqrt() * 1e9,
+            chi3_sd: 0.0,
+            bound: 1e-3 * lag_s.abs() * 1e9 + 1.0,
+            chi1_scale: 0.0,
+        },
+        note: format!(
+            "least squares of the calibration residuals of segments {:?} (windows holding a spin-down or spin-up) on M times the window mean rate's slope in a time shift; predicted by the same fit on the closed-form means (the chain at the commanded motion at t + offset) with the calibration's converged model, minus the output filter's lag ({:.0} ns) plus its smoothing's second-order term; tolerance z(p) * the sd over every mean's covariance (ramps and calibrated segments, drift across all of them) plus 1e-3 of the lag and the stamps' 1 ns",
+            e.segments,
+            lag_s * 1e9
+        ),
+    })
 }
 
 fn jitter_check(kind: SensorKind, t: &SensorTruth, n: u64, rms_ns: f64) -> Measurement {
