@@ -51,6 +51,10 @@ pub struct Analysis {
     pub gyroscope: Option<Benchmark>,
     /// Sensors the benchmark could not be run on, and why.
     pub not_applicable: Vec<NotApplicable>,
+    /// The hand-held calibration (protocols `ferraris`, `multi_position`), as `imubench
+    /// calibrate` finds it; or why it could not be made.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hand_calibration: Option<Result<crate::estimate::hand::HandCalibration, String>>,
     /// Validation against the truth (synthetic datasets); null for a recording.
     pub validation: Option<Validation>,
 }
@@ -117,10 +121,29 @@ pub fn analyze(dataset: &Dataset, confidence: f64) -> Result<Analysis, AnalysisE
             }),
         }
     }
-    let validation = m
-        .truth
-        .as_ref()
-        .map(|t| crate::validate::validate(t, &dataset.scenario, &benches, confidence));
+    let hand = hand_calibration(dataset, None);
+    let validation = m.truth.as_ref().map(|t| {
+        // The hand-held calibration's checks: the same estimate, its uncertainty from the
+        // truth's noise and the scenario's placements (validate::hand).
+        let extra = match &hand {
+            Some(Ok(cal)) => {
+                let noise = crate::validate::hand::noise_model(t, &dataset.scenario, &cal.statics);
+                match hand_calibration(dataset, Some(&noise)) {
+                    Some(Ok(c)) => crate::validate::hand::hand_checks(t, &c),
+                    _ => (Vec::new(), Vec::new()),
+                }
+            }
+            _ => (Vec::new(), Vec::new()),
+        };
+        // A hand-held protocol's holds tremble: the thesis benchmark's predictions (a
+        // still arm) do not hold there, so only the hand-held calibration is checked.
+        let checked: &[(SensorData, Benchmark)] = if dataset.scenario.arm.hand_held.is_some() {
+            &[]
+        } else {
+            &benches
+        };
+        crate::validate::validate_with(t, &dataset.scenario, checked, extra, confidence)
+    });
     let take = |k: SensorKind| {
         benches
             .iter()
@@ -136,8 +159,43 @@ pub fn analyze(dataset: &Dataset, confidence: f64) -> Result<Analysis, AnalysisE
         accelerometer: take(SensorKind::Accelerometer),
         gyroscope: take(SensorKind::Gyroscope),
         not_applicable,
+        hand_calibration: hand,
         validation,
     })
+}
+
+/// The hand-held calibration of a dataset of protocol `ferraris` or `multi_position`
+/// (None for the others, or without the samples), with the uncertainty of `noise` or,
+/// without it, of the data.
+pub fn hand_calibration(
+    dataset: &Dataset,
+    noise: Option<&crate::estimate::hand::NoiseModel>,
+) -> Option<Result<crate::estimate::hand::HandCalibration, String>> {
+    use crate::estimate::{hand, statics};
+    let protocol = match dataset.scenario.arm.protocol {
+        crate::scenario::Protocol::Ferraris => hand::HandProtocol::Ferraris,
+        crate::scenario::Protocol::MultiPosition => hand::HandProtocol::MultiPosition,
+        _ => return None,
+    };
+    let accel = dataset
+        .series
+        .iter()
+        .find(|s| s.kind == Some(SensorKind::Accelerometer))?;
+    let gyro = dataset
+        .series
+        .iter()
+        .find(|s| s.kind == Some(SensorKind::Gyroscope));
+    let seg = match statics::detect(accel, gyro, &statics::Settings::default()) {
+        Ok(s) => s,
+        Err(e) => return Some(Err(e.to_string())),
+    };
+    Some(
+        match protocol {
+            hand::HandProtocol::Ferraris => hand::ferraris(accel, gyro, &seg, noise),
+            hand::HandProtocol::MultiPosition => hand::multi_position(accel, gyro, &seg, noise),
+        }
+        .map_err(|e| e.to_string()),
+    )
 }
 
 /// Every estimator on one sensor: `steady` is its steady part (`left_out` segments

@@ -25,7 +25,9 @@ pub fn simulate<E>(
 ) -> Result<u64, E> {
     let model = SensorModel::new(kind, truth_params);
     let seed = scenario.seed;
-    let arm_spec = &scenario.arm;
+    // A hand-held protocol's placements come from the seed; the others are as validated.
+    let realised = arm::realise(&scenario.arm, seed);
+    let arm_spec: &crate::scenario::ArmSpec = &realised;
     let bounds = arm_spec.boundaries_ns();
     let half_period_ns = (0.5e9 / model.rate_hz).floor() - 1.0;
     let mut drift = DriftState::initial(
@@ -58,7 +60,7 @@ pub fn simulate<E>(
         // In a hold without settling nothing deterministic changes inside the segment:
         // the chain's output and the truth are the same bits at every sample.
         let fixed = match (hold, &arm_spec.settling) {
-            (Some(cmd), None) if phys.is_none() => {
+            (Some(cmd), None) if phys.is_none() && imp.tremor.is_none() => {
                 let act = arm::actual(&cmd, &imp, None, 0.0);
                 let y = model.deterministic(&truth::inputs(kind, &act), &mut scratch);
                 Some((y, truth::ideal_reading(kind, &cmd).to_array()))

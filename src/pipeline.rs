@@ -129,24 +129,34 @@ pub fn simulate_in_memory(loaded: &Loaded) -> read::Dataset {
     let scn = &loaded.scenario;
     let (mut manifest, truths) = manifest_of(loaded);
     let mut sensors = Vec::new();
+    let mut series = Vec::new();
+    let keep_series = scn.arm.hand_held.is_some();
     for (kind, truth) in &truths {
+        let mut samples = crate::dataset::series::Series::new(*kind);
         // The same long record the reader keeps (Allan deviation, dead reckoning).
         let mut acc = read::SegmentAccumulator::keeping_longest(
             (read::ALLAN_MIN_S * truth.rate_hz).ceil() as u64,
         );
         let n = generate::simulate::<std::convert::Infallible>(scn, *kind, truth, |row| {
             acc.push_row(row);
+            if keep_series {
+                samples.push(row.t_ns, row.meas);
+            }
             Ok(())
         })
         .unwrap_or_else(|never| match never {});
         manifest.samples.insert(*kind, n);
         sensors.push(acc.finish(*kind));
+        if keep_series {
+            series.push(samples);
+        }
     }
     read::Dataset {
         dir: std::path::PathBuf::new(),
         manifest,
         scenario: scn.clone(),
         sensors,
+        series,
     }
 }
 

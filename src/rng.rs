@@ -46,6 +46,10 @@ pub enum Term {
     Repeatability = 16,
     /// Axis of the settling oscillation, per segment.
     Settling = 17,
+    /// Placements of a hand-held protocol (faces, orientations, turn axes), per node.
+    HandPlacement = 18,
+    /// Frequencies and phases of a hold's hand tremor, per segment.
+    Tremor = 19,
 }
 
 /// The stream id of `(source, term, segment)`.

@@ -7,7 +7,7 @@
 
 use crate::frames::{Arm, Rot, Vec3, World};
 use crate::rng::{self, Source, Term};
-use crate::scenario::{ArmSpec, Motion, Pose, Segment, Settling};
+use crate::scenario::{ArmSpec, Motion, Pose, Protocol, Segment, Settling};
 use nalgebra::{Unit, UnitQuaternion, Vector3};
 use rand_distr::{Distribution, StandardNormal};
 
@@ -98,7 +98,86 @@ pub fn commanded(seg: &Segment, tau_s: f64) -> ArmState {
                 omega_a_dps: Vec3::from_raw(w * ds).scale(180.0 / std::f64::consts::PI),
             }
         }
+        Motion::Turn {
+            from,
+            axis_a,
+            angle_deg,
+            rate_variation,
+        } => {
+            let length_s = seg.duration_ns as f64 * 1e-9;
+            let (s, ds) = turn_profile(rate_variation, length_s, tau_s);
+            let a = Vector3::from(axis_a);
+            let r0 = pose_rotation(&from);
+            let q = r0.q * UnitQuaternion::from_scaled_axis(a * (angle_deg.to_radians() * s));
+            ArmState {
+                r_wa: Rot::from_quat(q),
+                omega_a_dps: Vec3::from_raw(a * (angle_deg * ds)),
+            }
+        }
     }
+}
+
+/// Fraction `s` of a hand-held turn done `tau_s` into it, and its rate `ds/dt` (1/s): the
+/// minimum-jerk profile on a modulated clock `u = x + v sin(4 pi x) / (4 pi)`, whose pace
+/// `1 + v cos(4 pi x)` speeds up and slows down twice per turn (monotonic for v < 1).
+fn turn_profile(variation: f64, length_s: f64, tau_s: f64) -> (f64, f64) {
+    let x = (tau_s / length_s).clamp(0.0, 1.0);
+    let w = 4.0 * std::f64::consts::PI;
+    let u = x + variation * (w * x).sin() / w;
+    let du = (1.0 + variation * (w * x).cos()) / length_s;
+    let s = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+    let ds = 30.0 * u * u * (1.0 - u) * (1.0 - u) * du;
+    (s, ds)
+}
+
+/// The trajectory a scenario's seed makes of its protocol. The arm protocols are their
+/// segments as validated; a hand-held one (ferraris, multi_position) is rebuilt with
+/// placements drawn from the seed (stream [`Term::HandPlacement`], one per node):
+/// - ferraris: each face off its axis by a rotation of `face_error` std per axis, a
+///   heading uniform in [0, 360) deg; each turn's axis off the phone's by
+///   `turn_axis_error` std on each perpendicular axis;
+/// - multi_position: each nominal direction (spread over the sphere) turned by 15 deg std
+///   per axis, a heading uniform in [0, 360) deg.
+pub fn realise(arm: &ArmSpec, seed: u64) -> std::borrow::Cow<'_, ArmSpec> {
+    let Some(hh) = arm.hand_held else {
+        return std::borrow::Cow::Borrowed(arm);
+    };
+    let protocol = arm.protocol;
+    let n = crate::scenario::hand_nodes(protocol, hh.poses);
+    let draw = |k: usize| {
+        let mut r = rng::stream(seed, Source::Arm, Term::HandPlacement, k as u64);
+        let v: [f64; 6] = std::array::from_fn(|_| StandardNormal.sample(&mut r));
+        let yaw: f64 = rand::RngExt::random::<f64>(&mut r) * std::f64::consts::TAU;
+        (v, yaw)
+    };
+    let tilt_sd = match protocol {
+        Protocol::Ferraris => hh.face_error_rad,
+        _ => 15f64.to_radians(),
+    };
+    let mut axes = Vec::new();
+    let nodes: Vec<UnitQuaternion<f64>> = (0..n)
+        .map(|k| {
+            let (v, yaw) = draw(k);
+            let g = crate::scenario::nominal_gravity_a(protocol, hh.poses, k);
+            let nominal = crate::scenario::placement_rotation(g, yaw);
+            let tilt = Vector3::new(v[0], v[1], v[2]) * tilt_sd;
+            if protocol == Protocol::Ferraris {
+                // The turns come at nodes 5 (about z), 6 (x), 7 (y).
+                if let Some(axis) = [None, None, None, None, None, Some(2), Some(0), Some(1)][k] {
+                    let mut a = Vector3::zeros();
+                    a[axis] = 1.0;
+                    let (p, q) = ((axis + 1) % 3, (axis + 2) % 3);
+                    a[p] = v[3] * hh.turn_axis_error_rad;
+                    a[q] = v[4] * hh.turn_axis_error_rad;
+                    axes.push(a.normalize().into());
+                }
+            }
+            nominal * UnitQuaternion::from_scaled_axis(tilt)
+        })
+        .collect();
+    let mut out = arm.clone();
+    out.segments = crate::scenario::hand_segments(protocol, &hh, &nodes, &axes);
+    std::borrow::Cow::Owned(out)
 }
 
 /// The per-segment draws of the arm's imperfections.
@@ -108,6 +187,62 @@ pub struct Imperfection {
     pub repeatability: UnitQuaternion<f64>,
     /// Axis of the settling oscillation, body frame, unit.
     pub settling_axis: Vector3<f64>,
+    /// This hold's tremor, if the protocol has one.
+    pub tremor: Option<TremorDraw>,
+}
+
+/// One hold's tremor: per axis of A, `amplitude w(t) sin(2 pi f_j t + phase_j)`, with
+/// `w` rising as `sin^2` over the first [`TREMOR_TAPER_S`] (or a quarter of the hold)
+/// and falling likewise at its end, so the hold joins its neighbours without a jump.
+#[derive(Debug, Clone, Copy)]
+pub struct TremorDraw {
+    /// Amplitude per axis, radians.
+    pub amplitude_rad: f64,
+    /// Frequency per axis, Hz.
+    pub frequency_hz: [f64; 3],
+    /// Phase per axis, radians.
+    pub phase_rad: [f64; 3],
+    /// The hold's length, seconds.
+    pub length_s: f64,
+}
+
+/// How long a tremor takes to fade in and out at a hold's ends, seconds.
+pub const TREMOR_TAPER_S: f64 = 0.25;
+
+impl TremorDraw {
+    /// The rotation vector (rad) and its time derivative (rad/s) at `tau_s`.
+    fn at(&self, tau_s: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let taper = TREMOR_TAPER_S.min(self.length_s / 4.0);
+        let pi = std::f64::consts::PI;
+        let edge = tau_s.min(self.length_s - tau_s).max(0.0);
+        let (w, dw) = if edge < taper {
+            let sign = if tau_s < self.length_s - tau_s { 1.0 } else { -1.0 };
+            let a = pi * edge / (2.0 * taper);
+            (a.sin().powi(2), sign * pi / taper * a.sin() * a.cos())
+        } else {
+            (1.0, 0.0)
+        };
+        let mut e = Vector3::zeros();
+        let mut de = Vector3::zeros();
+        for j in 0..3 {
+            let om = 2.0 * pi * self.frequency_hz[j];
+            let ph = om * tau_s + self.phase_rad[j];
+            e[j] = self.amplitude_rad * w * ph.sin();
+            de[j] = self.amplitude_rad * (dw * ph.sin() + w * om * ph.cos());
+        }
+        (e, de)
+    }
+}
+
+/// The right Jacobian of SO(3) at `e`: the body rate of `Exp(e(t))` is `J_r(e) de/dt`.
+fn right_jacobian(e: &Vector3<f64>) -> nalgebra::Matrix3<f64> {
+    let t = e.norm();
+    let k = e.cross_matrix();
+    if t < 1e-8 {
+        return nalgebra::Matrix3::identity() - 0.5 * k;
+    }
+    nalgebra::Matrix3::identity() - (1.0 - t.cos()) / (t * t) * k
+        + (t - t.sin()) / (t * t * t) * k * k
 }
 
 /// Draws segment `index`'s imperfections from its own streams.
@@ -127,9 +262,26 @@ pub fn imperfection(arm: &ArmSpec, seed: u64, index: usize) -> Imperfection {
     } else {
         Vector3::x()
     };
+    let tremor = match (&arm.tremor, arm.segments.get(index)) {
+        (Some(t), Some(seg)) if matches!(seg.motion, Motion::Hold(_)) => {
+            let mut r = rng::stream(seed, Source::Arm, Term::Tremor, index as u64);
+            let mut u = || rand::RngExt::random::<f64>(&mut r);
+            let frequency_hz: [f64; 3] =
+                std::array::from_fn(|_| t.frequency_hz * (0.8 + 0.4 * u()));
+            let phase_rad: [f64; 3] = std::array::from_fn(|_| u() * std::f64::consts::TAU);
+            Some(TremorDraw {
+                amplitude_rad: t.amplitude_rad,
+                frequency_hz,
+                phase_rad,
+                length_s: seg.duration_ns as f64 * 1e-9,
+            })
+        }
+        _ => None,
+    };
     Imperfection {
         repeatability,
         settling_axis,
+        tremor,
     }
 }
 
@@ -154,9 +306,17 @@ pub fn actual(
     };
     let d = imp.repeatability * UnitQuaternion::from_scaled_axis(imp.settling_axis * angle);
     // Body rate of R_cmd D: D^T w_cmd + a'(t) e (e is invariant under Exp(a e)).
-    let omega = d.inverse() * cmd.omega_a_dps.v + imp.settling_axis * rate.to_degrees();
+    let mut omega = d.inverse() * cmd.omega_a_dps.v + imp.settling_axis * rate.to_degrees();
+    let mut q = cmd.r_wa.q * d;
+    if let Some(t) = &imp.tremor {
+        // R_cmd D Exp(e): body rate Exp(e)^T w + J_r(e) de/dt.
+        let (e, de) = t.at(tau_s);
+        let x = UnitQuaternion::from_scaled_axis(e);
+        omega = x.inverse() * omega + (right_jacobian(&e) * de).map(f64::to_degrees);
+        q *= x;
+    }
     ArmState {
-        r_wa: Rot::from_quat(cmd.r_wa.q * d),
+        r_wa: Rot::from_quat(q),
         omega_a_dps: Vec3::from_raw(omega),
     }
 }
@@ -226,6 +386,7 @@ mod tests {
         let imp = Imperfection {
             repeatability: UnitQuaternion::identity(),
             settling_axis: Vector3::new(0.0, 0.6, 0.8),
+            tremor: None,
         };
         let cmd = ArmState {
             r_wa: Rot::identity(),

@@ -2,6 +2,7 @@
 //! (0 success, 1 a check failed, 2 bad input or I/O error).
 
 pub mod analyze;
+pub mod calibrate;
 pub mod generate;
 pub mod presets;
 pub mod progress;
@@ -65,6 +66,8 @@ enum Command {
     Merge(sweep::MergeArgs),
     /// Measured false-alarm rate and power of every check family over Monte-Carlo trials.
     Selftest(selftest::SelftestArgs),
+    /// Calibrate a dataset or recording without a robot arm (ferraris, multi-position) or with its poses
+    Calibrate(calibrate::CalibrateArgs),
     /// List the preset scenarios, one line each.
     Scenarios,
 }
@@ -183,6 +186,7 @@ fn dispatch() -> ExitCode {
     let result = match cli.command {
         Command::Generate(args) => generate::run(&args),
         Command::Run(args) => analyze::run(&args),
+        Command::Calibrate(args) => calibrate::run(&args),
         Command::Analyze(args) => analyze::analyze(&args),
         Command::Validate(args) => analyze::validate(&args),
         Command::Score(args) => score::run(&args),

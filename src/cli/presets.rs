@@ -38,6 +38,11 @@ pub const PRESETS: &[(&str, &str)] = &[
         "every-term",
         include_str!("../../scenarios/every-term.toml"),
     ),
+    ("ferraris", include_str!("../../scenarios/ferraris.toml")),
+    (
+        "multi-position",
+        include_str!("../../scenarios/multi-position.toml"),
+    ),
 ];
 
 /// A scenario argument resolved: an existing file, else a preset name.

@@ -12,6 +12,7 @@ pub mod euroc;
 pub mod manifest;
 pub mod mcap;
 pub mod read;
+pub mod series;
 pub mod stamps;
 
 use crate::scenario::{Loaded, SensorKind};

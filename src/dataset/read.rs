@@ -215,6 +215,9 @@ pub struct Dataset {
     pub scenario: Scenario,
     /// The sensors present, accelerometer first.
     pub sensors: Vec<SensorData>,
+    /// Every sample of each sensor, accelerometer first, where the protocol needs them
+    /// (the hand-held protocols, for `estimate::hand`); empty otherwise.
+    pub series: Vec<super::series::Series>,
 }
 
 impl Dataset {
@@ -326,11 +329,19 @@ pub fn read_dataset_staged(dir: &Path) -> Result<Dataset, DatasetError> {
             }
         }
     }
+    // The hand-held calibrations work on the samples, not on segment statistics.
+    let mut series = Vec::new();
+    if scenario.arm.hand_held.is_some() {
+        for (&kind, name) in &manifest.files {
+            series.push(super::series::read_series(&dir.join(name), kind)?);
+        }
+    }
     Ok(Dataset {
         dir: dir.to_path_buf(),
         manifest,
         scenario,
         sensors,
+        series,
     })
 }
 

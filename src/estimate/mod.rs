@@ -40,6 +40,8 @@ pub mod benchmark;
 pub mod calibration;
 pub mod dead_reckoning;
 pub mod horn;
+pub mod hand;
+pub mod statics;
 pub mod stats;
 pub mod terms;
 pub mod tilt;

@@ -177,6 +177,39 @@ pub struct RawArm {
     /// Damped residual oscillation after each move.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub settling: Option<RawSettling>,
+    /// Length of each 360 deg turn, seconds (ferraris).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turn_s: Option<f64>,
+    /// Length of each move between holds, seconds (ferraris, multi_position).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slew_s: Option<f64>,
+    /// Number of random static orientations (multi_position, at least 9).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub poses: Option<i64>,
+    /// Std per axis of how far each face is from lying exactly on an axis, degrees
+    /// (ferraris: the phone is laid down by hand).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub face_error_deg: Option<f64>,
+    /// Std per perpendicular axis of how far each turn's axis is from the phone's axis,
+    /// degrees (ferraris).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turn_axis_error_deg: Option<f64>,
+    /// Depth of the pace modulation of each hand-held turn, 0..=0.9 (ferraris).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turn_rate_variation: Option<f64>,
+    /// Hand tremor during the holds (ferraris, multi_position).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tremor: Option<RawTremor>,
+}
+
+/// `arm.tremor`: a sinusoid per axis of `amplitude_deg` near `frequency_hz` during holds.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawTremor {
+    /// Amplitude per axis, degrees.
+    pub amplitude_deg: f64,
+    /// Centre frequency, Hz.
+    pub frequency_hz: f64,
 }
 
 /// `arm.settling`: `amplitude_deg * exp(-t / decay_s) * sin(2 pi frequency_hz t)`.

@@ -265,6 +265,19 @@ pub enum Motion {
         /// End pose.
         to: Pose,
     },
+    /// A hand-held turn: from `from`, about the axis `axis_a` fixed in A (unit), through
+    /// `angle_deg`, on a minimum-jerk profile whose pace is modulated by
+    /// `1 + rate_variation cos(4 pi tau / T)` (still monotonic, at rest at both ends).
+    Turn {
+        /// Start pose (a 360 deg turn ends there too).
+        from: Pose,
+        /// Turn axis in A, unit.
+        axis_a: [f64; 3],
+        /// Angle turned, degrees (signed).
+        angle_deg: f64,
+        /// Depth of the pace modulation, in [0, 0.9].
+        rate_variation: f64,
+    },
 }
 
 /// One segment of the trajectory.
@@ -287,6 +300,9 @@ impl Segment {
                 start, rate_dps, ..
             } => (start, rate_dps),
             Motion::Slew { to, .. } => (to, 0.0),
+            Motion::Turn {
+                from, angle_deg, ..
+            } => (from, angle_deg / (self.duration_ns as f64 * 1e-9)),
         }
     }
 }
@@ -301,6 +317,11 @@ pub enum Protocol {
     RateGrid,
     /// An explicit list of segments.
     Segments,
+    /// Ferraris et al. (1995), hand-held: six faces, each axis along gravity then against
+    /// it, then a full turn about each axis.
+    Ferraris,
+    /// At least nine random static orientations joined by slews (Tedaldi et al., 2014).
+    MultiPosition,
 }
 
 impl Protocol {
@@ -310,6 +331,8 @@ impl Protocol {
             Protocol::StaticGrid => "static_grid",
             Protocol::RateGrid => "rate_grid",
             Protocol::Segments => "segments",
+            Protocol::Ferraris => "ferraris",
+            Protocol::MultiPosition => "multi_position",
         }
     }
 }
@@ -325,6 +348,17 @@ pub struct Settling {
     pub decay_s: f64,
 }
 
+/// A hand's tremor during the holds of a hand-held protocol: on each axis of A a sinusoid
+/// of `amplitude_rad` at a frequency within +-20 % of `frequency_hz`, each with a phase
+/// of its own (drawn per segment from the seed), tapered to zero at the hold's ends.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tremor {
+    /// Amplitude per axis, radians.
+    pub amplitude_rad: f64,
+    /// Centre frequency, Hz.
+    pub frequency_hz: f64,
+}
+
 /// The virtual arm: its trajectory and imperfections.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArmSpec {
@@ -336,6 +370,12 @@ pub struct ArmSpec {
     pub repeatability_rad: f64,
     /// Residual oscillation after each move, if any.
     pub settling: Option<Settling>,
+    /// Tremor during holds (hand-held protocols), if any.
+    pub tremor: Option<Tremor>,
+    /// The hand-held protocol's parameters (ferraris, multi_position): the generator
+    /// draws the placements from the seed and rebuilds the segments with them
+    /// (`arm::realise`); `segments` holds the nominal placements, with the same timing.
+    pub hand_held: Option<HandHeld>,
 }
 
 impl ArmSpec {
@@ -443,7 +483,202 @@ impl Scenario {
         s.gyroscope = s.gyroscope.map(|g| g.ideal());
         s.arm.repeatability_rad = 0.0;
         s.arm.settling = None;
+        s.arm.tremor = None;
         s.ideal = true;
         s
     }
+}
+
+/// The parameters of a hand-held protocol (`ferraris`, `multi_position`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HandHeld {
+    /// Length of each hold, seconds.
+    pub hold_s: f64,
+    /// Length of each 360 deg turn, seconds (ferraris).
+    pub turn_s: f64,
+    /// Length of each move between holds, seconds.
+    pub slew_s: f64,
+    /// Number of static orientations (multi_position; 8 placements for ferraris).
+    pub poses: usize,
+    /// Std per axis of each placement's error, radians (ferraris).
+    pub face_error_rad: f64,
+    /// Std per perpendicular axis of each turn axis' error, radians (ferraris).
+    pub turn_axis_error_rad: f64,
+    /// Depth of each turn's pace modulation.
+    pub turn_rate_variation: f64,
+}
+
+/// One step of a hand-held protocol, on its placements ("nodes": where the phone is put
+/// down; a node is held, left and, for a turn, returned to).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HandStep {
+    /// Hold at node `0`.
+    Hold(usize),
+    /// Move from node `.0` to node `.1`.
+    Move(usize, usize),
+    /// A full turn at node `node` about the phone's axis `axis` (0 x, 1 y, 2 z).
+    Turn {
+        /// The node turned at.
+        node: usize,
+        /// The phone axis turned about.
+        axis: usize,
+    },
+}
+
+/// The Ferraris protocol's faces in order: the phone axis along gravity and its sign
+/// (`+x` first: the accelerometer reads +1 g on x).
+pub const FERRARIS_FACES: [(usize, f64); 6] = [
+    (0, 1.0),
+    (0, -1.0),
+    (1, 1.0),
+    (1, -1.0),
+    (2, 1.0),
+    (2, -1.0),
+];
+
+/// Number of placements (nodes) of a protocol with `poses` orientations.
+pub fn hand_nodes(protocol: Protocol, poses: usize) -> usize {
+    match protocol {
+        // Six faces, then the x and y faces placed again for their turns.
+        Protocol::Ferraris => 8,
+        _ => poses,
+    }
+}
+
+/// The steps of a hand-held protocol.
+pub fn hand_steps(protocol: Protocol, poses: usize) -> Vec<HandStep> {
+    use HandStep::*;
+    match protocol {
+        // Six faces; then on the last (-z, lying on the screen) a turn about z, the x face
+        // again with a turn about x, the y face again with a turn about y: each turn about
+        // the vertical, as a phone is turned flat on a table.
+        Protocol::Ferraris => vec![
+            Hold(0),
+            Move(0, 1),
+            Hold(1),
+            Move(1, 2),
+            Hold(2),
+            Move(2, 3),
+            Hold(3),
+            Move(3, 4),
+            Hold(4),
+            Move(4, 5),
+            Hold(5),
+            Turn { node: 5, axis: 2 },
+            Hold(5),
+            Move(5, 6),
+            Hold(6),
+            Turn { node: 6, axis: 0 },
+            Hold(6),
+            Move(6, 7),
+            Hold(7),
+            Turn { node: 7, axis: 1 },
+            Hold(7),
+        ],
+        _ => {
+            let mut steps = vec![Hold(0)];
+            for k in 1..poses {
+                steps.push(Move(k - 1, k));
+                steps.push(Hold(k));
+            }
+            steps
+        }
+    }
+}
+
+/// The gravity direction in A of node `k` as the protocol intends it (unit): a face for
+/// ferraris; for multi_position the k-th of `poses` directions spread evenly over the
+/// sphere (a Fibonacci lattice), which the generator then perturbs at random.
+pub fn nominal_gravity_a(protocol: Protocol, poses: usize, k: usize) -> [f64; 3] {
+    match protocol {
+        Protocol::Ferraris => {
+            let (axis, sign) = FERRARIS_FACES[[0, 1, 2, 3, 4, 5, 0, 2][k]];
+            let mut g = [0.0; 3];
+            g[axis] = sign;
+            g
+        }
+        _ => {
+            let n = poses as f64;
+            let z = 1.0 - (2.0 * k as f64 + 1.0) / n;
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+            let a = golden * k as f64;
+            [r * a.cos(), r * a.sin(), z]
+        }
+    }
+}
+
+/// The pose `(phi, psi, theta)` of a rotation `R_WA` (the inverse of `arm::pose_rotation`):
+/// theta in [0, 180], the axis' elevation and azimuth in degrees.
+pub fn pose_of_rotation(q: &nalgebra::UnitQuaternion<f64>) -> Pose {
+    match q.axis_angle() {
+        None => Pose {
+            phi_deg: 0.0,
+            psi_deg: 0.0,
+            theta_deg: 0.0,
+        },
+        Some((u, angle)) => Pose {
+            phi_deg: u.z.clamp(-1.0, 1.0).asin().to_degrees(),
+            psi_deg: u.y.atan2(u.x).to_degrees(),
+            theta_deg: angle.to_degrees(),
+        },
+    }
+}
+
+/// `R_WA` of a placement with gravity direction `g_a` in A (unit) and heading `yaw_rad`
+/// about the vertical: the smallest rotation taking `g_a` to W's down, then the yaw.
+pub fn placement_rotation(g_a: [f64; 3], yaw_rad: f64) -> nalgebra::UnitQuaternion<f64> {
+    use nalgebra::{UnitQuaternion, Vector3};
+    let g = Vector3::from(g_a).normalize();
+    let down = Vector3::z();
+    let tilt = UnitQuaternion::rotation_between(&g, &down)
+        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
+    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw_rad) * tilt
+}
+
+/// The segments of a hand-held protocol given each node's `R_WA` and each turn's axis in A
+/// (in the order the turns come): the same timing whatever the placements.
+pub fn hand_segments(
+    protocol: Protocol,
+    hh: &HandHeld,
+    nodes: &[nalgebra::UnitQuaternion<f64>],
+    turn_axes_a: &[[f64; 3]],
+) -> Vec<Segment> {
+    let ns = |s: f64| (s * 1e9).round() as i64;
+    let poses: Vec<Pose> = nodes.iter().map(pose_of_rotation).collect();
+    let mut turns = 0;
+    hand_steps(protocol, hh.poses)
+        .into_iter()
+        .map(|step| {
+            let (motion, length_s) = match step {
+                HandStep::Hold(k) => (Motion::Hold(poses[k]), hh.hold_s),
+                HandStep::Move(a, b) => (
+                    Motion::Slew {
+                        from: poses[a],
+                        to: poses[b],
+                    },
+                    hh.slew_s,
+                ),
+                HandStep::Turn { node, .. } => {
+                    let axis_a = turn_axes_a[turns];
+                    turns += 1;
+                    (
+                        Motion::Turn {
+                            from: poses[node],
+                            axis_a,
+                            angle_deg: 360.0,
+                            rate_variation: hh.turn_rate_variation,
+                        },
+                        hh.turn_s,
+                    )
+                }
+            };
+            let duration_ns = ns(length_s);
+            Segment {
+                motion,
+                duration_ns,
+                acquire_ns: [0, duration_ns],
+            }
+        })
+        .collect()
 }

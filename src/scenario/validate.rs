@@ -266,10 +266,133 @@ fn unused(field: &str, present: bool, protocol: &str) -> Result<()> {
     }
 }
 
+/// Defaults and ranges of the hand-held protocols' keys.
+pub const HAND_HOLD_S: (f64, f64) = (0.5, 3600.0);
+/// Length of a turn or a move, seconds.
+pub const HAND_MOVE_S: (f64, f64) = (0.2, 600.0);
+/// Most multi_position orientations.
+pub const MAX_HAND_POSES: i64 = 1000;
+/// Fewest multi_position orientations: nine parameters per sensor (Tedaldi et al.).
+pub const MIN_HAND_POSES: i64 = 9;
+
+fn validate_hand_held(raw: &mut RawArm) -> Result<HandHeld> {
+    let protocol = raw.protocol;
+    let name = protocol.name();
+    for (key, present) in [
+        ("arm.phi_deg", raw.phi_deg.is_some()),
+        ("arm.psi_deg", raw.psi_deg.is_some()),
+        ("arm.theta_deg", raw.theta_deg.is_some()),
+        ("arm.acquire_s", raw.acquire_s.is_some()),
+        ("arm.rates_dps", raw.rates_dps.is_some()),
+        ("arm.rotation_s", raw.rotation_s.is_some()),
+        ("arm.discard_s", raw.discard_s.is_some()),
+        ("arm.ramp_s", raw.ramp_s.is_some()),
+        ("arm.segments", raw.segments.is_some()),
+        ("arm.repeatability_deg", raw.repeatability_deg.is_some()),
+        ("arm.settling", raw.settling.is_some()),
+    ] {
+        unused(key, present, name)?;
+    }
+    let ferraris = protocol == Protocol::Ferraris;
+    if ferraris {
+        unused("arm.poses", raw.poses.is_some(), name)?;
+    } else {
+        for (key, present) in [
+            ("arm.turn_s", raw.turn_s.is_some()),
+            ("arm.face_error_deg", raw.face_error_deg.is_some()),
+            ("arm.turn_axis_error_deg", raw.turn_axis_error_deg.is_some()),
+            ("arm.turn_rate_variation", raw.turn_rate_variation.is_some()),
+        ] {
+            unused(key, present, name)?;
+        }
+    }
+    let hold_s = within_range("arm.hold_s", *raw.hold_s.get_or_insert(5.0), HAND_HOLD_S)?;
+    let slew_s = within_range("arm.slew_s", *raw.slew_s.get_or_insert(3.0), HAND_MOVE_S)?;
+    let (turn_s, face, axis, variation, poses) = if ferraris {
+        (
+            within_range("arm.turn_s", *raw.turn_s.get_or_insert(8.0), HAND_MOVE_S)?,
+            within("arm.face_error_deg", *raw.face_error_deg.get_or_insert(0.5), 0.0, 10.0)?,
+            within(
+                "arm.turn_axis_error_deg",
+                *raw.turn_axis_error_deg.get_or_insert(1.0),
+                0.0,
+                10.0,
+            )?,
+            within(
+                "arm.turn_rate_variation",
+                *raw.turn_rate_variation.get_or_insert(0.5),
+                0.0,
+                0.9,
+            )?,
+            8,
+        )
+    } else {
+        let n = *raw.poses.get_or_insert(12);
+        if !(MIN_HAND_POSES..=MAX_HAND_POSES).contains(&n) {
+            return fail(
+                "arm.poses",
+                format!(
+                    "{n} is out of range: allowed {MIN_HAND_POSES}..={MAX_HAND_POSES} (nine parameters per sensor need at least nine orientations)"
+                ),
+            );
+        }
+        (0.0, 0.0, 0.0, 0.0, n as usize)
+    };
+    Ok(HandHeld {
+        hold_s,
+        turn_s,
+        slew_s,
+        poses,
+        face_error_rad: face.to_radians(),
+        turn_axis_error_rad: axis.to_radians(),
+        turn_rate_variation: variation,
+    })
+}
+
+fn validate_tremor(raw: &RawArm) -> Result<Option<Tremor>> {
+    match &raw.tremor {
+        None => Ok(None),
+        Some(t) => Ok(Some(Tremor {
+            amplitude_rad: within("arm.tremor.amplitude_deg", t.amplitude_deg, 0.0, 1.0)?
+                .to_radians(),
+            frequency_hz: within("arm.tremor.frequency_hz", t.frequency_hz, 0.1, 50.0)?,
+        })),
+    }
+}
+
 fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
     let protocol = raw.protocol;
     let name = protocol.name();
     let mut segments = Vec::new();
+    if matches!(protocol, Protocol::Ferraris | Protocol::MultiPosition) {
+        let hh = validate_hand_held(raw)?;
+        let tremor = validate_tremor(raw)?;
+        let nodes: Vec<_> = (0..hand_nodes(protocol, hh.poses))
+            .map(|k| placement_rotation(nominal_gravity_a(protocol, hh.poses, k), 0.0))
+            .collect();
+        let axes = [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        let segments = hand_segments(protocol, &hh, &nodes, &axes);
+        check_total_duration("arm.hold_s", &segments)?;
+        return Ok(ArmSpec {
+            protocol,
+            segments,
+            repeatability_rad: 0.0,
+            settling: None,
+            tremor,
+            hand_held: Some(hh),
+        });
+    }
+    for (key, present) in [
+        ("arm.turn_s", raw.turn_s.is_some()),
+        ("arm.slew_s", raw.slew_s.is_some()),
+        ("arm.poses", raw.poses.is_some()),
+        ("arm.face_error_deg", raw.face_error_deg.is_some()),
+        ("arm.turn_axis_error_deg", raw.turn_axis_error_deg.is_some()),
+        ("arm.turn_rate_variation", raw.turn_rate_variation.is_some()),
+        ("arm.tremor", raw.tremor.is_some()),
+    ] {
+        unused(key, present, name)?;
+    }
     match protocol {
         Protocol::StaticGrid => {
             unused("arm.rates_dps", raw.rates_dps.is_some(), name)?;
@@ -363,7 +486,7 @@ fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
                 }
             }
         }
-        Protocol::Segments => {
+        Protocol::Segments | Protocol::Ferraris | Protocol::MultiPosition => {
             for (key, present) in [
                 ("arm.phi_deg", raw.phi_deg.is_some()),
                 ("arm.psi_deg", raw.psi_deg.is_some()),
@@ -409,7 +532,7 @@ fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
     let total_key = match protocol {
         Protocol::StaticGrid => "arm.hold_s",
         Protocol::RateGrid => "arm.rotation_s",
-        Protocol::Segments => "arm.segments",
+        _ => "arm.segments",
     };
     check_total_duration(total_key, &segments)?;
     let repeatability_deg = non_negative(
@@ -440,6 +563,8 @@ fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
         segments,
         repeatability_rad: repeatability_deg.to_radians(),
         settling,
+        tremor: None,
+        hand_held: None,
     })
 }
 

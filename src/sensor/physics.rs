@@ -391,6 +391,7 @@ pub fn commanded_chain(
     let imp = Imperfection {
         repeatability: UnitQuaternion::identity(),
         settling_axis: Vector3::x(),
+        tremor: None,
     };
     let tp = t_ns + stage.time_offset_ns;
     let j = segment_at(bounds, tp, index);

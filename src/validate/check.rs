@@ -68,6 +68,10 @@ pub enum Estimator {
     /// The injected terms beyond the thesis' model (`terms.`): jitter, low-pass, lever
     /// arm, temperature, Earth rate, time offset.
     Terms,
+    /// The hand-held Ferraris calibration (`calibration.ferraris.`).
+    Ferraris,
+    /// The hand-held multi-position calibration (`calibration.multi_position.`).
+    MultiPosition,
 }
 
 /// The estimated quantity.
@@ -292,6 +296,8 @@ impl Estimator {
             Estimator::Allan => "allan.",
             Estimator::DeadReckoning => "dead_reckoning.",
             Estimator::Terms => "terms.",
+            Estimator::Ferraris => "calibration.ferraris.",
+            Estimator::MultiPosition => "calibration.multi_position.",
         }
     }
 }
@@ -347,7 +353,10 @@ impl FromStr for CheckId {
             .into_iter()
             .find(|k| k.key() == sensor)
             .ok_or_else(|| fail("unknown sensor"))?;
+        // The longer prefixes first: `calibration.ferraris.` starts with `calibration.`.
         let (estimator, rest) = [
+            Estimator::Ferraris,
+            Estimator::MultiPosition,
             Estimator::Calibration,
             Estimator::Allan,
             Estimator::DeadReckoning,

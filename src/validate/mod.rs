@@ -27,6 +27,7 @@
 
 pub mod allan;
 pub mod calibration;
+pub mod hand;
 pub mod check;
 pub mod dead_reckoning;
 pub mod orientation;
@@ -1041,8 +1042,20 @@ pub fn validate(
     benches: &[(SensorData, Benchmark)],
     confidence: f64,
 ) -> Validation {
-    let mut made = Vec::new();
-    let mut undefined = Vec::new();
+    validate_with(truth, scenario, benches, (Vec::new(), Vec::new()), confidence)
+}
+
+/// [`validate`] with further checks made elsewhere (the hand-held calibrations' of
+/// [`hand::hand_checks`]) and their checks not made, under the same Sidak correction.
+pub fn validate_with(
+    truth: &BTreeMap<SensorKind, SensorTruth>,
+    scenario: &Scenario,
+    benches: &[(SensorData, Benchmark)],
+    extra: (Vec<Measurement>, Vec<Check>),
+    confidence: f64,
+) -> Validation {
+    let mut made = extra.0;
+    let mut undefined = extra.1;
     for (data, bench) in benches {
         if let Some(t) = truth.get(&data.kind) {
             let (defined, not) =

@@ -1,0 +1,342 @@
+//! `imubench calibrate DIR`: a calibration from a dataset or an imported recording, with
+//! or without known poses, written as a `score` estimate file (`calibration.json`) and a
+//! short page (`calibration.md`).
+
+use super::{CmdResult, Failure};
+use crate::dataset::manifest::Manifest;
+use crate::dataset::read;
+use crate::dataset::series::{Series, read_series};
+use crate::estimate::hand::{self, HandCalibration, SensorResult};
+use crate::estimate::statics::{self, Settings};
+use crate::scenario::{Protocol, SensorKind};
+use clap::{Args, ValueEnum};
+use serde_json::{Value, json};
+use std::path::{Path, PathBuf};
+
+/// Which calibration `calibrate` runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ProtocolArg {
+    /// known-poses for an arm grid, else ferraris where six faces and three turns are
+    /// found, else multi-position.
+    Auto,
+    /// Six faces and three 360 deg turns (Ferraris et al., 1995).
+    Ferraris,
+    /// At least nine unknown static orientations (Tedaldi et al., 2014).
+    MultiPosition,
+    /// The manifest's arm poses (the full calibration of `analyze`).
+    KnownPoses,
+}
+
+/// `imubench calibrate` arguments.
+#[derive(Debug, Clone, Args)]
+pub struct CalibrateArgs {
+    /// A dataset directory (manifest.json, accel.csv, gyro.csv), synthetic or imported.
+    pub dir: PathBuf,
+    /// The calibration procedure.
+    #[arg(long, value_enum, default_value_t = ProtocolArg::Auto)]
+    pub protocol: ProtocolArg,
+    /// The estimate file to write (default DIR/calibration.json); the page goes beside
+    /// it with the extension .md.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Replace existing output files.
+    #[arg(long)]
+    pub force: bool,
+}
+
+fn manifest_of(dir: &Path) -> anyhow::Result<Manifest> {
+    let path = dir.join("manifest.json");
+    let text = read::read_small_text(&path, read::MAX_MANIFEST_BYTES)?;
+    serde_json::from_str(&text)
+        .map_err(|e| anyhow::anyhow!("{}:{}: not a valid manifest: {e}", path.display(), e.line()))
+}
+
+/// The series of one sensor, where the manifest lists its file.
+fn series_of(dir: &Path, m: &Manifest, kind: SensorKind) -> anyhow::Result<Option<Series>> {
+    match m.files.get(&kind) {
+        None => Ok(None),
+        Some(name) => {
+            if name.contains('/') || name.contains("..") {
+                anyhow::bail!(
+                    "{}: files.{}: {name:?} must be a file name inside the dataset",
+                    dir.join("manifest.json").display(),
+                    kind.key()
+                );
+            }
+            Ok(Some(read_series(&dir.join(name), kind)?))
+        }
+    }
+}
+
+/// What `calibrate` computed.
+pub enum Outcome {
+    /// A hand-held calibration.
+    Hand(HandCalibration),
+    /// The arm grid's full calibration, per sensor.
+    KnownPoses(Vec<(SensorKind, crate::estimate::calibration::Calibration)>),
+}
+
+/// Runs the calibration of `dir` with `protocol`; `chosen` says which ran and why.
+///
+/// # Errors
+/// Bad input (the file, line or field), or data that do not determine the calibration.
+pub fn calibrate_dir(dir: &Path, protocol: ProtocolArg) -> anyhow::Result<(Outcome, String)> {
+    let m = manifest_of(dir)?;
+    let grid = matches!(
+        m.scenario.arm.protocol,
+        Protocol::StaticGrid | Protocol::RateGrid
+    );
+    if protocol == ProtocolArg::KnownPoses || (protocol == ProtocolArg::Auto && grid) {
+        let ds = read::read_dataset(dir)?;
+        let mut out = Vec::new();
+        for data in &ds.sensors {
+            let (steady, _) = data.steady();
+            let riding = (data.kind == SensorKind::Gyroscope)
+                .then(|| ds.sensors.iter().find(|s| s.kind == SensorKind::Accelerometer))
+                .flatten();
+            let c = crate::analysis::full_calibration(data.kind, &steady, riding)
+                .map_err(|e| anyhow::anyhow!("known-poses: {}: {e}", data.kind.key()))?;
+            out.push((data.kind, c));
+        }
+        let why = if protocol == ProtocolArg::Auto {
+            format!(
+                "known-poses (the manifest's arm protocol is \"{}\")",
+                m.scenario.arm.protocol.name()
+            )
+        } else {
+            "known-poses (as asked)".into()
+        };
+        return Ok((Outcome::KnownPoses(out), why));
+    }
+    let accel = series_of(dir, &m, SensorKind::Accelerometer)?.ok_or_else(|| {
+        anyhow::anyhow!(
+            "{}: `files` has no accelerometer: every calibration without known poses needs one",
+            dir.join("manifest.json").display()
+        )
+    })?;
+    let gyro = series_of(dir, &m, SensorKind::Gyroscope)?;
+    let seg = statics::detect(&accel, gyro.as_ref(), &Settings::default())
+        .map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+    let run = |p: ProtocolArg| match p {
+        ProtocolArg::Ferraris => hand::ferraris(&accel, gyro.as_ref(), &seg, None),
+        _ => hand::multi_position(&accel, gyro.as_ref(), &seg, None),
+    };
+    match protocol {
+        ProtocolArg::Auto => match run(ProtocolArg::Ferraris) {
+            Ok(c) => Ok((
+                Outcome::Hand(c),
+                "ferraris (six faces and three full turns found)".into(),
+            )),
+            Err(why) => {
+                let c = run(ProtocolArg::MultiPosition)
+                    .map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+                Ok((
+                    Outcome::Hand(c),
+                    format!("multi-position (not ferraris: {why})"),
+                ))
+            }
+        },
+        p => {
+            let c = run(p).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+            Ok((Outcome::Hand(c), format!("{} (as asked)", hand_name(p))))
+        }
+    }
+}
+
+fn hand_name(p: ProtocolArg) -> &'static str {
+    match p {
+        ProtocolArg::Ferraris => "ferraris",
+        ProtocolArg::MultiPosition => "multi-position",
+        ProtocolArg::KnownPoses => "known-poses",
+        ProtocolArg::Auto => "auto",
+    }
+}
+
+fn sensor_json(kind: SensorKind, r: &SensorResult) -> Value {
+    let mut v = json!({
+        "unit": kind.unit(),
+        "scale": r.scale,
+        "nonorthogonality_rad": r.nonorthogonality_rad,
+        "bias": r.bias,
+        "noise_std": r.noise_std,
+    });
+    if r.rotation_is_misalignment
+        && let Some(q) = r.rotation_wxyz
+    {
+        v["misalignment_quat"] = json!(q);
+        v["misalignment_kind"] = json!("full_calibration");
+    }
+    v
+}
+
+fn uncertainty_json(r: &SensorResult) -> Value {
+    let u = &r.uncertainty;
+    let mut v = json!({
+        "scale": u.scale,
+        "nonorthogonality_rad": u.nonorthogonality_rad,
+        "bias": u.bias,
+    });
+    if r.rotation_is_misalignment
+        && let Some(rot) = u.rotation_rad
+    {
+        v["misalignment_rad"] = json!(rot);
+    }
+    v
+}
+
+/// The estimate file of an outcome.
+pub fn estimate_json(outcome: &Outcome, chosen: &str) -> Value {
+    let mut v = json!({
+        "format_version": 1,
+        "source": format!("imubench {} calibrate: {chosen}", env!("CARGO_PKG_VERSION")),
+    });
+    match outcome {
+        Outcome::Hand(c) => {
+            v["protocol"] = json!(c.protocol.name());
+            v["accelerometer"] = sensor_json(SensorKind::Accelerometer, &c.accelerometer);
+            let mut unc = json!({ "accelerometer": uncertainty_json(&c.accelerometer) });
+            if let Some(g) = &c.gyroscope {
+                v["gyroscope"] = sensor_json(SensorKind::Gyroscope, g);
+                unc["gyroscope"] = uncertainty_json(g);
+            }
+            v["uncertainty"] = unc;
+            v["not_applicable"] = json!(c.not_applicable);
+        }
+        Outcome::KnownPoses(list) => {
+            v["protocol"] = json!("known-poses");
+            for (kind, c) in list {
+                v[kind.key()] = json!({
+                    "unit": kind.unit(),
+                    "misalignment_quat": c.misalignment_quat,
+                    "misalignment_kind": "full_calibration",
+                    "scale": c.scale,
+                    "nonorthogonality_rad": c.nonorthogonality_rad,
+                    "bias": c.bias,
+                });
+            }
+            v["not_applicable"] = json!([
+                "uncertainty: known-poses gives its uncertainty through `imubench analyze` (report.json's validation) where the manifest has truth"
+            ]);
+        }
+    }
+    v
+}
+
+fn fmt3(v: &[f64; 3], k: f64) -> String {
+    format!("{:.4}, {:.4}, {:.4}", v[0] * k, v[1] * k, v[2] * k)
+}
+
+/// The page of an outcome (Markdown).
+pub fn page(dir: &Path, outcome: &Outcome, chosen: &str) -> String {
+    let mut s = format!(
+        "# Calibration of {}\n\nProcedure: {chosen}.\n\n",
+        dir.display()
+    );
+    match outcome {
+        Outcome::Hand(c) => {
+            s.push_str(&format!(
+                "{} static intervals, {} full turns detected (docs/calibration.md).\n\n",
+                c.statics.len(),
+                c.turns.len()
+            ));
+            s.push_str("| sensor | quantity | x / a | y / b | z / c | sd (x, y, z) |\n| --- | --- | --- | --- | --- | --- |\n");
+            let mut rows = |name: &str, r: &SensorResult, unit: &str, k: f64| {
+                let u = &r.uncertainty;
+                s.push_str(&format!(
+                    "| {name} | scale (ppm) | {} | {} |\n",
+                    fmt3(&r.scale, 1e6).replace(", ", " | "),
+                    fmt3(&u.scale, 1e6)
+                ));
+                s.push_str(&format!(
+                    "| {name} | non-orthogonality (deg) | {} | {} |\n",
+                    fmt3(&r.nonorthogonality_rad, 180.0 / std::f64::consts::PI).replace(", ", " | "),
+                    fmt3(&u.nonorthogonality_rad, 180.0 / std::f64::consts::PI)
+                ));
+                s.push_str(&format!(
+                    "| {name} | bias ({unit}) | {} | {} |\n",
+                    fmt3(&r.bias, k).replace(", ", " | "),
+                    fmt3(&u.bias, k)
+                ));
+                s.push_str(&format!(
+                    "| {name} | noise std ({unit}) | {} | |\n",
+                    fmt3(&r.noise_std, k).replace(", ", " | ")
+                ));
+            };
+            rows("accelerometer", &c.accelerometer, "mg", 1e3);
+            if let Some(g) = &c.gyroscope {
+                rows("gyroscope", g, "deg/s", 1.0);
+            }
+            s.push_str("\nThe noise std holds the hand's tremor where the device was held.\n");
+            if !c.turns.is_empty() {
+                s.push_str("\n| turn | about | starts (s) | ends (s) | integrated (deg) |\n| --- | --- | --- | --- | --- |\n");
+                for (i, t) in c.turns.iter().enumerate() {
+                    s.push_str(&format!(
+                        "| {} | {} | {:.2} | {:.2} | {:.1} |\n",
+                        i + 1,
+                        ["x", "y", "z"][t.axis],
+                        t.interval.t_start_ns as f64 * 1e-9,
+                        t.interval.t_end_ns as f64 * 1e-9,
+                        t.integral_deg[t.axis]
+                    ));
+                }
+            }
+            if !c.not_applicable.is_empty() {
+                s.push_str("\nNot observable here:\n\n");
+                for n in &c.not_applicable {
+                    s.push_str(&format!("- {}\n", n));
+                }
+            }
+        }
+        Outcome::KnownPoses(list) => {
+            for (kind, c) in list {
+                s.push_str(&format!(
+                    "- {}: misalignment {:.4} deg, scale {} ppm, bias {}\n",
+                    kind.key(),
+                    c.misalignment_angle_deg,
+                    fmt3(&c.scale, 1e6),
+                    fmt3(&c.bias, 1.0)
+                ));
+            }
+        }
+    }
+    s
+}
+
+/// `imubench calibrate`.
+pub fn run(args: &CalibrateArgs) -> CmdResult {
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| args.dir.join("calibration.json"));
+    let md = out.with_extension("md");
+    if md == out {
+        return Err(Failure::Input(anyhow::anyhow!(
+            "--out {}: the page would overwrite the estimate; give the estimate a .json name",
+            out.display()
+        )));
+    }
+    for p in [&out, &md] {
+        if let Ok(meta) = std::fs::symlink_metadata(p) {
+            if !meta.is_file() {
+                return Err(Failure::Input(anyhow::anyhow!(
+                    "{}: exists and is not a regular file; nothing was written",
+                    p.display()
+                )));
+            }
+            if !args.force {
+                return Err(Failure::Input(anyhow::anyhow!(
+                    "{}: exists; pass --force to replace it (nothing was written)",
+                    p.display()
+                )));
+            }
+        }
+    }
+    let (outcome, chosen) = calibrate_dir(&args.dir, args.protocol)?;
+    eprintln!("calibrate: {chosen}");
+    let json = serde_json::to_string_pretty(&estimate_json(&outcome, &chosen))? + "\n";
+    let text = page(&args.dir, &outcome, &chosen);
+    crate::dataset::atomic::write_file(&out, json.as_bytes())?;
+    crate::dataset::atomic::write_file(&md, text.as_bytes())?;
+    eprintln!("calibrate: {} and {}", out.display(), md.display());
+    Ok(())
+}
