@@ -16,7 +16,7 @@
 //! then `M` splits into `R_SA`, scale and non-orthogonality as the full calibration's
 //! ([`super::calibration::decompose`]). The faces and turn axes stand for A's axes: a
 //! face laid `e` off its axis moves the cross-axis terms by `e`, a turn axis off by `d`
-//! the gyroscope's by `d` (first order), and both shrink the scale by their square.
+//! the gyroscope's by `d` (first order), and the scale by terms in their squares.
 //!
 //! **Multi-position** (Tedaldi et al., ICRA 2014; imu_tk; Skog and Handel). With the
 //! SPEC's model `meas = D T u + b` on the accelerometer's orthogonal frame Q (the
@@ -54,7 +54,7 @@ pub const FACE_MAX_TILT_DEG: f64 = 20.0;
 /// Smallest integrated angle of a moving interval taken as a full turn, degrees.
 pub const TURN_MIN_DEG: f64 = 270.0;
 /// Gauss-Newton iterations at most.
-pub const MAX_ITERATIONS: usize = 100;
+pub const MAX_ITERATIONS: usize = 30;
 
 /// The hand-held protocols.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -128,10 +128,13 @@ pub struct Uncertainty {
     pub nonorthogonality_rad: [f64; 3],
     /// Sd of each bias, in the sensor's unit.
     pub bias: [f64; 3],
-    /// Expected shift of each scale by the placements' second-order terms (Ferraris:
-    /// `-sigma^2 (1 + s)`), added to the truth by validation.
+    /// Expected shift of each scale by the placements' second-order terms, added to the
+    /// truth by validation: zero for the row norms (see `scale_chi1`).
     pub scale_shift: [f64; 3],
-    /// Scale of the chi-square(1) spread of that second-order term (`sigma^2`).
+    /// `beta = sigma^2` of the placements' second-order term in each scale (Ferraris): a
+    /// scale is a row norm of `M`, `1 + s - |d_i|^2 / 2 + (d_j,i^2 + d_k,i^2) / 2` with
+    /// the placement errors `d` (sd sigma per component), a difference of two
+    /// exponentials of scale `sigma^2` (Laplace-like: mean 0, variance `2 sigma^4`).
     pub scale_chi1: [f64; 3],
 }
 
@@ -370,7 +373,12 @@ fn ferraris_solve(
 /// `[rotation vector of R R0^T, s, abc, b]` of `(M, b)`, `R0` a fixed reference rotation.
 fn derived(m: &Matrix3<f64>, b: &Vector3<f64>, r0: &Matrix3<f64>) -> Option<[f64; 12]> {
     let (r, s, abc) = decompose(m)?;
-    let rv = Rotation3::from_matrix_unchecked(r * r0.transpose()).scaled_axis();
+    // Through the quaternion: the rotation matrix' own angle (acos of its trace) loses
+    // all digits, or is NaN, at the small angles a numerical derivative takes.
+    let rv = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+        r * r0.transpose(),
+    ))
+    .scaled_axis();
     Some([
         rv[0], rv[1], rv[2], s[0], s[1], s[2], abc[0], abc[1], abc[2], b[0], b[1], b[2],
     ])
@@ -381,9 +389,10 @@ fn uncertainty_of(cov: &SMatrix<f64, 12, 12>, with_rotation: bool) -> Uncertaint
     let rot = cov.fixed_view::<3, 3>(0, 0).into_owned();
     Uncertainty {
         rotation_rad: with_rotation.then(|| {
+            // A NaN (a failed derivative) stays NaN, so a check on it fails loudly.
             rot.symmetric_eigenvalues()
                 .iter()
-                .fold(0.0f64, |a, v| a.max(*v))
+                .fold(0.0f64, |a, v| if v.is_nan() || a.is_nan() { f64::NAN } else { a.max(*v) })
                 .max(0.0)
                 .sqrt()
         }),
@@ -595,9 +604,7 @@ pub fn ferraris(
         })?),
         true,
     );
-    let (_, sa, _) = decompose(&ma).unwrap();
     let sf = model.face_error_rad.powi(2);
-    ua.scale_shift = sa.map(|s| -sf * (1.0 + s));
     ua.scale_chi1 = [sf; 3];
     let accelerometer = result(&ma, &ba, accel_noise, ua, true, "ferraris")?;
     let gyroscope = match (gyro, gyro_noise) {
@@ -606,10 +613,7 @@ pub fn ferraris(
                 HandError::NotDetermined("ferraris", "the turns give a singular gyroscope matrix".into())
             })?;
             let mut ug = uncertainty_of(&cov12(j), true);
-            let (_, sg, _) = decompose(&mg).unwrap();
-            let sx = model.turn_axis_error_rad.powi(2);
-            ug.scale_shift = sg.map(|s| -sx * (1.0 + s));
-            ug.scale_chi1 = [sx; 3];
+            ug.scale_chi1 = [model.turn_axis_error_rad.powi(2); 3];
             Some(result(&mg, &bg, noise_std, ug, true, "ferraris")?)
         }
         _ => None,
@@ -687,7 +691,9 @@ fn gauss_newton(
             .ok_or_else(|| HandError::NotDetermined(what, "singular normal matrix".into()))?
             .solve(&g);
         th -= &step;
-        if step.amax() < 1e-13 {
+        // Converged once a step moves no parameter by more than 1e-12 (far below any
+        // sd: the parameters are dimensionless, ~1e-3, or a bias in g).
+        if step.amax() < 1e-12 {
             break;
         }
     }

@@ -17,6 +17,10 @@
 //! 1e-40, a window holding 3 sigma of motion does. `s_g` at rest is `|b|^2 + sum sigma^2`
 //! plus the tremor's mean square, as steady: the same factor.
 //!
+//! With a gyroscope, a second test refines the statics: the window's mean rate must stay
+//! near the bias ([`MEAN_FACTOR`]; see `refine_with_gyro_mean`), which catches the
+//! gentle start and end of a move that the variance misses.
+//!
 //! A run of static samples of at least [`Settings::min_static_s`] (default 1 s) is a
 //! static interval; everything between two is a moving interval (shorter static runs
 //! included). The window makes a static interval end up to half a window before a move
@@ -29,6 +33,10 @@ use serde::Serialize;
 pub const FLOOR_QUANTILE: f64 = 0.1;
 /// Threshold over the noise floor (derivation in the module docs).
 pub const THRESHOLD_FACTOR: f64 = 3.0;
+/// Threshold of the gyroscope's window-mean test over its median at rest: at rest
+/// `w s_m / sigma^2` is chi-square with 3 degrees of freedom, median 2.37; ten medians,
+/// 23.7, is crossed with probability 3e-5 per window.
+pub const MEAN_FACTOR: f64 = 10.0;
 
 /// The detector's settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -181,14 +189,12 @@ pub fn detect(
         let s_g = windowed(&norm2, g_half, |s, _, m| s[0] / m);
         let thr = THRESHOLD_FACTOR * quantile(&s_g, FLOOR_QUANTILE);
         gyro_threshold = Some(thr);
-        // The gyroscope sample nearest in time to each accelerometer sample.
-        let mut i = 0;
-        for (k, t) in accel.t_ns.iter().enumerate() {
-            while i + 1 < g.len() && (g.t_ns[i + 1] - t).abs() <= (g.t_ns[i] - t).abs() {
-                i += 1;
-            }
+        for (k, i) in nearest(accel, g).into_iter().enumerate() {
             still[k] &= s_g[i] <= thr;
         }
+    }
+    if let Some(g) = gyro.filter(|g| g.len() >= window) {
+        refine_with_gyro_mean(accel, g, &mut still, settings.window_s);
     }
     let min_len = ((settings.min_static_s * rate).ceil() as usize).max(1);
     let mut statics = Vec::new();
@@ -227,6 +233,55 @@ pub fn detect(
         accel_threshold,
         gyro_threshold,
     })
+}
+
+/// The gyroscope sample nearest in time to each accelerometer sample.
+fn nearest(accel: &Series, g: &Series) -> Vec<usize> {
+    let mut i = 0;
+    accel
+        .t_ns
+        .iter()
+        .map(|t| {
+            while i + 1 < g.len() && (g.t_ns[i + 1] - t).abs() <= (g.t_ns[i] - t).abs() {
+                i += 1;
+            }
+            i
+        })
+        .collect()
+}
+
+/// The second test ([`MEAN_FACTOR`]): a motion that starts gently (a minimum-jerk move's
+/// rate grows as t^2) raises `|omega|^2` above its floor only once it has turned by a
+/// degree or more, but the window's mean rate departs from the bias at once. With the
+/// bias `b` the mean over the first pass' static samples, `s_m(k) = |mean_window(omega)
+/// - b|^2`; its floor is its median over those samples, and a sample stays static while
+/// `s_m <= MEAN_FACTOR floor`. Twice, the bias taken again from the refined statics.
+fn refine_with_gyro_mean(accel: &Series, g: &Series, still: &mut [bool], window_s: f64) {
+    let g_rate = g.rate_hz().unwrap_or(1.0);
+    let g_half = ((window_s * g_rate / 2.0).round() as usize).max(1);
+    let cols: [Vec<f64>; 3] =
+        std::array::from_fn(|j| windowed(&g.meas, g_half, |s, _, m| s[j] / m));
+    let map = nearest(accel, g);
+    for _ in 0..2 {
+        let idx: Vec<usize> = (0..still.len()).filter(|&k| still[k]).collect();
+        if idx.is_empty() {
+            return;
+        }
+        let mut b = [0.0; 3];
+        for &k in &idx {
+            for j in 0..3 {
+                b[j] += g.meas[map[k]][j] / idx.len() as f64;
+            }
+        }
+        let s_m: Vec<f64> = (0..g.len())
+            .map(|i| (0..3).map(|j| (cols[j][i] - b[j]).powi(2)).sum())
+            .collect();
+        let at_rest: Vec<f64> = idx.iter().map(|&k| s_m[map[k]]).collect();
+        let thr = MEAN_FACTOR * quantile(&at_rest, 0.5);
+        for k in 0..still.len() {
+            still[k] &= s_m[map[k]] <= thr;
+        }
+    }
 }
 
 fn interval(s: &Series, start: usize, end: usize) -> Interval {

@@ -11,7 +11,7 @@
 //! | check | truth | tolerance |
 //! | --- | --- | --- |
 //! | `calibration.ferraris.misalignment` | 0 (angle from the injected `R_SA`, deg) | `sqrt(chi2_3(p))` times the sd of the rotation error's largest axis |
-//! | `...scale.<axis>` | injected `s`, less the placements' second-order shrink `sigma^2 (1 + s)` | `z(p) sd + (z(p)^2 - 1) sigma^2` |
+//! | `...scale.<axis>` | injected `s` | `z(p) sqrt(sd^2 + 2 beta^2) + 3 beta`, `beta = sigma^2` the placements' second-order term (Laplace-like; the 3 beta covers its heavier tail up to p = 0.9998) |
 //! | `...nonorthogonality_rad.<a,b,c>`, `...bias.<axis>` | injected | `z(p) sd` |
 //!
 //! Multi-position checks scale, non-orthogonality and bias of both sensors (`s`, `T` of
@@ -112,15 +112,18 @@ fn sensor_checks(
             estimate: r.scale[j],
             truth: t.scale[j] + u.scale_shift[j],
             injected: Some(t.scale[j]),
+            // The placements' second-order term (Laplace-like, scale beta): its sd
+            // sqrt(2) beta in quadrature, and 3 beta for its heavier tail (its quantile
+            // beta ln(1 / (1 - p)) stays inside up to p = 0.9998).
             tolerance: Tolerance::Gaussian {
-                normal_sd: u.scale[j],
+                normal_sd: (u.scale[j].powi(2) + 2.0 * u.scale_chi1[j].powi(2)).sqrt(),
                 chi3_sd: 0.0,
-                bound: 0.0,
-                chi1_scale: u.scale_chi1[j],
+                bound: 3.0 * u.scale_chi1[j],
+                chi1_scale: 0.0,
             },
             note: format!(
-                "{name}: truth the injected scale {:e} shifted by the placements' second-order shrink {:e}; tolerance z(p) times the linearised sd {:e} plus (z(p)^2 - 1) times {:e} (the shrink's chi-square spread)",
-                t.scale[j], u.scale_shift[j], u.scale[j], u.scale_chi1[j]
+                "{name}: tolerance z(p) sqrt(sd^2 + 2 beta^2) + 3 beta, sd {:e} the linearised sd, beta {:e} the placements' second-order term",
+                u.scale[j], u.scale_chi1[j]
             ),
         });
         made.push(Measurement {
