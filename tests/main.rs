@@ -7,6 +7,7 @@ mod allan;
 mod allan_validation;
 mod architecture;
 mod bad_inputs;
+mod calibrate;
 mod calibration;
 mod cli;
 mod cli_edges;

@@ -216,7 +216,11 @@ impl TremorDraw {
         let pi = std::f64::consts::PI;
         let edge = tau_s.min(self.length_s - tau_s).max(0.0);
         let (w, dw) = if edge < taper {
-            let sign = if tau_s < self.length_s - tau_s { 1.0 } else { -1.0 };
+            let sign = if tau_s < self.length_s - tau_s {
+                1.0
+            } else {
+                -1.0
+            };
             let a = pi * edge / (2.0 * taper);
             (a.sin().powi(2), sign * pi / taper * a.sin() * a.cos())
         } else {

@@ -71,7 +71,7 @@ fn series_of(dir: &Path, m: &Manifest, kind: SensorKind) -> anyhow::Result<Optio
 /// What `calibrate` computed.
 pub enum Outcome {
     /// A hand-held calibration.
-    Hand(HandCalibration),
+    Hand(Box<HandCalibration>),
     /// The arm grid's full calibration, per sensor.
     KnownPoses(Vec<(SensorKind, crate::estimate::calibration::Calibration)>),
 }
@@ -92,7 +92,11 @@ pub fn calibrate_dir(dir: &Path, protocol: ProtocolArg) -> anyhow::Result<(Outco
         for data in &ds.sensors {
             let (steady, _) = data.steady();
             let riding = (data.kind == SensorKind::Gyroscope)
-                .then(|| ds.sensors.iter().find(|s| s.kind == SensorKind::Accelerometer))
+                .then(|| {
+                    ds.sensors
+                        .iter()
+                        .find(|s| s.kind == SensorKind::Accelerometer)
+                })
                 .flatten();
             let c = crate::analysis::full_calibration(data.kind, &steady, riding)
                 .map_err(|e| anyhow::anyhow!("known-poses: {}: {e}", data.kind.key()))?;
@@ -124,21 +128,24 @@ pub fn calibrate_dir(dir: &Path, protocol: ProtocolArg) -> anyhow::Result<(Outco
     match protocol {
         ProtocolArg::Auto => match run(ProtocolArg::Ferraris) {
             Ok(c) => Ok((
-                Outcome::Hand(c),
+                Outcome::Hand(Box::new(c)),
                 "ferraris (six faces and three full turns found)".into(),
             )),
             Err(why) => {
                 let c = run(ProtocolArg::MultiPosition)
                     .map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
                 Ok((
-                    Outcome::Hand(c),
+                    Outcome::Hand(Box::new(c)),
                     format!("multi-position (not ferraris: {why})"),
                 ))
             }
         },
         p => {
             let c = run(p).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
-            Ok((Outcome::Hand(c), format!("{} (as asked)", hand_name(p))))
+            Ok((
+                Outcome::Hand(Box::new(c)),
+                format!("{} (as asked)", hand_name(p)),
+            ))
         }
     }
 }
@@ -249,7 +256,8 @@ pub fn page(dir: &Path, outcome: &Outcome, chosen: &str) -> String {
                 ));
                 s.push_str(&format!(
                     "| {name} | non-orthogonality (deg) | {} | {} |\n",
-                    fmt3(&r.nonorthogonality_rad, 180.0 / std::f64::consts::PI).replace(", ", " | "),
+                    fmt3(&r.nonorthogonality_rad, 180.0 / std::f64::consts::PI)
+                        .replace(", ", " | "),
                     fmt3(&u.nonorthogonality_rad, 180.0 / std::f64::consts::PI)
                 ));
                 s.push_str(&format!(

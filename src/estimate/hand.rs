@@ -12,8 +12,9 @@
 //!   `b = sum f / 6`;
 //! - gyroscope: the bias is the count-weighted mean over the statics; column i of `M` is
 //!   the turn's integral `sum (omega - b) dt` over 360 deg (its sign from the turn's
-//!   direction);
-//! then `M` splits into `R_SA`, scale and non-orthogonality as the full calibration's
+//!   direction).
+//!
+//! Then `M` splits into `R_SA`, scale and non-orthogonality as the full calibration's
 //! ([`super::calibration::decompose`]). The faces and turn axes stand for A's axes: a
 //! face laid `e` off its axis moves the cross-axis terms by `e`, a turn axis off by `d`
 //! the gyroscope's by `d` (first order), and the scale by terms in their squares.
@@ -188,6 +189,12 @@ pub struct NoiseModel {
     pub face_error_rad: f64,
     /// Std per perpendicular axis of a turn's axis, radians (Ferraris).
     pub turn_axis_error_rad: f64,
+    /// Variance floor of an accelerometer static mean per axis, g^2: the converter's
+    /// rounding that noise does not dither away (`LSB^2 / 12 exp(-2 pi^2 sigma^2 /
+    /// LSB^2)`, the size of the mean's quantization bias), which averaging does not shrink.
+    pub accel_mean_floor_var: [f64; 3],
+    /// The same for a gyroscope static mean, (deg/s)^2.
+    pub gyro_mean_floor_var: [f64; 3],
     /// Tremor amplitude per axis, radians: a move or turn starts and ends at a tremor
     /// angle of variance `A^2 / 2` each (random phase), `A^2` per axis in all.
     pub tremor_rad: f64,
@@ -197,7 +204,9 @@ pub struct NoiseModel {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum HandError {
     /// A face is missing (Ferraris).
-    #[error("ferraris: no static interval shows face {0} (that axis along or against gravity within {FACE_MAX_TILT_DEG} deg); found {1}")]
+    #[error(
+        "ferraris: no static interval shows face {0} (that axis along or against gravity within {FACE_MAX_TILT_DEG} deg); found {1}"
+    )]
     MissingFace(String, String),
     /// A turn is missing or doubled (Ferraris).
     #[error("ferraris: {0}")]
@@ -206,7 +215,9 @@ pub enum HandError {
     #[error("{0}: needs the gyroscope's record")]
     NoGyroscope(&'static str),
     /// Too few statics.
-    #[error("multi-position: {0} static intervals; the fit needs at least 9 (nine parameters per sensor)")]
+    #[error(
+        "multi-position: {0} static intervals; the fit needs at least 9 (nine parameters per sensor)"
+    )]
     TooFewStatics(usize),
     /// The fit does not converge or is singular.
     #[error("{0}: the fit is not determined by these orientations ({1})")]
@@ -214,7 +225,11 @@ pub enum HandError {
 }
 
 fn face_name(axis: usize, sign: i8) -> String {
-    format!("{}{}", if sign > 0 { "+" } else { "-" }, ["x", "y", "z"][axis])
+    format!(
+        "{}{}",
+        if sign > 0 { "+" } else { "-" },
+        ["x", "y", "z"][axis]
+    )
 }
 
 /// Index range `[a, b)` of the samples of `s` stamped within `[t0, t1]`.
@@ -375,10 +390,9 @@ fn derived(m: &Matrix3<f64>, b: &Vector3<f64>, r0: &Matrix3<f64>) -> Option<[f64
     let (r, s, abc) = decompose(m)?;
     // Through the quaternion: the rotation matrix' own angle (acos of its trace) loses
     // all digits, or is NaN, at the small angles a numerical derivative takes.
-    let rv = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
-        r * r0.transpose(),
-    ))
-    .scaled_axis();
+    let rv =
+        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r * r0.transpose()))
+            .scaled_axis();
     Some([
         rv[0], rv[1], rv[2], s[0], s[1], s[2], abc[0], abc[1], abc[2], b[0], b[1], b[2],
     ])
@@ -392,7 +406,13 @@ fn uncertainty_of(cov: &SMatrix<f64, 12, 12>, with_rotation: bool) -> Uncertaint
             // A NaN (a failed derivative) stays NaN, so a check on it fails loudly.
             rot.symmetric_eigenvalues()
                 .iter()
-                .fold(0.0f64, |a, v| if v.is_nan() || a.is_nan() { f64::NAN } else { a.max(*v) })
+                .fold(0.0f64, |a, v| {
+                    if v.is_nan() || a.is_nan() {
+                        f64::NAN
+                    } else {
+                        a.max(*v)
+                    }
+                })
                 .max(0.0)
                 .sqrt()
         }),
@@ -509,7 +529,11 @@ pub fn ferraris(
                 return Err(HandError::Turns(format!(
                     "{n} full turns about {} found (need exactly one per axis; turns found: {})",
                     ["x", "y", "z"][axis],
-                    if list.is_empty() { "none".into() } else { list.join(", ") }
+                    if list.is_empty() {
+                        "none".into()
+                    } else {
+                        list.join(", ")
+                    }
                 )));
             }
         }
@@ -541,6 +565,8 @@ pub fn ferraris(
             face_error_rad: DEFAULT_FACE_ERROR_DEG.to_radians(),
             turn_axis_error_rad: DEFAULT_TURN_AXIS_ERROR_DEG.to_radians(),
             tremor_rad: 0.0,
+            accel_mean_floor_var: [0.0; 3],
+            gyro_mean_floor_var: [0.0; 3],
         },
     };
     // Input covariance (block diagonal).
@@ -550,18 +576,20 @@ pub fn ferraris(
         let place = (Matrix3::identity() - g * g.transpose()) * model.face_error_rad.powi(2);
         let block = ma * place * ma.transpose()
             + Matrix3::from_diagonal(&Vector3::from(model.accel_sd.map(|s| s * s)))
-                / face_counts[k] as f64;
+                / face_counts[k] as f64
+            + Matrix3::from_diagonal(&Vector3::from(model.accel_mean_floor_var));
         cov_x.view_mut((3 * k, 3 * k), (3, 3)).copy_from(&block);
     }
     for j in 0..3 {
-        cov_x[(18 + j, 18 + j)] =
-            model.gyro_sd[j].powi(2) / bg_count.max(1) as f64 + model.gyro_bias_extra_var[j];
+        cov_x[(18 + j, 18 + j)] = model.gyro_sd[j].powi(2) / bg_count.max(1) as f64
+            + model.gyro_bias_extra_var[j]
+            + model.gyro_mean_floor_var[j];
     }
     for t in &turns {
         let mut e = Vector3::zeros();
         e[t.axis] = 1.0;
-        let axis = (Matrix3::identity() - e * e.transpose())
-            * (360.0 * model.turn_axis_error_rad).powi(2);
+        let axis =
+            (Matrix3::identity() - e * e.transpose()) * (360.0 * model.turn_axis_error_rad).powi(2);
         let block = mg * axis * mg.transpose()
             + Matrix3::from_diagonal(&Vector3::from(model.gyro_sd.map(|s| s * s))) * t.sum_dt2
             + Matrix3::identity() * model.tremor_rad.to_degrees().powi(2);
@@ -569,9 +597,14 @@ pub fn ferraris(
         cov_x.view_mut((o, o), (3, 3)).copy_from(&block);
     }
     let (ra, _, _) = decompose(&ma).ok_or_else(|| {
-        HandError::NotDetermined("ferraris", "the accelerometer's faces give a singular matrix".into())
+        HandError::NotDetermined(
+            "ferraris",
+            "the accelerometer's faces give a singular matrix".into(),
+        )
     })?;
-    let rg = decompose(&mg).map(|d| d.0).unwrap_or_else(Matrix3::identity);
+    let rg = decompose(&mg)
+        .map(|d| d.0)
+        .unwrap_or_else(Matrix3::identity);
     // Numerical Jacobian of the derived values of each sensor with respect to x.
     let jac = |sensor: usize| -> Option<DMatrix<f64>> {
         let mut j = DMatrix::<f64>::zeros(12, 30);
@@ -610,7 +643,10 @@ pub fn ferraris(
     let gyroscope = match (gyro, gyro_noise) {
         (Some(_), Some(noise_std)) => {
             let j = jac(1).ok_or_else(|| {
-                HandError::NotDetermined("ferraris", "the turns give a singular gyroscope matrix".into())
+                HandError::NotDetermined(
+                    "ferraris",
+                    "the turns give a singular gyroscope matrix".into(),
+                )
             })?;
             let mut ug = uncertainty_of(&cov12(j), true);
             ug.scale_chi1 = [model.turn_axis_error_rad.powi(2); 3];
@@ -655,6 +691,9 @@ pub fn dt_matrix(s: &[f64], abc: &[f64]) -> Matrix3<f64> {
     Matrix3::from_diagonal(&Vector3::new(1.0 + s[0], 1.0 + s[1], 1.0 + s[2])) * t
 }
 
+/// A Gauss-Newton fit: the parameters, the residuals' Jacobian there, `(J^T W J)^-1`.
+type GaussNewtonFit = (DVector<f64>, DMatrix<f64>, DMatrix<f64>);
+
 /// Gauss-Newton with a numerical Jacobian: minimises `sum w_i r_i(theta)^2`. Returns
 /// theta, the Jacobian at it and `(J^T W J)^-1`.
 fn gauss_newton(
@@ -662,7 +701,7 @@ fn gauss_newton(
     w: &DVector<f64>,
     residuals: &dyn Fn(&DVector<f64>) -> DVector<f64>,
     what: &'static str,
-) -> Result<(DVector<f64>, DMatrix<f64>, DMatrix<f64>), HandError> {
+) -> Result<GaussNewtonFit, HandError> {
     let p = theta0.len();
     let jac = |th: &DVector<f64>| {
         let r0 = residuals(th);
@@ -737,6 +776,8 @@ pub fn multi_position(
             face_error_rad: 0.0,
             turn_axis_error_rad: 0.0,
             tremor_rad: 0.0,
+            accel_mean_floor_var: [0.0; 3],
+            gyro_mean_floor_var: [0.0; 3],
         },
     };
     // Accelerometer: theta = [s, abc, b].
@@ -748,7 +789,10 @@ pub fn multi_position(
         dt.try_inverse().unwrap_or_else(Matrix3::identity) * (m - b)
     };
     let res_a = |th: &DVector<f64>| -> DVector<f64> {
-        DVector::from_iterator(means.len(), means.iter().map(|m| direction(th, m).norm() - 1.0))
+        DVector::from_iterator(
+            means.len(),
+            means.iter().map(|m| direction(th, m).norm() - 1.0),
+        )
     };
     let w = DVector::from_vec(counts.clone());
     let (tha, ja, inv_a) = gauss_newton(DVector::zeros(9), &w, &res_a, "multi-position")?;
@@ -760,7 +804,8 @@ pub fn multi_position(
     for (h, m) in means.iter().enumerate() {
         let u = direction(&tha, m);
         let grad = dti.transpose() * u / u.norm();
-        let var = (grad.transpose() * sig_a * grad)[0] / counts[h];
+        let floor = Matrix3::from_diagonal(&Vector3::from(model.accel_mean_floor_var));
+        let var = (grad.transpose() * (sig_a / counts[h] + floor) * grad)[0];
         let row = ja.row(h);
         meat += row.transpose() * row * (counts[h] * counts[h] * var);
     }
@@ -782,7 +827,10 @@ pub fn multi_position(
     let gyroscope = match (gyro, gyro_noise) {
         (Some(g), Some(noise_std)) => {
             let (bg, bg_count) = gyro_bias(&statics);
-            let u: Vec<Vector3<f64>> = means.iter().map(|m| direction(&tha, m).normalize()).collect();
+            let u: Vec<Vector3<f64>> = means
+                .iter()
+                .map(|m| direction(&tha, m).normalize())
+                .collect();
             let moves: Vec<(usize, usize)> = (0..statics.len() - 1)
                 .map(|k| {
                     span(
@@ -817,8 +865,12 @@ pub fn multi_position(
             };
             let theta0 = DVector::from_row_slice(Matrix3::<f64>::identity().as_slice());
             let wg = DVector::from_element(3 * moves.len(), 1.0);
-            let (thg, jg, inv_g) =
-                gauss_newton(theta0, &wg, &|th| res_g(th, &bg, &u), "multi-position gyroscope")?;
+            let (thg, jg, inv_g) = gauss_newton(
+                theta0,
+                &wg,
+                &|th| res_g(th, &bg, &u),
+                "multi-position gyroscope",
+            )?;
             let mg = unpack(&thg);
             // Residual covariance: directions' noise, the noise integrated over each move,
             // and the bias' error (shared by every move).
@@ -831,7 +883,8 @@ pub fn multi_position(
             for (h, m) in means.iter().enumerate() {
                 let v = direction(&tha, m);
                 let p = (Matrix3::identity() - u[h] * u[h].transpose()) / v.norm() * dti;
-                let c = p * sig_a * p.transpose() / counts[h];
+                let floor = Matrix3::from_diagonal(&Vector3::from(model.accel_mean_floor_var));
+                let c = p * (sig_a / counts[h] + floor) * p.transpose();
                 cov_u.view_mut((3 * h, 3 * h), (3, 3)).copy_from(&c);
             }
             for k in 0..moves.len() {
@@ -861,18 +914,27 @@ pub fn multi_position(
                 let mut bm = bg;
                 bp[i] += h;
                 bm[i] -= h;
-                jb.set_column(i, &((res_g(&thg, &bp, &u) - res_g(&thg, &bm, &u)) / (2.0 * h)));
+                jb.set_column(
+                    i,
+                    &((res_g(&thg, &bp, &u) - res_g(&thg, &bm, &u)) / (2.0 * h)),
+                );
             }
-            let cov_b = Matrix3::from_diagonal(&Vector3::from(std::array::from_fn::<f64, 3, _>(|j| {
-                model.gyro_sd[j].powi(2) / bg_count.max(1) as f64 + model.gyro_bias_extra_var[j]
-            })));
+            let cov_b =
+                Matrix3::from_diagonal(&Vector3::from(std::array::from_fn::<f64, 3, _>(|j| {
+                    model.gyro_sd[j].powi(2) / bg_count.max(1) as f64
+                        + model.gyro_bias_extra_var[j]
+                        + model.gyro_mean_floor_var[j]
+                })));
             let cb = DMatrix::from_fn(3, 3, |r, c| cov_b[(r, c)]);
             s += &jb * &cb * jb.transpose();
             let gmat = &inv_g * jg.transpose();
             let cov_m = &gmat * s * gmat.transpose();
             // Derived: decompose M' numerically.
             let (r0, _, _) = decompose(&mg).ok_or_else(|| {
-                HandError::NotDetermined("multi-position gyroscope", "singular or a reflection".into())
+                HandError::NotDetermined(
+                    "multi-position gyroscope",
+                    "singular or a reflection".into(),
+                )
             })?;
             let mut jd = DMatrix::<f64>::zeros(12, 12);
             for i in 0..9 {
@@ -900,7 +962,14 @@ pub fn multi_position(
             not_applicable.push(
                 "gyroscope.misalignment: not observable without known poses; the rotation given is the gyroscope's to the accelerometer's orthogonal frame".to_string(),
             );
-            Some(result(&mg, &bg, noise_std, ug, false, "multi-position gyroscope")?)
+            Some(result(
+                &mg,
+                &bg,
+                noise_std,
+                ug,
+                false,
+                "multi-position gyroscope",
+            )?)
         }
         _ => {
             not_applicable.push("gyroscope: no gyroscope record".to_string());

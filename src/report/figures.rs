@@ -1437,6 +1437,7 @@ mod tests {
             accelerometer: Some(empty_benchmark(SensorKind::Accelerometer)),
             gyroscope: Some(empty_benchmark(SensorKind::Gyroscope)),
             not_applicable: Vec::new(),
+            hand_calibration: None,
             validation: None,
         };
         assert!(figures(&report, None).is_empty());

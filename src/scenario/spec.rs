@@ -631,8 +631,9 @@ pub fn placement_rotation(g_a: [f64; 3], yaw_rad: f64) -> nalgebra::UnitQuaterni
     use nalgebra::{UnitQuaternion, Vector3};
     let g = Vector3::from(g_a).normalize();
     let down = Vector3::z();
-    let tilt = UnitQuaternion::rotation_between(&g, &down)
-        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
+    let tilt = UnitQuaternion::rotation_between(&g, &down).unwrap_or_else(|| {
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+    });
     UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw_rad) * tilt
 }
 

@@ -311,7 +311,12 @@ fn validate_hand_held(raw: &mut RawArm) -> Result<HandHeld> {
     let (turn_s, face, axis, variation, poses) = if ferraris {
         (
             within_range("arm.turn_s", *raw.turn_s.get_or_insert(8.0), HAND_MOVE_S)?,
-            within("arm.face_error_deg", *raw.face_error_deg.get_or_insert(0.5), 0.0, 10.0)?,
+            within(
+                "arm.face_error_deg",
+                *raw.face_error_deg.get_or_insert(0.5),
+                0.0,
+                10.0,
+            )?,
             within(
                 "arm.turn_axis_error_deg",
                 *raw.turn_axis_error_deg.get_or_insert(1.0),

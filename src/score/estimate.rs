@@ -78,6 +78,36 @@ pub struct SensorEstimate {
     pub orientation: Option<Vec<OrientationEstimate>>,
 }
 
+/// One sensor's sds under the top-level `uncertainty` key.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorUncertainty {
+    /// Sd of each component of the misalignment's rotation error (largest), radians.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub misalignment_rad: Option<f64>,
+    /// Sd per scale factor.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scale: Option<[f64; 3]>,
+    /// Sd per non-orthogonality angle, radians.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nonorthogonality_rad: Option<[f64; 3]>,
+    /// Sd per bias, in the sensor's unit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bias: Option<[f64; 3]>,
+}
+
+/// The top-level `uncertainty` key.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EstimateUncertainty {
+    /// The accelerometer's sds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub accelerometer: Option<SensorUncertainty>,
+    /// The gyroscope's sds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gyroscope: Option<SensorUncertainty>,
+}
+
 /// An estimate file.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Estimate {
@@ -87,6 +117,16 @@ pub struct Estimate {
     /// Gyroscope estimates.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gyroscope: Option<SensorEstimate>,
+    /// The estimates' sds (`imubench calibrate`), per sensor; read and checked, not used
+    /// by the scoring (which derives its own tolerances).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<EstimateUncertainty>,
+    /// Which procedure wrote the estimate (`imubench calibrate`); free text.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub protocol: Option<String>,
+    /// What the procedure could not estimate, one line each (`imubench calibrate`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub not_applicable: Option<Vec<String>>,
     /// Top-level keys other than the sensors (allowed, not used), as read by
     /// [`parse_estimate`].
     #[serde(skip)]
@@ -146,7 +186,15 @@ pub fn parse_estimate(text: &str) -> Result<Estimate, EstimateError> {
 }
 
 /// The top-level keys the schema defines.
-pub const TOP_LEVEL_KEYS: [&str; 4] = ["accelerometer", "gyroscope", "format_version", "source"];
+pub const TOP_LEVEL_KEYS: [&str; 7] = [
+    "accelerometer",
+    "gyroscope",
+    "format_version",
+    "source",
+    "uncertainty",
+    "protocol",
+    "not_applicable",
+];
 
 /// The known top-level key nearest to `key` (Levenshtein distance, ASCII case folded).
 pub fn nearest_top_level_key(key: &str) -> &'static str {
@@ -315,6 +363,7 @@ impl Estimate {
                 .as_ref()
                 .map(SensorEstimate::from_benchmark),
             other_keys: Vec::new(),
+            ..Default::default()
         }
     }
 

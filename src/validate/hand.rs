@@ -6,7 +6,9 @@
 //! (`sigma^2 + LSB^2 / 12` per sample), the scenario's face and turn-axis placement
 //! errors (Ferraris) and its tremor (the gyroscope bias' error from the tremor angle at
 //! each static's ends, `A^2 / T^2` per static, weighted as the mean weighs it; a move's
-//! ends, `A^2` per axis).
+//! ends, `A^2` per axis), and the rounding noise does not dither, `LSB^2 / 12
+//! exp(-2 pi^2 sigma^2 / LSB^2)` per static mean (all of `LSB^2 / 12` on noise-free
+//! data, nothing at the presets' noise).
 //!
 //! | check | truth | tolerance |
 //! | --- | --- | --- |
@@ -40,11 +42,27 @@ pub fn noise_model(
             .map(|t| t.noise_std.map(|s| (s * s + t.lsb * t.lsb / 12.0).sqrt()))
             .unwrap_or([0.0; 3])
     };
+    // Rounding left undithered by the noise: LSB^2 / 12 exp(-2 pi^2 sigma^2 / LSB^2).
+    let floor = |k: SensorKind| {
+        truth
+            .get(&k)
+            .map(|t| {
+                t.noise_std.map(|s| {
+                    let q = t.lsb * t.lsb;
+                    q / 12.0 * (-2.0 * std::f64::consts::PI.powi(2) * s * s / q).exp()
+                })
+            })
+            .unwrap_or([0.0; 3])
+    };
     let hh = scenario.arm.hand_held;
     let tremor_rad = scenario.arm.tremor.map(|t| t.amplitude_rad).unwrap_or(0.0);
     // The tremor's share of the gyroscope bias: each static's mean rate is the tremor
     // angle's change over it, (e(t1) - e(t0)) / T, of variance A^2 / T^2 per axis.
-    let n: usize = statics.iter().filter(|s| s.gyro.is_some()).map(|s| s.gyro_count).sum();
+    let n: usize = statics
+        .iter()
+        .filter(|s| s.gyro.is_some())
+        .map(|s| s.gyro_count)
+        .sum();
     let extra: f64 = statics
         .iter()
         .filter(|s| s.gyro.is_some() && n > 0)
@@ -61,6 +79,8 @@ pub fn noise_model(
         face_error_rad: hh.map(|h| h.face_error_rad).unwrap_or(0.0),
         turn_axis_error_rad: hh.map(|h| h.turn_axis_error_rad).unwrap_or(0.0),
         tremor_rad,
+        accel_mean_floor_var: floor(SensorKind::Accelerometer),
+        gyro_mean_floor_var: floor(SensorKind::Gyroscope),
     }
 }
 
@@ -164,10 +184,24 @@ pub fn hand_checks(
     let mut made = Vec::new();
     let mut not = Vec::new();
     if let Some(t) = truth.get(&SensorKind::Accelerometer) {
-        sensor_checks(cal.protocol, SensorKind::Accelerometer, &cal.accelerometer, t, &mut made, &mut not);
+        sensor_checks(
+            cal.protocol,
+            SensorKind::Accelerometer,
+            &cal.accelerometer,
+            t,
+            &mut made,
+            &mut not,
+        );
     }
     if let (Some(t), Some(g)) = (truth.get(&SensorKind::Gyroscope), &cal.gyroscope) {
-        sensor_checks(cal.protocol, SensorKind::Gyroscope, g, t, &mut made, &mut not);
+        sensor_checks(
+            cal.protocol,
+            SensorKind::Gyroscope,
+            g,
+            t,
+            &mut made,
+            &mut not,
+        );
     }
     (made, not)
 }

@@ -27,9 +27,9 @@
 
 pub mod allan;
 pub mod calibration;
-pub mod hand;
 pub mod check;
 pub mod dead_reckoning;
+pub mod hand;
 pub mod orientation;
 pub mod quantized;
 pub mod terms;
@@ -1042,7 +1042,13 @@ pub fn validate(
     benches: &[(SensorData, Benchmark)],
     confidence: f64,
 ) -> Validation {
-    validate_with(truth, scenario, benches, (Vec::new(), Vec::new()), confidence)
+    validate_with(
+        truth,
+        scenario,
+        benches,
+        (Vec::new(), Vec::new()),
+        confidence,
+    )
 }
 
 /// [`validate`] with further checks made elsewhere (the hand-held calibrations' of

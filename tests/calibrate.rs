@@ -1,0 +1,365 @@
+//! The hand-held protocols (ferraris, multi_position), the static-interval detector and
+//! `imubench calibrate`: recovery within the derived tolerances (size), a wrong truth
+//! failing (power), noise-free data passing, and bad input refused.
+
+use crate::common::*;
+use imubench::analysis;
+use imubench::arm;
+use imubench::estimate::statics::{self, Settings};
+use imubench::pipeline;
+use imubench::scenario::Motion;
+use imubench::validate::Validation;
+
+fn dataset(preset_name: &str, sets: &[&str], ideal: bool) -> imubench::dataset::read::Dataset {
+    let mut loaded = load(&preset(preset_name), sets);
+    if ideal {
+        loaded.scenario = loaded.scenario.ideal();
+    }
+    pipeline::simulate_in_memory(&loaded)
+}
+
+fn hand_checks(v: &Validation, prefix: &str) -> usize {
+    v.checks
+        .iter()
+        .filter(|c| c.check.to_string().contains(prefix))
+        .count()
+}
+
+/// Every static interval lies inside one hold, within this many samples of the hold's
+/// ends (0.25 s of half a window at 100 Hz, plus the gentle start and end of a
+/// minimum-jerk move until its rate leaves the noise: measured up to 40 samples on the
+/// presets' seeds below); every hold has exactly one; none lies in a turn or a move.
+const BOUNDARY_SAMPLES: i64 = 60;
+
+fn detector_matches_the_holds(preset_name: &str, seed: u64) {
+    let seed_set = format!("scenario.seed={seed}");
+    let ds = dataset(preset_name, &[&seed_set], false);
+    let accel = &ds.series[0];
+    let gyro = ds.series.get(1);
+    let seg = statics::detect(accel, gyro, &Settings::default()).unwrap();
+    let realised = arm::realise(&ds.scenario.arm, ds.scenario.seed);
+    let bounds = realised.boundaries_ns();
+    let period_ns = 10_000_000i64;
+    let mut holds = 0;
+    for (i, s) in realised.segments.iter().enumerate() {
+        let (t0, t1) = (bounds[i], bounds[i + 1]);
+        let inside: Vec<_> = seg
+            .statics
+            .iter()
+            .filter(|iv| iv.t_start_ns < t1 && iv.t_end_ns >= t0)
+            .collect();
+        match s.motion {
+            Motion::Hold(_) => {
+                holds += 1;
+                assert_eq!(
+                    inside.len(),
+                    1,
+                    "{preset_name}: hold {i} has {} statics",
+                    inside.len()
+                );
+                let iv = inside[0];
+                assert!(
+                    iv.t_start_ns >= t0 && iv.t_end_ns < t1,
+                    "hold {i}: a static runs over its ends"
+                );
+                let early = (iv.t_start_ns - t0) / period_ns;
+                let late = (t1 - iv.t_end_ns) / period_ns;
+                assert!(
+                    early <= BOUNDARY_SAMPLES && late <= BOUNDARY_SAMPLES,
+                    "{preset_name} seed {seed}: hold {i} found {early} samples after its start, {late} before its end"
+                );
+            }
+            _ => {
+                // No static sample in the interior of a move or a turn.
+                for iv in seg.statics.iter() {
+                    assert!(
+                        !(iv.t_start_ns > t0 && iv.t_end_ns < t1),
+                        "{preset_name}: a false static interval inside segment {i}"
+                    );
+                }
+            }
+        }
+    }
+    // A hold after a turn at the same node merges with nothing: holds and statics pair up.
+    assert_eq!(seg.statics.len(), holds);
+}
+
+#[test]
+fn the_detector_finds_each_hold_near_its_boundaries_and_nothing_in_the_turns() {
+    for seed in [1995, 7, 8] {
+        detector_matches_the_holds("ferraris", seed);
+    }
+    detector_matches_the_holds("multi-position", 2014);
+}
+
+#[test]
+fn ferraris_identifies_the_faces_and_turns_and_passes_its_checks() {
+    let ds = dataset("ferraris", &[], false);
+    let a = analysis::analyze(&ds, 0.99).unwrap();
+    let cal = a.hand_calibration.clone().unwrap().unwrap();
+    assert_eq!(cal.turns.len(), 3);
+    for (axis, t) in cal.turns.iter().enumerate() {
+        assert_eq!(t.axis, axis);
+        assert!((t.integral_deg[axis].abs() - 360.0).abs() < 10.0);
+    }
+    let faces: Vec<_> = cal.statics.iter().filter_map(|s| s.face).collect();
+    assert_eq!(
+        faces.len(),
+        cal.statics.len(),
+        "every Ferraris hold is a face"
+    );
+    let v = a.validation.unwrap();
+    // Misalignment, 3 scale, 3 non-orthogonality, 3 bias per sensor.
+    assert_eq!(hand_checks(&v, "calibration.ferraris."), 20);
+    for c in &v.checks {
+        assert!(c.passed(), "{}: {}", c.check, c.note);
+    }
+}
+
+#[test]
+fn multi_position_passes_its_checks_and_says_misalignment_is_not_observable() {
+    let ds = dataset("multi-position", &[], false);
+    let a = analysis::analyze(&ds, 0.99).unwrap();
+    let v = a.validation.unwrap();
+    assert_eq!(hand_checks(&v, "calibration.multi_position."), 18);
+    for c in &v.checks {
+        assert!(c.passed(), "{}: {}", c.check, c.note);
+    }
+    let na: Vec<String> = v
+        .not_applicable
+        .iter()
+        .map(|c| c.check.to_string())
+        .collect();
+    assert!(na.contains(&"accelerometer.calibration.multi_position.misalignment".to_string()));
+    assert!(na.contains(&"gyroscope.calibration.multi_position.misalignment".to_string()));
+}
+
+#[test]
+fn noise_free_data_pass_and_recover_the_truth() {
+    for name in ["ferraris", "multi-position"] {
+        let ds = dataset(name, &[], true);
+        let a = analysis::analyze(&ds, 0.99).unwrap();
+        let v = a.validation.unwrap();
+        assert!(!v.checks.is_empty());
+        for c in &v.checks {
+            assert!(c.passed(), "{name} --ideal: {}: {}", c.check, c.note);
+        }
+    }
+    // Multi-position on noise-free data: the injected (zero) errors to the converter's
+    // rounding (each static mean off by at most LSB / 2 = 1.2e-4 g; a fit of 20 of them
+    // stays within one LSB, 2.4e-4, in scale and bias).
+    let ds = dataset("multi-position", &[], true);
+    let lsb = 16.0 / 65536.0;
+    let cal = analysis::hand_calibration(&ds, None).unwrap().unwrap();
+    for j in 0..3 {
+        assert!(
+            cal.accelerometer.scale[j].abs() < lsb,
+            "{:?}",
+            cal.accelerometer.scale
+        );
+        assert!(
+            cal.accelerometer.bias[j].abs() < lsb,
+            "{:?}",
+            cal.accelerometer.bias
+        );
+    }
+}
+
+/// Power: the same estimates against a truth moved by a few tolerances fail.
+#[test]
+fn a_wrong_truth_fails() {
+    for name in ["ferraris", "multi-position"] {
+        let ds = dataset(name, &[], false);
+        let a = analysis::analyze(&ds, 0.99).unwrap();
+        let v = a.validation.unwrap();
+        for c in v
+            .checks
+            .iter()
+            .filter(|c| c.check.to_string().contains("calibration."))
+        {
+            let m = c.measured.unwrap();
+            assert!(m.tolerance > 0.0 && m.tolerance.is_finite(), "{}", c.check);
+            assert_eq!(
+                c.passes_with_truth(m.truth + 3.0 * m.tolerance),
+                Some(false),
+                "{}",
+                c.check
+            );
+            assert_eq!(
+                c.passes_with_truth(m.truth - 3.0 * m.tolerance),
+                Some(false),
+                "{}",
+                c.check
+            );
+        }
+        // A truth with the wrong scale (1 % off on x) fails outright.
+        let mut wrong = ds.clone();
+        let t = wrong.manifest.truth.as_mut().unwrap();
+        t.get_mut(&imubench::scenario::SensorKind::Accelerometer)
+            .unwrap()
+            .scale[0] += 0.01;
+        let v = analysis::analyze(&wrong, 0.99).unwrap().validation.unwrap();
+        assert!(
+            v.checks
+                .iter()
+                .any(|c| c.failed() && c.check.to_string().ends_with("scale.x")),
+            "{name}: a 1 % scale error passed"
+        );
+    }
+}
+
+#[test]
+fn calibrate_writes_an_estimate_score_accepts_and_refuses_to_overwrite() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("f");
+    let d = dir.to_str().unwrap();
+    let (code, _, err) = imubench(&["generate", "ferraris", "--out", d], tmp.path());
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = imubench(&["calibrate", d], tmp.path());
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("calibrate: ferraris"),
+        "auto says which: {err}"
+    );
+    let json = std::fs::read_to_string(dir.join("calibration.json")).unwrap();
+    let est = imubench::score::parse_estimate(&json).unwrap();
+    assert!(est.other_keys.is_empty(), "{:?}", est.other_keys);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert!(v["uncertainty"]["gyroscope"]["scale"].is_array());
+    assert!(dir.join("calibration.md").is_file());
+    // score takes it (it may judge it against the arm's tolerances: 0 or 1, never 2).
+    let est_path = dir.join("calibration.json");
+    let (code, _, err) = imubench(&["score", d, est_path.to_str().unwrap()], tmp.path());
+    assert!(code == 0 || code == 1, "score refused the estimate: {err}");
+    // A second run without --force changes nothing and exits 2.
+    let (code, _, err) = imubench(&["calibrate", d], tmp.path());
+    assert_eq!(code, 2);
+    assert!(err.contains("--force"), "{err}");
+    assert_eq!(std::fs::read_to_string(&est_path).unwrap(), json);
+    let (code, _, _) = imubench(
+        &["calibrate", d, "--force", "--protocol", "multi-position"],
+        tmp.path(),
+    );
+    // Ferraris' 11 holds are enough orientations for the multi-position fit too.
+    assert_eq!(code, 0);
+}
+
+#[test]
+fn calibrate_refuses_bad_input_with_the_file_and_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("f");
+    let d = dir.to_str().unwrap();
+    assert_eq!(
+        imubench(&["generate", "ferraris", "--out", d], tmp.path()).0,
+        0
+    );
+    // Truncated in the middle of a row.
+    let path = dir.join("accel.csv");
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::write(&path, &text[..text.len() / 2]).unwrap();
+    let (code, _, err) = imubench(&["calibrate", d], tmp.path());
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("accel.csv:"), "names the file and line: {err}");
+    assert!(!dir.join("calibration.json").exists(), "no partial output");
+    // A missing directory, a FIFO for the accelerometer file.
+    let (code, _, err) = imubench(&["calibrate", "/nonexistent/x"], tmp.path());
+    assert_eq!(code, 2, "{err}");
+    std::fs::remove_file(&path).unwrap();
+    let status = std::process::Command::new("mkfifo")
+        .arg(&path)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let (code, _, err) = imubench(&["calibrate", d], tmp.path());
+    assert_eq!(code, 2);
+    assert!(err.contains("FIFO"), "{err}");
+    // A static record has no faces: ferraris says which are missing.
+    let s = tmp.path().join("s");
+    let toml = preset("multi-position").replace("poses = 20", "poses = 9");
+    std::fs::write(tmp.path().join("mp.toml"), toml).unwrap();
+    assert_eq!(
+        imubench(
+            &[
+                "generate",
+                tmp.path().join("mp.toml").to_str().unwrap(),
+                "--out",
+                s.to_str().unwrap()
+            ],
+            tmp.path()
+        )
+        .0,
+        0
+    );
+    let (code, _, err) = imubench(
+        &["calibrate", s.to_str().unwrap(), "--protocol", "ferraris"],
+        tmp.path(),
+    );
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("ferraris: no static interval shows face"),
+        "{err}"
+    );
+}
+
+#[test]
+fn hand_held_keys_are_validated_by_name() {
+    let bad = [
+        ("arm.poses=5", "multi-position", "arm.poses"),
+        ("arm.hold_s=-1", "ferraris", "arm.hold_s"),
+        ("arm.turn_s=nan", "ferraris", "arm.turn_s"),
+        (
+            "arm.turn_rate_variation=0.95",
+            "ferraris",
+            "arm.turn_rate_variation",
+        ),
+        ("arm.face_error_deg=1e300", "ferraris", "arm.face_error_deg"),
+        (
+            "arm.tremor.amplitude_deg=2.0",
+            "ferraris",
+            "arm.tremor.amplitude_deg",
+        ),
+        (
+            "arm.tremor.frequency_hz=0",
+            "multi-position",
+            "arm.tremor.frequency_hz",
+        ),
+        ("arm.poses=12", "ferraris", "arm.poses"),
+        ("arm.turn_s=3", "multi-position", "arm.turn_s"),
+        (
+            "arm.repeatability_deg=0.1",
+            "ferraris",
+            "arm.repeatability_deg",
+        ),
+    ];
+    for (set, name, field) in bad {
+        let e = imubench::scenario::load_str(
+            &preset(name),
+            std::path::Path::new("x.toml"),
+            &[set.to_string()],
+        )
+        .err()
+        .unwrap_or_else(|| panic!("{set} should be refused"));
+        assert!(format!("{e:#}").contains(field), "{set}: {e:#}");
+    }
+    // The arm protocols refuse the hand-held keys.
+    let e = imubench::scenario::load_str(
+        &preset("thesis-iphone4-accel"),
+        std::path::Path::new("x.toml"),
+        &["arm.slew_s=2".to_string()],
+    )
+    .err()
+    .unwrap();
+    assert!(format!("{e:#}").contains("arm.slew_s"), "{e:#}");
+}
+
+#[test]
+fn hand_held_datasets_are_deterministic_and_seeded() {
+    let a = dataset("ferraris", &[], false);
+    let b = dataset("ferraris", &[], false);
+    assert_eq!(a.series, b.series);
+    let c = dataset("ferraris", &["scenario.seed=1"], false);
+    assert_ne!(
+        a.series[0].meas, c.series[0].meas,
+        "the placements follow the seed"
+    );
+}
