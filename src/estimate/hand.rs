@@ -8,8 +8,9 @@
 //! a moving interval is a turn when its bias-free integrated rate exceeds
 //! [`TURN_MIN_DEG`], about the axis of its largest component. With `f_+i`, `f_-i` the
 //! mean readings of the faces of axis i (count-weighted over their statics):
-//! - accelerometer: column i of `M = D T R_SA` is `(f_+i - f_-i) / 2`, the bias
-//!   `b = sum f / 6`;
+//! - accelerometer: column i of `M = D T R_SA` is `(f_+i - f_-i) / 2`, the bias of
+//!   axis i `(f_+i,i + f_-i,i) / 2` (Ferraris' Eq. 20: the faces of that axis alone, so a
+//!   face's tilt enters by its cosine);
 //! - gyroscope: the bias is the count-weighted mean over the statics; column i of `M` is
 //!   the turn's integral `sum (omega - b) dt` over 360 deg (its sign from the turn's
 //!   direction).
@@ -372,7 +373,10 @@ fn ferraris_solve(
     let mut ba = Vector3::zeros();
     for i in 0..3 {
         ma.set_column(i, &((f(2 * i) - f(2 * i + 1)) / 2.0));
-        ba += (f(2 * i) + f(2 * i + 1)) / 6.0;
+        // Ferraris' Eq. 20 (its diagonal): axis i's bias from the faces of axis i alone,
+        // where a face's tilt moves the reading by its cosine (second order), not by its
+        // sine as on the other axes.
+        ba[i] = (f(2 * i)[i] + f(2 * i + 1)[i]) / 2.0;
     }
     let bg = f(6);
     let mut mg = Matrix3::identity();
