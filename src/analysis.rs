@@ -11,6 +11,7 @@
 //! | Allan deviation (longest static stretch) | [`crate::estimate::allan`] | [`Benchmark::allan`] |
 //! | time-stamp jitter, output low-pass, lever arm | [`crate::estimate::terms`] | [`Benchmark::terms`] |
 //! | dead reckoning (gyroscope, static stretch) | [`crate::estimate::dead_reckoning`] | [`Benchmark::dead_reckoning`] |
+//! | hand-held calibration (protocols `ferraris`, `multi_position`: static intervals, then Ferraris or multi-position) | [`crate::estimate::statics`], [`crate::estimate::hand`] | [`Analysis::hand_calibration`] |
 //!
 //! then [`crate::validate::validate`] over all of them. Adding an estimator: its pure
 //! function in `estimate/`, one call in [`analyze_sensor`], its checks in `validate/`, its

@@ -21,6 +21,8 @@
 //! | [`calibration::calibrate`] | beyond the thesis | misalignment, scale, non-orthogonality, bias, bias field, g-sensitivity by linear least squares on the segment means |
 //! | [`allan::allan_report`] | beyond the thesis | overlapping Allan deviation of the longest static stretch, noise terms read off its slopes (Kalibr's `imu.yaml`) |
 //! | [`terms::estimate_terms`] | beyond the thesis | time-stamp jitter, the output low-pass filter's lag-1 autocorrelation, the accelerometer's lever arm (closed forms on the data) |
+//! | [`statics::detect`] | beyond the thesis | static and moving intervals of a record (Tedaldi et al., 2014), thresholds from its own noise floor |
+//! | [`hand::ferraris`], [`hand::multi_position`] | beyond the thesis | calibration without known poses: six faces and three turns (Ferraris et al., 1995); unknown orientations (Tedaldi et al., 2014) |
 //! | [`dead_reckoning::dead_reckoning`] | beyond the thesis | gyroscope-only attitude integrated with quaternions over a static stretch: error angle, heading and tilt drift |
 //!
 //! Where the printed thesis has slips, the SPEC's corrections are used:
