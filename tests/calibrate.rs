@@ -26,9 +26,10 @@ fn hand_checks(v: &Validation, prefix: &str) -> usize {
 }
 
 /// Every static interval lies inside one hold, within this many samples of the hold's
-/// ends (0.25 s of half a window at 100 Hz, plus the gentle start and end of a
-/// minimum-jerk move until its rate leaves the noise: measured up to 40 samples on the
-/// presets' seeds below); every hold has exactly one; none lies in a turn or a move.
+/// ends (25 samples of half a window at 100 Hz, plus the gentle start and end of a
+/// minimum-jerk move until its rate leaves the noise; measured at most 19 samples on the
+/// presets' seeds below, the bound leaves room for other seeds); every hold has exactly
+/// one; none lies in a turn or a move.
 const BOUNDARY_SAMPLES: i64 = 60;
 
 fn detector_matches_the_holds(preset_name: &str, seed: u64) {
