@@ -58,6 +58,9 @@ struct SegmentState {
 /// given number of rows and returns, the next call continues with the next row.
 pub struct SensorRun<'a> {
     scenario: &'a Scenario,
+    /// The arm as simulated: a hand-held protocol's placements drawn from the seed
+    /// ([`arm::realise`]); any other arm as validated.
+    arm: std::borrow::Cow<'a, crate::scenario::ArmSpec>,
     kind: SensorKind,
     model: SensorModel,
     bounds: Vec<i64>,
@@ -87,10 +90,12 @@ impl<'a> SensorRun<'a> {
             &model.drift,
             &mut rng::stream(scenario.seed, model.source, Term::BiasInstabilityInit, 0),
         );
+        let arm = arm::realise(&scenario.arm, scenario.seed);
         SensorRun {
             scenario,
             kind,
-            bounds: scenario.arm.boundaries_ns(),
+            bounds: arm.boundaries_ns(),
+            arm,
             half_period_ns: (0.5e9 / model.rate_hz).floor() - 1.0,
             drift,
             has_rw: model.drift.has_random_walk(),
@@ -124,7 +129,7 @@ impl<'a> SensorRun<'a> {
                 break;
             }
             let i = self.next_segment;
-            if i >= self.scenario.arm.segments.len() {
+            if i >= self.arm.segments.len() {
                 self.segment = None;
                 return None;
             }
@@ -136,7 +141,7 @@ impl<'a> SensorRun<'a> {
 
     fn open_segment(&mut self, i: usize) -> SegmentState {
         let (seed, source, kind) = (self.scenario.seed, self.model.source, self.kind);
-        let arm_spec = &self.scenario.arm;
+        let arm_spec = &*self.arm;
         let seg = &arm_spec.segments[i];
         let s = i as u64;
         let imp = arm::imperfection(arm_spec, seed, i);
@@ -144,7 +149,7 @@ impl<'a> SensorRun<'a> {
         let hold = matches!(seg.motion, crate::scenario::Motion::Hold(_))
             .then(|| arm::commanded(seg, 0.0));
         let fixed = match (hold, &arm_spec.settling) {
-            (Some(cmd), None) if self.phys.is_none() => {
+            (Some(cmd), None) if self.phys.is_none() && imp.tremor.is_none() => {
                 let act = arm::actual(&cmd, &imp, None, 0.0);
                 let y = self
                     .model
@@ -194,6 +199,7 @@ impl<'a> SensorRun<'a> {
             // Split borrows: the segment's state and the run's, each its own field.
             let SensorRun {
                 scenario,
+                arm: realised_arm,
                 kind,
                 model,
                 bounds,
@@ -211,7 +217,7 @@ impl<'a> SensorRun<'a> {
             let seg_state = segment.as_mut().expect("opened above");
             let (kind, half_period_ns) = (*kind, *half_period_ns);
             let (has_rw, has_gm, has_noise) = (*has_rw, *has_gm, *has_noise);
-            let arm_spec = &scenario.arm;
+            let arm_spec = &**realised_arm;
             let seed = scenario.seed;
             let i = seg_state.index;
             let seg = &arm_spec.segments[i];

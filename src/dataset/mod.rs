@@ -14,6 +14,7 @@ pub mod manifest;
 pub mod mcap;
 pub mod parse;
 pub mod read;
+pub mod series;
 pub mod stamps;
 
 use crate::scenario::{Loaded, SensorKind};

@@ -23,6 +23,8 @@
 //! | [`terms::estimate_terms`] | beyond the thesis | time-stamp jitter, the output low-pass filter's lag-1 autocorrelation, the accelerometer's lever arm (closed forms on the data) |
 //! | [`terms::estimate_temperature`], [`terms::estimate_time_offset`] | beyond the thesis | temperature coefficients fitted jointly with the full calibration; the gyroscope's time offset from spin-down windows |
 //! | [`xcorr::subsample_lag`] | beyond the thesis | the lag between two sampled signals from their cross-correlation, to a fraction of a sample (for two streams' offset) |
+//! | [`statics::detect`] | beyond the thesis | static and moving intervals of a record (Tedaldi et al., 2014), thresholds from its own noise floor |
+//! | [`hand::ferraris`], [`hand::multi_position`] | beyond the thesis | calibration without known poses: six faces and three turns (Ferraris et al., 1995); unknown orientations (Tedaldi et al., 2014) |
 //! | [`dead_reckoning::dead_reckoning`] | beyond the thesis | gyroscope-only attitude integrated with quaternions over a static stretch: error angle, heading and tilt drift |
 //!
 //! Where the printed thesis has slips, the SPEC's corrections are used:
@@ -41,7 +43,9 @@ pub mod allan;
 pub mod benchmark;
 pub mod calibration;
 pub mod dead_reckoning;
+pub mod hand;
 pub mod horn;
+pub mod statics;
 pub mod stats;
 pub mod terms;
 pub mod tilt;
