@@ -28,7 +28,7 @@ use nalgebra::Vector3;
 use serde::Serialize;
 
 /// Layout version of the serialised analysis (`report.json`).
-pub const REPORT_VERSION: u32 = 3;
+pub const REPORT_VERSION: u32 = 4;
 
 /// Everything the estimators found on one dataset, and its validation. Serialised as
 /// `report.json`.
@@ -54,7 +54,11 @@ pub struct Analysis {
     pub not_applicable: Vec<NotApplicable>,
     /// The hand-held calibration (protocols `ferraris`, `multi_position`), as `imubench
     /// calibrate` finds it; or why it could not be made.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    /// report.json writes the calibration itself, or `{"error": "..."}`.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "calibration_or_error"
+    )]
     pub hand_calibration: Option<Result<crate::estimate::hand::HandCalibration, String>>,
     /// Validation against the truth (synthetic datasets); null for a recording.
     pub validation: Option<Validation>,
@@ -173,6 +177,24 @@ pub fn analyze(dataset: &Dataset, confidence: f64) -> Result<Analysis, AnalysisE
         hand_calibration: hand,
         validation,
     })
+}
+
+/// `Ok(calibration)` as the calibration, `Err(why)` as `{"error": why}` (not serde's
+/// `{"Ok": ...}` / `{"Err": ...}`, which names Rust rather than the report).
+fn calibration_or_error<S: serde::Serializer>(
+    value: &Option<Result<crate::estimate::hand::HandCalibration, String>>,
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeMap;
+    match value {
+        Some(Ok(c)) => c.serialize(s),
+        Some(Err(why)) => {
+            let mut m = s.serialize_map(Some(1))?;
+            m.serialize_entry("error", why)?;
+            m.end()
+        }
+        None => s.serialize_none(),
+    }
 }
 
 /// The hand-held calibration of a dataset of protocol `ferraris` or `multi_position`

@@ -955,11 +955,13 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    /// The line-by-line reader this module had before the block reader (kept verbatim as
-    /// the reference: every message, line number and value must be the same).
     /// `true_x, true_y, true_z` (fields 7..10) of a row: three finite numbers, or all three
     /// empty where the truth is unknown (an imported recording, docs/dataset.md), read as NaN.
-    fn recorded_truth(fields: &[&str], path: &Path, lineno: u64) -> Result<Vector3<f64>, DatasetError> {
+    fn recorded_truth(
+        fields: &[&str],
+        path: &Path,
+        lineno: u64,
+    ) -> Result<Vector3<f64>, DatasetError> {
         const NAMES: [&str; 3] = ["true_x", "true_y", "true_z"];
         let cols = &fields[7..10];
         if cols.iter().all(|f| f.is_empty()) {
@@ -1025,7 +1027,9 @@ mod tests {
         Ok(())
     }
 
-
+    /// The line-by-line reader this module had before the block reader (kept as the
+    /// reference: every message, line number and value must be the same;
+    /// a recording's empty `true_*`/`raw_*` as the importer's reader took them).
     fn reference_read(
         mut reader: impl BufRead,
         path: &Path,
