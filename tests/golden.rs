@@ -21,7 +21,7 @@ const PINNED: &[(&str, &str)] = &[
     ),
     (
         "report.json",
-        "66a3ff09487a897f19d336067e58cd5aa14d7b57063a9fc4bc90bd92f25d2b59",
+        "a8ecec75762a612b5b4612ce00ad22366d3187005dbe080032698a241ccd87ae",
     ),
 ];
 
