@@ -1191,7 +1191,8 @@ pub fn orientation_error(scenario: &str, b: &Benchmark) -> Option<Figure> {
     let theta = Span::symmetric(observable(&o.per_pose, |p| p.theta_error_deg));
     let title = format!(
         "{scenario}: accelerometer orientation estimation error (cf. thesis Fig. 3.5), ψ = {} deg",
-        o.psi_deg
+        // 4 decimals at most: a hand-held arm's azimuth is a draw, not a round grid value.
+        (o.psi_deg * 1e4).round() / 1e4
     );
     let svg = render((WIDTH, 560), &title, |body| {
         two_maps(

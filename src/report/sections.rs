@@ -279,7 +279,8 @@ fn orientation(b: &Benchmark, fig: Option<&ThesisFigures>) -> Option<Table> {
         "orientation",
         format!(
             "Orientation estimation error (Fig. 3.5), degrees, over {} poses with |θ| ≥ 30° (ψ = {} deg)",
-            o.poses_in_ranges, o.psi_deg
+            o.poses_in_ranges,
+            (o.psi_deg * 1e4).round() / 1e4
         ),
         vec![
             Column::label(""),
@@ -340,6 +341,112 @@ fn dead_reckoning(dr: &crate::estimate::dead_reckoning::DeadReckoning) -> Sectio
         title: "Dead reckoning (gyroscope only)".into(),
         notes: Vec::new(),
         tables: vec![t],
+    }
+}
+
+/// The hand-held calibration (protocols `ferraris`, `multi_position`): each sensor's
+/// parameters with their standard deviations, the turns found, and what these data cannot
+/// determine; the same numbers as `imubench calibrate`'s page.
+fn hand_calibration(hand: &Result<crate::estimate::hand::HandCalibration, String>) -> Section {
+    let title = "Calibration without an arm (hand-held)".to_string();
+    let c = match hand {
+        Ok(c) => c,
+        Err(why) => {
+            return Section {
+                title,
+                notes: vec![format!("not made: {why}")],
+                tables: Vec::new(),
+            };
+        }
+    };
+    let mut t = Table::new(
+        "hand-calibration",
+        "Parameters (standard deviation in brackets)",
+        vec![
+            Column::label("sensor"),
+            Column::label("quantity"),
+            Column::number("x / a"),
+            Column::number("y / b"),
+            Column::number("z / c"),
+        ],
+    );
+    let deg = 180.0 / std::f64::consts::PI;
+    let with_sd = |v: f64, sd: f64, digits: usize| format!("{v:.digits$} ({sd:.digits$})");
+    let mut rows = |name: &str, r: &crate::estimate::hand::SensorResult, unit: &str, k: f64| {
+        let u = &r.uncertainty;
+        let mut push = |q: String, v: &[f64; 3], sd: Option<&[f64; 3]>, k: f64, digits: usize| {
+            let cell = |i: usize| match sd {
+                Some(sd) => with_sd(v[i] * k, sd[i] * k, digits),
+                None => format!("{:.digits$}", v[i] * k),
+            };
+            t.rows.push(Row::computed([
+                name.to_string(),
+                q,
+                cell(0),
+                cell(1),
+                cell(2),
+            ]));
+        };
+        push("scale, ppm".into(), &r.scale, Some(&u.scale), 1e6, 1);
+        push(
+            "non-orthogonality, deg".into(),
+            &r.nonorthogonality_rad,
+            Some(&u.nonorthogonality_rad),
+            deg,
+            4,
+        );
+        push(format!("bias, {unit}"), &r.bias, Some(&u.bias), k, 4);
+        push(format!("noise std, {unit}"), &r.noise_std, None, k, 4);
+    };
+    rows("accelerometer", &c.accelerometer, "milli-g", 1e3);
+    if let Some(g) = &c.gyroscope {
+        rows("gyroscope", g, "deg/s", 1.0);
+    }
+    t.notes
+        .push("The noise std holds the hand's tremor where the device was held.".into());
+    let mut tables = vec![t];
+    if !c.turns.is_empty() {
+        let mut turns = Table::new(
+            "hand-turns",
+            "Full turns found (Ferraris)",
+            vec![
+                Column::label("turn"),
+                Column::label("about"),
+                Column::number_in("starts", "s"),
+                Column::number_in("ends", "s"),
+                Column::number_in("integrated", "deg"),
+            ],
+        );
+        for (i, turn) in c.turns.iter().enumerate() {
+            turns.rows.push(Row::computed([
+                (i + 1).to_string(),
+                ["x", "y", "z"][turn.axis].to_string(),
+                format!("{:.2}", turn.interval.t_start_ns as f64 * 1e-9),
+                format!("{:.2}", turn.interval.t_end_ns as f64 * 1e-9),
+                format!("{:.1}", turn.integral_deg[turn.axis]),
+            ]));
+        }
+        tables.push(turns);
+    }
+    let mut notes = vec![format!(
+        "Procedure: {}; {} static intervals found by the variance detector (docs/calibration.md).",
+        match c.protocol {
+            crate::estimate::hand::HandProtocol::Ferraris =>
+                "Ferraris (six faces, three full turns)",
+            crate::estimate::hand::HandProtocol::MultiPosition =>
+                "multi-position (unknown static orientations)",
+        },
+        c.statics.len()
+    )];
+    notes.extend(
+        c.not_applicable
+            .iter()
+            .map(|n| format!("Not observable: {n}")),
+    );
+    Section {
+        title,
+        notes,
+        tables,
     }
 }
 
@@ -531,6 +638,8 @@ pub fn sections(report: &Report) -> Vec<Section> {
     let fig = thesis::figures(&report.scenario);
     let of = |kind: SensorKind| fig.as_ref().filter(|f| f.sensor == kind);
     let mut out = Vec::new();
+    // On a hand-held protocol the calibration is what the session is for: first.
+    out.extend(report.hand_calibration.as_ref().map(hand_calibration));
     if let Some(b) = &report.accelerometer {
         out.push(sensor(
             "Accelerometer",
