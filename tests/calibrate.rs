@@ -364,3 +364,86 @@ fn hand_held_datasets_are_deterministic_and_seeded() {
         "the placements follow the seed"
     );
 }
+
+#[test]
+fn calibrate_refuses_a_cut_file_a_reading_beyond_full_scale_and_its_own_inputs_as_output() {
+    let tmp = tempfile::tempdir().unwrap();
+    let generate = |name: &str| {
+        let d = tmp.path().join(name);
+        let code = imubench(
+            &["generate", "ferraris", "--out", d.to_str().unwrap()],
+            tmp.path(),
+        )
+        .0;
+        assert_eq!(code, 0);
+        d
+    };
+    // Cut at a line end: a well-formed but shorter file; the manifest's count tells.
+    let cut = generate("cut");
+    let gyro = cut.join("gyro.csv");
+    let text = std::fs::read_to_string(&gyro).unwrap();
+    let keep: String = text.split_inclusive('\n').take(9901).collect();
+    std::fs::write(&gyro, keep).unwrap();
+    let (code, _, err) = imubench(&["calibrate", cut.to_str().unwrap()], tmp.path());
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("gyro.csv: 9900 rows, the manifest says"),
+        "{err}"
+    );
+    assert!(!cut.join("calibration.json").exists());
+    // 1e300 in the accelerometer's x at line 200: beyond its full scale, line named.
+    let big = generate("big");
+    let accel = big.join("accel.csv");
+    let text = std::fs::read_to_string(&accel).unwrap();
+    let edited: String = text
+        .split_inclusive('\n')
+        .enumerate()
+        .map(|(i, line)| {
+            if i == 199 {
+                let mut f: Vec<&str> = line.trim_end().split(',').collect();
+                f[10] = "1e300";
+                f.join(",") + "\n"
+            } else {
+                line.to_string()
+            }
+        })
+        .collect();
+    std::fs::write(&accel, edited).unwrap();
+    let (code, _, err) = imubench(&["calibrate", big.to_str().unwrap()], tmp.path());
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("accel.csv:200:") && err.contains("full scale"),
+        "{err}"
+    );
+    // --out naming one of the dataset's inputs is refused even with --force.
+    let own = generate("own");
+    let before = std::fs::read(own.join("accel.csv")).unwrap();
+    let out = own.join("accel.csv");
+    let (code, _, err) = imubench(
+        &[
+            "calibrate",
+            own.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--force",
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("one of the dataset's own files"), "{err}");
+    assert_eq!(std::fs::read(own.join("accel.csv")).unwrap(), before);
+    // calibrate's own files do not stop `run --force` from replacing the directory.
+    let (code, _, err) = imubench(&["calibrate", own.to_str().unwrap()], tmp.path());
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = imubench(
+        &[
+            "generate",
+            "ferraris",
+            "--out",
+            own.to_str().unwrap(),
+            "--force",
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 0, "{err}");
+}

@@ -976,3 +976,60 @@ fn a_dataset_with_truth_must_carry_true_values_on_every_row() {
         "{stderr}"
     );
 }
+
+#[test]
+fn one_column_for_two_axes_or_a_header_naming_a_column_twice_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut table = String::from("t,ax,ay,az,gx,gy,gz\n");
+    for k in 0..50 {
+        table.push_str(&format!("{},0.001,-0.002,1.0,0.1,0.2,0.3\n", k * 10));
+    }
+    std::fs::write(tmp.path().join("imu.csv"), &table).unwrap();
+    std::fs::write(
+        tmp.path().join("twice.csv"),
+        table.replacen("t,ax,ay,az,gx,gy,gz", "t,ax,ax,az,gx,gy,gz", 1),
+    )
+    .unwrap();
+    let import = |file: &str, accel: &str| {
+        let out = tmp.path().join(format!("out-{file}-{accel}"));
+        let r = imubench(
+            &[
+                "import",
+                "csv",
+                file,
+                "--accel",
+                accel,
+                "--accel-unit",
+                "g",
+                "--accel-convention",
+                "specific-force",
+                "--gyro",
+                "gx,gy,gz",
+                "--gyro-unit",
+                "deg/s",
+                "--time",
+                "t",
+                "--time-unit",
+                "ms",
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            tmp.path(),
+        );
+        (r, out)
+    };
+    let ((code, _, err), out) = import("imu.csv", "ax,ax,az");
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("imu.csv:1:") && err.contains("both axis x and axis y"),
+        "{err}"
+    );
+    assert!(!out.exists(), "no partial output");
+    let ((code, _, err), _) = import("twice.csv", "ax,ay,az");
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("more than one column \"ax\""), "{err}");
+    // The same table with distinct columns imports (the refusals are the columns' fault).
+    let ((code, _, err), out) = import("imu.csv", "ax,ay,az");
+    assert_eq!(code, 0, "{err}");
+    assert!(out.join("manifest.json").exists());
+}

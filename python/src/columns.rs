@@ -63,6 +63,15 @@ impl Columns {
     }
 
     /// The segment column, one value per row.
+    /// The time stamps and measured values alone, for the hand-held calibrations.
+    pub fn series(&self) -> imubench::dataset::series::Series {
+        let mut out = imubench::dataset::series::Series::new(self.kind);
+        for (k, &t) in self.t_ns.iter().enumerate() {
+            out.push(t, [self.meas[3 * k], self.meas[3 * k + 1], self.meas[3 * k + 2]]);
+        }
+        out
+    }
+
     pub fn segment_rows(&self) -> Vec<u64> {
         let mut out = Vec::with_capacity(self.t_ns.len());
         for (rows, seg, _) in self.runs() {
@@ -141,7 +150,8 @@ impl Columns {
 /// Reads the columns of a sensor file that [`read::read_dataset`] has already checked
 /// line by line (so a field that does not parse here is still reported, never assumed).
 pub fn read(path: &Path, kind: SensorKind) -> anyhow::Result<Columns> {
-    let file = read::open_regular(path)?;
+    // `accel.csv.zst` (`--compress zstd`) is decompressed as it is read, as the CLI does.
+    let file = read::open_sensor_file(path)?;
     let mut lines = std::io::BufReader::with_capacity(1 << 20, file).lines();
     let bad = |lineno: usize, what: &str| format!("{}:{lineno}: {what}", path.display());
     let header = lines
@@ -175,9 +185,20 @@ pub fn read(path: &Path, kind: SensorKind) -> anyhow::Result<Columns> {
             theta_deg: num(4)?,
             rate_dps: num(5)?,
             used: f[6] == "1",
-            true_a: [num(7)?, num(8)?, num(9)?],
+            // A recording (`imubench import`) leaves `true_*` and `raw_*` empty, all three
+            // or none (the reader above has checked it): unknown truth is NaN, as the CLI's
+            // reader takes it; unknown counts are 0 (docs/dataset.md).
+            true_a: if f[7..10].iter().all(|v| v.is_empty()) {
+                [f64::NAN; 3]
+            } else {
+                [num(7)?, num(8)?, num(9)?]
+            },
             meas: [num(10)?, num(11)?, num(12)?],
-            raw: [int(13)?, int(14)?, int(15)?],
+            raw: if f[13..16].iter().all(|v| v.is_empty()) {
+                [0; 3]
+            } else {
+                [int(13)?, int(14)?, int(15)?]
+            },
         });
     }
     Ok(cols)

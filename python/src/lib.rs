@@ -109,6 +109,7 @@ fn load_scenario(
         quiet: true,
         euroc: false,
         mcap: Default::default(),
+        compress: None,
     };
     let loaded = py.detach(|| load(&args)).map_err(bad_input)?;
     Ok(NativeScenario { loaded })
@@ -143,6 +144,13 @@ impl NativeDataset {
                         c.statistics(rate)
                     })
                     .collect(),
+                // The samples the hand-held calibrations read (protocols `ferraris`,
+                // `multi_position`), as the CLI's reader keeps them.
+                series: if self.scenario.arm.hand_held.is_some() {
+                    self.columns.iter().map(Columns::series).collect()
+                } else {
+                    Vec::new()
+                },
             }
         })
     }
@@ -240,9 +248,22 @@ impl NativeDataset {
             atomic::check_destination(&dir, force, false)?;
             let staged = StagedDir::new(&dir)?;
             for c in &self.columns {
-                let mut file =
-                    dataset::SensorFileWriter::create(&staged.path().join(c.kind.file_name()))?;
-                c.for_each_row(|row| file.push(row))?;
+                let mut file = dataset::SensorFileWriter::create(
+                    &staged.path().join(c.kind.file_name()),
+                    dataset::Compression::None,
+                    0,
+                )?;
+                // Rows in batches, as the CLI writes them (the same bytes).
+                let mut batch = Vec::with_capacity(pipeline::BATCH_ROWS);
+                c.for_each_row(|row| -> Result<(), atomic::DestinationError> {
+                    batch.push(*row);
+                    if batch.len() == pipeline::BATCH_ROWS {
+                        file.push_batch(&batch)?;
+                        batch.clear();
+                    }
+                    Ok(())
+                })?;
+                file.push_batch(&batch)?;
                 file.finish()?;
             }
             if self.scenario.euroc {

@@ -47,8 +47,14 @@ pub struct CalibrateArgs {
 fn manifest_of(dir: &Path) -> anyhow::Result<Manifest> {
     let path = dir.join("manifest.json");
     let text = read::read_small_text(&path, read::MAX_MANIFEST_BYTES)?;
-    serde_json::from_str(&text)
-        .map_err(|e| anyhow::anyhow!("{}:{}: not a valid manifest: {e}", path.display(), e.line()))
+    let m: Manifest = serde_json::from_str(&text).map_err(|e| {
+        anyhow::anyhow!("{}:{}: not a valid manifest: {e}", path.display(), e.line())
+    })?;
+    // The scenario through the same validation `analyze` gives it: a rate of 1e300 or a
+    // negative range is an error naming the field, not a calibration of nonsense.
+    m.validated_scenario()
+        .map_err(|e| anyhow::anyhow!("{}: scenario.{}: {}", path.display(), e.field, e.message))?;
+    Ok(m)
 }
 
 /// The series of one sensor, where the manifest lists its file.
@@ -63,7 +69,39 @@ fn series_of(dir: &Path, m: &Manifest, kind: SensorKind) -> anyhow::Result<Optio
                     kind.key()
                 );
             }
-            Ok(Some(read_series(&dir.join(name), kind)?))
+            let path = dir.join(name);
+            let series = read_series(&path, kind)?;
+            // A file cut at a line end reads as a shorter, well-formed file: the
+            // manifest's row count is what tells.
+            if let Some(&rows) = m.samples.get(&kind)
+                && rows != series.t_ns.len() as u64
+            {
+                anyhow::bail!(
+                    "{}: {} rows, the manifest says {rows} (a truncated or replaced file?)",
+                    path.display(),
+                    series.t_ns.len()
+                );
+            }
+            // Readings beyond the sensor's full scale cannot come from it.
+            let range = m
+                .validated_scenario()
+                .ok()
+                .and_then(|scn| scn.sensor(kind).map(|s| s.range));
+            if let Some(range) = range
+                && let Some((i, v)) = series
+                    .meas
+                    .iter()
+                    .enumerate()
+                    .find(|(_, v)| v.iter().any(|x| x.abs() > 1.001 * range))
+            {
+                anyhow::bail!(
+                    "{}:{}: meas {:?} is beyond the sensor's full scale {range} (manifest scenario)",
+                    path.display(),
+                    i + 2,
+                    v
+                );
+            }
+            Ok(Some(series))
         }
     }
 }
@@ -317,6 +355,31 @@ pub fn run(args: &CalibrateArgs) -> CmdResult {
         .clone()
         .unwrap_or_else(|| args.dir.join("calibration.json"));
     let md = out.with_extension("md");
+    // The estimate must not replace what it is computed from, --force or not.
+    let inputs = [
+        "manifest.json",
+        "accel.csv",
+        "gyro.csv",
+        "accel.csv.zst",
+        "gyro.csv.zst",
+    ];
+    for p in [&out, &md] {
+        let same_dir = p.parent().map(|d| {
+            let d = if d.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                d
+            };
+            d.canonicalize().ok() == args.dir.canonicalize().ok()
+        });
+        let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        if same_dir == Some(true) && inputs.contains(&name) {
+            return Err(Failure::Input(anyhow::anyhow!(
+                "--out {}: is one of the dataset's own files; nothing was written",
+                p.display()
+            )));
+        }
+    }
     if md == out {
         return Err(Failure::Input(anyhow::anyhow!(
             "--out {}: the page would overwrite the estimate; give the estimate a .json name",

@@ -58,6 +58,8 @@ pub const DATASET_NAMES: &[&str] = &[
     "report.html",
     "imu.yaml",
     "figures",
+    "calibration.json",
+    "calibration.md",
 ];
 
 /// The file that tells each kind of output imubench commits from the others, and the kind.

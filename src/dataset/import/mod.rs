@@ -464,6 +464,17 @@ fn open_source(plan: &SensorSource) -> Result<OpenSource, DatasetError> {
     let mut value_cols = [0; 3];
     for (i, name) in plan.columns.iter().enumerate() {
         value_cols[i] = table.column(name)?;
+        if let Some(j) = value_cols[..i].iter().position(|&c| c == value_cols[i]) {
+            return Err(input_err(
+                &path,
+                Some(1),
+                format!(
+                    "column {name:?} is given for both axis {} and axis {}: each axis needs its own column",
+                    ["x", "y", "z"][j],
+                    ["x", "y", "z"][i]
+                ),
+            ));
+        }
     }
     // The columns' own units, where their headers state one, must agree with each other
     // and with a flag; a unit nobody states is refused.

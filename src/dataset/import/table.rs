@@ -111,6 +111,16 @@ impl Table {
 
     /// The index of the column named `name`, or an error naming the columns there are.
     pub fn column(&self, name: &str) -> Result<usize, DatasetError> {
+        // Two columns of one name: which one is meant cannot be known.
+        if self.headers.iter().filter(|h| *h == name).count() > 1 {
+            return Err(err(
+                &self.path,
+                Some(1),
+                format!(
+                    "the header has more than one column {name:?}: which one is meant is ambiguous"
+                ),
+            ));
+        }
         self.headers.iter().position(|h| h == name).ok_or_else(|| {
             err(
                 &self.path,
