@@ -1033,3 +1033,50 @@ fn one_column_for_two_axes_or_a_header_naming_a_column_twice_is_refused() {
     assert_eq!(code, 0, "{err}");
     assert!(out.join("manifest.json").exists());
 }
+
+#[test]
+fn a_constant_rate_or_trim_out_of_range_is_refused_before_any_stamp_is_made() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut table = String::from("ax,ay,az,gx,gy,gz\n");
+    for _ in 0..50 {
+        table.push_str("0.001,-0.002,1.0,0.1,0.2,0.3\n");
+    }
+    std::fs::write(tmp.path().join("imu.csv"), &table).unwrap();
+    let import = |extra: &[&str]| {
+        let out = tmp.path().join(format!("out{}", extra.join("_")));
+        let mut args = vec![
+            "import",
+            "csv",
+            "imu.csv",
+            "--accel",
+            "ax,ay,az",
+            "--accel-unit",
+            "g",
+            "--accel-convention",
+            "specific-force",
+            "--gyro",
+            "gx,gy,gz",
+            "--gyro-unit",
+            "deg/s",
+        ];
+        args.extend_from_slice(extra);
+        let o = out.to_str().unwrap().to_string();
+        args.extend_from_slice(&["--out", &o]);
+        (imubench(&args, tmp.path()), out)
+    };
+    for (extra, needle) in [
+        (&["--rate-hz", "1e300"][..], "--rate-hz 1e300: outside"),
+        (&["--rate-hz", "1e-300"][..], "--rate-hz 1e-300: outside"),
+        (
+            &["--rate-hz", "200", "--trim-s", "1e300"][..],
+            "--trim-s 1e300: must be",
+        ),
+    ] {
+        let ((code, _, err), out) = import(extra);
+        assert_eq!(code, 2, "{extra:?}: {err}");
+        assert!(err.contains(needle), "{extra:?}: {err}");
+        assert!(!out.exists(), "no partial output");
+    }
+    let ((code, _, err), _) = import(&["--rate-hz", "200"]);
+    assert_eq!(code, 0, "{err}");
+}

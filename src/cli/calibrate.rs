@@ -355,6 +355,16 @@ pub fn run(args: &CalibrateArgs) -> CmdResult {
         .clone()
         .unwrap_or_else(|| args.dir.join("calibration.json"));
     let md = out.with_extension("md");
+    if let Some(parent) = out.parent()
+        && !parent.as_os_str().is_empty()
+        && !parent.is_dir()
+    {
+        return Err(Failure::Input(anyhow::anyhow!(
+            "--out {}: the directory {} does not exist; nothing was written",
+            out.display(),
+            parent.display()
+        )));
+    }
     // The estimate must not replace what it is computed from, --force or not.
     let inputs = [
         "manifest.json",

@@ -990,9 +990,27 @@ pub fn import(plan: &ImportPlan, dest: &Path, force: bool) -> Result<Imported, I
         return Err(input_err(
             &plan.input,
             None,
-            format!("--trim-s {}: must be a number of seconds >= 0", plan.trim_s),
+            format!(
+                "--trim-s {:e}: must be a number of seconds in 0..1e9",
+                plan.trim_s
+            ),
         )
         .into());
+    }
+    // A constant rate is checked before any stamp is made from it: 1e300 Hz would make
+    // every stamp 0 ("duplicate time"), 1e-300 Hz overflow the nanoseconds.
+    let (lo, hi) = crate::scenario::validate::RATE_HZ;
+    for s in &plan.sensors {
+        if let PlannedTime::Rate(r) = s.time
+            && !(r.is_finite() && (lo..=hi).contains(&r))
+        {
+            return Err(input_err(
+                &s.file,
+                None,
+                format!("--rate-hz {r:e}: outside imubench's {lo:e}..={hi:e} Hz"),
+            )
+            .into());
+        }
     }
     let trim_ns = crate::time::round_ties_away(plan.trim_s * 1e9);
     let mut spans = Vec::new();
