@@ -8,7 +8,7 @@ use crate::dataset::read;
 use crate::dataset::series::{Series, read_series};
 use crate::estimate::hand::{self, HandCalibration, SensorResult};
 use crate::estimate::statics::{self, Settings};
-use crate::scenario::{Protocol, SensorKind};
+use crate::scenario::{Protocol, Scenario, SensorKind};
 use clap::{Args, ValueEnum};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
@@ -44,66 +44,46 @@ pub struct CalibrateArgs {
     pub force: bool,
 }
 
-fn manifest_of(dir: &Path) -> anyhow::Result<Manifest> {
-    let path = dir.join("manifest.json");
-    let text = read::read_small_text(&path, read::MAX_MANIFEST_BYTES)?;
-    let m: Manifest = serde_json::from_str(&text).map_err(|e| {
-        anyhow::anyhow!("{}:{}: not a valid manifest: {e}", path.display(), e.line())
-    })?;
-    // The scenario through the same validation `analyze` gives it: a rate of 1e300 or a
-    // negative range is an error naming the field, not a calibration of nonsense.
-    m.validated_scenario()
-        .map_err(|e| anyhow::anyhow!("{}: scenario.{}: {}", path.display(), e.field, e.message))?;
-    Ok(m)
-}
-
-/// The series of one sensor, where the manifest lists its file.
-fn series_of(dir: &Path, m: &Manifest, kind: SensorKind) -> anyhow::Result<Option<Series>> {
-    match m.files.get(&kind) {
-        None => Ok(None),
-        Some(name) => {
-            if name.contains('/') || name.contains("..") {
-                anyhow::bail!(
-                    "{}: files.{}: {name:?} must be a file name inside the dataset",
-                    dir.join("manifest.json").display(),
-                    kind.key()
-                );
-            }
-            let path = dir.join(name);
-            let series = read_series(&path, kind)?;
-            // A file cut at a line end reads as a shorter, well-formed file: the
-            // manifest's row count is what tells.
-            if let Some(&rows) = m.samples.get(&kind)
-                && rows != series.t_ns.len() as u64
-            {
-                anyhow::bail!(
-                    "{}: {} rows, the manifest says {rows} (a truncated or replaced file?)",
-                    path.display(),
-                    series.t_ns.len()
-                );
-            }
-            // Readings beyond the sensor's full scale cannot come from it.
-            let range = m
-                .validated_scenario()
-                .ok()
-                .and_then(|scn| scn.sensor(kind).map(|s| s.range));
-            if let Some(range) = range
-                && let Some((i, v)) = series
-                    .meas
-                    .iter()
-                    .enumerate()
-                    .find(|(_, v)| v.iter().any(|x| x.abs() > 1.001 * range))
-            {
-                anyhow::bail!(
-                    "{}:{}: meas {:?} is beyond the sensor's full scale {range} (manifest scenario)",
-                    path.display(),
-                    i + 2,
-                    v
-                );
-            }
-            Ok(Some(series))
-        }
+/// The series of one sensor, where the manifest lists its file (a name inside the
+/// directory: [`read::read_manifest`] checked it).
+fn series_of(
+    dir: &Path,
+    m: &Manifest,
+    scenario: &Scenario,
+    kind: SensorKind,
+) -> anyhow::Result<Option<Series>> {
+    let Some(name) = m.files.get(&kind) else {
+        return Ok(None);
+    };
+    let path = dir.join(name);
+    let series = read_series(&path, kind)?;
+    // A file cut at a line end reads as a shorter, well-formed file: the
+    // manifest's row count is what tells.
+    if let Some(&rows) = m.samples.get(&kind)
+        && rows != series.t_ns.len() as u64
+    {
+        anyhow::bail!(
+            "{}: {} rows, the manifest says {rows} (a truncated or replaced file?)",
+            path.display(),
+            series.t_ns.len()
+        );
     }
+    // Readings beyond the sensor's full scale cannot come from it.
+    if let Some(range) = scenario.sensor(kind).map(|s| s.range)
+        && let Some((i, v)) = series
+            .meas
+            .iter()
+            .enumerate()
+            .find(|(_, v)| v.iter().any(|x| x.abs() > 1.001 * range))
+    {
+        anyhow::bail!(
+            "{}:{}: meas {:?} is beyond the sensor's full scale {range} (manifest scenario)",
+            path.display(),
+            i + 2,
+            v
+        );
+    }
+    Ok(Some(series))
 }
 
 /// What `calibrate` computed.
@@ -119,7 +99,8 @@ pub enum Outcome {
 /// # Errors
 /// Bad input (the file, line or field), or data that do not determine the calibration.
 pub fn calibrate_dir(dir: &Path, protocol: ProtocolArg) -> anyhow::Result<(Outcome, String)> {
-    let m = manifest_of(dir)?;
+    // The manifest as every reader checks it: field named, scenario validated.
+    let (m, scenario) = read::read_manifest(dir)?;
     let grid = matches!(
         m.scenario.arm.protocol,
         Protocol::StaticGrid | Protocol::RateGrid
@@ -150,13 +131,13 @@ pub fn calibrate_dir(dir: &Path, protocol: ProtocolArg) -> anyhow::Result<(Outco
         };
         return Ok((Outcome::KnownPoses(out), why));
     }
-    let accel = series_of(dir, &m, SensorKind::Accelerometer)?.ok_or_else(|| {
+    let accel = series_of(dir, &m, &scenario, SensorKind::Accelerometer)?.ok_or_else(|| {
         anyhow::anyhow!(
             "{}: `files` has no accelerometer: every calibration without known poses needs one",
             dir.join("manifest.json").display()
         )
     })?;
-    let gyro = series_of(dir, &m, SensorKind::Gyroscope)?;
+    let gyro = series_of(dir, &m, &scenario, SensorKind::Gyroscope)?;
     let seg = statics::detect(&accel, gyro.as_ref(), &Settings::default())
         .map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
     let run = |p: ProtocolArg| match p {

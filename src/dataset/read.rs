@@ -315,10 +315,10 @@ pub fn read_dataset(dir: &Path) -> Result<Dataset, DatasetError> {
     read_dataset_staged(dir)
 }
 
-/// As [`read_dataset`], also reading a staging directory: for the writer that staged it
-/// (`imubench run` analyses its dataset before committing the two together).
-pub fn read_dataset_staged(dir: &Path) -> Result<Dataset, DatasetError> {
-    check_dir(dir)?;
+/// `DIR/manifest.json`, checked as every reader needs it: parsed with the failing field
+/// named, of this format version, its scenario validated (and made ideal for `--ideal`),
+/// and `files` naming at least one sensor file inside the directory.
+pub fn read_manifest(dir: &Path) -> Result<(Manifest, Scenario), DatasetError> {
     let mpath = dir.join("manifest.json");
     let text = read_small_text(&mpath, MAX_MANIFEST_BYTES)?;
     let de = &mut serde_json::Deserializer::from_str(&text);
@@ -355,7 +355,6 @@ pub fn read_dataset_staged(dir: &Path) -> Result<Dataset, DatasetError> {
     if manifest.files.is_empty() {
         return Err(err(&mpath, None, "`files` names no sensor file"));
     }
-    let mut sensors = Vec::new();
     for (&kind, name) in &manifest.files {
         if name.contains('/') || name.contains("..") {
             return Err(err(
@@ -367,6 +366,18 @@ pub fn read_dataset_staged(dir: &Path) -> Result<Dataset, DatasetError> {
                 ),
             ));
         }
+    }
+    Ok((manifest, scenario))
+}
+
+/// As [`read_dataset`], also reading a staging directory: for the writer that staged it
+/// (`imubench run` analyses its dataset before committing the two together).
+pub fn read_dataset_staged(dir: &Path) -> Result<Dataset, DatasetError> {
+    check_dir(dir)?;
+    let (manifest, scenario) = read_manifest(dir)?;
+    let mpath = dir.join("manifest.json");
+    let mut sensors = Vec::new();
+    for (&kind, name) in &manifest.files {
         // Ten minutes of one steady segment make an Allan record (where the rate is known).
         let keep = rate_hz(&manifest, &scenario, kind).map(|r| (ALLAN_MIN_S * r).ceil() as u64);
         let path = dir.join(name);

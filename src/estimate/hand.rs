@@ -680,19 +680,8 @@ pub const DEFAULT_TURN_AXIS_ERROR_DEG: f64 = 1.0;
 
 /// `D T` of scale `s` and non-orthogonality `[a, b, c]` (the SPEC's lower-triangular T).
 pub fn dt_matrix(s: &[f64], abc: &[f64]) -> Matrix3<f64> {
-    let (a, b, c) = (abc[0], abc[1], abc[2]);
-    let t = Matrix3::new(
-        1.0,
-        0.0,
-        0.0,
-        a.sin(),
-        a.cos(),
-        0.0,
-        b.sin(),
-        c.sin(),
-        (1.0 - b.sin().powi(2) - c.sin().powi(2)).max(0.0).sqrt(),
-    );
-    Matrix3::from_diagonal(&Vector3::new(1.0 + s[0], 1.0 + s[1], 1.0 + s[2])) * t
+    Matrix3::from_diagonal(&Vector3::new(1.0 + s[0], 1.0 + s[1], 1.0 + s[2]))
+        * crate::sensor::nonorthogonality_matrix([abc[0], abc[1], abc[2]])
 }
 
 /// A Gauss-Newton fit: the parameters, the residuals' Jacobian there, `(J^T W J)^-1`.
