@@ -80,6 +80,75 @@ fn write_sensor(
     file.finish()
 }
 
+/// The accelerometer's and gyroscope's files and `euroc/imu0/data.csv` in one pipeline:
+/// batch `i + 1` of both sensors is simulated (each sensor serially, the two side by side)
+/// while batch `i` of both is formatted and written and paired into EuRoC rows
+/// ([`euroc::EurocWriter`]), so the export reads nothing back. Each file's bytes are those
+/// of [`write_sensor`] (the same runs, batches and writers) and the EuRoC file's those of
+/// [`euroc::write`] on the written files, whatever the thread count. Returns the rows of
+/// each sensor.
+fn write_sensors_and_euroc(
+    loaded: &Loaded,
+    [accel_truth, gyro_truth]: [&SensorTruth; 2],
+    dir: &Path,
+    compression: Compression,
+    done: &AtomicU64,
+    progress: &(dyn Fn(SensorKind, u64) + Sync),
+) -> Result<(u64, u64), DestinationError> {
+    let zstd_workers = rayon::current_num_threads() as u32;
+    let (accel_kind, gyro_kind) = (SensorKind::Accelerometer, SensorKind::Gyroscope);
+    let gyro_path = dir.join(compression.file_name(gyro_kind));
+    let mut accel_file = SensorFileWriter::create(
+        &dir.join(compression.file_name(accel_kind)),
+        compression,
+        zstd_workers,
+    )?;
+    let mut gyro_file = SensorFileWriter::create(&gyro_path, compression, zstd_workers)?;
+    let mut euroc_file = euroc::EurocWriter::create(dir, loaded.scenario.gravity_mps2)?;
+    let mut accel_run = generate::SensorRun::new(&loaded.scenario, accel_kind, accel_truth);
+    let mut gyro_run = generate::SensorRun::new(&loaded.scenario, gyro_kind, gyro_truth);
+    let batch = || Vec::with_capacity(BATCH_ROWS);
+    let (mut accel_now, mut accel_next) = (batch(), batch());
+    let (mut gyro_now, mut gyro_next) = (batch(), batch());
+    rayon::join(
+        || accel_run.fill(&mut accel_now, BATCH_ROWS),
+        || gyro_run.fill(&mut gyro_now, BATCH_ROWS),
+    );
+    while !accel_now.is_empty() || !gyro_now.is_empty() {
+        accel_next.clear();
+        gyro_next.clear();
+        let (_, written) = rayon::join(
+            || {
+                rayon::join(
+                    || accel_run.fill(&mut accel_next, BATCH_ROWS),
+                    || gyro_run.fill(&mut gyro_next, BATCH_ROWS),
+                )
+            },
+            || -> Result<(), DestinationError> {
+                let ((a, g), e) = rayon::join(
+                    || {
+                        rayon::join(
+                            || accel_file.push_batch(&accel_now),
+                            || gyro_file.push_batch(&gyro_now),
+                        )
+                    },
+                    || euroc_file.push_batch(&accel_now, &gyro_now, &gyro_path),
+                );
+                a.and(g).and(e)
+            },
+        );
+        written?;
+        for (kind, n) in [(accel_kind, accel_now.len()), (gyro_kind, gyro_now.len())] {
+            let n = n as u64;
+            progress(kind, done.fetch_add(n, Ordering::Relaxed) + n);
+        }
+        std::mem::swap(&mut accel_now, &mut accel_next);
+        std::mem::swap(&mut gyro_now, &mut gyro_next);
+    }
+    euroc_file.finish()?;
+    Ok((accel_file.finish()?, gyro_file.finish()?))
+}
+
 /// [`write_into`], calling `progress(sensor, rows written so far over all sensors)` after
 /// every batch of [`BATCH_ROWS`] rows (and the last, shorter one) of each sensor. The sensors' files are written in
 /// parallel (each from its own streams, so the bytes do not depend on the threads).
@@ -103,6 +172,34 @@ pub fn write_into_with_exports(
     let (mut manifest, truths) = manifest_of(loaded);
     for (kind, name) in manifest.files.iter_mut() {
         *name = exports.compression.file_name(*kind);
+    }
+    let accel = truths
+        .iter()
+        .find(|(k, _)| **k == SensorKind::Accelerometer);
+    let gyro = truths.iter().find(|(k, _)| **k == SensorKind::Gyroscope);
+    if let (true, Some((_, accel)), Some((_, gyro))) = (scn.euroc, accel, gyro) {
+        // The EuRoC rows are made from the simulated batches as the files are written.
+        let (n_accel, n_gyro) = write_sensors_and_euroc(
+            loaded,
+            [accel, gyro],
+            dir,
+            exports.compression,
+            &done,
+            progress,
+        )?;
+        let mut rows = BTreeMap::new();
+        for (kind, n) in [
+            (SensorKind::Accelerometer, n_accel),
+            (SensorKind::Gyroscope, n_gyro),
+        ] {
+            manifest.samples.insert(kind, n);
+            rows.insert(kind, (n, scn.arm.segments.len()));
+        }
+        if let Some(opts) = &exports.mcap {
+            mcap::write(dir, scn, opts)?;
+        }
+        dataset::write_manifest(dir, &manifest)?;
+        return Ok(Written { manifest, rows });
     }
     let counts: Vec<Result<(SensorKind, u64), DestinationError>> = truths
         .par_iter()

@@ -255,6 +255,48 @@ fn the_euroc_export_gives_the_row_by_row_bytes() {
 }
 
 #[test]
+fn the_euroc_rows_made_during_generation_are_those_read_back_from_the_files() {
+    // Several batches of both sensors; the EuRoC file is written from the simulated
+    // batches, never from the files: it must be the bytes of pairing the written files.
+    let text = format!(
+        "{}\n[gyroscope]\nrange_dps = 2000.0\nbits = 16\nrate_hz = 200.0\nnoise_density_mdps_rthz = 5.0\n",
+        two_batch_scenario()
+    );
+    let tmp = tempfile::tempdir().unwrap();
+    let scenario = tmp.path().join("s.toml");
+    std::fs::write(&scenario, &text).unwrap();
+    let plain = tmp.path().join("plain");
+    generate_with(&scenario, &plain, "2", &[]);
+    let file = |d: &Path, name: &str| std::fs::read(d.join(name)).unwrap();
+    let mut first: Option<Vec<u8>> = None;
+    for threads in ["1", "2", "3"] {
+        let out = tmp.path().join(format!("euroc{threads}"));
+        generate_with(&scenario, &out, threads, &["--euroc"]);
+        // The sensor files are those of the plain generation.
+        for name in ["accel.csv", "gyro.csv", "manifest.json"] {
+            assert!(
+                file(&out, name) == file(&plain, name),
+                "{name}, {threads} threads"
+            );
+        }
+        let written = file(&out, "euroc/imu0/data.csv");
+        let reference = euroc_reference(&out, 9.81).unwrap();
+        assert!(reference.len() > 10 << 20);
+        assert!(written == reference, "{threads} threads");
+        // Power: the reference under another gravity differs, so the comparison can fail.
+        assert!(euroc_reference(&out, 9.80665).unwrap() != written);
+        match &first {
+            None => first = Some(written),
+            Some(f) => assert!(*f == written, "{threads} threads"),
+        }
+    }
+    // Compressed sensor files: the same EuRoC bytes.
+    let zst = tmp.path().join("zst");
+    generate_with(&scenario, &zst, "2", &["--euroc", "--compress", "zstd"]);
+    assert!(file(&zst, "euroc/imu0/data.csv") == first.unwrap());
+}
+
+#[test]
 fn the_euroc_export_reads_odd_files_as_the_line_reader_does() {
     let tmp = tempfile::tempdir().unwrap();
     let row = |t: i64, m: &str| format!("{t},0,0,0,0,0,1,0,0,1,{m},{m},{m},0,0,0");

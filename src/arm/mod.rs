@@ -117,6 +117,102 @@ pub fn commanded(seg: &Segment, tau_s: f64) -> ArmState {
     }
 }
 
+/// A segment's commanded body rate alone, with what is constant over the segment (the
+/// rotation axis, a slew's rotation vector) computed once: [`RateCommand::at`] gives the
+/// bits of [`commanded`]'s `omega_a_dps` (the same operations on the same values) without
+/// the orientation's trigonometry, for loops over many instants of one segment.
+#[derive(Debug, Clone, Copy)]
+pub struct RateCommand {
+    length_s: f64,
+    kind: RateKind,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum RateKind {
+    Hold,
+    Rotation {
+        axis_w: Vector3<f64>,
+        rate_dps: f64,
+        ramp_s: f64,
+    },
+    Slew {
+        rotation_vector_rad: Vector3<f64>,
+    },
+    Turn {
+        axis_a: Vector3<f64>,
+        angle_deg: f64,
+        rate_variation: f64,
+    },
+}
+
+impl RateCommand {
+    /// The constant parts of `seg`'s rate.
+    pub fn new(seg: &Segment) -> Self {
+        let kind = match seg.motion {
+            Motion::Hold(_) => RateKind::Hold,
+            Motion::Rotation {
+                start,
+                rate_dps,
+                ramp_s,
+            } => RateKind::Rotation {
+                axis_w: axis(start.phi_deg, start.psi_deg),
+                rate_dps,
+                ramp_s,
+            },
+            Motion::Slew { from, to } => RateKind::Slew {
+                rotation_vector_rad: (pose_rotation(&from).q.inverse() * pose_rotation(&to).q)
+                    .scaled_axis(),
+            },
+            Motion::Turn {
+                axis_a,
+                angle_deg,
+                rate_variation,
+                ..
+            } => RateKind::Turn {
+                axis_a: Vector3::from(axis_a),
+                angle_deg,
+                rate_variation,
+            },
+        };
+        Self {
+            length_s: seg.duration_ns as f64 * 1e-9,
+            kind,
+        }
+    }
+
+    /// `commanded(seg, tau_s).omega_a_dps`, bit for bit.
+    #[inline]
+    pub fn at(&self, tau_s: f64) -> Vec3<Arm> {
+        let length_s = self.length_s;
+        match self.kind {
+            RateKind::Hold => Vec3::zeros(),
+            RateKind::Rotation {
+                axis_w,
+                rate_dps,
+                ramp_s,
+            } => {
+                let (_, rate) = rotation_profile(rate_dps, ramp_s, length_s, tau_s);
+                Vec3::from_raw(axis_w * rate)
+            }
+            RateKind::Slew {
+                rotation_vector_rad: w,
+            } => {
+                let x = (tau_s / length_s).clamp(0.0, 1.0);
+                let ds = 30.0 * x * x * (1.0 - x) * (1.0 - x) / length_s;
+                Vec3::from_raw(w * ds).scale(180.0 / std::f64::consts::PI)
+            }
+            RateKind::Turn {
+                axis_a,
+                angle_deg,
+                rate_variation,
+            } => {
+                let (_, ds) = turn_profile(rate_variation, length_s, tau_s);
+                Vec3::from_raw(axis_a * (angle_deg * ds))
+            }
+        }
+    }
+}
+
 /// Fraction `s` of a hand-held turn done `tau_s` into it, and its rate `ds/dt` (1/s): the
 /// minimum-jerk profile on a modulated clock `u = x + v sin(4 pi x) / (4 pi)`, whose pace
 /// `1 + v cos(4 pi x)` speeds up and slows down twice per turn (monotonic for v < 1).
@@ -378,6 +474,57 @@ mod tests {
             q *= UnitQuaternion::from_scaled_axis(w * (2.0 / n as f64));
         }
         assert!(q.angle_to(&pose_rotation(&to).q) < 1e-6);
+    }
+
+    #[test]
+    fn the_rate_command_gives_the_bits_of_the_commanded_rate_for_every_motion() {
+        let pose = |phi_deg: f64, psi_deg: f64, theta_deg: f64| Pose {
+            phi_deg,
+            psi_deg,
+            theta_deg,
+        };
+        let motions = [
+            Motion::Hold(pose(12.0, -40.0, 7.0)),
+            Motion::Rotation {
+                start: pose(33.0, 120.0, -15.0),
+                rate_dps: 46.0,
+                ramp_s: 1.5,
+            },
+            Motion::Rotation {
+                start: pose(-70.0, 5.0, 0.0),
+                rate_dps: -180.0,
+                ramp_s: 0.0,
+            },
+            Motion::Slew {
+                from: pose(10.0, 0.0, -40.0),
+                to: pose(-30.0, 20.0, 70.0),
+            },
+            Motion::Turn {
+                from: pose(0.0, 90.0, 10.0),
+                axis_a: [0.0, 0.6, 0.8],
+                angle_deg: 90.0,
+                rate_variation: 0.3,
+            },
+        ];
+        for motion in motions {
+            let seg = Segment {
+                motion,
+                duration_ns: 6_000_000_000,
+                acquire_ns: [0, 6_000_000_000],
+            };
+            let rate = RateCommand::new(&seg);
+            // Inside, at the ramps' ends and past both ends of the segment.
+            let mut taus = vec![-0.5, 0.0, 1.5, 4.5, 6.0, 6.7];
+            taus.extend((0..4000).map(|k| -1.0 + k as f64 * std::f64::consts::E / 1359.0));
+            for tau_s in taus {
+                let want = commanded(&seg, tau_s).omega_a_dps.v.map(f64::to_bits);
+                assert_eq!(
+                    rate.at(tau_s).v.map(f64::to_bits),
+                    want,
+                    "{motion:?} {tau_s}"
+                );
+            }
+        }
     }
 
     #[test]

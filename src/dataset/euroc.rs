@@ -8,6 +8,7 @@
 use super::atomic::DestinationError;
 use super::{Compression, read};
 use crate::scenario::SensorKind;
+use crate::sensor::Row;
 use rayon::prelude::*;
 use std::io::{BufRead, Read, Write};
 use std::path::{Path, PathBuf};
@@ -488,6 +489,132 @@ pub fn write(dir: &Path, gravity_mps2: f64) -> Result<(), DestinationError> {
         n = read_pair(&mut accel, &mut gyro)?;
     }
     Ok(())
+}
+
+/// Writes `euroc/imu0/data.csv` from the rows as they are simulated, batch by batch, with
+/// the bytes [`write`] makes of the sensor files: a file's reading is the shortest
+/// round-trip text of `meas` (`ryu`), which parses back to the same `f64`, so the SI value
+/// `meas * pi/180` (`-gravity * meas`) and its text are the same; the stamp is the
+/// accelerometer row's `t_ns`. No file is read back.
+pub struct EurocWriter {
+    path: PathBuf,
+    file: std::io::BufWriter<std::fs::File>,
+    gravity_mps2: f64,
+    /// One text buffer per part of a batch, kept from batch to batch.
+    parts: Vec<Vec<u8>>,
+    rows: u64,
+}
+
+/// A converted value remembered by the bits of the reading (a sensor's reading takes one
+/// of at most 2^bits values per axis) and of the scale it was converted with.
+#[derive(Clone, Copy)]
+struct BitsSlot {
+    key: u64,
+    scale: u64,
+    len: u8,
+    text: [u8; 24],
+}
+
+thread_local! {
+    /// Per thread: gyroscope x y z, then accelerometer x y z; slot `count % CACHE_SLOTS`.
+    static BITS_CACHE: std::cell::RefCell<Vec<[BitsSlot; 6]>> = std::cell::RefCell::new(
+        vec![[BitsSlot { key: 0, scale: 0, len: 0, text: [0; 24] }; 6]; CACHE_SLOTS]
+    );
+}
+
+impl EurocWriter {
+    /// Creates `dir/euroc/imu0/data.csv` (and its directories) and writes the header.
+    pub fn create(dir: &Path, gravity_mps2: f64) -> Result<Self, DestinationError> {
+        let out_dir = dir.join("euroc").join("imu0");
+        std::fs::create_dir_all(&out_dir).map_err(io(&out_dir))?;
+        let path = out_dir.join("data.csv");
+        let mut file = std::io::BufWriter::new(std::fs::File::create(&path).map_err(io(&path))?);
+        file.write_all(HEADER.as_bytes())
+            .and_then(|()| file.write_all(b"\n"))
+            .map_err(io(&path))?;
+        Ok(EurocWriter {
+            path,
+            file,
+            gravity_mps2,
+            parts: Vec::new(),
+            rows: 0,
+        })
+    }
+
+    /// Appends the rows pairing `accel[k]` with `gyro[k]`: formatted in parts in parallel
+    /// (rayon), written in order. `gyro_path` is named when the batches' lengths differ
+    /// (as [`write`] names it when the files' row counts do).
+    pub fn push_batch(
+        &mut self,
+        accel: &[Row],
+        gyro: &[Row],
+        gyro_path: &Path,
+    ) -> Result<(), DestinationError> {
+        if accel.len() != gyro.len() {
+            return Err(count_mismatch(gyro_path));
+        }
+        let n_parts = accel.len().div_ceil(PART_LINES);
+        if self.parts.len() < n_parts {
+            self.parts.resize_with(n_parts, Vec::new);
+        }
+        let scales = [
+            DEG,
+            DEG,
+            DEG,
+            -self.gravity_mps2,
+            -self.gravity_mps2,
+            -self.gravity_mps2,
+        ];
+        accel
+            .par_chunks(PART_LINES)
+            .zip(gyro.par_chunks(PART_LINES))
+            .zip(self.parts[..n_parts].par_iter_mut())
+            .for_each(|((a, g), out)| {
+                out.clear();
+                BITS_CACHE.with_borrow_mut(|cache| {
+                    let mut int = itoa::Buffer::new();
+                    let mut ryu = ryu::Buffer::new();
+                    for (a, g) in a.iter().zip(g) {
+                        out.extend_from_slice(int.format(a.t_ns).as_bytes());
+                        for column in 0..6 {
+                            let (v, count) = if column < 3 {
+                                (g.meas[column], g.raw[column])
+                            } else {
+                                (a.meas[column - 3], a.raw[column - 3])
+                            };
+                            let scale = scales[column];
+                            let slot = &mut cache[(count as usize) % CACHE_SLOTS][column];
+                            if slot.key != v.to_bits() || slot.scale != scale.to_bits() {
+                                // `rate * DEG` and `-gravity * x`, as `pairs` computes them.
+                                let si = if column < 3 { v * scale } else { scale * v };
+                                let text = ryu.format(si).as_bytes();
+                                *slot = BitsSlot {
+                                    key: v.to_bits(),
+                                    scale: scale.to_bits(),
+                                    len: text.len() as u8,
+                                    text: [0; 24],
+                                };
+                                slot.text[..text.len()].copy_from_slice(text);
+                            }
+                            out.push(b',');
+                            out.extend_from_slice(&slot.text[..slot.len as usize]);
+                        }
+                        out.push(b'\n');
+                    }
+                });
+            });
+        for text in &self.parts[..n_parts] {
+            self.file.write_all(text).map_err(io(&self.path))?;
+        }
+        self.rows += accel.len() as u64;
+        Ok(())
+    }
+
+    /// Flushes the file; returns the rows written.
+    pub fn finish(mut self) -> Result<u64, DestinationError> {
+        self.file.flush().map_err(io(&self.path))?;
+        Ok(self.rows)
+    }
 }
 
 #[cfg(test)]

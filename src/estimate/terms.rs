@@ -491,14 +491,29 @@ pub fn window_mean_rate(
     rate_hz: f64,
     tau_ns: i64,
 ) -> Option<Vector3<f64>> {
+    let bounds = scenario.arm.boundaries_ns();
+    window_mean_rate_in(scenario, &bounds, index, rate_hz, tau_ns)
+}
+
+/// [`window_mean_rate`] with the scenario's segment boundaries given (callers that
+/// evaluate several shifts compute them once).
+fn window_mean_rate_in(
+    scenario: &Scenario,
+    bounds: &[i64],
+    index: u64,
+    rate_hz: f64,
+    tau_ns: i64,
+) -> Option<Vector3<f64>> {
     let i = usize::try_from(index).ok()?;
     let seg = scenario.arm.segments.get(i)?;
-    let bounds = scenario.arm.boundaries_ns();
     let (a0, a1) = (bounds[i] + seg.acquire_ns[0], bounds[i] + seg.acquire_ns[1]);
     let mut k = ((a0 as f64 * rate_hz / 1e9).floor() as u64).saturating_sub(1);
     while crate::time::sample_time_ns(k, rate_hz) < a0 {
         k += 1;
     }
+    // The rate of the segment last asked for (the window's own, or a neighbour's at
+    // its ends): the same bits as `arm::commanded(..).omega_a_dps`, without the pose.
+    let mut rate_of = (i, crate::arm::RateCommand::new(seg));
     let (mut n, mut sum) = (0.0, Vector3::zeros());
     loop {
         let t = crate::time::sample_time_ns(k, rate_hz);
@@ -506,11 +521,12 @@ pub fn window_mean_rate(
             break;
         }
         let tp = t + tau_ns;
-        let j = crate::sensor::physics::segment_at(&bounds, tp, i);
+        let j = crate::sensor::physics::segment_at(bounds, tp, i);
+        if rate_of.0 != j {
+            rate_of = (j, crate::arm::RateCommand::new(&scenario.arm.segments[j]));
+        }
         let tau_s = (tp - bounds[j]) as f64 * 1e-9;
-        sum += crate::arm::commanded(&scenario.arm.segments[j], tau_s)
-            .omega_a_dps
-            .v;
+        sum += rate_of.1.at(tau_s).v;
         n += 1.0;
         k += 1;
     }
@@ -520,8 +536,9 @@ pub fn window_mean_rate(
 /// `d/dtau` at 0 of [`window_mean_rate`] (central difference), deg/s per second.
 pub fn window_rate_slope(scenario: &Scenario, index: u64, rate_hz: f64) -> Option<Vector3<f64>> {
     let h = RATE_SLOPE_STEP_NS;
-    let up = window_mean_rate(scenario, index, rate_hz, h)?;
-    let down = window_mean_rate(scenario, index, rate_hz, -h)?;
+    let bounds = scenario.arm.boundaries_ns();
+    let up = window_mean_rate_in(scenario, &bounds, index, rate_hz, h)?;
+    let down = window_mean_rate_in(scenario, &bounds, index, rate_hz, -h)?;
     Some((up - down) / (2.0 * h as f64 * 1e-9))
 }
 
@@ -532,9 +549,10 @@ pub fn window_rate_curvature(
     rate_hz: f64,
 ) -> Option<Vector3<f64>> {
     let h = RATE_SLOPE_STEP_NS;
-    let up = window_mean_rate(scenario, index, rate_hz, h)?;
-    let mid = window_mean_rate(scenario, index, rate_hz, 0)?;
-    let down = window_mean_rate(scenario, index, rate_hz, -h)?;
+    let bounds = scenario.arm.boundaries_ns();
+    let up = window_mean_rate_in(scenario, &bounds, index, rate_hz, h)?;
+    let mid = window_mean_rate_in(scenario, &bounds, index, rate_hz, 0)?;
+    let down = window_mean_rate_in(scenario, &bounds, index, rate_hz, -h)?;
     Some((up - 2.0 * mid + down) / (h as f64 * 1e-9).powi(2))
 }
 
