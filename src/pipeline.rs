@@ -5,7 +5,9 @@
 
 use crate::dataset::atomic::{DestinationError, StagedDir};
 use crate::dataset::manifest::Manifest;
-use crate::dataset::{self, Compression, SensorFileWriter, euroc, manifest_of, mcap, read};
+use crate::dataset::{
+    self, Compression, FormattedBatch, SensorFileWriter, euroc, manifest_of, mcap, read,
+};
 use crate::generate;
 use crate::scenario::{Loaded, SensorKind};
 use crate::sensor::SensorTruth;
@@ -46,11 +48,13 @@ pub const BATCH_ROWS: usize = 1 << 16;
 /// Simulates one sensor into its CSV file; returns its rows. `done` counts rows over all
 /// sensors.
 ///
-/// A pipeline over the threads of the pool: batch `i + 1` is simulated (serially: the drift
-/// and noise streams run through the record) while batch `i` is formatted in parts in
-/// parallel and written, with `rayon::join`, so that a thread done with its side steals
-/// formatting work. The file's bytes are those of formatting every row in order, whatever
-/// the thread count (one thread runs the two sides one after the other).
+/// A three-stage pipeline over the threads of the pool: batch `i + 1` is simulated
+/// (serially: the drift and noise streams run through the record) while batch `i` is
+/// formatted in parts in parallel and batch `i - 1`'s text is written (the write, one
+/// thread's copy into the kernel, no longer waits for the formatting), with `rayon::join`,
+/// so that a thread done with its side steals formatting work. The file's bytes are those
+/// of formatting every row in order, whatever the thread count (one thread runs the
+/// stages one after the other; the batches are written in order).
 fn write_sensor(
     loaded: &Loaded,
     kind: SensorKind,
@@ -65,16 +69,33 @@ fn write_sensor(
     let mut run = generate::SensorRun::new(&loaded.scenario, kind, truth);
     let mut current = Vec::with_capacity(BATCH_ROWS);
     let mut next = Vec::with_capacity(BATCH_ROWS);
+    // Two sets of text buffers: batch i is formatted into one while batch i - 1's text is
+    // written from the other.
+    let (mut formatting, mut writing): (Vec<Vec<u8>>, Vec<Vec<u8>>) = (Vec::new(), Vec::new());
+    let mut to_write: Option<FormattedBatch> = None;
     run.fill(&mut current, BATCH_ROWS);
-    while !current.is_empty() {
+    while !current.is_empty() || to_write.is_some() {
         next.clear();
-        let (_, written) = rayon::join(
-            || run.fill(&mut next, BATCH_ROWS),
-            || file.push_batch(&current),
+        let (_, (formatted, written)) = rayon::join(
+            || {
+                if !current.is_empty() {
+                    run.fill(&mut next, BATCH_ROWS);
+                }
+            },
+            || {
+                rayon::join(
+                    || FormattedBatch::format(&current, &mut formatting),
+                    || to_write.map_or(Ok(()), |b| file.write_formatted(&writing, b)),
+                )
+            },
         );
         written?;
-        let n = current.len() as u64;
-        progress(kind, done.fetch_add(n, Ordering::Relaxed) + n);
+        if let Some(b) = to_write {
+            let n = b.rows as u64;
+            progress(kind, done.fetch_add(n, Ordering::Relaxed) + n);
+        }
+        to_write = (formatted.rows > 0).then_some(formatted);
+        std::mem::swap(&mut formatting, &mut writing);
         std::mem::swap(&mut current, &mut next);
     }
     file.finish()

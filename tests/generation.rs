@@ -280,11 +280,12 @@ fn the_euroc_rows_made_during_generation_are_those_read_back_from_the_files() {
             );
         }
         let written = file(&out, "euroc/imu0/data.csv");
-        let reference = euroc_reference(&out, 9.81).unwrap();
+        // The scenario's gravity is the default, 9.80665 m/s^2.
+        let reference = euroc_reference(&out, 9.80665).unwrap();
         assert!(reference.len() > 10 << 20);
         assert!(written == reference, "{threads} threads");
         // Power: the reference under another gravity differs, so the comparison can fail.
-        assert!(euroc_reference(&out, 9.80665).unwrap() != written);
+        assert!(euroc_reference(&out, 9.81).unwrap() != written);
         match &first {
             None => first = Some(written),
             Some(f) => assert!(*f == written, "{threads} threads"),

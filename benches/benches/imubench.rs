@@ -197,6 +197,24 @@ fn euroc_writing_large(c: &mut Criterion) {
         b.iter(|| imubench::dataset::euroc::write(&dir, 9.81).unwrap())
     });
     g.finish();
+    // During generation (issue 17): the EuRoC rows made from the simulated batches. The
+    // export's own cost is `with_euroc` minus `plain`.
+    let mut with_euroc = loaded.clone();
+    with_euroc.scenario.euroc = true;
+    let mut g = c.benchmark_group("generate_2x200k_rows");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(200_000));
+    for (name, l) in [("plain", &loaded), ("with_euroc", &with_euroc)] {
+        let out = tmp.path().join(name);
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let _ = std::fs::remove_dir_all(&out);
+                std::fs::create_dir(&out).unwrap();
+                imubench::pipeline::write_into(l, &out).unwrap()
+            })
+        });
+    }
+    g.finish();
 }
 
 /// Issue 17: `--compress zstd` against plain CSV, writing and reading back 200 000 rows

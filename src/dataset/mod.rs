@@ -97,6 +97,42 @@ impl Sink {
     }
 }
 
+/// A batch of rows formatted into text buffers, not yet written: how many buffers and rows.
+#[derive(Debug, Clone, Copy)]
+pub struct FormattedBatch {
+    /// Buffers of text, in order (`parts[..parts]`).
+    pub parts: usize,
+    /// Rows they hold.
+    pub rows: usize,
+}
+
+impl FormattedBatch {
+    /// Formats `rows` in parts of `FORMAT_PART_ROWS` (4096) in parallel (rayon) into `parts`
+    /// (grown as needed, reused from batch to batch); written in order they are the bytes
+    /// of formatting the rows one after the other.
+    pub fn format(rows: &[Row], parts: &mut Vec<Vec<u8>>) -> FormattedBatch {
+        use rayon::prelude::*;
+        let n_parts = rows.len().div_ceil(FORMAT_PART_ROWS);
+        if parts.len() < n_parts {
+            parts.resize_with(n_parts, Vec::new);
+        }
+        rows.par_chunks(FORMAT_PART_ROWS)
+            .zip(parts[..n_parts].par_iter_mut())
+            .for_each(|(chunk, text)| {
+                text.clear();
+                ROW_WRITER.with_borrow_mut(|w| {
+                    for row in chunk {
+                        w.push(text, row);
+                    }
+                });
+            });
+        FormattedBatch {
+            parts: n_parts,
+            rows: rows.len(),
+        }
+    }
+}
+
 /// Writes one sensor's CSV file from the rows it is handed, in order: the header first,
 /// then one line per row of each [`SensorFileWriter::push_batch`].
 pub struct SensorFileWriter {
@@ -153,25 +189,24 @@ impl SensorFileWriter {
     /// Appends a batch of rows: formatted in parts in parallel (rayon), written in order,
     /// so the bytes are those of formatting the rows one after the other.
     pub fn push_batch(&mut self, rows: &[Row]) -> Result<(), DestinationError> {
-        use rayon::prelude::*;
-        let n_parts = rows.len().div_ceil(FORMAT_PART_ROWS);
-        if self.parts.len() < n_parts {
-            self.parts.resize_with(n_parts, Vec::new);
-        }
-        rows.par_chunks(FORMAT_PART_ROWS)
-            .zip(self.parts[..n_parts].par_iter_mut())
-            .for_each(|(chunk, text)| {
-                text.clear();
-                ROW_WRITER.with_borrow_mut(|w| {
-                    for row in chunk {
-                        w.push(text, row);
-                    }
-                });
-            });
-        for text in &self.parts[..n_parts] {
+        let mut parts = std::mem::take(&mut self.parts);
+        let batch = FormattedBatch::format(rows, &mut parts);
+        let written = self.write_formatted(&parts, batch);
+        self.parts = parts;
+        written
+    }
+
+    /// Writes a batch formatted by [`FormattedBatch::format`] into `parts` (the
+    /// formatting of the next batch can run meanwhile, into other buffers).
+    pub fn write_formatted(
+        &mut self,
+        parts: &[Vec<u8>],
+        batch: FormattedBatch,
+    ) -> Result<(), DestinationError> {
+        for text in &parts[..batch.parts] {
             self.sink.write_all(text).map_err(write_err(&self.path))?;
         }
-        self.rows += rows.len() as u64;
+        self.rows += batch.rows as u64;
         Ok(())
     }
 

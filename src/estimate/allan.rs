@@ -106,10 +106,17 @@ pub fn chi2_quantile(p: f64, k: f64) -> f64 {
     let (mut lo, mut hi) = (-700.0f64, 700.0f64);
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
+        let before = (lo, hi);
         if cdf(mid.exp()) < p {
             lo = mid
         } else {
             hi = mid
+        }
+        // A halving is a function of the bracket alone: once it leaves the bracket as it
+        // was (its ends adjacent or equal), every later one does too, so stopping gives the
+        // bits of all 200.
+        if (lo.to_bits(), hi.to_bits()) == (before.0.to_bits(), before.1.to_bits()) {
+            break;
         }
     }
     (0.5 * (lo + hi)).exp()
@@ -518,6 +525,42 @@ mod tests {
 
     /// Chi-square quantiles against published tables (NIST/SEMATECH e-Handbook 1.3.6.7.4,
     /// 2 ln 2 for the median at k = 2), and finite, ordered bounds at edf 1.
+    #[test]
+    fn chi2_quantile_stopping_at_the_fixed_point_gives_the_bits_of_200_halvings() {
+        let all_200 = |p: f64, k: f64| {
+            let (mut lo, mut hi) = (-700.0f64, 700.0f64);
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if gamma_p(0.5 * k, 0.5 * mid.exp()) < p {
+                    lo = mid
+                } else {
+                    hi = mid
+                }
+            }
+            (0.5 * (lo + hi)).exp()
+        };
+        for p in [
+            1e-300,
+            1e-12,
+            0.005,
+            0.025,
+            0.3,
+            0.5,
+            0.975,
+            0.995,
+            1.0 - 1e-12,
+            1.0,
+        ] {
+            for k in [1e-3, 0.5, 1.0, 1.7, 10.0, 99.5, 6477.75, 1e6] {
+                assert_eq!(
+                    chi2_quantile(p, k).to_bits(),
+                    all_200(p, k).to_bits(),
+                    "{p} {k}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn chi2_quantile_matches_tables() {
         let cases = [

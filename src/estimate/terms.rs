@@ -140,17 +140,37 @@ pub fn jitter(stamps: &StampStats, rate_hz: f64) -> Option<JitterEstimate> {
     if stamps.count == 0 {
         return None;
     }
-    let mut grid = StampStats::default();
-    for k in 0..stamps.count + 2 {
-        grid.push(crate::time::sample_time_ns(k, rate_hz));
-    }
+    let (grid_mean_ns, grid_m2_ns2) = nominal_grid_stats(stamps.count, rate_hz);
     let n = stamps.count as f64;
-    let excess = (stamps.m2_ns2 - grid.m2_ns2) / n;
+    let excess = (stamps.m2_ns2 - grid_m2_ns2) / n;
     Some(JitterEstimate {
         samples: stamps.count,
         rms_ns: (excess / 2.0).max(0.0).sqrt(),
-        mean_ns: stamps.mean_ns - grid.mean_ns,
+        mean_ns: stamps.mean_ns - grid_mean_ns,
     })
+}
+
+/// `(mean_ns, m2_ns2)` of [`StampStats`] over the nominal grid's first `count + 2` stamps.
+/// When the period `1e9 / rate_hz` is a whole number of ns P (an integer rate dividing
+/// 1e9) and every `k 1e9` is exact in f64, each stamp is `k P` exactly (an exact quotient
+/// is what the division returns), so every difference is P and Welford's sums are
+/// `(P, 0.0)` to the bit: no pass over the grid. Any other rate runs the pass.
+fn nominal_grid_stats(count: u64, rate_hz: f64) -> (f64, f64) {
+    let whole_period = rate_hz >= 1.0
+        && rate_hz <= 1e9
+        && rate_hz.fract() == 0.0
+        && 1_000_000_000 % (rate_hz as u64) == 0;
+    let exact = (count + 2)
+        .checked_mul(1_000_000_000)
+        .is_some_and(|t| t <= 1 << 53);
+    if count > 0 && whole_period && exact {
+        return ((1_000_000_000 / rate_hz as u64) as f64, 0.0);
+    }
+    let mut grid = StampStats::default();
+    for k in 0..count + 2 {
+        grid.push(crate::time::sample_time_ns(k, rate_hz));
+    }
+    (grid.mean_ns, grid.m2_ns2)
 }
 
 /// The lag-1 autocorrelation of a static stretch, blockwise about each block's mean;
@@ -652,6 +672,34 @@ pub fn temperature_estimate(fit: &TemperatureFit, delta_k: &[f64]) -> Temperatur
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_whole_period_grid_gives_the_bits_of_the_pass_over_the_grid() {
+        for rate in [
+            1.0,
+            100.0,
+            200.0,
+            1000.0,
+            1e9,
+            56.0,
+            333.0,
+            1000.0 / 7.0,
+            0.5,
+        ] {
+            for count in [1u64, 2, 3, 1000, 123_457] {
+                let mut grid = StampStats::default();
+                for k in 0..count + 2 {
+                    grid.push(crate::time::sample_time_ns(k, rate));
+                }
+                let (mean, m2) = nominal_grid_stats(count, rate);
+                assert_eq!(
+                    (mean.to_bits(), m2.to_bits()),
+                    (grid.mean_ns.to_bits(), grid.m2_ns2.to_bits()),
+                    "{rate} Hz, {count}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn jitter_of_the_nominal_grid_is_exactly_zero_and_of_alternating_offsets_is_their_size() {

@@ -83,7 +83,17 @@ fn normal_cdf(x: f64) -> f64 {
 fn bisect(f: impl Fn(f64) -> f64, target: f64, mut lo: f64, mut hi: f64) -> f64 {
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
-        if f(mid) < target { lo = mid } else { hi = mid }
+        let before = (lo, hi);
+        if f(mid) < target {
+            lo = mid
+        } else {
+            hi = mid
+        }
+        // A fixed point of the halving (see `estimate::allan::chi2_quantile`): the
+        // remaining halvings would not move the bracket.
+        if (lo.to_bits(), hi.to_bits()) == (before.0.to_bits(), before.1.to_bits()) {
+            break;
+        }
     }
     0.5 * (lo + hi)
 }
@@ -1143,4 +1153,58 @@ fn long_stretch_checks(
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The bisection as first written, all 200 halvings.
+    fn all_200(f: impl Fn(f64) -> f64, target: f64, mut lo: f64, mut hi: f64) -> f64 {
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if f(mid) < target { lo = mid } else { hi = mid }
+        }
+        0.5 * (lo + hi)
+    }
+
+    #[test]
+    fn stopping_the_bisection_at_its_fixed_point_gives_the_bits_of_200_halvings() {
+        let two_sided = |z: f64| 2.0 * normal_cdf(z) - 1.0;
+        let chi2_3 = |x: f64| {
+            libm::erf((x / 2.0).sqrt()) - (2.0 * x / std::f64::consts::PI).sqrt() * (-x / 2.0).exp()
+        };
+        for p in [
+            0.0,
+            1e-300,
+            1e-9,
+            0.01,
+            0.5,
+            0.9,
+            0.99,
+            0.999_999,
+            1.0 - 1e-15,
+            1.0,
+            2.0,
+        ] {
+            assert_eq!(
+                z_two_sided(p).to_bits(),
+                all_200(two_sided, p, 0.0, 40.0).to_bits(),
+                "{p}"
+            );
+            assert_eq!(
+                chi2_3_quantile(p).to_bits(),
+                all_200(chi2_3, p, 0.0, 1e4).to_bits(),
+                "{p}"
+            );
+        }
+        // A bracket about zero, whose halvings reach the subnormals: still the same bits.
+        for target in [-1e-310, 0.0, 1e-310, 0.25] {
+            let f = |x: f64| x;
+            assert_eq!(
+                bisect(f, target, -1.0, 1.0).to_bits(),
+                all_200(f, target, -1.0, 1.0).to_bits()
+            );
+        }
+    }
 }
