@@ -376,14 +376,29 @@ pub fn read_dataset_staged(dir: &Path) -> Result<Dataset, DatasetError> {
     check_dir(dir)?;
     let (manifest, scenario) = read_manifest(dir)?;
     let mpath = dir.join("manifest.json");
+    // The sensors' files are read side by side (each reader's in-order checks overlap the
+    // other's parsing); each result depends on its file alone, and the first file's error
+    // in the manifest's order is the one reported, as when they were read in turn.
+    let files: Vec<(SensorKind, std::path::PathBuf)> = manifest
+        .files
+        .iter()
+        .map(|(&kind, name)| (kind, dir.join(name)))
+        .collect();
+    use rayon::prelude::*;
+    let read: Vec<Result<SensorData, DatasetError>> = files
+        .par_iter()
+        .map(|(kind, path)| {
+            // Ten minutes of one steady segment make an Allan record (where the rate is known).
+            let keep =
+                rate_hz(&manifest, &scenario, *kind).map(|r| (ALLAN_MIN_S * r).ceil() as u64);
+            let file = open_sensor_file(path)?;
+            let reader = std::io::BufReader::with_capacity(1 << 20, file);
+            read_sensor_keeping(reader, path, *kind, keep)
+        })
+        .collect();
     let mut sensors = Vec::new();
-    for (&kind, name) in &manifest.files {
-        // Ten minutes of one steady segment make an Allan record (where the rate is known).
-        let keep = rate_hz(&manifest, &scenario, kind).map(|r| (ALLAN_MIN_S * r).ceil() as u64);
-        let path = dir.join(name);
-        let file = open_sensor_file(&path)?;
-        let reader = std::io::BufReader::with_capacity(1 << 20, file);
-        sensors.push(read_sensor_keeping(reader, &path, kind, keep)?);
+    for r in read {
+        sensors.push(r?);
     }
     if let Some(truth) = &manifest.truth {
         check_truth_columns(&mpath, &sensors)?;
