@@ -585,8 +585,9 @@ impl EurocWriter {
                             let scale = scales[column];
                             let slot = &mut cache[(count as usize) % CACHE_SLOTS][column];
                             if slot.key != v.to_bits() || slot.scale != scale.to_bits() {
-                                // `rate * DEG` and `-gravity * x`, as `pairs` computes them.
-                                let si = if column < 3 { v * scale } else { scale * v };
+                                // `rate * DEG` and `-gravity * x` as `pairs` computes
+                                // them (an IEEE product does not depend on the order).
+                                let si = v * scale;
                                 let text = ryu.format(si).as_bytes();
                                 *slot = BitsSlot {
                                     key: v.to_bits(),

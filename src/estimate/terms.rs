@@ -156,8 +156,7 @@ pub fn jitter(stamps: &StampStats, rate_hz: f64) -> Option<JitterEstimate> {
 /// is what the division returns), so every difference is P and Welford's sums are
 /// `(P, 0.0)` to the bit: no pass over the grid. Any other rate runs the pass.
 fn nominal_grid_stats(count: u64, rate_hz: f64) -> (f64, f64) {
-    let whole_period = rate_hz >= 1.0
-        && rate_hz <= 1e9
+    let whole_period = (1.0..=1e9).contains(&rate_hz)
         && rate_hz.fract() == 0.0
         && 1_000_000_000 % (rate_hz as u64) == 0;
     let exact = (count + 2)
