@@ -261,7 +261,6 @@ fn sweep_unit(c: &mut Criterion) {
         metrics: vec![],
         shard: None,
         confidence: 0.99,
-        seed: None,
     };
     let plan = imubench::sweep::Plan::new(&text, Path::new(&path), &req).unwrap();
     let mut g = c.benchmark_group("sweep");
