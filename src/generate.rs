@@ -85,7 +85,28 @@ pub struct SensorRun<'a> {
 impl<'a> SensorRun<'a> {
     /// The simulation of sensor `kind` of `scenario`, before its first row.
     pub fn new(scenario: &'a Scenario, kind: SensorKind, truth_params: &SensorTruth) -> Self {
-        let model = SensorModel::new(kind, truth_params);
+        SensorRun::with_model(scenario, kind, truth_params, SensorModel::new(kind, truth_params))
+    }
+
+    /// The simulation of the reference's sensor `kind` with its effective truth
+    /// ([`crate::sensor::reference::ReferencePose::effective_truth`]), drawing from the
+    /// reference's own streams ([`crate::sensor::reference::source`]).
+    pub fn new_reference(
+        scenario: &'a Scenario,
+        kind: SensorKind,
+        effective_truth: &SensorTruth,
+    ) -> Self {
+        let source = crate::sensor::reference::source(kind);
+        let model = SensorModel::with_source(kind, effective_truth, source);
+        SensorRun::with_model(scenario, kind, effective_truth, model)
+    }
+
+    fn with_model(
+        scenario: &'a Scenario,
+        kind: SensorKind,
+        truth_params: &SensorTruth,
+        model: SensorModel,
+    ) -> Self {
         let drift = DriftState::initial(
             &model.drift,
             &mut rng::stream(scenario.seed, model.source, Term::BiasInstabilityInit, 0),

@@ -51,10 +51,12 @@ pub const BATCH_ROWS: usize = 1 << 16;
 /// parallel and written, with `rayon::join`, so that a thread done with its side steals
 /// formatting work. The file's bytes are those of formatting every row in order, whatever
 /// the thread count (one thread runs the two sides one after the other).
+#[allow(clippy::too_many_arguments)]
 fn write_sensor(
     loaded: &Loaded,
     kind: SensorKind,
     truth: &SensorTruth,
+    reference: bool,
     path: &Path,
     compression: Compression,
     done: &AtomicU64,
@@ -62,7 +64,11 @@ fn write_sensor(
 ) -> Result<u64, DestinationError> {
     let zstd_workers = rayon::current_num_threads() as u32;
     let mut file = SensorFileWriter::create(path, compression, zstd_workers)?;
-    let mut run = generate::SensorRun::new(&loaded.scenario, kind, truth);
+    let mut run = if reference {
+        generate::SensorRun::new_reference(&loaded.scenario, kind, truth)
+    } else {
+        generate::SensorRun::new(&loaded.scenario, kind, truth)
+    };
     let mut current = Vec::with_capacity(BATCH_ROWS);
     let mut next = Vec::with_capacity(BATCH_ROWS);
     run.fill(&mut current, BATCH_ROWS);
@@ -104,24 +110,45 @@ pub fn write_into_with_exports(
     for (kind, name) in manifest.files.iter_mut() {
         *name = exports.compression.file_name(*kind);
     }
-    let counts: Vec<Result<(SensorKind, u64), DestinationError>> = truths
+    // (sensor, of the reference?, truth simulated with, file name): the device's sensors,
+    // then the reference's with their pose folded into the truth.
+    let mut jobs: Vec<(SensorKind, bool, SensorTruth, String)> = truths
+        .iter()
+        .map(|(k, t)| (*k, false, t.clone(), exports.compression.file_name(*k)))
+        .collect();
+    if let Some(r) = manifest.reference.as_mut() {
+        for (kind, name) in r.files.iter_mut() {
+            *name = compressed_name(exports.compression, name);
+            if let (Some(t), Some(pose)) = (r.truth.as_ref().and_then(|t| t.get(kind)), r.pose) {
+                jobs.push((*kind, true, pose.effective_truth(t), name.clone()));
+            }
+        }
+    }
+    let counts: Vec<Result<(SensorKind, bool, u64), DestinationError>> = jobs
         .par_iter()
-        .map(|(kind, truth)| {
+        .map(|(kind, reference, truth, name)| {
             let n = write_sensor(
                 loaded,
                 *kind,
                 truth,
-                &dir.join(exports.compression.file_name(*kind)),
+                *reference,
+                &dir.join(name),
                 exports.compression,
                 &done,
                 progress,
             )?;
-            Ok((*kind, n))
+            Ok((*kind, *reference, n))
         })
         .collect();
     let mut rows = BTreeMap::new();
     for c in counts {
-        let (kind, n) = c?;
+        let (kind, reference, n) = c?;
+        if reference {
+            if let Some(r) = manifest.reference.as_mut() {
+                r.samples.insert(kind, n);
+            }
+            continue;
+        }
         manifest.samples.insert(kind, n);
         rows.insert(kind, (n, scn.arm.segments.len()));
     }
@@ -145,7 +172,7 @@ pub fn simulate_in_memory(loaded: &Loaded) -> read::Dataset {
     let (mut manifest, truths) = manifest_of(loaded);
     let mut sensors = Vec::new();
     let mut series = Vec::new();
-    let keep_series = scn.arm.hand_held.is_some();
+    let keep_series = scn.arm.hand_held.is_some() || manifest.reference.is_some();
     for (kind, truth) in &truths {
         let mut samples = crate::dataset::series::Series::new(*kind);
         // The same long record the reader keeps (Allan deviation, dead reckoning).
@@ -166,12 +193,44 @@ pub fn simulate_in_memory(loaded: &Loaded) -> read::Dataset {
             series.push(samples);
         }
     }
+    let reference = manifest.reference.as_mut().map(|r| {
+        let mut data = read::ReferenceData::default();
+        let (Some(truth), Some(pose)) = (r.truth.clone(), r.pose) else {
+            return data;
+        };
+        for (kind, own) in &truth {
+            let effective = pose.effective_truth(own);
+            let mut samples = crate::dataset::series::Series::new(*kind);
+            let mut acc = read::SegmentAccumulator::keeping_longest(u64::MAX);
+            let mut run = generate::SensorRun::new_reference(scn, *kind, &effective);
+            run.run::<std::convert::Infallible>(u64::MAX, |row| {
+                acc.push_row(row);
+                samples.push(row.t_ns, row.meas);
+                Ok(())
+            })
+            .unwrap_or_else(|never| match never {});
+            r.samples.insert(*kind, run.rows());
+            data.sensors.push(acc.finish(*kind));
+            data.series.push(samples);
+        }
+        data
+    });
     read::Dataset {
         dir: std::path::PathBuf::new(),
         manifest,
         scenario: scn.clone(),
         sensors,
         series,
+        reference,
+    }
+}
+
+/// `name` stored as `compression` stores a sensor file (`ref_accel.csv` ->
+/// `ref_accel.csv.zst`).
+fn compressed_name(compression: Compression, name: &str) -> String {
+    match compression {
+        Compression::None => name.to_string(),
+        Compression::Zstd => format!("{name}.zst"),
     }
 }
 

@@ -24,6 +24,10 @@ pub enum Source {
     Accelerometer = 1,
     /// The gyroscope.
     Gyroscope = 2,
+    /// The reference accelerometer (`[reference.accelerometer]`).
+    ReferenceAccelerometer = 3,
+    /// The reference gyroscope (`[reference.gyroscope]`).
+    ReferenceGyroscope = 4,
 }
 
 /// Which error term (or arm imperfection) a stream feeds.

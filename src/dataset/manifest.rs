@@ -39,6 +39,27 @@ pub struct Manifest {
     /// sign convention, columns, time base, rate); absent otherwise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub import: Option<super::import::ImportRecord>,
+    /// The reference IMU's files, rows, truth and pose (`[reference]`); absent without one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference: Option<ReferenceManifest>,
+}
+
+/// `manifest.json`'s `reference`: the second IMU rigidly attached to the device.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReferenceManifest {
+    /// Sensor -> file name (`ref_accel.csv`, `ref_gyro.csv`).
+    pub files: BTreeMap<SensorKind, String>,
+    /// Sensor -> number of rows in its file.
+    #[serde(default)]
+    pub samples: BTreeMap<SensorKind, u64>,
+    /// Sensor -> the reference's own injected parameters, in its own frame R; absent for
+    /// a recording.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub truth: Option<BTreeMap<SensorKind, SensorTruth>>,
+    /// Its rigid pose relative to the device; absent for a recording.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pose: Option<crate::sensor::reference::ReferencePose>,
 }
 
 impl Manifest {

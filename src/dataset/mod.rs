@@ -48,6 +48,22 @@ pub fn manifest_of(loaded: &Loaded) -> (Manifest, BTreeMap<SensorKind, SensorTru
         samples: BTreeMap::new(),
         truth: Some(truths.clone()),
         import: None,
+        reference: scn.reference.as_ref().map(|r| manifest::ReferenceManifest {
+            files: r
+                .sensors()
+                .map(|s| (s.kind, crate::sensor::reference::file_name(s.kind)))
+                .collect(),
+            samples: BTreeMap::new(),
+            truth: Some(
+                r.sensors()
+                    .map(|s| {
+                        let source = crate::sensor::reference::source(s.kind);
+                        (s.kind, SensorTruth::resolve_from(s, scn.seed, source))
+                    })
+                    .collect(),
+            ),
+            pose: Some(crate::sensor::reference::ReferencePose::of(r)),
+        }),
     };
     (manifest, truths)
 }

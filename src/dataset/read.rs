@@ -281,8 +281,28 @@ pub struct Dataset {
     /// The sensors present, accelerometer first.
     pub sensors: Vec<SensorData>,
     /// Every sample of each sensor, accelerometer first, where the protocol needs them
-    /// (the hand-held protocols, for `estimate::hand`); empty otherwise.
+    /// (the hand-held protocols, for `estimate::hand`, and a dataset with a reference);
+    /// empty otherwise.
     pub series: Vec<super::series::Series>,
+    /// The reference IMU's files, if the manifest has a `reference`.
+    pub reference: Option<ReferenceData>,
+}
+
+/// A reference IMU's files read back: per-segment statistics and every sample, each
+/// accelerometer first.
+#[derive(Debug, Clone, Default)]
+pub struct ReferenceData {
+    /// The reference's sensors.
+    pub sensors: Vec<SensorData>,
+    /// Every sample of each reference sensor.
+    pub series: Vec<super::series::Series>,
+}
+
+impl ReferenceData {
+    /// The series of reference sensor `kind`, if present.
+    pub fn series(&self, kind: SensorKind) -> Option<&super::series::Series> {
+        self.series.iter().find(|s| s.kind == Some(kind))
+    }
 }
 
 impl Dataset {
@@ -411,20 +431,81 @@ pub fn read_dataset_staged(dir: &Path) -> Result<Dataset, DatasetError> {
             assume_at_rest(s);
         }
     }
-    // The hand-held calibrations work on the samples, not on segment statistics.
+    // The hand-held calibrations and the reference's estimators work on the samples, not
+    // on segment statistics.
     let mut series = Vec::new();
-    if scenario.arm.hand_held.is_some() {
+    if scenario.arm.hand_held.is_some() || manifest.reference.is_some() {
         for (&kind, name) in &manifest.files {
             series.push(super::series::read_series(&dir.join(name), kind)?);
         }
     }
+    let reference = read_reference(dir, &manifest)?;
     Ok(Dataset {
         dir: dir.to_path_buf(),
         manifest,
         scenario,
         sensors,
         series,
+        reference,
     })
+}
+
+/// The reference IMU's files named by the manifest's `reference`, checked as the device's
+/// are (names inside the dataset, truth and pose in range).
+fn read_reference(dir: &Path, manifest: &Manifest) -> Result<Option<ReferenceData>, DatasetError> {
+    let Some(r) = &manifest.reference else {
+        return Ok(None);
+    };
+    let mpath = dir.join("manifest.json");
+    if r.files.is_empty() {
+        return Err(err(&mpath, None, "reference.files names no sensor file"));
+    }
+    let mut data = ReferenceData::default();
+    for (&kind, name) in &r.files {
+        if name.contains('/') || name.contains("..") || manifest.files.values().any(|n| n == name) {
+            return Err(err(
+                &mpath,
+                None,
+                format!(
+                    "reference.files.{}: {name:?} must be a file name inside the dataset, not the device's",
+                    kind.key()
+                ),
+            ));
+        }
+        let path = dir.join(name);
+        let file = open_sensor_file(&path)?;
+        let reader = std::io::BufReader::with_capacity(1 << 20, file);
+        data.sensors.push(read_sensor_keeping(reader, &path, kind, None)?);
+        data.series.push(super::series::read_series(&path, kind)?);
+    }
+    if let Some(truth) = &r.truth {
+        for (kind, t) in truth {
+            t.check(*kind).map_err(|e| {
+                err(
+                    &mpath,
+                    None,
+                    format!("reference.truth.{}.{}: {}", kind.key(), e.field, e.message),
+                )
+            })?;
+            if !r.files.contains_key(kind) {
+                return Err(err(
+                    &mpath,
+                    None,
+                    format!("reference.truth.{}: no file for this sensor in `reference.files`", kind.key()),
+                ));
+            }
+        }
+    }
+    if let Some(pose) = &r.pose {
+        pose.check().map_err(|e| {
+            err(
+                &mpath,
+                None,
+                format!("reference.pose.{}: {}", e.field, e.message),
+            )
+        })?;
+    }
+    Ok(Some(data))
 }
 
 /// The reference a recording's segments without `true_*` are benchmarked against: the

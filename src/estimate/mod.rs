@@ -25,6 +25,7 @@
 //! | [`xcorr::subsample_lag`] | beyond the thesis | the lag between two sampled signals from their cross-correlation, to a fraction of a sample (for two streams' offset) |
 //! | [`statics::detect`] | beyond the thesis | static and moving intervals of a record (Tedaldi et al., 2014), thresholds from its own noise floor |
 //! | [`hand::ferraris`], [`hand::multi_position`] | beyond the thesis | calibration without known poses: six faces and three turns (Ferraris et al., 1995); unknown orientations (Tedaldi et al., 2014) |
+//! | [`reference::benchmark`] | Ch. 4 (future work) | the device against a reference IMU: the streams' offset (rate magnitudes' cross-correlation), the rotation between them (Horn on static means and on rates), bias per pose, its RMS, noise, orientation error |
 //! | [`dead_reckoning::dead_reckoning`] | beyond the thesis | gyroscope-only attitude integrated with quaternions over a static stretch: error angle, heading and tilt drift |
 //!
 //! Where the printed thesis has slips, the SPEC's corrections are used:
@@ -45,6 +46,7 @@ pub mod calibration;
 pub mod dead_reckoning;
 pub mod hand;
 pub mod horn;
+pub mod reference;
 pub mod statics;
 pub mod stats;
 pub mod terms;

@@ -26,6 +26,9 @@ pub struct RawScenario {
     /// `[output]`: what to write besides the dataset.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub output: Option<RawOutput>,
+    /// `[reference]`: a second, reference IMU rigidly attached to the device (issue 21).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference: Option<RawReference>,
     /// `[sweep]`: the what-if sweep `imubench sweep` runs on this scenario. Type-checked
     /// with the rest of the file, ignored by `generate`, `run` and `validate`, and never
     /// written to a manifest (it does not change what a dataset holds).
@@ -551,6 +554,31 @@ raw_sensor! {
         /// Latitude of the lab: the gyroscope sees the Earth's rotation there, degrees (physics).
         earth_latitude_deg: f64,
     }
+}
+
+/// `[reference]`: a reference IMU rigidly attached to the device under test, its sensors
+/// taking the same keys as `[accelerometer]` and `[gyroscope]`, and its pose relative to
+/// the device (see `docs/reference.md`).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawReference {
+    /// `[reference.accelerometer]`, if simulated.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub accelerometer: Option<RawAccelerometer>,
+    /// `[reference.gyroscope]`, if simulated.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gyroscope: Option<RawGyroscope>,
+    /// Rotation `R_RA` taking device-frame (A) vectors into the reference's frame R, as a
+    /// rotation vector, degrees (the convention of `misalignment_deg`; default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotation_deg: Option<RawAxes>,
+    /// Position of the reference relative to the device's origin, in A, metres (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lever_arm_m: Option<RawAxes>,
+    /// The reference's sample stamped `t` measures the motion of the device's instant
+    /// `t + time_offset_ns`, nanoseconds (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_offset_ns: Option<f64>,
 }
 
 /// `[output]`.

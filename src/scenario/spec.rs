@@ -420,6 +420,40 @@ pub struct Scenario {
     pub temperature: Option<TemperatureSpec>,
     /// Every error term and arm imperfection switched off (`--ideal`).
     pub ideal: bool,
+    /// The reference IMU rigidly attached to the device, if any (`[reference]`).
+    pub reference: Option<ReferenceSpec>,
+}
+
+/// `[reference]` validated: the reference IMU's sensors and its pose relative to the
+/// device (A). Its sensors' specs are in the reference's own frame R.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferenceSpec {
+    /// The reference accelerometer, if simulated.
+    pub accelerometer: Option<SensorSpec>,
+    /// The reference gyroscope, if simulated.
+    pub gyroscope: Option<SensorSpec>,
+    /// `R_RA` (A -> R) as a rotation vector, radians.
+    pub rotation_rotvec_rad: [f64; 3],
+    /// The reference's position relative to A's origin, in A, metres.
+    pub lever_arm_m: [f64; 3],
+    /// The reference's sample stamped `t` measures the motion at device time `t +
+    /// time_offset_ns`.
+    pub time_offset_ns: i64,
+}
+
+impl ReferenceSpec {
+    /// The spec of one reference sensor kind, if simulated.
+    pub fn sensor(&self, kind: SensorKind) -> Option<&SensorSpec> {
+        match kind {
+            SensorKind::Accelerometer => self.accelerometer.as_ref(),
+            SensorKind::Gyroscope => self.gyroscope.as_ref(),
+        }
+    }
+
+    /// The simulated reference sensors, accelerometer first.
+    pub fn sensors(&self) -> impl Iterator<Item = &SensorSpec> {
+        self.accelerometer.iter().chain(self.gyroscope.iter())
+    }
 }
 
 impl Scenario {
@@ -441,6 +475,7 @@ impl Scenario {
     /// a count too large for u64 reads as `u64::MAX`, over every cap, never as a small one.
     pub fn total_samples(&self) -> u64 {
         self.sensors()
+            .chain(self.reference.iter().flat_map(|r| r.sensors()))
             .map(|s| self.sensor_samples(s))
             .fold(0, u64::saturating_add)
     }
@@ -481,6 +516,11 @@ impl Scenario {
         let mut s = self.clone();
         s.accelerometer = s.accelerometer.map(|a| a.ideal());
         s.gyroscope = s.gyroscope.map(|g| g.ideal());
+        // The reference's own error terms go; its pose to the device is geometry and stays.
+        if let Some(r) = &mut s.reference {
+            r.accelerometer = r.accelerometer.as_ref().map(|a| a.ideal());
+            r.gyroscope = r.gyroscope.as_ref().map(|g| g.ideal());
+        }
         s.arm.repeatability_rad = 0.0;
         s.arm.settling = None;
         s.arm.tremor = None;

@@ -892,8 +892,15 @@ fn validate_sensor(c: SensorParts<'_>) -> Result<SensorSpec> {
 }
 
 fn validate_accelerometer(a: &mut RawAccelerometer) -> Result<SensorSpec> {
-    let mut spec = validate_sensor(a.parts())?;
-    spec.physics.lever_arm_m = axes("accelerometer.lever_arm_mm", &a.lever_arm_mm, |k, v| {
+    validate_accelerometer_at("accelerometer", a)
+}
+
+/// `prefix` is the table's path: `accelerometer` or `reference.accelerometer`.
+fn validate_accelerometer_at(prefix: &'static str, a: &mut RawAccelerometer) -> Result<SensorSpec> {
+    let mut parts = a.parts();
+    parts.prefix = prefix;
+    let mut spec = validate_sensor(parts)?;
+    spec.physics.lever_arm_m = axes(&format!("{prefix}.lever_arm_mm"), &a.lever_arm_mm, |k, v| {
         within(k, v, -5000.0, 5000.0)
     })?
     .map(|v| v * 1e-3);
@@ -901,13 +908,24 @@ fn validate_accelerometer(a: &mut RawAccelerometer) -> Result<SensorSpec> {
 }
 
 fn validate_gyroscope(g: &mut RawGyroscope) -> Result<SensorSpec> {
-    let mut spec = validate_sensor(g.parts())?;
+    validate_gyroscope_at("gyroscope", g)
+}
+
+/// `prefix` is the table's path: `gyroscope` or `reference.gyroscope`.
+fn validate_gyroscope_at(prefix: &'static str, g: &mut RawGyroscope) -> Result<SensorSpec> {
+    let mut parts = g.parts();
+    parts.prefix = prefix;
+    let mut spec = validate_sensor(parts)?;
     if let Some(lat) = g.earth_latitude_deg {
-        spec.physics.earth_latitude_deg =
-            Some(within("gyroscope.earth_latitude_deg", lat, -90.0, 90.0)?);
+        spec.physics.earth_latitude_deg = Some(within(
+            &format!("{prefix}.earth_latitude_deg"),
+            lat,
+            -90.0,
+            90.0,
+        )?);
     }
     if let Some(rows) = &g.g_sensitivity_dps_per_g {
-        let key = "gyroscope.g_sensitivity_dps_per_g";
+        let key = &format!("{prefix}.g_sensitivity_dps_per_g");
         if rows.len() != 3 || rows.iter().any(|r| r.len() != 3) {
             return fail(
                 key,
@@ -989,6 +1007,11 @@ pub fn validate(raw: &mut RawScenario) -> Result<Scenario> {
         let Some(spec) = spec else { continue };
         temperature_coefficients(spec, key, temperature.as_ref())?;
     }
+    let reference = raw
+        .reference
+        .as_mut()
+        .map(|r| validate_reference(r, temperature.as_ref()))
+        .transpose()?;
     let euroc = raw.output.as_ref().and_then(|o| o.euroc).unwrap_or(false);
     Ok(Scenario {
         name,
@@ -1001,6 +1024,78 @@ pub fn validate(raw: &mut RawScenario) -> Result<Scenario> {
         euroc,
         temperature,
         ideal: false,
+        reference,
+    })
+}
+
+/// The largest |`reference.time_offset_ns`|: one second, the bound of a sensor's own
+/// `time_offset_ms` (the two add up in the reference's stream, so at most 2 s together).
+pub const MAX_REFERENCE_OFFSET_NS: f64 = 1e9;
+
+/// The largest |`reference.lever_arm_m`| per axis, metres: the bound of a sensor's own
+/// `lever_arm_mm` (5 m).
+pub const MAX_REFERENCE_LEVER_ARM_M: f64 = 5.0;
+
+/// `[reference]`: its sensors through the main sensors' validation (errors name
+/// `reference.accelerometer.<key>`), then its pose to the device.
+fn validate_reference(
+    r: &mut RawReference,
+    temperature: Option<&TemperatureSpec>,
+) -> Result<ReferenceSpec> {
+    let mut accelerometer = r
+        .accelerometer
+        .as_mut()
+        .map(|a| validate_accelerometer_at("reference.accelerometer", a))
+        .transpose()?;
+    let mut gyroscope = r
+        .gyroscope
+        .as_mut()
+        .map(|g| validate_gyroscope_at("reference.gyroscope", g))
+        .transpose()?;
+    if accelerometer.is_none() && gyroscope.is_none() {
+        return fail(
+            "reference",
+            "no reference sensor: give [reference.accelerometer], [reference.gyroscope] or both",
+        );
+    }
+    for (spec, key) in [
+        (
+            accelerometer.as_mut(),
+            "reference.accelerometer.temperature_bias_mg_per_k",
+        ),
+        (
+            gyroscope.as_mut(),
+            "reference.gyroscope.temperature_bias_dps_per_k",
+        ),
+    ] {
+        let Some(spec) = spec else { continue };
+        temperature_coefficients(spec, key, temperature)?;
+    }
+    let rot = axes("reference.rotation_deg", &r.rotation_deg, any_finite)?;
+    if (rot[0] * rot[0] + rot[1] * rot[1] + rot[2] * rot[2]).sqrt() > 180.0 {
+        return fail(
+            "reference.rotation_deg",
+            "is a rotation vector longer than 180 degrees",
+        );
+    }
+    let lever_arm_m = axes("reference.lever_arm_m", &r.lever_arm_m, |k, v| {
+        within(k, v, -MAX_REFERENCE_LEVER_ARM_M, MAX_REFERENCE_LEVER_ARM_M)
+    })?;
+    let offset = match r.time_offset_ns {
+        Some(ns) => within(
+            "reference.time_offset_ns",
+            ns,
+            -MAX_REFERENCE_OFFSET_NS,
+            MAX_REFERENCE_OFFSET_NS,
+        )?,
+        None => 0.0,
+    };
+    Ok(ReferenceSpec {
+        accelerometer,
+        gyroscope,
+        rotation_rotvec_rad: rot.map(f64::to_radians),
+        lever_arm_m,
+        time_offset_ns: offset.round() as i64,
     })
 }
 

@@ -14,6 +14,7 @@ pub mod adc;
 pub mod bias_field;
 pub mod drift;
 pub mod physics;
+pub mod reference;
 
 use crate::frames::{Arm, Rot, Sensor, quat_to_wxyz};
 use crate::rng::{self, Source, Term};
@@ -120,6 +121,12 @@ impl SensorTruth {
             SensorKind::Accelerometer => Source::Accelerometer,
             SensorKind::Gyroscope => Source::Gyroscope,
         };
+        SensorTruth::resolve_from(spec, seed, source)
+    }
+
+    /// [`SensorTruth::resolve`] drawing from the streams of `source` (a reference
+    /// sensor's own, [`Source::ReferenceAccelerometer`] and [`Source::ReferenceGyroscope`]).
+    pub fn resolve_from(spec: &SensorSpec, seed: u64, source: Source) -> SensorTruth {
         let bias_field = match &spec.bias_field {
             None => BiasFieldTruth {
                 degree: 0,
@@ -375,6 +382,14 @@ pub struct SensorModel {
 }
 
 impl SensorModel {
+    /// The chain of a resolved truth drawing from the streams of `source`.
+    pub fn with_source(kind: SensorKind, t: &SensorTruth, source: Source) -> SensorModel {
+        SensorModel {
+            source,
+            ..SensorModel::new(kind, t)
+        }
+    }
+
     /// Builds the chain from a resolved truth.
     pub fn new(kind: SensorKind, t: &SensorTruth) -> SensorModel {
         let q = t.r_sa();

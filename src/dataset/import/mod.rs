@@ -1072,6 +1072,7 @@ pub fn import(plan: &ImportPlan, dest: &Path, force: bool) -> Result<Imported, I
             trim_s: plan.trim_s,
             notes,
         }),
+        reference: None,
     };
     // The scenario as the reader will validate it (its defaults written back).
     let mut resolved = manifest.scenario.clone();

@@ -1,0 +1,382 @@
+//! The device benchmarked against a reference IMU rigidly attached to it, instead of
+//! against the commanded poses of an arm (the thesis' Chapter 4 future work, issue 21):
+//!
+//! 1. the time offset between the two streams: the lag of the reference's angular-rate
+//!    magnitude behind the device's, by cross-correlation to a fraction of a sample
+//!    ([`super::xcorr::subsample_lag`]; the magnitude does not depend on the unknown
+//!    rotation between the two);
+//! 2. the rotation between the two sensors' frames: Horn on the static holds' mean
+//!    specific forces (accelerometers) and on the paired rates during the motion
+//!    (gyroscopes, the reference shifted by the offset of step 1);
+//! 3. the thesis' benchmark per hold with the reference's reading, rotated into the
+//!    device's frame, as the truth: the bias per pose, its mean and RMS after mean removal
+//!    (Eq. 3.2, Tables 3.2 and 3.4), the angle between the two gravity directions per pose,
+//!    and the noise of the device-minus-reference difference within the holds (Eq. 3.1;
+//!    the difference cancels the hand's tremor, which both sensors see).
+//!
+//! Conventions: the estimated rotation `R_{R<-D}` takes the device sensor's vectors into
+//! the reference sensor's frame (reported as a rotation vector, degrees: with both
+//! sensors' own misalignments zero it is the scenario's `reference.rotation_deg`). The
+//! estimated offset is such that the reference's sample stamped `t` pairs with the
+//! device's instant `t + offset` (the scenario's `reference.time_offset_ns` convention).
+//! Holds are given as windows of device time, ns.
+
+use super::horn::horn;
+use super::xcorr::subsample_lag;
+use crate::dataset::series::Series;
+use crate::frames::quat_to_wxyz;
+use nalgebra::{UnitQuaternion, Vector3};
+use serde::Serialize;
+
+/// The time offset between the two streams.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TimeOffset {
+    /// The reference's sample stamped `t` measures the device's instant `t + offset_ns`.
+    pub offset_ns: f64,
+    /// The same in device samples.
+    pub offset_samples: f64,
+    /// The correlation at the integer peak.
+    pub peak_correlation: f64,
+}
+
+/// Which readings gave a rotation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RotationFrom {
+    /// The holds' mean specific forces (accelerometers).
+    StaticMeans,
+    /// The paired rates over the whole record (gyroscopes).
+    Rates,
+}
+
+/// One hold, device against reference.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PoseVsReference {
+    /// The hold's window, device time, ns.
+    pub window_ns: [i64; 2],
+    /// Device samples averaged.
+    pub device_count: usize,
+    /// Reference samples averaged.
+    pub reference_count: usize,
+    /// The device's mean reading, in its frame.
+    pub device_mean: [f64; 3],
+    /// The reference's mean reading, in its frame.
+    pub reference_mean: [f64; 3],
+    /// `device_mean - R^T reference_mean`: the device's bias at this pose against the
+    /// reference (Eq. 3.2 with the reference as the truth).
+    pub bias: [f64; 3],
+    /// The angle between `device_mean` and `R^T reference_mean`, degrees.
+    pub orientation_error_deg: f64,
+}
+
+/// One sensor of the device against the same sensor of the reference.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SensorVsReference {
+    /// What the rotation was estimated from.
+    pub rotation_from: RotationFrom,
+    /// `R_{R<-D}` as `[w, x, y, z]`.
+    pub rotation_wxyz: [f64; 4],
+    /// `R_{R<-D}` as a rotation vector, degrees.
+    pub rotation_deg: [f64; 3],
+    /// Readings paired in the rotation's Horn solve.
+    pub pairs: usize,
+    /// Per hold.
+    pub poses: Vec<PoseVsReference>,
+    /// Mean over the holds of the bias per pose.
+    pub bias_mean: [f64; 3],
+    /// RMS over the holds of the bias per pose after its mean is removed.
+    pub bias_rms_after_mean_removal: [f64; 3],
+    /// RMS over the holds of the orientation error, degrees.
+    pub orientation_error_rms_deg: f64,
+    /// Std of `device - R^T reference` about each hold's mean, pooled over the holds
+    /// (the reference interpolated at the device's instants).
+    pub difference_noise_std: [f64; 3],
+}
+
+/// The whole comparison.
+#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+pub struct ReferenceBenchmark {
+    /// The offset between the streams (from the gyroscopes).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_offset: Option<TimeOffset>,
+    /// The accelerometers.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accelerometer: Option<SensorVsReference>,
+    /// The gyroscopes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gyroscope: Option<SensorVsReference>,
+    /// Why a part could not be estimated.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub not_estimated: Vec<String>,
+}
+
+/// The reference's reading at device instant `t_dev_ns` (its stamp `t_dev_ns -
+/// offset_ns`), linearly interpolated; `None` outside its record.
+pub fn reference_at(reference: &Series, t_dev_ns: f64, offset_ns: f64) -> Option<Vector3<f64>> {
+    let s = t_dev_ns - offset_ns;
+    let t = &reference.t_ns;
+    if t.is_empty() || s < t[0] as f64 || s > t[t.len() - 1] as f64 {
+        return None;
+    }
+    let j = t.partition_point(|&x| (x as f64) <= s);
+    if j == 0 {
+        return Some(Vector3::from(reference.meas[0]));
+    }
+    if j >= t.len() {
+        return Some(Vector3::from(reference.meas[t.len() - 1]));
+    }
+    let (t0, t1) = (t[j - 1] as f64, t[j] as f64);
+    let f = (s - t0) / (t1 - t0);
+    let (a, b) = (
+        Vector3::from(reference.meas[j - 1]),
+        Vector3::from(reference.meas[j]),
+    );
+    Some(a + (b - a) * f)
+}
+
+/// The lag of the reference behind the device from their rates' magnitudes, searched
+/// over `+-max_offset_ns`. `device_rate_hz` is the device gyroscope's rate (its stamps
+/// are taken as that uniform grid; the reference is interpolated onto them).
+pub fn time_offset(
+    device: &Series,
+    reference: &Series,
+    device_rate_hz: f64,
+    max_offset_ns: f64,
+) -> Option<TimeOffset> {
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    for (t, m) in device.t_ns.iter().zip(&device.meas) {
+        if let Some(r) = reference_at(reference, *t as f64, 0.0) {
+            a.push(Vector3::from(*m).norm());
+            b.push(r.norm());
+        }
+    }
+    let period_ns = 1e9 / device_rate_hz;
+    let max_lag = (max_offset_ns / period_ns).ceil() as usize + 2;
+    let lag = subsample_lag(&a, &b, max_lag)?;
+    // b_k = a_(k - L): the reference stamped t reads the device's instant t - L T.
+    Some(TimeOffset {
+        offset_ns: -lag.lag_samples * period_ns,
+        offset_samples: -lag.lag_samples,
+        peak_correlation: lag.peak_correlation,
+    })
+}
+
+/// The rotation vector of `q`, degrees.
+pub fn rotation_vector_deg(q: &UnitQuaternion<f64>) -> [f64; 3] {
+    q.scaled_axis().map(f64::to_degrees).into()
+}
+
+fn window_mean(s: &Series, w: [i64; 2], offset_ns: f64) -> Option<(Vector3<f64>, usize)> {
+    let mut sum = Vector3::zeros();
+    let mut n = 0usize;
+    for (t, m) in s.t_ns.iter().zip(&s.meas) {
+        let dev_t = *t as f64 + offset_ns;
+        if dev_t >= w[0] as f64 && dev_t < w[1] as f64 {
+            sum += Vector3::from(*m);
+            n += 1;
+        }
+    }
+    (n > 0).then(|| (sum / n as f64, n))
+}
+
+/// One sensor against the reference: `windows` the holds (device time), `offset_ns` the
+/// streams' offset, `from` how to estimate the rotation.
+///
+/// # Errors
+/// Why it cannot be estimated: fewer than two holds with samples of both, or Horn's
+/// rotation undetermined.
+pub fn against_reference(
+    device: &Series,
+    reference: &Series,
+    windows: &[[i64; 2]],
+    offset_ns: f64,
+    from: RotationFrom,
+) -> Result<SensorVsReference, String> {
+    let mut holds = Vec::new();
+    for w in windows {
+        if let (Some(d), Some(r)) = (
+            window_mean(device, *w, 0.0),
+            window_mean(reference, *w, offset_ns),
+        ) {
+            holds.push((*w, d, r));
+        }
+    }
+    if holds.len() < 2 {
+        return Err(format!(
+            "{} hold(s) with samples of both sensors: need 2",
+            holds.len()
+        ));
+    }
+    let (dev, refs): (Vec<Vector3<f64>>, Vec<Vector3<f64>>) = match from {
+        RotationFrom::StaticMeans => holds.iter().map(|(_, d, r)| (d.0, r.0)).unzip(),
+        RotationFrom::Rates => device
+            .t_ns
+            .iter()
+            .zip(&device.meas)
+            .filter_map(|(t, m)| {
+                reference_at(reference, *t as f64, offset_ns).map(|r| (Vector3::from(*m), r))
+            })
+            .unzip(),
+    };
+    // Horn's R minimises |meas - R truth|: the reference as `meas` gives R_{R<-D}.
+    let q = horn(&dev, &refs).map_err(|e| format!("rotation: {e}"))?;
+    let rt = q.inverse();
+    let poses: Vec<PoseVsReference> = holds
+        .iter()
+        .map(|(w, d, r)| {
+            let r_in_d = rt * r.0;
+            let bias = d.0 - r_in_d;
+            PoseVsReference {
+                window_ns: *w,
+                device_count: d.1,
+                reference_count: r.1,
+                device_mean: d.0.into(),
+                reference_mean: r.0.into(),
+                bias: bias.into(),
+                orientation_error_deg: d.0.angle(&r_in_d).to_degrees(),
+            }
+        })
+        .collect();
+    let k = poses.len() as f64;
+    let bias_mean: [f64; 3] =
+        std::array::from_fn(|i| poses.iter().map(|p| p.bias[i]).sum::<f64>() / k);
+    let bias_rms: [f64; 3] = std::array::from_fn(|i| {
+        (poses
+            .iter()
+            .map(|p| (p.bias[i] - bias_mean[i]).powi(2))
+            .sum::<f64>()
+            / k)
+            .sqrt()
+    });
+    let orientation_rms = (poses
+        .iter()
+        .map(|p| p.orientation_error_deg.powi(2))
+        .sum::<f64>()
+        / k)
+        .sqrt();
+    Ok(SensorVsReference {
+        rotation_from: from,
+        rotation_wxyz: quat_to_wxyz(&q),
+        rotation_deg: rotation_vector_deg(&q),
+        pairs: dev.len(),
+        difference_noise_std: difference_noise(device, reference, windows, offset_ns, &rt),
+        poses,
+        bias_mean,
+        bias_rms_after_mean_removal: bias_rms,
+        orientation_error_rms_deg: orientation_rms,
+    })
+}
+
+/// Pooled std of `device - R^T reference(t)` about each hold's mean (divides by N).
+fn difference_noise(
+    device: &Series,
+    reference: &Series,
+    windows: &[[i64; 2]],
+    offset_ns: f64,
+    rt: &UnitQuaternion<f64>,
+) -> [f64; 3] {
+    let mut ss = Vector3::zeros();
+    let mut n = 0usize;
+    for w in windows {
+        let diffs: Vec<Vector3<f64>> = device
+            .t_ns
+            .iter()
+            .zip(&device.meas)
+            .filter(|(t, _)| **t >= w[0] && **t < w[1])
+            .filter_map(|(t, m)| {
+                reference_at(reference, *t as f64, offset_ns).map(|r| Vector3::from(*m) - rt * r)
+            })
+            .collect();
+        if diffs.is_empty() {
+            continue;
+        }
+        let mean = diffs.iter().sum::<Vector3<f64>>() / diffs.len() as f64;
+        for d in &diffs {
+            ss += (d - mean).component_mul(&(d - mean));
+        }
+        n += diffs.len();
+    }
+    if n == 0 {
+        return [f64::NAN; 3];
+    }
+    (ss / n as f64).map(f64::sqrt).into()
+}
+
+/// The largest offset searched: the scenario's bound on the pose's offset plus a
+/// sensor's own `time_offset_ms` bound (1 s each).
+pub const MAX_SEARCHED_OFFSET_NS: f64 = 2e9;
+
+/// The whole comparison: the offset from the gyroscopes (zero without them), then each
+/// sensor present in both IMUs. `device` and `reference` hold `(accelerometer, gyroscope)`.
+pub fn benchmark(
+    device: (Option<&Series>, Option<&Series>),
+    reference: (Option<&Series>, Option<&Series>),
+    windows: &[[i64; 2]],
+    device_gyro_rate_hz: Option<f64>,
+) -> ReferenceBenchmark {
+    let mut out = ReferenceBenchmark::default();
+    if let (Some(d), Some(r), Some(rate)) = (device.1, reference.1, device_gyro_rate_hz) {
+        out.time_offset = time_offset(d, r, rate, MAX_SEARCHED_OFFSET_NS);
+        if out.time_offset.is_none() {
+            out.not_estimated.push(
+                "time offset: the rates' magnitudes do not correlate (no motion, or the peak lies beyond the search range)".into(),
+            );
+        }
+    }
+    let offset = out.time_offset.map_or(0.0, |o| o.offset_ns);
+    for (dev, re, from, slot, name) in [
+        (
+            device.0,
+            reference.0,
+            RotationFrom::StaticMeans,
+            &mut out.accelerometer,
+            "accelerometer",
+        ),
+        (
+            device.1,
+            reference.1,
+            RotationFrom::Rates,
+            &mut out.gyroscope,
+            "gyroscope",
+        ),
+    ] {
+        if let (Some(d), Some(r)) = (dev, re) {
+            match against_reference(d, r, windows, offset, from) {
+                Ok(v) => *slot = Some(v),
+                Err(why) => out.not_estimated.push(format!("{name}: {why}")),
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn series(rate: f64, n: usize, f: impl Fn(f64) -> [f64; 3]) -> Series {
+        let mut s = Series::default();
+        for k in 0..n {
+            let t = (k as f64 * 1e9 / rate).round() as i64;
+            s.push(t, f(t as f64 * 1e-9));
+        }
+        s
+    }
+
+    #[test]
+    fn a_shifted_rotated_copy_gives_back_its_offset_and_rotation() {
+        let rate = 100.0;
+        let motion = |t: f64| [60.0 * (1.3 * t).sin(), 40.0 * (0.7 * t).cos(), 30.0 * (2.1 * t).sin()];
+        let q = UnitQuaternion::from_scaled_axis(Vector3::new(0.1, -0.2, 0.3));
+        let offset_ns = 3.4e6; // 0.34 samples
+        let dev = series(rate, 3000, motion);
+        let re = series(rate, 3000, |t| (q * Vector3::from(motion(t + offset_ns * 1e-9))).into());
+        let o = time_offset(&dev, &re, rate, 1e8).expect("correlates");
+        assert!((o.offset_ns - offset_ns).abs() < 0.05e7, "{o:?}");
+        let v = against_reference(&dev, &re, &[[0, 10_000_000_000], [10_000_000_000, 20_000_000_000]], o.offset_ns, RotationFrom::Rates).unwrap();
+        let est = UnitQuaternion::from_scaled_axis(Vector3::from(v.rotation_deg).map(f64::to_radians));
+        assert!(est.angle_to(&q) < 1e-3, "{:?}", v.rotation_deg);
+        // Power: the wrong sign of the rotation is far off.
+        assert!(est.angle_to(&q.inverse()) > 0.5);
+    }
+}
