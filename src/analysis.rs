@@ -11,6 +11,7 @@
 //! | Allan deviation (longest static stretch) | [`crate::estimate::allan`] | [`Benchmark::allan`] |
 //! | time-stamp jitter, output low-pass, lever arm | [`crate::estimate::terms`] | [`Benchmark::terms`] |
 //! | dead reckoning (gyroscope, static stretch) | [`crate::estimate::dead_reckoning`] | [`Benchmark::dead_reckoning`] |
+//! | the device against a reference IMU (`[reference]`: offset, rotation, bias per pose, noise) | [`crate::estimate::reference`] | [`Analysis::reference`] |
 //! | hand-held calibration (protocols `ferraris`, `multi_position`: static intervals, then Ferraris or multi-position) | [`crate::estimate::statics`], [`crate::estimate::hand`] | [`Analysis::hand_calibration`] |
 //!
 //! then [`crate::validate::validate`] over all of them. Adding an estimator: its pure
@@ -60,6 +61,9 @@ pub struct Analysis {
         serialize_with = "calibration_or_error"
     )]
     pub hand_calibration: Option<Result<crate::estimate::hand::HandCalibration, String>>,
+    /// The device against the reference IMU (`[reference]`), if the dataset has one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reference: Option<crate::estimate::reference::ReferenceBenchmark>,
     /// Validation against the truth (synthetic datasets); null for a recording.
     pub validation: Option<Validation>,
 }
@@ -137,6 +141,11 @@ pub fn analyze(dataset: &Dataset, confidence: f64) -> Result<Analysis, AnalysisE
         }
     }
     let hand = hand_calibration(dataset, None);
+    let windows = crate::estimate::reference::hold_windows(
+        &dataset.scenario.arm,
+        crate::estimate::reference::HOLD_MARGIN_NS,
+    );
+    let reference = reference_benchmark(dataset, &windows);
     let validation = m.truth.as_ref().map(|t| {
         // The hand-held calibration's checks: the same estimate, its uncertainty from the
         // truth's noise and the scenario's placements (validate::hand).
@@ -150,6 +159,19 @@ pub fn analyze(dataset: &Dataset, confidence: f64) -> Result<Analysis, AnalysisE
             }
             _ => (Vec::new(), Vec::new()),
         };
+        let mut extra = extra;
+        // The reference comparison's checks: against its noise-free twin (validate::reference).
+        if let (Some(bench), Some(r)) = (&reference, &m.reference) {
+            let (made, not) = crate::validate::reference::reference_checks(
+                &dataset.scenario,
+                t,
+                r,
+                bench,
+                &windows,
+            );
+            extra.0.extend(made);
+            extra.1.extend(not);
+        }
         // A hand-held protocol's holds tremble: the thesis benchmark's predictions (a
         // still arm) do not hold there, so only the hand-held calibration is checked.
         let checked: &[(SensorData, Benchmark)] = if dataset.scenario.arm.hand_held.is_some() {
@@ -175,8 +197,28 @@ pub fn analyze(dataset: &Dataset, confidence: f64) -> Result<Analysis, AnalysisE
         gyroscope: take(SensorKind::Gyroscope),
         not_applicable,
         hand_calibration: hand,
+        reference,
         validation,
     })
+}
+
+/// The device against its reference IMU on the holds `windows` (device time), if the
+/// dataset has a reference.
+pub fn reference_benchmark(
+    dataset: &Dataset,
+    windows: &[[i64; 2]],
+) -> Option<crate::estimate::reference::ReferenceBenchmark> {
+    let r = dataset.reference.as_ref()?;
+    let dev = |k: SensorKind| dataset.series.iter().find(|s| s.kind == Some(k));
+    Some(crate::estimate::reference::benchmark(
+        (dev(SensorKind::Accelerometer), dev(SensorKind::Gyroscope)),
+        (
+            r.series(SensorKind::Accelerometer),
+            r.series(SensorKind::Gyroscope),
+        ),
+        windows,
+        dataset.rate_hz(SensorKind::Gyroscope),
+    ))
 }
 
 /// `Ok(calibration)` as the calibration, `Err(why)` as `{"error": why}` (not serde's

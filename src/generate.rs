@@ -85,7 +85,12 @@ pub struct SensorRun<'a> {
 impl<'a> SensorRun<'a> {
     /// The simulation of sensor `kind` of `scenario`, before its first row.
     pub fn new(scenario: &'a Scenario, kind: SensorKind, truth_params: &SensorTruth) -> Self {
-        SensorRun::with_model(scenario, kind, truth_params, SensorModel::new(kind, truth_params))
+        SensorRun::with_model(
+            scenario,
+            kind,
+            truth_params,
+            SensorModel::new(kind, truth_params),
+        )
     }
 
     /// The simulation of the reference's sensor `kind` with its effective truth

@@ -43,6 +43,10 @@ pub const PRESETS: &[(&str, &str)] = &[
         "multi-position",
         include_str!("../../scenarios/multi-position.toml"),
     ),
+    (
+        "reference-handheld",
+        include_str!("../../scenarios/reference-handheld.toml"),
+    ),
 ];
 
 /// A scenario argument resolved: an existing file, else a preset name.

@@ -475,7 +475,8 @@ fn read_reference(dir: &Path, manifest: &Manifest) -> Result<Option<ReferenceDat
         let path = dir.join(name);
         let file = open_sensor_file(&path)?;
         let reader = std::io::BufReader::with_capacity(1 << 20, file);
-        data.sensors.push(read_sensor_keeping(reader, &path, kind, None)?);
+        data.sensors
+            .push(read_sensor_keeping(reader, &path, kind, None)?);
         data.series.push(super::series::read_series(&path, kind)?);
     }
     if let Some(truth) = &r.truth {
@@ -491,7 +492,10 @@ fn read_reference(dir: &Path, manifest: &Manifest) -> Result<Option<ReferenceDat
                 return Err(err(
                     &mpath,
                     None,
-                    format!("reference.truth.{}: no file for this sensor in `reference.files`", kind.key()),
+                    format!(
+                        "reference.truth.{}: no file for this sensor in `reference.files`",
+                        kind.key()
+                    ),
                 ));
             }
         }

@@ -110,6 +110,16 @@ pub struct ReferenceBenchmark {
     pub not_estimated: Vec<String>,
 }
 
+impl ReferenceBenchmark {
+    /// The comparison of sensor `kind`, if made.
+    pub fn side(&self, kind: crate::scenario::SensorKind) -> Option<&SensorVsReference> {
+        match kind {
+            crate::scenario::SensorKind::Accelerometer => self.accelerometer.as_ref(),
+            crate::scenario::SensorKind::Gyroscope => self.gyroscope.as_ref(),
+        }
+    }
+}
+
 /// The reference's reading at device instant `t_dev_ns` (its stamp `t_dev_ns -
 /// offset_ns`), linearly interpolated; `None` outside its record.
 pub fn reference_at(reference: &Series, t_dev_ns: f64, offset_ns: f64) -> Option<Vector3<f64>> {
@@ -302,6 +312,23 @@ fn difference_noise(
     (ss / n as f64).map(f64::sqrt).into()
 }
 
+/// What is left off each end of a hold, ns: the end of the move before and the start of
+/// the move after (both at rest at their ends, so half a second is far past them).
+pub const HOLD_MARGIN_NS: i64 = 500_000_000;
+
+/// The holds of a scenario's trajectory as windows of device time, `margin_ns` off each
+/// end (holds shorter than two margins are skipped).
+pub fn hold_windows(arm: &crate::scenario::ArmSpec, margin_ns: i64) -> Vec<[i64; 2]> {
+    let bounds = arm.boundaries_ns();
+    arm.segments
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| matches!(s.motion, crate::scenario::Motion::Hold(_)))
+        .map(|(i, _)| [bounds[i] + margin_ns, bounds[i + 1] - margin_ns])
+        .filter(|w| w[1] > w[0])
+        .collect()
+}
+
 /// The largest offset searched: the scenario's bound on the pose's offset plus a
 /// sensor's own `time_offset_ms` bound (1 s each).
 pub const MAX_SEARCHED_OFFSET_NS: f64 = 2e9;
@@ -366,15 +393,31 @@ mod tests {
     #[test]
     fn a_shifted_rotated_copy_gives_back_its_offset_and_rotation() {
         let rate = 100.0;
-        let motion = |t: f64| [60.0 * (1.3 * t).sin(), 40.0 * (0.7 * t).cos(), 30.0 * (2.1 * t).sin()];
+        let motion = |t: f64| {
+            [
+                60.0 * (1.3 * t).sin(),
+                40.0 * (0.7 * t).cos(),
+                30.0 * (2.1 * t).sin(),
+            ]
+        };
         let q = UnitQuaternion::from_scaled_axis(Vector3::new(0.1, -0.2, 0.3));
         let offset_ns = 3.4e6; // 0.34 samples
         let dev = series(rate, 3000, motion);
-        let re = series(rate, 3000, |t| (q * Vector3::from(motion(t + offset_ns * 1e-9))).into());
+        let re = series(rate, 3000, |t| {
+            (q * Vector3::from(motion(t + offset_ns * 1e-9))).into()
+        });
         let o = time_offset(&dev, &re, rate, 1e8).expect("correlates");
         assert!((o.offset_ns - offset_ns).abs() < 0.05e7, "{o:?}");
-        let v = against_reference(&dev, &re, &[[0, 10_000_000_000], [10_000_000_000, 20_000_000_000]], o.offset_ns, RotationFrom::Rates).unwrap();
-        let est = UnitQuaternion::from_scaled_axis(Vector3::from(v.rotation_deg).map(f64::to_radians));
+        let v = against_reference(
+            &dev,
+            &re,
+            &[[0, 10_000_000_000], [10_000_000_000, 20_000_000_000]],
+            o.offset_ns,
+            RotationFrom::Rates,
+        )
+        .unwrap();
+        let est =
+            UnitQuaternion::from_scaled_axis(Vector3::from(v.rotation_deg).map(f64::to_radians));
         assert!(est.angle_to(&q) < 1e-3, "{:?}", v.rotation_deg);
         // Power: the wrong sign of the rotation is far off.
         assert!(est.angle_to(&q.inverse()) > 0.5);

@@ -521,7 +521,7 @@ fn check_unit(c: &Check) -> (&'static str, f64) {
     let accel = c.check.sensor == SensorKind::Accelerometer;
     let sensor = |a: &'static str, g: &'static str| if accel { (a, 1e3) } else { (g, 1.0) };
     match c.check.quantity {
-        Q::Misalignment | Q::Orientation | Q::IntegratedAngle => ("deg", 1.0),
+        Q::Misalignment | Q::Orientation | Q::IntegratedAngle | Q::Rotation => ("deg", 1.0),
         Q::NonorthogonalityRad => ("rad", 1.0),
         Q::Scale | Q::BiasField | Q::Adev => ("1", 1.0),
         Q::Bias

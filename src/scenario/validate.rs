@@ -900,9 +900,11 @@ fn validate_accelerometer_at(prefix: &'static str, a: &mut RawAccelerometer) -> 
     let mut parts = a.parts();
     parts.prefix = prefix;
     let mut spec = validate_sensor(parts)?;
-    spec.physics.lever_arm_m = axes(&format!("{prefix}.lever_arm_mm"), &a.lever_arm_mm, |k, v| {
-        within(k, v, -5000.0, 5000.0)
-    })?
+    spec.physics.lever_arm_m = axes(
+        &format!("{prefix}.lever_arm_mm"),
+        &a.lever_arm_mm,
+        |k, v| within(k, v, -5000.0, 5000.0),
+    )?
     .map(|v| v * 1e-3);
     Ok(spec)
 }

@@ -77,9 +77,7 @@ impl ReferencePose {
             );
         }
         for (i, v) in self.lever_arm_m.iter().enumerate() {
-            if !(v.is_finite()
-                && v.abs() <= crate::scenario::validate::MAX_REFERENCE_LEVER_ARM_M)
-            {
+            if !(v.is_finite() && v.abs() <= crate::scenario::validate::MAX_REFERENCE_LEVER_ARM_M) {
                 return fail(
                     &format!("lever_arm_m.{i}"),
                     format!(

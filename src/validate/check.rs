@@ -72,6 +72,8 @@ pub enum Estimator {
     Ferraris,
     /// The hand-held multi-position calibration (`calibration.multi_position.`).
     MultiPosition,
+    /// The device against a reference IMU (`reference.`).
+    Reference,
 }
 
 /// The estimated quantity.
@@ -123,11 +125,13 @@ pub enum Quantity {
     EarthRate,
     /// `time_offset_ns`: between the streams.
     TimeOffsetNs,
+    /// `rotation`: the rotation between two IMUs' frames, as a rotation vector, degrees.
+    Rotation,
 }
 
 impl Quantity {
     /// Every quantity, in declaration order.
-    pub const ALL: [Quantity; 23] = [
+    pub const ALL: [Quantity; 24] = [
         Quantity::Misalignment,
         Quantity::Scale,
         Quantity::NonorthogonalityRad,
@@ -151,6 +155,7 @@ impl Quantity {
         Quantity::TemperatureScalePerK,
         Quantity::EarthRate,
         Quantity::TimeOffsetNs,
+        Quantity::Rotation,
     ];
 
     fn name(self) -> &'static str {
@@ -178,6 +183,7 @@ impl Quantity {
             Quantity::TemperatureScalePerK => "temperature_scale_per_k",
             Quantity::EarthRate => "earth_rate",
             Quantity::TimeOffsetNs => "time_offset_ns",
+            Quantity::Rotation => "rotation",
         }
     }
 }
@@ -298,6 +304,7 @@ impl Estimator {
             Estimator::Terms => "terms.",
             Estimator::Ferraris => "calibration.ferraris.",
             Estimator::MultiPosition => "calibration.multi_position.",
+            Estimator::Reference => "reference.",
         }
     }
 }
@@ -358,6 +365,7 @@ impl FromStr for CheckId {
             Estimator::Ferraris,
             Estimator::MultiPosition,
             Estimator::Calibration,
+            Estimator::Reference,
             Estimator::Allan,
             Estimator::DeadReckoning,
             Estimator::Terms,
