@@ -344,6 +344,87 @@ fn dead_reckoning(dr: &crate::estimate::dead_reckoning::DeadReckoning) -> Sectio
     }
 }
 
+/// The device against its reference IMU: the streams' offset, the rotation between the
+/// two, and per sensor the thesis' benchmark with the reference as the truth.
+fn reference(r: &crate::estimate::reference::ReferenceBenchmark) -> Section {
+    let mut notes = Vec::new();
+    if let Some(o) = &r.time_offset {
+        notes.push(format!(
+            "Time offset: the reference's sample stamped t reads the device's instant t {} {:.0} ns ({:.4} samples; correlation {:.5} at the peak of the rates' magnitudes).",
+            if o.offset_ns < 0.0 { "-" } else { "+" },
+            o.offset_ns.abs(),
+            o.offset_samples,
+            o.peak_correlation
+        ));
+    }
+    notes.extend(
+        r.not_estimated
+            .iter()
+            .map(|w| format!("not estimated: {w}")),
+    );
+    let mut t = Table::new(
+        "reference",
+        "Device against reference (bias per pose: device - R^T reference)",
+        vec![
+            Column::label("sensor"),
+            Column::label("quantity"),
+            Column::number("x"),
+            Column::number("y"),
+            Column::number("z"),
+        ],
+    );
+    t.intro.push(
+        "R = R_(R<-D) takes the device sensor's vectors into the reference sensor's frame (a rotation vector, deg); accelerometer values in mg, gyroscope in deg/s.".into(),
+    );
+    for (name, side, k) in [
+        ("accelerometer", &r.accelerometer, 1e3),
+        ("gyroscope", &r.gyroscope, 1.0),
+    ] {
+        let Some(v) = side else { continue };
+        let from = match v.rotation_from {
+            crate::estimate::reference::RotationFrom::StaticMeans => "holds' means",
+            crate::estimate::reference::RotationFrom::Rates => "rates",
+        };
+        let mut push = |q: String, x: [f64; 3], k: f64| {
+            t.rows.push(Row::computed([
+                name.to_string(),
+                q,
+                check_value(x[0] * k, 4),
+                check_value(x[1] * k, 4),
+                check_value(x[2] * k, 4),
+            ]));
+        };
+        push(
+            format!("rotation, deg ({from}, {} pairs)", v.pairs),
+            v.rotation_deg,
+            1.0,
+        );
+        push(
+            format!("bias, mean of {} poses", v.poses.len()),
+            v.bias_mean,
+            k,
+        );
+        push(
+            "bias RMS after mean removal".into(),
+            v.bias_rms_after_mean_removal,
+            k,
+        );
+        push("noise of the difference".into(), v.difference_noise_std, k);
+        if name == "accelerometer" {
+            notes.push(format!(
+                "Accelerometer orientation error against the reference: RMS {:.4} deg over {} poses.",
+                v.orientation_error_rms_deg,
+                v.poses.len()
+            ));
+        }
+    }
+    Section {
+        title: "Against the reference IMU".into(),
+        notes,
+        tables: vec![t],
+    }
+}
+
 /// The hand-held calibration (protocols `ferraris`, `multi_position`): each sensor's
 /// parameters with their standard deviations, the turns found, and what these data cannot
 /// determine; the same numbers as `imubench calibrate`'s page.
@@ -640,6 +721,7 @@ pub fn sections(report: &Report) -> Vec<Section> {
     let mut out = Vec::new();
     // On a hand-held protocol the calibration is what the session is for: first.
     out.extend(report.hand_calibration.as_ref().map(hand_calibration));
+    out.extend(report.reference.as_ref().map(reference));
     if let Some(b) = &report.accelerometer {
         out.push(sensor(
             "Accelerometer",
