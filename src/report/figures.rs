@@ -1439,6 +1439,7 @@ mod tests {
             gyroscope: Some(empty_benchmark(SensorKind::Gyroscope)),
             not_applicable: Vec::new(),
             hand_calibration: None,
+            reference: None,
             validation: None,
         };
         assert!(figures(&report, None).is_empty());

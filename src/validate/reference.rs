@@ -177,6 +177,9 @@ fn inverse_left_jacobian(theta: Vector3<f64>) -> Matrix3<f64> {
     Matrix3::identity() - 0.5 * k + c * k * k
 }
 
+/// Per-axis `(sd_theta, bound_theta)` in degrees and `(sd_delta, bound_delta)` in rad.
+type RotationSpread = ([f64; 3], [f64; 3], [f64; 3], [f64; 3]);
+
 /// Per-axis sd (deg) and bound (deg) of the rotation vector of a Horn fit of the twin's
 /// readings `u` (reference frame) with per-reading noise std `sigma` and per-reading
 /// error bound `e` (both in the readings' unit); `None` when `H` is singular.
@@ -185,7 +188,7 @@ fn rotation_spread(
     sigma: f64,
     e: f64,
     theta_rad: Vector3<f64>,
-) -> Option<([f64; 3], [f64; 3], [f64; 3], [f64; 3])> {
+) -> Option<RotationSpread> {
     let h: Matrix3<f64> = u
         .iter()
         .map(|v| Matrix3::identity() * v.norm_squared() - v * v.transpose())
