@@ -61,11 +61,14 @@ fn reference_handheld_validates_every_estimate_on_noisy_and_ideal_data() {
     }
 }
 
-/// Size over seeds (the always-on version: 4 seeds; 30 behind `--ignored`). At run
-/// confidence 0.99 a seed fails with probability at most 1% (Sidak over the run's
-/// checks), so 4 seeds all pass with probability >= 0.96.
-fn size(seeds: std::ops::Range<u64>) {
+/// Size over seeds: at run confidence 0.99 a seed fails with probability at most 1%
+/// (Sidak over the run's checks), so at most `allowed` failing seeds, with `allowed` the
+/// smallest count whose binomial tail P(X > allowed) at 1% is below 0.5%: 0 of 4 seeds
+/// (P(X > 0) = 3.9% is the always-on test's false-alarm chance), 2 of 30 (P(X > 2) =
+/// 0.33%).
+fn size(seeds: std::ops::Range<u64>, allowed: usize) {
     let tmp = tempfile::tempdir().unwrap();
+    let mut failing = Vec::new();
     for seed in seeds {
         let ds = dataset(
             &[&format!("scenario.seed={seed}")],
@@ -76,19 +79,22 @@ fn size(seeds: std::ops::Range<u64>) {
             .into_iter()
             .filter(|(_, p)| !p)
             .collect();
-        assert!(failed.is_empty(), "seed {seed}: {failed:?}");
+        if !failed.is_empty() {
+            failing.push((seed, failed));
+        }
     }
+    assert!(failing.len() <= allowed, "{failing:?}");
 }
 
 #[test]
 fn seeds_pass_at_the_stated_rate() {
-    size(1..5);
+    size(1..5, 0);
 }
 
 #[test]
-#[ignore = "Monte-Carlo: 30 seeds (about 30 s)"]
+#[ignore = "Monte-Carlo: 30 seeds (about 20 s)"]
 fn thirty_seeds_pass_at_the_stated_rate() {
-    size(100..130);
+    size(100..130, 2);
 }
 
 /// Power: a wrong truth in manifest.json fails `analyze` on the check it concerns.
