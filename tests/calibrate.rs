@@ -228,10 +228,11 @@ fn calibrate_writes_an_estimate_score_accepts_and_refuses_to_overwrite() {
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
     assert!(v["uncertainty"]["gyroscope"]["scale"].is_array());
     assert!(dir.join("calibration.md").is_file());
-    // score takes it (it may judge it against the arm's tolerances: 0 or 1, never 2).
+    // score judges it with the hand-held families and tolerances: calibrate's own passes.
     let est_path = dir.join("calibration.json");
-    let (code, _, err) = imubench(&["score", d, est_path.to_str().unwrap()], tmp.path());
-    assert!(code == 0 || code == 1, "score refused the estimate: {err}");
+    let (code, out, err) = imubench(&["score", d, est_path.to_str().unwrap()], tmp.path());
+    assert_eq!(code, 0, "score failed calibrate's own estimate: {out}{err}");
+    assert!(out.contains("calibration.ferraris.bias.x"), "{out}");
     // A second run without --force changes nothing and exits 2.
     let (code, _, err) = imubench(&["calibrate", d], tmp.path());
     assert_eq!(code, 2);
@@ -446,4 +447,82 @@ fn calibrate_refuses_a_cut_file_a_reading_beyond_full_scale_and_its_own_inputs_a
         tmp.path(),
     );
     assert_eq!(code, 0, "{err}");
+}
+
+/// `score` on a hand-held dataset uses the hand-held families and tolerances (score::hand):
+/// calibrate's own estimate passes every check (size), and each check fails once its
+/// quantity is moved by 3 times its tolerance (power); an estimate naming another
+/// protocol is refused (exit 2, field `protocol`).
+#[test]
+fn score_judges_a_hand_held_calibration_with_the_hand_held_tolerances() {
+    use imubench::validate::{Part, Quantity};
+    let tmp = tempfile::tempdir().unwrap();
+    for (name, made_expected) in [("ferraris", 20), ("multi-position", 18)] {
+        let dir = tmp.path().join(name);
+        let d = dir.to_str().unwrap();
+        let (code, _, err) = imubench(&["generate", name, "--out", d], tmp.path());
+        assert_eq!(code, 0, "{err}");
+        let (code, _, err) = imubench(&["calibrate", d], tmp.path());
+        assert_eq!(code, 0, "{err}");
+        let json = std::fs::read_to_string(dir.join("calibration.json")).unwrap();
+        let est = imubench::score::parse_estimate(&json).unwrap();
+        let ds = imubench::dataset::read::read_dataset(&dir).unwrap();
+        let card = imubench::score::score(&ds, &est, 0.99).unwrap();
+        assert!(card.passed(), "{name}: {}", card.to_text());
+        let made: Vec<_> = card.checks.iter().filter(|c| c.measured.is_some()).collect();
+        assert_eq!(made.len(), made_expected, "{name}: {}", card.to_text());
+        assert!(made.iter().all(|c| c.check.to_string().contains(&format!(
+            "calibration.{}",
+            name.replace('-', "_")
+        ))));
+        for c in &made {
+            let m = c.measured.unwrap();
+            let mut wrong = est.clone();
+            let sensor = match c.check.sensor {
+                imubench::scenario::SensorKind::Accelerometer => wrong.accelerometer.as_mut(),
+                imubench::scenario::SensorKind::Gyroscope => wrong.gyroscope.as_mut(),
+            }
+            .unwrap();
+            let step = 3.0 * m.tolerance;
+            match (c.check.quantity, c.check.part) {
+                (Quantity::Scale, Part::Axis(a)) => {
+                    sensor.scale.as_mut().unwrap()[a as usize] += step
+                }
+                (Quantity::Bias, Part::Axis(a)) => sensor.bias.as_mut().unwrap()[a as usize] += step,
+                (Quantity::NonorthogonalityRad, Part::Angle(a)) => {
+                    sensor.nonorthogonality_rad.as_mut().unwrap()[a as usize] += step
+                }
+                (Quantity::Misalignment, Part::Whole) => {
+                    // Turn the estimate by 3 tolerances (deg) about x: its angle from the
+                    // injected rotation is then at least 3 tol - estimate > tolerance.
+                    let q = sensor.misalignment_quat.unwrap();
+                    let est_q = nalgebra::UnitQuaternion::from_quaternion(
+                        nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]),
+                    );
+                    let turned = nalgebra::UnitQuaternion::from_axis_angle(
+                        &nalgebra::Vector3::x_axis(),
+                        step.to_radians(),
+                    ) * est_q;
+                    sensor.misalignment_quat = Some([turned.w, turned.i, turned.j, turned.k]);
+                }
+                other => panic!("{name}: unexpected check {other:?}"),
+            }
+            let card = imubench::score::score(&ds, &wrong, 0.99).unwrap();
+            let again = card.checks.iter().find(|x| x.check == c.check).unwrap();
+            assert!(
+                again.failed(),
+                "{name}: {} moved by 3 tolerances passed",
+                c.check
+            );
+        }
+        // An estimate naming the other hand-held protocol is refused with the field.
+        let other = if name == "ferraris" { "multi-position" } else { "ferraris" };
+        let bad = json.replacen(&format!("\"protocol\": \"{name}\""), &format!("\"protocol\": \"{other}\""), 1);
+        assert_ne!(bad, json, "the estimate names its protocol");
+        let bad_path = tmp.path().join(format!("{name}-other.json"));
+        std::fs::write(&bad_path, bad).unwrap();
+        let (code, _, err) = imubench(&["score", d, bad_path.to_str().unwrap()], tmp.path());
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains("protocol"), "{err}");
+    }
 }

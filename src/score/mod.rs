@@ -64,6 +64,7 @@
 
 pub mod estimate;
 mod format;
+pub mod hand;
 
 pub use estimate::{
     Estimate, EstimateError, MisalignmentKind, OrientationEstimate, SensorEstimate, parse_estimate,
@@ -327,6 +328,23 @@ pub fn score(
             }
             .into());
         }
+    }
+    // A hand-held dataset is scored with the hand-held calibration's families and
+    // tolerances (score::hand), whatever the estimate's protocol says.
+    if let Some(p) = hand::protocol_of(dataset) {
+        return hand::score_hand(dataset, truth, estimate, p, confidence);
+    }
+    if let Some(p) = hand::protocol_named(estimate) {
+        return Err(EstimateError {
+            field: "protocol".into(),
+            message: format!(
+                "{:?} (a hand-held calibration), but the dataset's arm protocol is {}: score it on the {} dataset it was made from",
+                estimate.protocol.as_deref().unwrap_or(""),
+                dataset.scenario.arm.protocol.name(),
+                p.name()
+            ),
+        }
+        .into());
     }
     let empty = SensorEstimate::default();
     let mut contexts = Vec::new();
