@@ -868,12 +868,13 @@ fn ambiguous_or_malformed_input_is_refused_naming_file_line_and_column() {
         &["stated.csv:1", "header states m/s^2"],
         tmp.path(),
     );
-    // Mixed sample rates: 1000 samples at 100 Hz, then 1000 at 50 Hz.
+    // Mixed sample rates: 1000 samples at 100 Hz, then 1000 at 200 Hz (a slower second
+    // rate is a run of gaps, refused at its first step: the gap test below).
     let mut t = String::from("t,ax,ay,az\n");
     let mut time = 0.0;
     for k in 0..2001 {
         t.push_str(&format!("{time:.3},0,0,1\n"));
-        time += if k < 1000 { 0.01 } else { 0.02 };
+        time += if k < 1000 { 0.01 } else { 0.005 };
     }
     let mixed = write("mixed.csv", &t);
     let a = [
@@ -1079,4 +1080,87 @@ fn a_constant_rate_or_trim_out_of_range_is_refused_before_any_stamp_is_made() {
     }
     let ((code, _, err), _) = import(&["--rate-hz", "200"]);
     assert_eq!(code, 0, "{err}");
+}
+
+/// A table of `n` rows at 100 Hz with the stamps of `skip` left out (a gap), each stamp
+/// moved by `jitter(k)` seconds.
+fn stamped_table(n: usize, skip: &[usize], jitter: impl Fn(usize) -> f64) -> String {
+    let mut t = String::from("t,ax,ay,az,gx,gy,gz\n");
+    for k in (0..n).filter(|k| !skip.contains(k)) {
+        t.push_str(&format!(
+            "{:.6},0,0,1,0.1,0.2,0.3\n",
+            k as f64 * 0.01 + jitter(k)
+        ));
+    }
+    t
+}
+
+/// A gap in the stamps, down to one missing sample at a steady rate, is refused naming the
+/// file and line, wherever it lies (a whole block, the last partial block, a record
+/// shorter than the reference), while a jittery clock passes (size: a normal jitter of
+/// 0.5 ms sd at 100 Hz, and a phone-like one of uniform +-2 ms); `--allow-gaps` keeps the
+/// record and lists the gap, with the rate counting the missing sample.
+#[test]
+fn a_gap_of_one_sample_is_refused_wherever_it_lies_and_jitter_is_not_a_gap() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let args = |p: &Path| -> Vec<String> {
+        [
+            "csv", s(p), "--out", s(&out), "--accel", "ax,ay,az", "--accel-unit", "g",
+            "--accel-convention", "gravity", "--gyro", "gx,gy,gz", "--gyro-unit", "deg/s",
+            "--time", "t", "--time-unit", "s",
+        ]
+        .iter()
+        .map(|a| a.to_string())
+        .collect()
+    };
+    // (file, rows, the row k left out): the row after the gap is on line k + 2 (the
+    // header, then the k rows before it).
+    for (name, n, skip) in [
+        ("whole-block.csv", 3000, 1500),
+        ("last-partial-block.csv", 2500, 2300),
+        ("short.csv", 500, 300),
+        ("first-step.csv", 1500, 1),
+    ] {
+        let p = tmp.path().join(name);
+        std::fs::write(&p, stamped_table(n, &[skip], |_| 0.0)).unwrap();
+        let a = args(&p);
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        let line = format!("{name}:{}", skip + 2);
+        refused(&a, &out, &[&line, "a gap in the stamps", "about 1 sample(s) missing", "--allow-gaps"], tmp.path());
+    }
+    // Jitter is not a gap: a deterministic pseudo-random normal-ish jitter (sum of
+    // uniforms) of sd 0.5 ms, and a uniform +-2 ms.
+    let unif = |k: usize| ((k as u64).wrapping_mul(2654435761) % 10007) as f64 / 10007.0 - 0.5;
+    for (name, jitter) in [
+        ("normal-jitter.csv", Box::new(move |k: usize| {
+            0.0005 * (12f64).sqrt() * (unif(k) + unif(k + 7919) + unif(k + 104729)) / 3f64.sqrt()
+        }) as Box<dyn Fn(usize) -> f64>),
+        ("uniform-jitter.csv", Box::new(move |k: usize| 0.004 * unif(k))),
+    ] {
+        let p = tmp.path().join(name);
+        std::fs::write(&p, stamped_table(3000, &[], jitter)).unwrap();
+        let a = args(&p);
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        let (code, _, err) = import(&a, tmp.path());
+        assert_eq!(code, 0, "{name}: {err}");
+        std::fs::remove_dir_all(&out).unwrap();
+    }
+    // --allow-gaps keeps it and says so.
+    let p = tmp.path().join("kept.csv");
+    std::fs::write(&p, stamped_table(1500, &[700], |_| 0.0)).unwrap();
+    let mut a = args(&p);
+    a.push("--allow-gaps".into());
+    let a: Vec<&str> = a.iter().map(String::as_str).collect();
+    let (code, _, err) = import(&a, tmp.path());
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("1 gap(s) kept (--allow-gaps), 1 sample(s) missing; first at line 702"), "{err}");
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let acc = &m["import"]["sensors"]["accelerometer"];
+    assert_eq!(acc["gaps"][0]["line"], 702);
+    assert_eq!(acc["gaps"][0]["missing"], 1);
+    assert_eq!(acc["step_median_ns"], 10_000_000);
+    assert_eq!(acc["gap_threshold_ns"], 15_000_000);
+    assert_eq!(acc["rate_hz"], 100.0);
 }

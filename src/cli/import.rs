@@ -119,6 +119,11 @@ pub struct ImportArgs {
     /// stops a phone's recording moves it.
     #[arg(long, value_name = "S", default_value_t = 0.0)]
     pub trim_s: f64,
+    /// Keep a record whose stamps have gaps (a step beyond the record's own jitter, see
+    /// docs/real-data.md): each gap is listed on stderr and in the manifest instead of
+    /// refused; the stamps are kept as recorded.
+    #[arg(long)]
+    pub allow_gaps: bool,
     /// Print nothing but errors (the assumptions are still in the manifest).
     #[arg(long, short)]
     pub quiet: bool,
@@ -173,6 +178,7 @@ fn options(a: &ImportArgs) -> anyhow::Result<ImportOptions> {
         accel_range_g: a.accel_range_g,
         gyro_range_dps: a.gyro_range_dps,
         trim_s: a.trim_s,
+        allow_gaps: a.allow_gaps,
     })
 }
 
@@ -235,6 +241,16 @@ pub fn assumptions(rec: &ImportRecord) -> String {
                 String::new()
             }
         ));
+        if !i.gaps.is_empty() {
+            s.push_str(&format!(
+                "    {} gap(s) kept (--allow-gaps), {} sample(s) missing; first at line {} ({} ns step, median {} ns)\n",
+                i.gaps.len(),
+                i.gaps.iter().map(|g| g.missing).sum::<u64>(),
+                i.gaps[0].line,
+                i.gaps[0].step_ns,
+                i.step_median_ns
+            ));
+        }
         match i.mean_magnitude_g {
             Some(m) => s.push_str(&format!(
                 "    mean [{:.5}, {:.5}, {:.5}] g, mean magnitude {m:.5} g\n",

@@ -58,6 +58,8 @@ pub struct ImportOptions {
     pub gyro_range_dps: Option<f64>,
     /// `--trim-s`: seconds left out at each end of each record.
     pub trim_s: f64,
+    /// Keep a record with gaps in its stamps (`--allow-gaps`): listed, not refused.
+    pub allow_gaps: bool,
 }
 
 fn refuse(path: &Path, message: impl Into<String>) -> DatasetError {
@@ -260,6 +262,7 @@ pub fn plan(format: Format, input: &Path, o: &ImportOptions) -> Result<ImportPla
         sensors,
         notes,
         trim_s: o.trim_s,
+        allow_gaps: o.allow_gaps,
     })
 }
 

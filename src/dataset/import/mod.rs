@@ -37,6 +37,129 @@ pub const RATE_BLOCK_SAMPLES: u64 = 1000;
 /// block, either of which breaks the one-rate assumption of the Allan deviation.
 pub const MAX_BLOCK_RATE_RATIO: f64 = 1.05;
 
+/// Steps the gap check takes its median and spread from: the record's first ones (all of
+/// a shorter record), buffered and checked once the threshold is known (one rate block,
+/// so that the first block's rate is known net of any gap kept).
+pub const GAP_REFERENCE_STEPS: usize = RATE_BLOCK_SAMPLES as usize;
+/// A step is a gap when it exceeds `median + GAP_SPREAD_FACTOR x 1.4826 MAD` of the
+/// reference steps (the jitter's own spread, a robust sd: a normal jitter passes it with
+/// probability 1 - 2e-9 per step, so a record of 1e6 steps is refused by chance with
+/// probability 0.2 %) and also `GAP_MIN_RATIO x median` (halfway between one period and
+/// the two a single missing sample makes: for a clean clock the boundary that tells them
+/// apart). When the jitter's band reaches past two periods a single missing sample cannot
+/// be told from jitter; the manifest's `gap_threshold_ns` says how long a gap would be seen.
+pub const GAP_SPREAD_FACTOR: f64 = 6.0;
+/// See [`GAP_SPREAD_FACTOR`].
+pub const GAP_MIN_RATIO: f64 = 1.5;
+
+/// A gap in a record's stamps, kept with `--allow-gaps`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Gap {
+    /// Line of the row after the gap.
+    pub line: u64,
+    /// The step from the row before, ns.
+    pub step_ns: i64,
+    /// Samples missing at the median step: `round(step / median) - 1`.
+    pub missing: u64,
+}
+
+/// A duration in ns as milliseconds, short.
+fn duration_text(ns: i64) -> String {
+    format!("{:.6} ms", ns as f64 * 1e-6)
+}
+
+/// The per-step gap check (thresholds in [`GAP_SPREAD_FACTOR`]).
+struct GapCheck {
+    reference: Vec<(i64, u64)>,
+    median_ns: i64,
+    threshold_ns: Option<i64>,
+    allow: bool,
+    gaps: Vec<Gap>,
+}
+
+impl GapCheck {
+    fn new(allow: bool) -> GapCheck {
+        GapCheck {
+            reference: Vec::with_capacity(GAP_REFERENCE_STEPS),
+            median_ns: 0,
+            threshold_ns: None,
+            allow,
+            gaps: Vec::new(),
+        }
+    }
+
+    /// The step `step_ns` ending at `line`; the time it adds beyond a regular step if it
+    /// is a gap kept with `--allow-gaps`.
+    fn step(&mut self, step_ns: i64, line: u64, path: &Path) -> Result<i64, DatasetError> {
+        match self.threshold_ns {
+            Some(_) => self.judge(step_ns, line, path),
+            None => {
+                self.reference.push((step_ns, line));
+                if self.reference.len() == GAP_REFERENCE_STEPS {
+                    return self.settle(path);
+                }
+                Ok(0)
+            }
+        }
+    }
+
+    /// Takes the threshold from the reference steps and judges them.
+    fn settle(&mut self, path: &Path) -> Result<i64, DatasetError> {
+        if self.reference.is_empty() || self.threshold_ns.is_some() {
+            return Ok(0);
+        }
+        let median = |v: &mut Vec<i64>| {
+            v.sort_unstable();
+            v[v.len() / 2]
+        };
+        let mut steps: Vec<i64> = self.reference.iter().map(|s| s.0).collect();
+        let m = median(&mut steps);
+        let mut dev: Vec<i64> = steps.iter().map(|s| (s - m).abs()).collect();
+        let mad = median(&mut dev);
+        let spread = m as f64 + GAP_SPREAD_FACTOR * 1.4826 * mad as f64;
+        let threshold = spread.max(GAP_MIN_RATIO * m as f64);
+        self.median_ns = m;
+        self.threshold_ns = Some(threshold.min(i64::MAX as f64) as i64);
+        let mut extra = 0;
+        for (step, line) in std::mem::take(&mut self.reference) {
+            extra += self.judge(step, line, path)?;
+        }
+        Ok(extra)
+    }
+
+    fn judge(&mut self, step_ns: i64, line: u64, path: &Path) -> Result<i64, DatasetError> {
+        let thr = self.threshold_ns.unwrap_or(i64::MAX);
+        if step_ns <= thr {
+            return Ok(0);
+        }
+        let m = self.median_ns.max(1);
+        let missing = ((step_ns as f64 / m as f64).round() as u64).saturating_sub(1);
+        if !self.allow {
+            return Err(input_err(
+                path,
+                Some(line),
+                format!(
+                    "a gap in the stamps: {} since the row before, {:.3} times the record's median \
+                     step of {} (the gap threshold is {}: the median plus {GAP_SPREAD_FACTOR} robust sds of its \
+                     first {GAP_REFERENCE_STEPS} steps, at least {GAP_MIN_RATIO}x the median); about {missing} sample(s) missing. Cut the \
+                     record there, or pass --allow-gaps to keep it",
+                    duration_text(step_ns),
+                    step_ns as f64 / m as f64,
+                    duration_text(m),
+                    duration_text(thr),
+                ),
+            ));
+        }
+        self.gaps.push(Gap {
+            line,
+            step_ns,
+            missing,
+        });
+        Ok(step_ns - m)
+    }
+}
+
 /// The window of the accelerometer's mean magnitude, in g after conversion, outside which
 /// the declared unit is refused: at rest gravity reads 1 g, and the two unit mistakes
 /// read 9.80665 (m/s^2 declared as g) or 1 / 9.80665 (g declared as m/s^2). The bounds
@@ -284,6 +407,9 @@ pub struct ImportPlan {
     /// Seconds left out at each end of each sensor's record (the touch that starts and
     /// stops a phone's recording), 0 for none.
     pub trim_s: f64,
+    /// Keep a record whose stamps have gaps ([`GapCheck`]): each is listed in the
+    /// manifest and on stderr instead of refused.
+    pub allow_gaps: bool,
 }
 
 /// The manifest's `import` key: everything an import assumed.
@@ -348,8 +474,17 @@ pub struct SensorImport {
     /// Shortest and longest step between consecutive stamps, ns.
     pub step_ns: [i64; 2],
     /// Slowest and fastest block of [`RATE_BLOCK_SAMPLES`] samples, Hz (empty when there is
-    /// no whole block).
+    /// no whole block), gaps kept with `--allow-gaps` left out of their blocks' spans.
     pub block_rate_hz: Vec<f64>,
+    /// Median step of the gap check's reference steps, ns ([`GAP_SPREAD_FACTOR`]).
+    #[serde(default)]
+    pub step_median_ns: i64,
+    /// A step longer than this is a gap, ns.
+    #[serde(default)]
+    pub gap_threshold_ns: i64,
+    /// The gaps kept with `--allow-gaps` (a gap is refused without it).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub gaps: Vec<Gap>,
     /// Mean of each converted axis (g or deg/s).
     pub mean: [f64; 3],
     /// Accelerometer: mean magnitude of the converted reading, g.
@@ -659,6 +794,7 @@ fn import_sensor(
     plan: &SensorSource,
     origin_ns: i64,
     window: Option<(i64, i64)>,
+    allow_gaps: bool,
     out: &Path,
 ) -> Result<SensorImport, ImportError> {
     let mut src = open_source(plan)?;
@@ -696,6 +832,9 @@ fn import_sensor(
     // Every row read (kept or trimmed), and the stamp of the one before.
     let (mut seen, mut prev_t): (u64, Option<i64>) = (0, None);
     let mut dropped = [0u64; 2];
+    let mut gaps = GapCheck::new(allow_gaps);
+    // Time in the current rate block beyond regular steps, from gaps kept.
+    let mut block_gap_ns = 0i64;
     while let Some((line, rec)) = src.table.next_record()? {
         last_line = line;
         let at = |m: String| input_err(&path, Some(line), m);
@@ -778,6 +917,7 @@ fn import_sensor(
         if st.rows > 0 {
             let step = t - st.t_last;
             st.step = [st.step[0].min(step), st.step[1].max(step)];
+            block_gap_ns += gaps.step(step, line, &path)?;
         } else {
             st.t_first = t;
             st.first_line = line;
@@ -792,7 +932,9 @@ fn import_sensor(
         st.rows += 1;
         if st.rows % RATE_BLOCK_SAMPLES == 1 && st.rows > 1 {
             // A block of RATE_BLOCK_SAMPLES steps ends at this row.
-            let rate = RATE_BLOCK_SAMPLES as f64 * 1e9 / (t - st.block_start) as f64;
+            let rate =
+                RATE_BLOCK_SAMPLES as f64 * 1e9 / (t - st.block_start - block_gap_ns) as f64;
+            block_gap_ns = 0;
             st.block_rate = Some(match st.block_rate {
                 None => [rate, rate],
                 Some([lo, hi]) => [lo.min(rate), hi.max(rate)],
@@ -815,6 +957,8 @@ fn import_sensor(
         w.write_all(&line_buf).map_err(io)?;
     }
     w.flush().map_err(io)?;
+    // A record shorter than the reference is judged on all its steps.
+    gaps.settle(&path)?;
     if seen == 0 {
         return Err(input_err(&path, Some(2), "no data rows after the header").into());
     }
@@ -839,7 +983,11 @@ fn import_sensor(
     let rate_hz = match plan.time {
         PlannedTime::Rate(r) => r,
         // From the integer span, one rounding: 100 samples 10 ms apart give 100 Hz exactly.
-        PlannedTime::Column { .. } => (n - 1.0) * 1e9 / (st.t_last - st.t_first) as f64,
+        // Gaps kept with --allow-gaps count their missing samples.
+        PlannedTime::Column { .. } => {
+            let missing: u64 = gaps.gaps.iter().map(|g| g.missing).sum();
+            (n - 1.0 + missing as f64) * 1e9 / (st.t_last - st.t_first) as f64
+        }
     };
     let mean = st.sum.map(|s| s / n);
     let mean_magnitude_g = (plan.kind == SensorKind::Accelerometer).then(|| st.sum_magnitude / n);
@@ -918,6 +1066,9 @@ fn import_sensor(
         rate_hz,
         step_ns: st.step,
         block_rate_hz: st.block_rate.map(|b| b.to_vec()).unwrap_or_default(),
+        step_median_ns: gaps.median_ns,
+        gap_threshold_ns: gaps.threshold_ns.unwrap_or(0),
+        gaps: gaps.gaps,
         mean,
         mean_magnitude_g,
         max_abs: st.max_abs,
@@ -1030,7 +1181,10 @@ pub fn import(plan: &ImportPlan, dest: &Path, force: bool) -> Result<Imported, I
                 span.1 + rate_origin - trim_ns,
             )
         });
-        sensors.insert(s.kind, import_sensor(s, origin_ns, window, &out)?);
+        sensors.insert(
+            s.kind,
+            import_sensor(s, origin_ns, window, plan.allow_gaps, &out)?,
+        );
     }
     let mut notes = plan.notes.clone();
     notes.push(
