@@ -526,3 +526,69 @@ fn score_judges_a_hand_held_calibration_with_the_hand_held_tolerances() {
         assert!(err.contains("protocol"), "{err}");
     }
 }
+
+/// `calibrate --protocol known-poses` writes a linearised uncertainty from the data alone
+/// (the numerical Jacobian of the whole solve times each segment mean's own scatter): on
+/// the thesis presets it agrees with the sd behind the validation's tolerance, which is
+/// derived from the truth's noise and quantization (`tolerance / z(p)`, z at the check's
+/// Sidak confidence), within 25 % (the data's scatter of a few hundred samples per
+/// segment estimates the noise to a few %; the undithered rounding is modelled as its
+/// average over the input's offset, where the truth knows the offset). Measured on
+/// thesis-iphone4-accel, whose z axis is undithered (noise far below its LSB), the
+/// data's sd is 0.66x to 2x the truth's: that preset is left out.
+#[test]
+fn known_poses_writes_a_linearised_uncertainty_that_matches_the_validation() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (preset, sensor) in [
+        ("thesis-iphone4-gyro", "gyroscope"),
+        ("thesis-n97-accel", "accelerometer"),
+    ] {
+        let dir = tmp.path().join(preset);
+        let d = dir.to_str().unwrap();
+        let (code, _, err) = imubench(&["generate", preset, "--out", d], tmp.path());
+        assert_eq!(code, 0, "{err}");
+        let (code, _, err) = imubench(&["analyze", d], tmp.path());
+        assert_eq!(code, 0, "{err}");
+        let (code, _, err) = imubench(&["calibrate", d, "--protocol", "known-poses"], tmp.path());
+        assert_eq!(code, 0, "{err}");
+        let est: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("calibration.json")).unwrap())
+                .unwrap();
+        let report: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap())
+                .unwrap();
+        let p = report["validation"]["per_check_confidence"].as_f64().unwrap();
+        let z = imubench::estimate::allan::chi2_quantile(p, 1.0).sqrt();
+        let unc = &est["uncertainty"][sensor];
+        let mut compared = 0;
+        for check in report["validation"]["checks"].as_array().unwrap() {
+            let name = check["check"].as_str().unwrap();
+            let Some(rest) = name.strip_prefix(&format!("{sensor}.calibration.")) else {
+                continue;
+            };
+            let parts: Vec<&str> = rest.split('.').collect();
+            let (key, index) = match parts.as_slice() {
+                [q @ ("scale" | "bias"), axis] => (*q, "xyz".find(axis).unwrap()),
+                ["nonorthogonality_rad", angle] => ("nonorthogonality_rad", "abc".find(angle).unwrap()),
+                _ => continue,
+            };
+            let sd_truth = check["tolerance"].as_f64().unwrap() / z;
+            let sd_data = unc[key][index].as_f64().unwrap();
+            let ratio = sd_data / sd_truth;
+            assert!(
+                (0.75..=1.25).contains(&ratio),
+                "{preset} {name}: sd from the data {sd_data:e}, from the truth {sd_truth:e}"
+            );
+            compared += 1;
+        }
+        assert_eq!(compared, 9, "{preset}: scale, non-orthogonality and bias per axis");
+        assert!(unc["misalignment_rad"].as_f64().unwrap() > 0.0);
+        // And score takes the file (its uncertainty read and checked; how it judges a
+        // known-poses estimate is score's own matter: 0 or 1, never 2).
+        let (code, out, err) = imubench(
+            &["score", d, dir.join("calibration.json").to_str().unwrap()],
+            tmp.path(),
+        );
+        assert!(code == 0 || code == 1, "{preset}: {out}{err}");
+    }
+}

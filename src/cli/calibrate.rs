@@ -91,7 +91,96 @@ pub enum Outcome {
     /// A hand-held calibration.
     Hand(Box<HandCalibration>),
     /// The arm grid's full calibration, per sensor.
-    KnownPoses(Vec<(SensorKind, crate::estimate::calibration::Calibration)>),
+    KnownPoses(Vec<(SensorKind, crate::estimate::calibration::Calibration, KnownPosesSd)>),
+}
+
+/// The linearised uncertainty of a known-poses calibration (sds).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KnownPosesSd {
+    /// Sd of each component of the rotation error, radians: `sqrt(lambda_max)` of its
+    /// covariance.
+    pub rotation_rad: f64,
+    /// Sd of each scale factor.
+    pub scale: [f64; 3],
+    /// Sd of each non-orthogonality angle, radians.
+    pub nonorthogonality_rad: [f64; 3],
+    /// Sd of each bias, in the sensor's unit.
+    pub bias: [f64; 3],
+}
+
+/// `[rotation vector of R R_ref^T, s, abc, b]` of a calibration.
+fn derived_values(
+    c: &crate::estimate::calibration::Calibration,
+    r_ref: &nalgebra::UnitQuaternion<f64>,
+) -> [f64; 12] {
+    let q = c.misalignment_quat;
+    let r = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+        q[0], q[1], q[2], q[3],
+    ));
+    let rv = (r * r_ref.inverse()).scaled_axis();
+    let (s, a, b) = (c.scale, c.nonorthogonality_rad, c.bias);
+    [
+        rv.x, rv.y, rv.z, s[0], s[1], s[2], a[0], a[1], a[2], b[0], b[1], b[2],
+    ]
+}
+
+/// The known-poses calibration's linearised covariance from the data alone: the numerical
+/// Jacobian of the whole solve (`analysis::full_calibration`, so the same model, bias
+/// field and g-sensitivity) with respect to each fitted segment mean, times the variance
+/// of that mean, `sigma^2 / count` per axis with `sigma^2 = m2 / (count - 1)` the
+/// segment's own scatter as white noise (segments independent), plus, where the
+/// converter's step `lsb` is known (a synthetic dataset; an import's range and bits are
+/// placeholders), the rounding that noise does not dither, `lsb^2 / 12 exp(-2 pi^2
+/// sigma^2 / lsb^2)`, which averaging does not shrink and the scatter cannot show.
+/// Central differences with a step of one sd of the mean (the scale on which the
+/// linearisation is used), 1e-9 where a mean has no scatter.
+fn known_poses_sd(
+    kind: SensorKind,
+    steady: &read::SensorData,
+    riding: Option<&read::SensorData>,
+    c: &crate::estimate::calibration::Calibration,
+    lsb: Option<f64>,
+) -> anyhow::Result<KnownPosesSd> {
+    let q = c.misalignment_quat;
+    let r_ref = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+        q[0], q[1], q[2], q[3],
+    ));
+    let mut cov = nalgebra::SMatrix::<f64, 12, 12>::zeros();
+    let mut moved = steady.clone();
+    for &i in &c.used {
+        let seg = &steady.segments[i];
+        for j in 0..3 {
+            let sigma2 = if seg.count > 1 {
+                seg.m2_meas[j] / (seg.count - 1) as f64
+            } else {
+                0.0
+            };
+            let floor = lsb.map_or(0.0, |q| {
+                q * q / 12.0 * (-2.0 * std::f64::consts::PI.powi(2) * sigma2 / (q * q)).exp()
+            });
+            let var = sigma2 / seg.count as f64 + floor;
+            let h = var.sqrt().max(1e-9);
+            let mut f = |delta: f64| -> anyhow::Result<[f64; 12]> {
+                moved.segments[i].mean_meas[j] = seg.mean_meas[j] + delta;
+                let out = crate::analysis::full_calibration(kind, &moved, riding)
+                    .map_err(|e| anyhow::anyhow!("known-poses: {}: uncertainty: {e}", kind.key()));
+                moved.segments[i].mean_meas[j] = seg.mean_meas[j];
+                Ok(derived_values(&out?, &r_ref))
+            };
+            let (up, down) = (f(h)?, f(-h)?);
+            let col: nalgebra::SVector<f64, 12> =
+                nalgebra::SVector::from_fn(|k, _| (up[k] - down[k]) / (2.0 * h));
+            cov += col * col.transpose() * var;
+        }
+    }
+    let rot = cov.fixed_view::<3, 3>(0, 0).into_owned();
+    let sd = |k: usize| cov[(k, k)].max(0.0).sqrt();
+    Ok(KnownPosesSd {
+        rotation_rad: rot.symmetric_eigenvalues().max().max(0.0).sqrt(),
+        scale: [sd(3), sd(4), sd(5)],
+        nonorthogonality_rad: [sd(6), sd(7), sd(8)],
+        bias: [sd(9), sd(10), sd(11)],
+    })
 }
 
 /// Runs the calibration of `dir` with `protocol`; `chosen` says which ran and why.
@@ -119,7 +208,13 @@ pub fn calibrate_dir(dir: &Path, protocol: ProtocolArg) -> anyhow::Result<(Outco
                 .flatten();
             let c = crate::analysis::full_calibration(data.kind, &steady, riding)
                 .map_err(|e| anyhow::anyhow!("known-poses: {}: {e}", data.kind.key()))?;
-            out.push((data.kind, c));
+            let lsb = m
+                .import
+                .is_none()
+                .then(|| ds.scenario.sensors().find(|s| s.kind == data.kind).map(|s| s.lsb()))
+                .flatten();
+            let sd = known_poses_sd(data.kind, &steady, riding, &c, lsb)?;
+            out.push((data.kind, c, sd));
         }
         let why = if protocol == ProtocolArg::Auto {
             format!(
@@ -230,7 +325,8 @@ pub fn estimate_json(outcome: &Outcome, chosen: &str) -> Value {
         }
         Outcome::KnownPoses(list) => {
             v["protocol"] = json!("known-poses");
-            for (kind, c) in list {
+            let mut unc = json!({});
+            for (kind, c, sd) in list {
                 v[kind.key()] = json!({
                     "unit": kind.unit(),
                     "misalignment_quat": c.misalignment_quat,
@@ -239,10 +335,15 @@ pub fn estimate_json(outcome: &Outcome, chosen: &str) -> Value {
                     "nonorthogonality_rad": c.nonorthogonality_rad,
                     "bias": c.bias,
                 });
+                unc[kind.key()] = json!({
+                    "misalignment_rad": sd.rotation_rad,
+                    "scale": sd.scale,
+                    "nonorthogonality_rad": sd.nonorthogonality_rad,
+                    "bias": sd.bias,
+                });
             }
-            v["not_applicable"] = json!([
-                "uncertainty: known-poses gives its uncertainty through `imubench analyze` (report.json's validation) where the manifest has truth"
-            ]);
+            v["uncertainty"] = unc;
+            v["not_applicable"] = json!([]);
         }
     }
     v
@@ -315,15 +416,19 @@ pub fn page(dir: &Path, outcome: &Outcome, chosen: &str) -> String {
             }
         }
         Outcome::KnownPoses(list) => {
-            for (kind, c) in list {
+            for (kind, c, sd) in list {
                 s.push_str(&format!(
-                    "- {}: misalignment {:.4} deg, scale {} ppm, bias {}\n",
+                    "- {}: misalignment {:.4} deg (sd {:.4} deg per axis), scale {} ppm (sd {}), bias {} (sd {})\n",
                     kind.key(),
                     c.misalignment_angle_deg,
+                    sd.rotation_rad.to_degrees(),
                     fmt3(&c.scale, 1e6),
-                    fmt3(&c.bias, 1.0)
+                    fmt3(&sd.scale, 1e6),
+                    fmt3(&c.bias, 1.0),
+                    fmt3(&sd.bias, 1.0)
                 ));
             }
+            s.push_str("\nThe sds are linearised from the segments' own scatter (docs/calibration.md).\n");
         }
     }
     s
