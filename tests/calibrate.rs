@@ -469,12 +469,17 @@ fn score_judges_a_hand_held_calibration_with_the_hand_held_tolerances() {
         let ds = imubench::dataset::read::read_dataset(&dir).unwrap();
         let card = imubench::score::score(&ds, &est, 0.99).unwrap();
         assert!(card.passed(), "{name}: {}", card.to_text());
-        let made: Vec<_> = card.checks.iter().filter(|c| c.measured.is_some()).collect();
+        let made: Vec<_> = card
+            .checks
+            .iter()
+            .filter(|c| c.measured.is_some())
+            .collect();
         assert_eq!(made.len(), made_expected, "{name}: {}", card.to_text());
-        assert!(made.iter().all(|c| c.check.to_string().contains(&format!(
-            "calibration.{}",
-            name.replace('-', "_")
-        ))));
+        assert!(made.iter().all(|c| {
+            c.check
+                .to_string()
+                .contains(&format!("calibration.{}", name.replace('-', "_")))
+        }));
         for c in &made {
             let m = c.measured.unwrap();
             let mut wrong = est.clone();
@@ -488,7 +493,9 @@ fn score_judges_a_hand_held_calibration_with_the_hand_held_tolerances() {
                 (Quantity::Scale, Part::Axis(a)) => {
                     sensor.scale.as_mut().unwrap()[a as usize] += step
                 }
-                (Quantity::Bias, Part::Axis(a)) => sensor.bias.as_mut().unwrap()[a as usize] += step,
+                (Quantity::Bias, Part::Axis(a)) => {
+                    sensor.bias.as_mut().unwrap()[a as usize] += step
+                }
                 (Quantity::NonorthogonalityRad, Part::Angle(a)) => {
                     sensor.nonorthogonality_rad.as_mut().unwrap()[a as usize] += step
                 }
@@ -516,8 +523,16 @@ fn score_judges_a_hand_held_calibration_with_the_hand_held_tolerances() {
             );
         }
         // An estimate naming the other hand-held protocol is refused with the field.
-        let other = if name == "ferraris" { "multi-position" } else { "ferraris" };
-        let bad = json.replacen(&format!("\"protocol\": \"{name}\""), &format!("\"protocol\": \"{other}\""), 1);
+        let other = if name == "ferraris" {
+            "multi-position"
+        } else {
+            "ferraris"
+        };
+        let bad = json.replacen(
+            &format!("\"protocol\": \"{name}\""),
+            &format!("\"protocol\": \"{other}\""),
+            1,
+        );
         assert_ne!(bad, json, "the estimate names its protocol");
         let bad_path = tmp.path().join(format!("{name}-other.json"));
         std::fs::write(&bad_path, bad).unwrap();
@@ -557,7 +572,9 @@ fn known_poses_writes_a_linearised_uncertainty_that_matches_the_validation() {
         let report: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap())
                 .unwrap();
-        let p = report["validation"]["per_check_confidence"].as_f64().unwrap();
+        let p = report["validation"]["per_check_confidence"]
+            .as_f64()
+            .unwrap();
         let z = imubench::estimate::allan::chi2_quantile(p, 1.0).sqrt();
         let unc = &est["uncertainty"][sensor];
         let mut compared = 0;
@@ -569,7 +586,9 @@ fn known_poses_writes_a_linearised_uncertainty_that_matches_the_validation() {
             let parts: Vec<&str> = rest.split('.').collect();
             let (key, index) = match parts.as_slice() {
                 [q @ ("scale" | "bias"), axis] => (*q, "xyz".find(axis).unwrap()),
-                ["nonorthogonality_rad", angle] => ("nonorthogonality_rad", "abc".find(angle).unwrap()),
+                ["nonorthogonality_rad", angle] => {
+                    ("nonorthogonality_rad", "abc".find(angle).unwrap())
+                }
                 _ => continue,
             };
             let sd_truth = check["tolerance"].as_f64().unwrap() / z;
@@ -581,7 +600,10 @@ fn known_poses_writes_a_linearised_uncertainty_that_matches_the_validation() {
             );
             compared += 1;
         }
-        assert_eq!(compared, 9, "{preset}: scale, non-orthogonality and bias per axis");
+        assert_eq!(
+            compared, 9,
+            "{preset}: scale, non-orthogonality and bias per axis"
+        );
         assert!(unc["misalignment_rad"].as_f64().unwrap() > 0.0);
         // And score takes the file (its uncertainty read and checked; how it judges a
         // known-poses estimate is score's own matter: 0 or 1, never 2).

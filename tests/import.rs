@@ -1106,9 +1106,24 @@ fn a_gap_of_one_sample_is_refused_wherever_it_lies_and_jitter_is_not_a_gap() {
     let out = tmp.path().join("out");
     let args = |p: &Path| -> Vec<String> {
         [
-            "csv", s(p), "--out", s(&out), "--accel", "ax,ay,az", "--accel-unit", "g",
-            "--accel-convention", "gravity", "--gyro", "gx,gy,gz", "--gyro-unit", "deg/s",
-            "--time", "t", "--time-unit", "s",
+            "csv",
+            s(p),
+            "--out",
+            s(&out),
+            "--accel",
+            "ax,ay,az",
+            "--accel-unit",
+            "g",
+            "--accel-convention",
+            "gravity",
+            "--gyro",
+            "gx,gy,gz",
+            "--gyro-unit",
+            "deg/s",
+            "--time",
+            "t",
+            "--time-unit",
+            "s",
         ]
         .iter()
         .map(|a| a.to_string())
@@ -1127,16 +1142,33 @@ fn a_gap_of_one_sample_is_refused_wherever_it_lies_and_jitter_is_not_a_gap() {
         let a = args(&p);
         let a: Vec<&str> = a.iter().map(String::as_str).collect();
         let line = format!("{name}:{}", skip + 2);
-        refused(&a, &out, &[&line, "a gap in the stamps", "about 1 sample(s) missing", "--allow-gaps"], tmp.path());
+        refused(
+            &a,
+            &out,
+            &[
+                &line,
+                "a gap in the stamps",
+                "about 1 sample(s) missing",
+                "--allow-gaps",
+            ],
+            tmp.path(),
+        );
     }
     // Jitter is not a gap: a deterministic pseudo-random normal-ish jitter (sum of
     // uniforms) of sd 0.5 ms, and a uniform +-2 ms.
     let unif = |k: usize| ((k as u64).wrapping_mul(2654435761) % 10007) as f64 / 10007.0 - 0.5;
     for (name, jitter) in [
-        ("normal-jitter.csv", Box::new(move |k: usize| {
-            0.0005 * (12f64).sqrt() * (unif(k) + unif(k + 7919) + unif(k + 104729)) / 3f64.sqrt()
-        }) as Box<dyn Fn(usize) -> f64>),
-        ("uniform-jitter.csv", Box::new(move |k: usize| 0.004 * unif(k))),
+        (
+            "normal-jitter.csv",
+            Box::new(move |k: usize| {
+                0.0005 * (12f64).sqrt() * (unif(k) + unif(k + 7919) + unif(k + 104729))
+                    / 3f64.sqrt()
+            }) as Box<dyn Fn(usize) -> f64>,
+        ),
+        (
+            "uniform-jitter.csv",
+            Box::new(move |k: usize| 0.004 * unif(k)),
+        ),
     ] {
         let p = tmp.path().join(name);
         std::fs::write(&p, stamped_table(3000, &[], jitter)).unwrap();
@@ -1154,7 +1186,10 @@ fn a_gap_of_one_sample_is_refused_wherever_it_lies_and_jitter_is_not_a_gap() {
     let a: Vec<&str> = a.iter().map(String::as_str).collect();
     let (code, _, err) = import(&a, tmp.path());
     assert_eq!(code, 0, "{err}");
-    assert!(err.contains("1 gap(s) kept (--allow-gaps), 1 sample(s) missing; first at line 702"), "{err}");
+    assert!(
+        err.contains("1 gap(s) kept (--allow-gaps), 1 sample(s) missing; first at line 702"),
+        "{err}"
+    );
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
     let acc = &m["import"]["sensors"]["accelerometer"];
@@ -1163,4 +1198,74 @@ fn a_gap_of_one_sample_is_refused_wherever_it_lies_and_jitter_is_not_a_gap() {
     assert_eq!(acc["step_median_ns"], 10_000_000);
     assert_eq!(acc["gap_threshold_ns"], 15_000_000);
     assert_eq!(acc["rate_hz"], 100.0);
+}
+
+/// Red-team leftovers: a blank line inside a table and a line over 64 KiB are refused
+/// naming their line (a blank end of file is not an error); `--out -` is refused for
+/// import and generate alike, and no directory `-` is made.
+#[test]
+fn a_blank_line_a_long_line_and_out_dash_are_refused_with_the_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let rows: Vec<String> = std::iter::once("t,ax,ay,az".to_string())
+        .chain((0..300).map(|k| format!("{:.2},0,0,1", k as f64 * 0.01)))
+        .collect();
+    let write = |name: &str, lines: &[String], end: &str| {
+        let p = tmp.path().join(name);
+        std::fs::write(&p, lines.join("\n") + end).unwrap();
+        p
+    };
+    let mut blank = rows.clone();
+    blank.insert(101, String::new());
+    let long_row = "1".repeat(70_000);
+    let mut long = rows.clone();
+    long.insert(51, long_row);
+    let flags = |p: &Path, o: &Path| -> Vec<String> {
+        [
+            "csv",
+            s(p),
+            "--out",
+            s(o),
+            "--accel",
+            "ax,ay,az",
+            "--accel-unit",
+            "g",
+            "--accel-convention",
+            "gravity",
+            "--time",
+            "t",
+            "--time-unit",
+            "s",
+        ]
+        .iter()
+        .map(|a| a.to_string())
+        .collect()
+    };
+    for (p, needles) in [
+        (
+            write("blank.csv", &blank, "\n"),
+            ["blank.csv:102", "a blank line inside the table"],
+        ),
+        (
+            write("long.csv", &long, "\n"),
+            ["long.csv:52", "longer than 65536 bytes"],
+        ),
+    ] {
+        let a = flags(&p, &out);
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        refused(&a, &out, &needles, tmp.path());
+    }
+    let fine = write("blank-end.csv", &rows, "\n\n\n");
+    let a = flags(&fine, &out);
+    let a: Vec<&str> = a.iter().map(String::as_str).collect();
+    let (code, _, err) = import(&a, tmp.path());
+    assert_eq!(code, 0, "a blank end of file is fine: {err}");
+    let a = flags(&fine, Path::new("-"));
+    let a: Vec<&str> = a.iter().map(String::as_str).collect();
+    let (code, _, err) = import(&a, tmp.path());
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("standard output"), "{err}");
+    let (code, _, err) = imubench(&["generate", "ferraris", "--out", "-", "-q"], tmp.path());
+    assert_eq!(code, 2, "{err}");
+    assert!(!tmp.path().join("-").exists());
 }

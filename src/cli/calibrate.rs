@@ -91,7 +91,13 @@ pub enum Outcome {
     /// A hand-held calibration.
     Hand(Box<HandCalibration>),
     /// The arm grid's full calibration, per sensor.
-    KnownPoses(Vec<(SensorKind, crate::estimate::calibration::Calibration, KnownPosesSd)>),
+    KnownPoses(
+        Vec<(
+            SensorKind,
+            crate::estimate::calibration::Calibration,
+            KnownPosesSd,
+        )>,
+    ),
 }
 
 /// The linearised uncertainty of a known-poses calibration (sds).
@@ -211,7 +217,12 @@ pub fn calibrate_dir(dir: &Path, protocol: ProtocolArg) -> anyhow::Result<(Outco
             let lsb = m
                 .import
                 .is_none()
-                .then(|| ds.scenario.sensors().find(|s| s.kind == data.kind).map(|s| s.lsb()))
+                .then(|| {
+                    ds.scenario
+                        .sensors()
+                        .find(|s| s.kind == data.kind)
+                        .map(|s| s.lsb())
+                })
                 .flatten();
             let sd = known_poses_sd(data.kind, &steady, riding, &c, lsb)?;
             out.push((data.kind, c, sd));
@@ -428,7 +439,9 @@ pub fn page(dir: &Path, outcome: &Outcome, chosen: &str) -> String {
                     fmt3(&sd.bias, 1.0)
                 ));
             }
-            s.push_str("\nThe sds are linearised from the segments' own scatter (docs/calibration.md).\n");
+            s.push_str(
+                "\nThe sds are linearised from the segments' own scatter (docs/calibration.md).\n",
+            );
         }
     }
     s

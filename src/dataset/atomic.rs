@@ -86,6 +86,13 @@ pub fn check_destination_of(
     replace_own: bool,
     names: &[&str],
 ) -> Result<(), DestinationError> {
+    // `-` reads as "standard output" elsewhere; a directory named `-` is never what was meant.
+    if dest.as_os_str() == "-" {
+        return Err(DestinationError::Refused(
+            dest.to_path_buf(),
+            "means standard output elsewhere, but imubench writes a directory of files: name a directory (`./-` if you really mean one called `-`)".into(),
+        ));
+    }
     if dest.file_name().is_none() || std::fs::canonicalize(dest).is_ok_and(|c| c.parent().is_none())
     {
         return Err(DestinationError::Refused(

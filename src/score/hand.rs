@@ -27,8 +27,8 @@ use crate::validate::check::Sidak;
 use crate::validate::{Check, CheckId, Estimator, Part, Quantity, Status};
 use std::collections::BTreeMap;
 
-use super::estimate::{EstimateError, SensorEstimate};
 use super::Estimate;
+use super::estimate::{EstimateError, SensorEstimate};
 
 /// The hand-held protocol of `dataset`, if its arm protocol is one.
 pub fn protocol_of(dataset: &Dataset) -> Option<HandProtocol> {

@@ -932,8 +932,7 @@ fn import_sensor(
         st.rows += 1;
         if st.rows % RATE_BLOCK_SAMPLES == 1 && st.rows > 1 {
             // A block of RATE_BLOCK_SAMPLES steps ends at this row.
-            let rate =
-                RATE_BLOCK_SAMPLES as f64 * 1e9 / (t - st.block_start - block_gap_ns) as f64;
+            let rate = RATE_BLOCK_SAMPLES as f64 * 1e9 / (t - st.block_start - block_gap_ns) as f64;
             block_gap_ns = 0;
             st.block_rate = Some(match st.block_rate {
                 None => [rate, rate],

@@ -26,20 +26,68 @@ fn err(path: &Path, line: Option<u64>, message: impl Into<String>) -> DatasetErr
 struct LineLimit<R> {
     inner: R,
     since_newline: usize,
+    /// Newlines read so far (after the header line, which is read before).
+    newlines: u64,
+    /// Whether the current line has a character other than white space.
+    content: bool,
+    /// The first blank line seen, if any: an error once anything follows it.
+    blank: Option<u64>,
 }
+
+/// The error [`LineLimit`] raises for a blank line inside the table (the csv reader would
+/// skip it silently; inside a table one means a lost row or two files joined).
+#[derive(Debug)]
+struct BlankLine(u64);
+
+impl std::fmt::Display for BlankLine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "a blank line inside the table: a lost row, or two files joined? Remove it (only \
+             the end of the file may be blank)"
+        )
+    }
+}
+
+impl std::error::Error for BlankLine {}
+
+/// The error [`LineLimit`] raises: the 1-based line that runs too long.
+#[derive(Debug)]
+struct LongLine(u64);
+
+impl std::fmt::Display for LongLine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "a line longer than {MAX_LINE_BYTES} bytes: not a table of sensor values"
+        )
+    }
+}
+
+impl std::error::Error for LongLine {}
 
 impl<R: Read> Read for LineLimit<R> {
     fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
         let n = self.inner.read(buf)?;
         for &b in &buf[..n] {
             if b == b'\n' {
+                if !self.content && self.blank.is_none() {
+                    self.blank = Some(self.newlines + 2);
+                }
                 self.since_newline = 0;
+                self.newlines += 1;
+                self.content = false;
             } else {
+                if !b.is_ascii_whitespace() {
+                    if let Some(line) = self.blank {
+                        return Err(std::io::Error::other(BlankLine(line)));
+                    }
+                    self.content = true;
+                }
                 self.since_newline += 1;
                 if self.since_newline > MAX_LINE_BYTES {
-                    return Err(std::io::Error::other(format!(
-                        "a line longer than {MAX_LINE_BYTES} bytes: not a table of sensor values"
-                    )));
+                    // The header is line 1; this line is the one after the newlines seen.
+                    return Err(std::io::Error::other(LongLine(self.newlines + 2)));
                 }
             }
         }
@@ -88,6 +136,9 @@ impl Table {
         let source = std::io::Cursor::new(first).chain(LineLimit {
             inner: rest,
             since_newline: 0,
+            newlines: 0,
+            content: false,
+            blank: None,
         });
         let mut reader = csv::ReaderBuilder::new()
             .delimiter(delimiter)
@@ -187,7 +238,13 @@ fn csv_err(path: &Path, e: csv::Error) -> DatasetError {
                  decimal comma in a comma-separated file: export with a decimal point)"
             ),
         ),
-        csv::ErrorKind::Io(io) => err(path, line, format!("cannot read: {io}")),
+        csv::ErrorKind::Io(io) => match io.get_ref().and_then(|e| e.downcast_ref::<LongLine>()) {
+            Some(long) => err(path, Some(long.0), long.to_string()),
+            None => match io.get_ref().and_then(|e| e.downcast_ref::<BlankLine>()) {
+                Some(blank) => err(path, Some(blank.0), blank.to_string()),
+                None => err(path, line, format!("cannot read: {io}")),
+            },
+        },
         other => err(path, line, format!("not a readable table: {other:?}")),
     }
 }
