@@ -461,3 +461,312 @@ fn static_6h_seed_65_outlier_is_the_white_noise_draw_itself() {
         "mean {m}, sd {sd}"
     );
 }
+
+/// static-6h's accelerometer model (per-sample white std, random walk K, Gauss-Markov q,
+/// T_c = 300 s) at `rate` Hz, unquantized: the noise of each axis.
+fn spectral_model(
+    rate: f64,
+    k_scale: f64,
+    q_scale: f64,
+) -> [imubench::validate::allan::AxisNoise; 3] {
+    let nd = [120e-6, 120e-6, 150e-6];
+    let k = [3e-6, 3e-6, 4e-6];
+    std::array::from_fn(|j| {
+        let sigma = nd[j] * rate.sqrt();
+        imubench::validate::allan::AxisNoise {
+            rate_hz: rate,
+            sigma,
+            white_var: sigma * sigma,
+            mean_error: 0.0,
+            random_walk: k_scale * k[j],
+            gm_std: q_scale * 2e-5,
+            gm_tau_s: 300.0,
+            gain: 1.0,
+            linear: true,
+            lsb: 0.0,
+            filter: None,
+        }
+    })
+}
+
+/// 1-s block means of `seconds` of the process `noise` describes (white, random walk
+/// starting at 0, stationary AR(1) Gauss-Markov), drawn directly.
+fn simulated_blocks(
+    noise: &[imubench::validate::allan::AxisNoise; 3],
+    seconds: usize,
+    seed: u64,
+) -> imubench::estimate::allan::BlockMeans {
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, StandardNormal};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let b = noise[0].rate_hz.round() as usize;
+    let axes = std::array::from_fn(|j| {
+        let n = &noise[j];
+        let a = (-1.0 / (n.gm_tau_s * n.rate_hz)).exp();
+        let innovation = (1.0 - a * a).sqrt() * n.gm_std;
+        let step = n.random_walk / n.rate_hz.sqrt();
+        let mut normal = || -> f64 { StandardNormal.sample(&mut rng) };
+        let (mut gm, mut rw) = (n.gm_std * normal(), 0.0);
+        (0..seconds)
+            .map(|_| {
+                let mut s = 0.0;
+                for _ in 0..b {
+                    s += n.sigma * normal() + rw + gm;
+                    rw += step * normal();
+                    gm = a * gm + innovation * normal();
+                }
+                s / b as f64
+            })
+            .collect()
+    });
+    imubench::estimate::allan::BlockMeans {
+        block_samples: b,
+        axes,
+    }
+}
+
+/// The standardised spectral statistics `(estimate - truth) / sd` of the simulated
+/// record against `manifest`: `[random walk, Gauss-Markov]`.
+fn spectral_z(
+    manifest: &[imubench::validate::allan::AxisNoise; 3],
+    blocks: &imubench::estimate::allan::BlockMeans,
+) -> [f64; 2] {
+    use imubench::validate::Tolerance;
+    let m = imubench::validate::spectrum::spectral_checks(
+        SensorKind::Accelerometer,
+        manifest,
+        blocks,
+        false,
+    );
+    assert_eq!(m.len(), 2, "{m:?}");
+    let z = |i: usize| match m[i].tolerance {
+        Tolerance::Gaussian { normal_sd, .. } => (m[i].estimate - m[i].truth) / normal_sd,
+        _ => panic!("{:?}", m[i].tolerance),
+    };
+    [z(0), z(1)]
+}
+
+/// Over `seeds`, the standardised spectral statistics of records simulated with
+/// static-6h's accelerometer model at `rate` Hz for `seconds`: `size` against the correct
+/// manifest (`[random walk, Gauss-Markov]`), `power` against wrong ones (the statistic
+/// in the perturbed term's direction) for Gauss-Markov std 0.5x, 1.5x, 2x and random walk
+/// 1.5x, 0.5x. The block means' white part is `N^2` per 1-s block at any rate, so a low
+/// rate gives static-6h's statistic at a fraction of the draws.
+fn spectral_size_and_power(
+    rate: f64,
+    seconds: usize,
+    seeds: std::ops::Range<u64>,
+) -> ([Vec<f64>; 2], Vec<[f64; 5]>) {
+    let truth = spectral_model(rate, 1.0, 1.0);
+    let wrong = [
+        (spectral_model(rate, 1.0, 0.5), 1),
+        (spectral_model(rate, 1.0, 1.5), 1),
+        (spectral_model(rate, 1.0, 2.0), 1),
+        (spectral_model(rate, 1.5, 1.0), 0),
+        (spectral_model(rate, 0.5, 1.0), 0),
+    ];
+    let mut size = [Vec::new(), Vec::new()];
+    let mut power = Vec::new();
+    for seed in seeds {
+        let blocks = simulated_blocks(&truth, seconds, seed);
+        let z = spectral_z(&truth, &blocks);
+        size[0].push(z[0]);
+        size[1].push(z[1]);
+        power.push(
+            wrong
+                .each_ref()
+                .map(|(m, term)| spectral_z(m, &blocks)[*term]),
+        );
+    }
+    (size, power)
+}
+
+fn mean_sd(v: &[f64]) -> (f64, f64) {
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    let s = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt();
+    (m, s)
+}
+
+/// The per-check z of static-6h's validation at run confidence 0.99 over its ~160
+/// checks: `Phi^-1(1 - (1 - 0.99^(1/160)) / 2)`.
+const RUN_Z: f64 = 3.9;
+
+#[test]
+fn spectral_checks_are_centred_and_fail_a_wrong_random_walk() {
+    // 30 simulated 6-h records at 5 Hz (about 2 s in release). Size: the 60 standardised
+    // statistics have mean 0 (sd of the mean 1/sqrt(30) = 0.18 per term: 3.5 sd = 0.64)
+    // and sd 1 (29 df: 99.9% of sample sds in [0.62, 1.42]), none beyond RUN_Z (about
+    // 60 x 1e-4 of a chance). Power: a random walk 1.5x or 0.5x fails every record
+    // (measured mean z -9.8 and +17, sd under 2); a Gauss-Markov std 2x too (the
+    // statistic's noncentrality from the Fisher information, module docs of
+    // validate::spectrum: over 8 on the three axes); 0.5x and 1.5x move z by 2-3 sd
+    // (noncentrality 2.0 and 3.4): the mean over 30 records is beyond 1 on the right side.
+    let (size, power) = spectral_size_and_power(5.0, 21_600, 1..31);
+    for (i, z) in size.iter().enumerate() {
+        let (m, s) = mean_sd(z);
+        assert!(
+            m.abs() < 0.64 && (0.62..1.42).contains(&s),
+            "term {i}: mean {m} sd {s}"
+        );
+        assert!(z.iter().all(|z| z.abs() < RUN_Z), "term {i}: {z:?}");
+    }
+    let column = |i: usize| power.iter().map(|p| p[i]).collect::<Vec<_>>();
+    assert!(
+        column(2).iter().all(|z| *z < -RUN_Z),
+        "GM 2x {:?}",
+        column(2)
+    );
+    assert!(
+        column(3).iter().all(|z| *z < -RUN_Z),
+        "RW 1.5x {:?}",
+        column(3)
+    );
+    assert!(
+        column(4).iter().all(|z| *z > RUN_Z),
+        "RW 0.5x {:?}",
+        column(4)
+    );
+    assert!(mean_sd(&column(0)).0 > 1.0, "GM 0.5x {:?}", column(0));
+    assert!(mean_sd(&column(1)).0 < -1.0, "GM 1.5x {:?}", column(1));
+}
+
+#[test]
+#[ignore = "400 simulated 6-h records at 20 Hz: several minutes"]
+fn monte_carlo_size_and_power_of_the_spectral_checks() {
+    // Size: the rate of |z| > 2.576 (a per-check 99% check) over 400 records per term,
+    // against 1%: a binomial 99.9% interval for 400 trials at p = 0.01 reaches 11; the
+    // mean within 3.5 sd (0.18) of 0, the sd within 10% of 1.
+    let (size, power) = spectral_size_and_power(20.0, 21_600, 1..401);
+    for (i, z) in size.iter().enumerate() {
+        let (m, s) = mean_sd(z);
+        let beyond = z.iter().filter(|z| z.abs() > 2.576).count();
+        eprintln!("term {i}: mean {m:.3} sd {s:.3}, |z| > 2.576 in {beyond} of 400");
+        assert!(
+            m.abs() < 0.18 && (0.9..1.1).contains(&s) && beyond <= 11,
+            "term {i}"
+        );
+    }
+    for (i, what) in ["GM 0.5x", "GM 1.5x", "GM 2x", "RW 1.5x", "RW 0.5x"]
+        .iter()
+        .enumerate()
+    {
+        let z: Vec<f64> = power.iter().map(|p| p[i]).collect();
+        let (m, s) = mean_sd(&z);
+        let caught = z.iter().filter(|z| z.abs() > RUN_Z).count();
+        eprintln!("{what}: z mean {m:.2} sd {s:.2}, beyond {RUN_Z} in {caught} of 400");
+    }
+}
+
+/// The checks that fail when static-6h's data are validated against `truth` (the
+/// benchmark computed once, with the correct manifest).
+fn revalidate_failed(
+    ds: &read::Dataset,
+    report: &Report,
+    truth: &std::collections::BTreeMap<SensorKind, imubench::sensor::SensorTruth>,
+) -> Vec<CheckId> {
+    let benches: Vec<_> = ds
+        .sensors
+        .iter()
+        .map(|d| (d.steady().0, report.benchmark(d.kind).unwrap().clone()))
+        .collect();
+    imubench::validate::validate(truth, &ds.scenario, &benches, 0.99)
+        .checks
+        .iter()
+        .filter(|c| !c.passed())
+        .map(|c| c.check)
+        .collect()
+}
+
+fn spectral(c: &CheckId) -> bool {
+    matches!(
+        c.quantity,
+        Quantity::SpectrumGaussMarkov | Quantity::SpectrumRandomWalk
+    )
+}
+
+/// Random walk 0.5x.
+fn rw_half(t: &mut imubench::sensor::SensorTruth) {
+    t.random_walk = t.random_walk.map(|k| 0.5 * k);
+}
+
+/// Per seed of static-6h and per (sensor, perturbation of PERTURBATIONS and random walk
+/// 0.5x): whether a check other than the spectral ones fails that did not fail with the
+/// correct truth, and whether a spectral check of that sensor fails; and the correct
+/// truth's failures.
+type SeedRow = (Vec<CheckId>, Vec<[bool; 2]>);
+
+fn static_6h_catches(seed: u64) -> SeedRow {
+    let set = format!("scenario.seed={seed}");
+    let ds = pipeline::simulate_in_memory(&load(&preset("static-6h"), &[&set]));
+    let good = build(&ds);
+    let truth = ds.manifest.truth.clone().unwrap();
+    let base = revalidate_failed(&ds, &good, &truth);
+    let mut row = Vec::new();
+    for kind in [SensorKind::Accelerometer, SensorKind::Gyroscope] {
+        for f in PERTURBATIONS
+            .iter()
+            .map(|p| p.1)
+            .chain([rw_half as Perturbation])
+        {
+            let mut t = truth.clone();
+            f(t.get_mut(&kind).unwrap());
+            let failed = revalidate_failed(&ds, &good, &t);
+            let old = failed.iter().any(|c| !spectral(c) && !base.contains(c));
+            let new = failed.iter().any(|c| c.sensor == kind && spectral(c));
+            row.push([old, new]);
+        }
+    }
+    eprintln!(
+        "seed {seed}: correct truth fails {:?}; caught (other checks, spectral) accelerometer [GM 0.5x, GM 1.5x, RW 1.5x, RW 0.5x], gyroscope [same]: {row:?}",
+        base.iter().map(|c| c.to_string()).collect::<Vec<_>>()
+    );
+    (base, row)
+}
+
+#[test]
+#[ignore = "static-6h in memory over seeds 1-10: about three minutes"]
+fn static_6h_power_table() {
+    // The table of docs/validation.md. The spectral checks catch a random walk 1.5x or
+    // 0.5x on both sensors and the gyroscope's Gauss-Markov std 1.5x on every seed, its
+    // 0.5x on most (noncentrality about 5 against the run's z of 3.9); the
+    // accelerometer's Gauss-Markov std 0.5x and 1.5x are below what one 6-h record holds
+    // (noncentrality 2.0 and 3.4 for the most powerful test: validate::spectrum).
+    let rows: Vec<SeedRow> = (1..=10).map(static_6h_catches).collect();
+    let count = |i: usize, j: usize| rows.iter().filter(|r| r.1[i][j]).count();
+    let names = ["GM 0.5x", "GM 1.5x", "RW 1.5x", "RW 0.5x"];
+    for (i, what) in names.iter().enumerate() {
+        eprintln!(
+            "{what}: accelerometer other checks {}/10, spectral {}/10; gyroscope other checks {}/10, spectral {}/10",
+            count(i, 0),
+            count(i, 1),
+            count(i + 4, 0),
+            count(i + 4, 1)
+        );
+    }
+    for i in [2, 3, 5, 6, 7] {
+        assert_eq!(count(i, 1), 10, "perturbation {i}");
+    }
+    assert!(count(4, 1) >= 6, "gyroscope GM 0.5x");
+    assert!(rows.iter().all(|r| !r.0.iter().any(spectral)));
+}
+
+#[test]
+#[ignore = "static-6h in memory over seeds 11-80: about ten minutes"]
+fn static_6h_spectral_size() {
+    // The correct manifest: the four spectral checks of a run (each at the run's
+    // Sidak-corrected per-check confidence, 1 - 0.01 / ~160) fail in about 4 x 70 / 16000
+    // = 0.02 of 70 runs: none may fail (Poisson: P(>= 1) = 2%).
+    let mut failing = Vec::new();
+    for seed in 11..=80 {
+        let set = format!("scenario.seed={seed}");
+        let ds = pipeline::simulate_in_memory(&load(&preset("static-6h"), &[&set]));
+        let r = build(&ds);
+        let bad = failed(&r, |c| spectral(c));
+        let all = failed(&r, |_| true);
+        eprintln!("seed {seed}: spectral {bad:?}; any check {}", all.len());
+        if !bad.is_empty() {
+            failing.push(seed);
+        }
+    }
+    assert!(failing.is_empty(), "{failing:?}");
+}

@@ -793,6 +793,49 @@ pub struct AllanReport {
     pub y: AxisCurve,
     /// Axis z.
     pub z: AxisCurve,
+    /// The record's block means, for the validation's spectral checks (in memory only:
+    /// not part of report.json).
+    #[serde(skip)]
+    pub blocks: BlockMeans,
+}
+
+/// Means of consecutive blocks of `block_samples` samples of each axis of a record (the
+/// tail that does not fill a block is left out). The drift terms live at periods of
+/// seconds and longer, so 1-s blocks keep all of their spectrum and cut the record to a
+/// few ten thousand numbers per axis.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct BlockMeans {
+    /// Samples per block.
+    pub block_samples: usize,
+    /// Per axis, the block means.
+    pub axes: [Vec<f64>; 3],
+}
+
+/// Most blocks a record is cut into (longer blocks beyond it).
+pub const MAX_BLOCKS: usize = 1 << 16;
+
+/// The block means of `samples`: blocks of 1 s (at least one sample), longer where the
+/// record would have more than [`MAX_BLOCKS`] of them. Each mean is taken about the
+/// axis's first sample (so the sums stay small against the level).
+pub fn record_block_means(samples: &[[f64; 3]], rate_hz: f64) -> BlockMeans {
+    let n = samples.len();
+    let one_second = if rate_hz.is_finite() && rate_hz >= 1.0 {
+        rate_hz.round() as usize
+    } else {
+        1
+    };
+    let b = one_second.max(n.div_ceil(MAX_BLOCKS)).max(1);
+    let axes = std::array::from_fn(|a| {
+        let origin = samples.first().map_or(0.0, |s| s[a]);
+        samples
+            .chunks_exact(b)
+            .map(|c| origin + c.iter().map(|s| s[a] - origin).sum::<f64>() / b as f64)
+            .collect()
+    });
+    BlockMeans {
+        block_samples: b,
+        axes,
+    }
 }
 
 /// Local log-log slope at each point (mean of the slopes to its neighbours).
@@ -953,6 +996,7 @@ pub fn allan_report(segment: u64, samples: &[[f64; 3]], rate_hz: f64) -> AllanRe
         x,
         y,
         z,
+        blocks: record_block_means(samples, rate_hz),
     }
 }
 

@@ -523,7 +523,9 @@ fn check_unit(c: &Check) -> (&'static str, f64) {
     match c.check.quantity {
         Q::Misalignment | Q::Orientation | Q::IntegratedAngle => ("deg", 1.0),
         Q::NonorthogonalityRad => ("rad", 1.0),
-        Q::Scale | Q::BiasField | Q::Adev => ("1", 1.0),
+        Q::Scale | Q::BiasField | Q::Adev | Q::SpectrumRandomWalk | Q::SpectrumGaussMarkov => {
+            ("1", 1.0)
+        }
         Q::Bias
         | Q::NoiseStd
         | Q::BiasRmsAfterMeanRemoval

@@ -382,7 +382,12 @@ pub(crate) fn allan_checks(
 ) -> Vec<Measurement> {
     let id = |quantity: Quantity, part: Part| CheckId::new(kind, Estimator::Allan, quantity, part);
     let noise = axis_noise(kind, truth, stretch);
-    let mut out = Vec::new();
+    let mut out = super::spectrum::spectral_checks(
+        kind,
+        &noise,
+        &allan.blocks,
+        stretch.level.is_some() || stretch.filter_time_s > 0.0,
+    );
     for (j, curve) in [&allan.x, &allan.y, &allan.z].into_iter().enumerate() {
         let nz = &noise[j];
         if !nz.linear {

@@ -123,11 +123,15 @@ pub enum Quantity {
     EarthRate,
     /// `time_offset_ns`: between the streams.
     TimeOffsetNs,
+    /// `spectrum.random_walk`: the record's spectrum in the random walk's direction.
+    SpectrumRandomWalk,
+    /// `spectrum.gauss_markov`: the record's spectrum in the Gauss-Markov term's direction.
+    SpectrumGaussMarkov,
 }
 
 impl Quantity {
     /// Every quantity, in declaration order.
-    pub const ALL: [Quantity; 23] = [
+    pub const ALL: [Quantity; 25] = [
         Quantity::Misalignment,
         Quantity::Scale,
         Quantity::NonorthogonalityRad,
@@ -151,6 +155,8 @@ impl Quantity {
         Quantity::TemperatureScalePerK,
         Quantity::EarthRate,
         Quantity::TimeOffsetNs,
+        Quantity::SpectrumRandomWalk,
+        Quantity::SpectrumGaussMarkov,
     ];
 
     fn name(self) -> &'static str {
@@ -178,6 +184,8 @@ impl Quantity {
             Quantity::TemperatureScalePerK => "temperature_scale_per_k",
             Quantity::EarthRate => "earth_rate",
             Quantity::TimeOffsetNs => "time_offset_ns",
+            Quantity::SpectrumRandomWalk => "spectrum.random_walk",
+            Quantity::SpectrumGaussMarkov => "spectrum.gauss_markov",
         }
     }
 }
