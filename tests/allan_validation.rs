@@ -386,8 +386,9 @@ fn static_6h_at_50_hz_passes_and_fails_a_wrong_random_walk() {
 #[ignore = "static-6h in memory: 4.3 M samples per sensor, about a minute"]
 fn static_6h_fails_a_wrong_gauss_markov_or_random_walk() {
     // The full record: a random walk 1.5x fails on both sensors, a Gauss-Markov std 1.5x
-    // on the gyroscope. The accelerometer's Gauss-Markov (0.5x, 1.5x) and the gyroscope's
-    // 0.5x are below what the Allan curve of one 6-h record resolves per tau (module docs).
+    // on the gyroscope (the spectral check). The accelerometer's Gauss-Markov (0.5x,
+    // 1.5x) and the gyroscope's 0.5x (caught on 8 of seeds 1-10) may pass: below or near
+    // the record's information (validate::spectrum; static_6h_power_table).
     let passing = static_6h_passing_wrong_truths(&[]);
     let known = [
         (SensorKind::Accelerometer, "Gauss-Markov std 0.5x"),
@@ -761,7 +762,7 @@ fn static_6h_spectral_size() {
         let set = format!("scenario.seed={seed}");
         let ds = pipeline::simulate_in_memory(&load(&preset("static-6h"), &[&set]));
         let r = build(&ds);
-        let bad = failed(&r, |c| spectral(c));
+        let bad = failed(&r, spectral);
         let all = failed(&r, |_| true);
         eprintln!("seed {seed}: spectral {bad:?}; any check {}", all.len());
         if !bad.is_empty() {

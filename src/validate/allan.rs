@@ -62,8 +62,11 @@
 //!
 //! **Power.** On static-6h a Gauss-Markov std 0.5x on the accelerometer moves the AVAR
 //! by at most 11% at any tau (the term is under random walk and white noise everywhere)
-//! against a per-tau sd of 5-18%: one 6-h record does not resolve it, and neither check
-//! kind (per tau, identified) can fail it reliably; see tests/allan_validation.rs.
+//! against a per-tau sd of 5-18%: no single tau resolves it. The spectral checks of
+//! [`super::spectrum`] (made here, one per drift term and sensor) collect the whole
+//! record's information in the term's direction; even they reach only the record's
+//! Fisher information, which for the accelerometer's Gauss-Markov std at 0.5x or 1.5x is
+//! short of a reliable verdict (docs/validation.md; tests/allan_validation.rs).
 
 use super::quantized::{HERMITE7, moments};
 use super::{Axis, CheckId, Estimator, Measurement, Part, Quantity, Tolerance};

@@ -151,7 +151,7 @@ pub fn differenced_autocovariance(noise: &AxisNoise, b: usize, l_max: usize) -> 
     let q = noise.gm_std;
     let tau_samples = noise.gm_tau_s * noise.rate_hz;
     if q > 0.0 {
-        if !(tau_samples > 0.0) {
+        if tau_samples.is_nan() || tau_samples <= 0.0 {
             add_white(g2 * q * q, &mut gm);
         } else if tau_samples.is_finite() {
             let avar = g2 * avar_gauss_markov(q, tau_samples, b);
@@ -274,7 +274,7 @@ fn axis_bins(noise: &AxisNoise, means: &[f64], b: usize) -> Option<AxisBins> {
         let two_term = |t: usize| gamma[t][0] * c[0] + 2.0 * gamma[t][1] * c[1] * w.cos();
         let e = [two_term(0), two_term(1), 2.0 * gr[k] - g0];
         let total: f64 = e.iter().sum();
-        if !(total > 0.0) {
+        if total.is_nan() || total <= 0.0 {
             return None;
         }
         let share = [e[1] / total, e[2] / total];
