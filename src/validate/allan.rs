@@ -62,8 +62,11 @@
 //!
 //! **Power.** On static-6h a Gauss-Markov std 0.5x on the accelerometer moves the AVAR
 //! by at most 11% at any tau (the term is under random walk and white noise everywhere)
-//! against a per-tau sd of 5-18%: one 6-h record does not resolve it, and neither check
-//! kind (per tau, identified) can fail it reliably; see tests/allan_validation.rs.
+//! against a per-tau sd of 5-18%: no single tau resolves it. The spectral checks of
+//! [`super::spectrum`] (made here, one per drift term and sensor) collect the whole
+//! record's information in the term's direction; even they reach only the record's
+//! Fisher information, which for the accelerometer's Gauss-Markov std at 0.5x or 1.5x is
+//! short of a reliable verdict (docs/validation.md; tests/allan_validation.rs).
 
 use super::quantized::{HERMITE7, moments};
 use super::{Axis, CheckId, Estimator, Measurement, Part, Quantity, Tolerance};
@@ -382,7 +385,12 @@ pub(crate) fn allan_checks(
 ) -> Vec<Measurement> {
     let id = |quantity: Quantity, part: Part| CheckId::new(kind, Estimator::Allan, quantity, part);
     let noise = axis_noise(kind, truth, stretch);
-    let mut out = Vec::new();
+    let mut out = super::spectrum::spectral_checks(
+        kind,
+        &noise,
+        &allan.blocks,
+        stretch.level.is_some() || stretch.filter_time_s > 0.0,
+    );
     for (j, curve) in [&allan.x, &allan.y, &allan.z].into_iter().enumerate() {
         let nz = &noise[j];
         if !nz.linear {

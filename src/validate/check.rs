@@ -127,11 +127,15 @@ pub enum Quantity {
     TimeOffsetNs,
     /// `rotation`: the rotation between two IMUs' frames, as a rotation vector, degrees.
     Rotation,
+    /// `spectrum.random_walk`: the record's spectrum in the random walk's direction.
+    SpectrumRandomWalk,
+    /// `spectrum.gauss_markov`: the record's spectrum in the Gauss-Markov term's direction.
+    SpectrumGaussMarkov,
 }
 
 impl Quantity {
     /// Every quantity, in declaration order.
-    pub const ALL: [Quantity; 24] = [
+    pub const ALL: [Quantity; 26] = [
         Quantity::Misalignment,
         Quantity::Scale,
         Quantity::NonorthogonalityRad,
@@ -156,6 +160,8 @@ impl Quantity {
         Quantity::EarthRate,
         Quantity::TimeOffsetNs,
         Quantity::Rotation,
+        Quantity::SpectrumRandomWalk,
+        Quantity::SpectrumGaussMarkov,
     ];
 
     fn name(self) -> &'static str {
@@ -184,6 +190,8 @@ impl Quantity {
             Quantity::EarthRate => "earth_rate",
             Quantity::TimeOffsetNs => "time_offset_ns",
             Quantity::Rotation => "rotation",
+            Quantity::SpectrumRandomWalk => "spectrum.random_walk",
+            Quantity::SpectrumGaussMarkov => "spectrum.gauss_markov",
         }
     }
 }

@@ -33,6 +33,7 @@ pub mod hand;
 pub mod orientation;
 pub mod quantized;
 pub mod reference;
+pub mod spectrum;
 pub mod terms;
 
 pub use check::{
