@@ -342,6 +342,8 @@ pub struct SensorParts<'a> {
     pub misalignment_deg: &'a Option<RawAxes>,
     /// Non-orthogonality, degrees.
     pub nonorthogonality_deg: &'a Option<RawAxes>,
+    /// Scale-factor non-linearity (second-order term), % of full scale.
+    pub nonlinearity_pct_fs: &'a Option<RawAxes>,
     /// Bias random walk.
     pub random_walk: Keyed<'a, Option<RawAxes>>,
     /// Gauss-Markov std (keyed inside `bias_instability`) and correlation time.
@@ -440,6 +442,10 @@ macro_rules! raw_sensor {
             /// Non-orthogonality angles `[a, b, c]`, degrees.
             #[serde(default, skip_serializing_if = "Option::is_none")]
             pub nonorthogonality_deg: Option<RawAxes>,
+            /// Scale-factor non-linearity per axis, % of full scale: the second-order
+            /// term's value at a full-scale input (see docs/rotating-arm.md).
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub nonlinearity_pct_fs: Option<RawAxes>,
             /// Orientation-dependent bias.
             #[serde(default, skip_serializing_if = "Option::is_none")]
             pub bias_field: Option<$bias_field>,
@@ -490,6 +496,7 @@ macro_rules! raw_sensor {
                     scale_ppm: &self.scale_ppm,
                     misalignment_deg: &self.misalignment_deg,
                     nonorthogonality_deg: &self.nonorthogonality_deg,
+                    nonlinearity_pct_fs: &self.nonlinearity_pct_fs,
                     random_walk: Keyed { key: $random_walk, value: &self.random_walk, unit: $random_walk_unit },
                     bias_instability: self.bias_instability.as_ref().map(|b| {
                         (Keyed { key: $bi_std, value: &b.std, unit: $bi_std_unit }, &b.correlation_time_s)

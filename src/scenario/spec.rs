@@ -144,6 +144,8 @@ pub struct SensorSpec {
     pub misalignment_rotvec_rad: [f64; 3],
     /// Non-orthogonality angles `[a, b, c]`, radians.
     pub nonorthogonality_rad: [f64; 3],
+    /// Scale-factor non-linearity per axis, % of full scale (see `SensorTruth`).
+    pub nonlinearity_pct_fs: [f64; 3],
     /// Orientation-dependent bias, if any.
     pub bias_field: Option<BiasFieldSpec>,
     /// g-sensitivity `G`, unit per g (zero for an accelerometer).
@@ -221,6 +223,7 @@ impl SensorSpec {
             scale: [0.0; 3],
             misalignment_rotvec_rad: [0.0; 3],
             nonorthogonality_rad: [0.0; 3],
+            nonlinearity_pct_fs: [0.0; 3],
             bias_field: None,
             g_sensitivity: [[0.0; 3]; 3],
             random_walk: [0.0; 3],

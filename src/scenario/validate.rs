@@ -49,7 +49,8 @@ pub(crate) fn non_negative(field: &str, v: f64) -> Result<f64> {
     }
 }
 
-fn within(field: &str, v: f64, lo: f64, hi: f64) -> Result<f64> {
+/// `v` if it is finite and in `lo..=hi`, else the field named with the allowed range.
+pub fn within(field: &str, v: f64, lo: f64, hi: f64) -> Result<f64> {
     finite(field, v)?;
     if (lo..=hi).contains(&v) {
         Ok(v)
@@ -660,6 +661,11 @@ fn validate_segment(prefix: &str, s: &mut RawSegment, settle_s: f64) -> Result<S
     })
 }
 
+/// The largest scale-factor non-linearity a scenario may give, % of full scale: ten times
+/// the worst phone-grade data sheet (about 1 %); beyond it the "second-order term" is no
+/// longer a small correction to a linear sensor.
+pub const MAX_NONLINEARITY_PCT_FS: f64 = 10.0;
+
 /// The checks both sensors share, on the keys of either table.
 fn validate_sensor(c: SensorParts<'_>) -> Result<SensorSpec> {
     let p = c.prefix;
@@ -723,6 +729,9 @@ fn validate_sensor(c: SensorParts<'_>) -> Result<SensorSpec> {
         |k, v| within(k, v, -30.0, 30.0),
     )?
     .map(f64::to_radians);
+    let nonlinearity_pct_fs = axes(&f("nonlinearity_pct_fs"), c.nonlinearity_pct_fs, |k, v| {
+        within(k, v, -MAX_NONLINEARITY_PCT_FS, MAX_NONLINEARITY_PCT_FS)
+    })?;
     let random_walk = axes(&f(c.random_walk.key), c.random_walk.value, non_negative)?
         .map(|v| v * c.random_walk.unit);
     // Per sqrt(second): a walk that crosses the full scale within a second is no bias.
@@ -875,6 +884,7 @@ fn validate_sensor(c: SensorParts<'_>) -> Result<SensorSpec> {
         scale,
         misalignment_rotvec_rad: mis.map(f64::to_radians),
         nonorthogonality_rad: nonorth,
+        nonlinearity_pct_fs,
         bias_field,
         g_sensitivity: [[0.0; 3]; 3],
         random_walk,

@@ -63,6 +63,12 @@ pub struct SensorTruth {
     pub nonorthogonality_rad: [f64; 3],
     /// Constant bias `b0`.
     pub bias: [f64; 3],
+    /// Scale-factor non-linearity per axis, % of full scale: axis j adds
+    /// `k_j u_j^2` with `u = T x_S` (its sensitive-axis input) and
+    /// `k_j = nonlinearity_pct_fs_j / 100 / range`, so the term is that % of full scale at a
+    /// full-scale input. Written only when on; a manifest without it reads as zeros.
+    #[serde(default, skip_serializing_if = "is_zero3")]
+    pub nonlinearity_pct_fs: [f64; 3],
     /// Orientation-dependent bias.
     pub bias_field: BiasFieldTruth,
     /// g-sensitivity, `unit` per g (rows: sensor axes; columns: acceleration in S).
@@ -163,6 +169,7 @@ impl SensorTruth {
             scale: spec.scale,
             nonorthogonality_rad: spec.nonorthogonality_rad,
             bias: spec.bias,
+            nonlinearity_pct_fs: spec.nonlinearity_pct_fs,
             bias_field,
             g_sensitivity: spec.g_sensitivity,
             noise_std: spec.noise_std,
@@ -275,6 +282,14 @@ impl SensorTruth {
         non_negative("time_jitter_ns", self.time_jitter_ns)?;
         each("scale", &self.scale, finite)?;
         each("nonorthogonality_rad", &self.nonorthogonality_rad, finite)?;
+        each("nonlinearity_pct_fs", &self.nonlinearity_pct_fs, |k, v| {
+            crate::scenario::validate::within(
+                k,
+                v,
+                -crate::scenario::validate::MAX_NONLINEARITY_PCT_FS,
+                crate::scenario::validate::MAX_NONLINEARITY_PCT_FS,
+            )
+        })?;
         each("bias", &self.bias, finite)?;
         for (i, row) in self.g_sensitivity.iter().enumerate() {
             each(&format!("g_sensitivity.{i}"), row, finite)?;
@@ -304,6 +319,12 @@ impl SensorTruth {
         }
         Ok(())
     }
+}
+
+/// The second-order coefficient `k` (1 / unit) of a non-linearity of `pct_fs` % of full
+/// scale `range`: `k range^2 = pct_fs / 100 * range`.
+pub fn nonlinearity_coefficient(pct_fs: f64, range: f64) -> f64 {
+    pct_fs / 100.0 / range
 }
 
 /// The non-orthogonality matrix `T`: rows are the sensitive axes expressed in S.
@@ -355,6 +376,8 @@ pub struct SensorModel {
     pub kind: SensorKind,
     r_sa: Rot<Sensor, Arm>,
     scale_nonorth: Matrix3<f64>,
+    /// `(T, D, k)` when the non-linearity is on: `y = D u + k u^2` with `u = T x_S`.
+    nonlinear: Option<(Matrix3<f64>, Vector3<f64>, Vector3<f64>)>,
     bias: Vector3<f64>,
     field_degree: usize,
     field: [Vec<f64>; 3],
@@ -387,6 +410,13 @@ impl SensorModel {
             kind,
             r_sa: Rot::from_quat(q),
             scale_nonorth: d * nonorthogonality_matrix(t.nonorthogonality_rad),
+            nonlinear: t.nonlinearity_pct_fs.iter().any(|v| *v != 0.0).then(|| {
+                (
+                    nonorthogonality_matrix(t.nonorthogonality_rad),
+                    d.diagonal(),
+                    Vector3::from(t.nonlinearity_pct_fs.map(|p| nonlinearity_coefficient(p, t.range))),
+                )
+            }),
             bias: Vector3::from(t.bias),
             field_degree: t.bias_field.degree,
             field: t.bias_field.coefficients.clone(),
@@ -418,7 +448,13 @@ impl SensorModel {
     /// The deterministic part of the chain: everything but drift, noise and the converter.
     pub fn deterministic(&self, inp: &Inputs, scratch: &mut Vec<f64>) -> Vector3<f64> {
         let x_s = self.r_sa * inp.x_a;
-        let mut y = self.scale_nonorth * x_s.v + self.bias;
+        let mut y = match &self.nonlinear {
+            None => self.scale_nonorth * x_s.v,
+            Some((t, d, k)) => {
+                let u = t * x_s.v;
+                d.component_mul(&u) + k.component_mul(&u.component_mul(&u))
+            }
+        } + self.bias;
         if self.field_degree >= 2 {
             let g_s = self.r_sa * inp.gravity_dir_a;
             let f = bias_field::evaluate(self.field_degree, &self.field, g_s.to_array(), scratch);
