@@ -102,7 +102,11 @@ impl<'a> SensorRun<'a> {
             has_gm: model.drift.has_gauss_markov(),
             has_noise: model.has_noise(),
             scratch: Vec::new(),
-            phys: Stage::new(kind, truth_params, scenario.gravity_mps2),
+            phys: Stage::new(kind, truth_params, scenario.gravity_mps2).or_else(|| {
+                (kind == SensorKind::Accelerometer
+                    && crate::sensor::physics::arm_needs_stage(&scenario.arm))
+                .then(|| Stage::including_off(kind, truth_params, scenario.gravity_mps2))
+            }),
             model,
             k: 0,
             segment: None,

@@ -200,6 +200,14 @@ pub struct RawArm {
     /// Hand tremor during the holds (ferraris, multi_position).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tremor: Option<RawTremor>,
+    /// Distance of the device's origin from the turntable's spin axis, millimetres
+    /// (rotating_arm).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius_mm: Option<f64>,
+    /// The mountings, each naming the device axis that points radially outward:
+    /// `"+x"`, `"-x"`, `"+y"`, `"-y"`, `"+z"`, `"-z"` (rotating_arm).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radial_axes: Option<Vec<String>>,
 }
 
 /// `arm.tremor`: a sinusoid per axis of `amplitude_deg` near `frequency_hz` during holds.

@@ -268,6 +268,24 @@ pub enum Motion {
         /// End pose.
         to: Pose,
     },
+    /// A turntable spin (protocol `rotating_arm`): the device mounted at `mount` turns
+    /// about its own axis `axis_a` (unit, vertical at the mount) on the spin-up / plateau /
+    /// spin-down profile of [`Motion::Rotation`], `R_WA(t) = R_mount Exp(axis_a angle(t))`,
+    /// its origin at `radius_a_m` (in A, perpendicular to `axis_a`) from the spin axis:
+    /// the physics stage adds that offset to the accelerometer's lever arm, so the
+    /// centripetal and tangential terms come out of the same path.
+    Spin {
+        /// The mounting on the turntable (at angle 0).
+        mount: Pose,
+        /// The spin axis in A, unit.
+        axis_a: [f64; 3],
+        /// Where A's origin sits from the spin axis, in A, metres.
+        radius_a_m: [f64; 3],
+        /// Plateau rate, deg/s (0: the mounting at rest).
+        rate_dps: f64,
+        /// Spin-up / spin-down time, seconds.
+        ramp_s: f64,
+    },
     /// A hand-held turn: from `from`, about the axis `axis_a` fixed in A (unit), through
     /// `angle_deg`, on a minimum-jerk profile whose pace is modulated by
     /// `1 + rate_variation cos(4 pi tau / T)` (still monotonic, at rest at both ends).
@@ -303,6 +321,9 @@ impl Segment {
                 start, rate_dps, ..
             } => (start, rate_dps),
             Motion::Slew { to, .. } => (to, 0.0),
+            Motion::Spin {
+                mount, rate_dps, ..
+            } => (mount, rate_dps),
             Motion::Turn {
                 from, angle_deg, ..
             } => (from, angle_deg / (self.duration_ns as f64 * 1e-9)),
@@ -325,6 +346,9 @@ pub enum Protocol {
     Ferraris,
     /// At least nine random static orientations joined by slews (Tedaldi et al., 2014).
     MultiPosition,
+    /// A turntable: the device at a radius, spun at a list of rates in several mountings
+    /// (each with a device axis radial), for accelerations beyond 1 g.
+    RotatingArm,
 }
 
 impl Protocol {
@@ -336,6 +360,7 @@ impl Protocol {
             Protocol::Segments => "segments",
             Protocol::Ferraris => "ferraris",
             Protocol::MultiPosition => "multi_position",
+            Protocol::RotatingArm => "rotating_arm",
         }
     }
 }

@@ -366,7 +366,7 @@ fn validate_tremor(raw: &RawArm) -> Result<Option<Tremor>> {
     }
 }
 
-fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
+fn validate_arm(raw: &mut RawArm, gravity_mps2: f64) -> Result<ArmSpec> {
     let protocol = raw.protocol;
     let name = protocol.name();
     let mut segments = Vec::new();
@@ -387,6 +387,15 @@ fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
             tremor,
             hand_held: Some(hh),
         });
+    }
+    if protocol == Protocol::RotatingArm {
+        return validate_rotating_arm(raw, gravity_mps2);
+    }
+    for (key, present) in [
+        ("arm.radius_mm", raw.radius_mm.is_some()),
+        ("arm.radial_axes", raw.radial_axes.is_some()),
+    ] {
+        unused(key, present, name)?;
     }
     for (key, present) in [
         ("arm.turn_s", raw.turn_s.is_some()),
@@ -492,7 +501,10 @@ fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
                 }
             }
         }
-        Protocol::Segments | Protocol::Ferraris | Protocol::MultiPosition => {
+        Protocol::Segments
+        | Protocol::Ferraris
+        | Protocol::MultiPosition
+        | Protocol::RotatingArm => {
             for (key, present) in [
                 ("arm.phi_deg", raw.phi_deg.is_some()),
                 ("arm.psi_deg", raw.psi_deg.is_some()),
@@ -569,6 +581,159 @@ fn validate_arm(raw: &mut RawArm) -> Result<ArmSpec> {
         segments,
         repeatability_rad: repeatability_deg.to_radians(),
         settling,
+        tremor: None,
+        hand_held: None,
+    })
+}
+
+/// Radius of a rotating arm, millimetres: a millimetre (a centrifuge's smallest rotor) to
+/// five metres (a large test turntable).
+pub const ROTATING_ARM_RADIUS_MM: (f64, f64) = (1.0, 5000.0);
+/// The largest centripetal acceleration a rotating-arm scenario may ask for, g: beyond
+/// every phone and tactical accelerometer's full scale (16 to 32 g), short of shock
+/// sensors, whose tests are not a turntable's.
+pub const MAX_CENTRIPETAL_G: f64 = 100.0;
+/// Spin-up / spin-down time of a rotating arm, seconds.
+pub const ROTATING_ARM_RAMP_S: (f64, f64) = (0.0, 600.0);
+
+/// The mounting of a rotating arm named `name` (`"+x"` ... `"-z"`): the device axis that
+/// points outward, its pose on the turntable, the spin axis in A and the radius'
+/// direction in A. An x or y radial lies flat (A's z down, along the spin axis); a z
+/// radial stands with A's x down (`R_WA = Rot(y, -90 deg)`), x the spin axis.
+pub fn rotating_arm_mounting(name: &str) -> Option<(Pose, [f64; 3], [f64; 3])> {
+    let sign = match name.as_bytes().first() {
+        Some(b'+') => 1.0,
+        Some(b'-') => -1.0,
+        _ => return None,
+    };
+    let axis = ["x", "y", "z"].iter().position(|a| *a == &name[1..])?;
+    let mut radial = [0.0; 3];
+    radial[axis] = sign;
+    let flat = Pose {
+        phi_deg: 0.0,
+        psi_deg: 0.0,
+        theta_deg: 0.0,
+    };
+    let standing = Pose {
+        phi_deg: 0.0,
+        psi_deg: 90.0,
+        theta_deg: -90.0,
+    };
+    Some(if axis == 2 {
+        (standing, [1.0, 0.0, 0.0], radial)
+    } else {
+        (flat, [0.0, 0.0, 1.0], radial)
+    })
+}
+
+/// Protocol `rotating_arm`: per mounting (in `radial_axes` order) a hold at rest
+/// (`hold_s`, acquired whole), then per rate a spin of `ramp_s` up, `hold_s` at the rate
+/// (acquired) and `ramp_s` down.
+fn validate_rotating_arm(raw: &mut RawArm, gravity: f64) -> Result<ArmSpec> {
+    let name = Protocol::RotatingArm.name();
+    for (key, present) in [
+        ("arm.phi_deg", raw.phi_deg.is_some()),
+        ("arm.psi_deg", raw.psi_deg.is_some()),
+        ("arm.theta_deg", raw.theta_deg.is_some()),
+        ("arm.acquire_s", raw.acquire_s.is_some()),
+        ("arm.rotation_s", raw.rotation_s.is_some()),
+        ("arm.discard_s", raw.discard_s.is_some()),
+        ("arm.segments", raw.segments.is_some()),
+        ("arm.repeatability_deg", raw.repeatability_deg.is_some()),
+        ("arm.settling", raw.settling.is_some()),
+        ("arm.turn_s", raw.turn_s.is_some()),
+        ("arm.slew_s", raw.slew_s.is_some()),
+        ("arm.poses", raw.poses.is_some()),
+        ("arm.face_error_deg", raw.face_error_deg.is_some()),
+        ("arm.turn_axis_error_deg", raw.turn_axis_error_deg.is_some()),
+        ("arm.turn_rate_variation", raw.turn_rate_variation.is_some()),
+        ("arm.tremor", raw.tremor.is_some()),
+    ] {
+        unused(key, present, name)?;
+    }
+    let radius_mm = match raw.radius_mm {
+        Some(r) => within_range("arm.radius_mm", r, ROTATING_ARM_RADIUS_MM)?,
+        None => return fail("arm.radius_mm", "is required by protocol \"rotating_arm\""),
+    };
+    let radius_m = radius_mm * 1e-3;
+    let rates = grid("arm.rates_dps", &raw.rates_dps)?;
+    if rates.is_empty() {
+        return fail("arm.rates_dps", "is empty: give at least one spin rate");
+    }
+    for (i, r) in rates.iter().enumerate() {
+        let key = format!("arm.rates_dps.{i}");
+        if r.is_nan() || *r <= 0.0 || *r > MAX_ARM_RATE_DPS {
+            return fail(
+                &key,
+                format!("{r} is out of range: must be > 0 and <= {MAX_ARM_RATE_DPS}"),
+            );
+        }
+        let g = r.to_radians().powi(2) * radius_m / gravity;
+        if g > MAX_CENTRIPETAL_G {
+            return fail(
+                &key,
+                format!(
+                    "{r} deg/s at {radius_mm} mm gives {g:.4} g of centripetal acceleration: at most {MAX_CENTRIPETAL_G} g"
+                ),
+            );
+        }
+    }
+    let hold_s = within_range(
+        "arm.hold_s",
+        *raw.hold_s.get_or_insert(5.0),
+        HAND_HOLD_S,
+    )?;
+    let ramp_s = within(
+        "arm.ramp_s",
+        *raw.ramp_s.get_or_insert(2.0),
+        ROTATING_ARM_RAMP_S.0,
+        ROTATING_ARM_RAMP_S.1,
+    )?;
+    let names = raw
+        .radial_axes
+        .get_or_insert_with(|| ["+x", "-x", "+y", "-y", "+z", "-z"].map(String::from).to_vec());
+    if names.is_empty() {
+        return fail("arm.radial_axes", "is empty: give at least one mounting, e.g. [\"+x\", \"-x\"]");
+    }
+    let mut segments = Vec::new();
+    for (m, n) in names.iter().enumerate() {
+        let Some((mount, axis_a, radial)) = rotating_arm_mounting(n) else {
+            return fail(
+                &format!("arm.radial_axes.{m}"),
+                format!("{n:?} is not a mounting: one of \"+x\", \"-x\", \"+y\", \"-y\", \"+z\", \"-z\""),
+            );
+        };
+        if names[..m].contains(n) {
+            return fail(&format!("arm.radial_axes.{m}"), format!("{n:?} is listed twice"));
+        }
+        let radius_a_m = radial.map(|v| v * radius_m);
+        let spin = |rate_dps: f64, ramp_s: f64| Motion::Spin {
+            mount,
+            axis_a,
+            radius_a_m,
+            rate_dps,
+            ramp_s,
+        };
+        segments.push(Segment {
+            motion: spin(0.0, 0.0),
+            duration_ns: seconds_to_ns(hold_s),
+            acquire_ns: [0, seconds_to_ns(hold_s)],
+        });
+        for &rate in &rates {
+            segments.push(Segment {
+                motion: spin(rate, ramp_s),
+                duration_ns: seconds_to_ns(hold_s + 2.0 * ramp_s),
+                acquire_ns: [seconds_to_ns(ramp_s), seconds_to_ns(ramp_s + hold_s)],
+            });
+        }
+    }
+    check_segment_count("arm", segments.len())?;
+    check_total_duration("arm.hold_s", &segments)?;
+    Ok(ArmSpec {
+        protocol: Protocol::RotatingArm,
+        segments,
+        repeatability_rad: 0.0,
+        settling: None,
         tremor: None,
         hand_held: None,
     })
@@ -970,7 +1135,7 @@ pub fn validate(raw: &mut RawScenario) -> Result<Scenario> {
         1.0,
         100.0,
     )?;
-    let arm = validate_arm(&mut raw.arm)?;
+    let arm = validate_arm(&mut raw.arm, gravity_mps2)?;
     let accelerometer = raw
         .accelerometer
         .as_mut()

@@ -200,6 +200,23 @@ impl LowpassState {
     }
 }
 
+/// The device's offset from the spin axis on a turntable spin segment, in A, metres
+/// (`None` for any other segment, or a zero offset).
+pub fn spin_radius_m(seg: &Segment) -> Option<Vector3<f64>> {
+    match seg.motion {
+        crate::scenario::Motion::Spin { radius_a_m, .. } if radius_a_m.iter().any(|v| *v != 0.0) => {
+            Some(Vector3::from(radius_a_m))
+        }
+        _ => None,
+    }
+}
+
+/// True if some segment of `arm` puts the device off a spin axis: the accelerometer then
+/// needs the stage even with every physics term of its truth off.
+pub fn arm_needs_stage(arm: &ArmSpec) -> bool {
+    arm.segments.iter().any(|s| spin_radius_m(s).is_some())
+}
+
 /// True if any physics term of a truth is on.
 pub fn any_on(t: &SensorTruth) -> bool {
     t.lever_arm_m.iter().any(|v| *v != 0.0)
@@ -262,7 +279,9 @@ impl Stage {
         }
     }
 
-    /// The lever-arm acceleration in A, m/s^2, at `tau_s` into `seg` (actual motion).
+    /// The lever-arm acceleration in A, m/s^2, at `tau_s` into `seg` (actual motion):
+    /// `alpha x r + omega x (omega x r)`, `r` the accelerometer's lever arm plus, on a
+    /// turntable spin, the device's offset from the spin axis.
     pub fn lever_accel_a(
         &self,
         seg: &Segment,
@@ -271,8 +290,9 @@ impl Stage {
         tau_s: f64,
         state: &ArmState,
     ) -> Vector3<f64> {
-        let Some(r) = self.lever_arm_m else {
-            return Vector3::zeros();
+        let r = match (self.lever_arm_m, spin_radius_m(seg)) {
+            (None, None) => return Vector3::zeros(),
+            (a, b) => a.unwrap_or_else(Vector3::zeros) + b.unwrap_or_else(Vector3::zeros),
         };
         let rate = |t: f64| {
             let cmd = arm::commanded(seg, t);
@@ -298,7 +318,9 @@ impl Stage {
         state: &ArmState,
     ) {
         match self.kind {
-            SensorKind::Accelerometer if self.lever_arm_m.is_some() => {
+            SensorKind::Accelerometer
+                if self.lever_arm_m.is_some() || spin_radius_m(seg).is_some() =>
+            {
                 let a = self.lever_accel_a(seg, imp, settling, tau_s, state);
                 inp.x_a = Vec3::<Arm>::from_raw(inp.x_a.v - a / self.gravity_mps2);
             }
