@@ -60,6 +60,13 @@ pub struct Analysis {
         serialize_with = "calibration_or_error"
     )]
     pub hand_calibration: Option<Result<crate::estimate::hand::HandCalibration, String>>,
+    /// The accelerometer's rotating-arm fit beyond 1 g (protocol `rotating_arm`), or why
+    /// it could not be made; report.json writes it like the hand-held calibration.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "calibration_or_error"
+    )]
+    pub rotating_arm: Option<Result<crate::estimate::rotating::RotatingArmEstimate, String>>,
     /// Validation against the truth (synthetic datasets); null for a recording.
     pub validation: Option<Validation>,
 }
@@ -137,6 +144,7 @@ pub fn analyze(dataset: &Dataset, confidence: f64) -> Result<Analysis, AnalysisE
         }
     }
     let hand = hand_calibration(dataset, None);
+    let rotating = rotating_arm(dataset);
     let validation = m.truth.as_ref().map(|t| {
         // The hand-held calibration's checks: the same estimate, its uncertainty from the
         // truth's noise and the scenario's placements (validate::hand).
@@ -150,14 +158,29 @@ pub fn analyze(dataset: &Dataset, confidence: f64) -> Result<Analysis, AnalysisE
             }
             _ => (Vec::new(), Vec::new()),
         };
+        let mut extra = extra;
+        if let Some(r) = &rotating {
+            let (made, not) = rotating_arm_checks(t, dataset, r);
+            extra.0.extend(made);
+            extra.1.extend(not);
+        }
         // A hand-held protocol's holds tremble: the thesis benchmark's predictions (a
         // still arm) do not hold there, so only the hand-held calibration is checked.
-        let checked: &[(SensorData, Benchmark)] = if dataset.scenario.arm.hand_held.is_some() {
-            &[]
+        let checked: Vec<(SensorData, Benchmark)> = if dataset.scenario.arm.hand_held.is_some() {
+            Vec::new()
+        } else if rotating.is_some() {
+            // On a turntable the accelerometer reads the centripetal term the thesis
+            // benchmark takes for bias: only the gyroscope's is checked (a rigid body
+            // turns the same wherever the gyroscope sits).
+            benches
+                .iter()
+                .filter(|(d, _)| d.kind == SensorKind::Gyroscope)
+                .cloned()
+                .collect()
         } else {
-            &benches
+            benches.clone()
         };
-        crate::validate::validate_with(t, &dataset.scenario, checked, extra, confidence)
+        crate::validate::validate_with(t, &dataset.scenario, &checked, extra, confidence)
     });
     let take = |k: SensorKind| {
         benches
@@ -175,14 +198,15 @@ pub fn analyze(dataset: &Dataset, confidence: f64) -> Result<Analysis, AnalysisE
         gyroscope: take(SensorKind::Gyroscope),
         not_applicable,
         hand_calibration: hand,
+        rotating_arm: rotating,
         validation,
     })
 }
 
 /// `Ok(calibration)` as the calibration, `Err(why)` as `{"error": why}` (not serde's
 /// `{"Ok": ...}` / `{"Err": ...}`, which names Rust rather than the report).
-fn calibration_or_error<S: serde::Serializer>(
-    value: &Option<Result<crate::estimate::hand::HandCalibration, String>>,
+fn calibration_or_error<S: serde::Serializer, T: Serialize>(
+    value: &Option<Result<T, String>>,
     s: S,
 ) -> Result<S::Ok, S::Error> {
     use serde::ser::SerializeMap;
@@ -194,6 +218,73 @@ fn calibration_or_error<S: serde::Serializer>(
             m.end()
         }
         None => s.serialize_none(),
+    }
+}
+
+/// The accelerometer's rotating-arm fit of a dataset of protocol `rotating_arm` (None
+/// for the others or without an accelerometer).
+pub fn rotating_arm(
+    dataset: &Dataset,
+) -> Option<Result<crate::estimate::rotating::RotatingArmEstimate, String>> {
+    if dataset.scenario.arm.protocol != crate::scenario::Protocol::RotatingArm {
+        return None;
+    }
+    let data = sensor(dataset, SensorKind::Accelerometer)?;
+    let range_g = match sensor_truth(dataset, SensorKind::Accelerometer) {
+        Some(t) => t.range,
+        None => dataset.scenario.accelerometer.as_ref()?.range,
+    };
+    Some(crate::estimate::rotating::estimate(
+        &dataset.scenario.arm,
+        &data.segments,
+        dataset.scenario.gravity_mps2,
+        range_g,
+    ))
+}
+
+/// The rotating-arm checks: the fit's, and the thesis benchmark of the accelerometer
+/// listed as not applicable with the reason.
+fn rotating_arm_checks(
+    truth: &std::collections::BTreeMap<SensorKind, crate::sensor::SensorTruth>,
+    dataset: &Dataset,
+    estimate: &Result<crate::estimate::rotating::RotatingArmEstimate, String>,
+) -> (
+    Vec<crate::validate::Measurement>,
+    Vec<crate::validate::check::Check>,
+) {
+    use crate::validate::check::{Check, CheckId, Estimator, Part, Quantity, Status};
+    let Some(t) = truth.get(&SensorKind::Accelerometer) else {
+        return (Vec::new(), Vec::new());
+    };
+    let mut not: Vec<Check> = [Quantity::Misalignment, Quantity::Bias, Quantity::NoiseStd]
+        .into_iter()
+        .map(|q| {
+            Check::not_made(
+                CheckId::new(SensorKind::Accelerometer, Estimator::Thesis, q, Part::Whole),
+                Status::NotApplicable(
+                    "protocol rotating_arm: the spins' centripetal term is what the thesis benchmark would take for bias and misalignment; the rotating-arm fit checks this accelerometer".into(),
+                ),
+            )
+        })
+        .collect();
+    match estimate {
+        Ok(e) => {
+            let (made, n) = crate::validate::rotating::rotating_checks(t, &dataset.scenario, e);
+            not.extend(n);
+            (made, not)
+        }
+        Err(why) => {
+            not.push(Check::not_made(
+                CheckId::new(
+                    SensorKind::Accelerometer,
+                    Estimator::RotatingArm,
+                    Quantity::Scale,
+                    Part::Whole,
+                ),
+                Status::NotApplicable(why.clone()),
+            ));
+            (Vec::new(), not)
+        }
     }
 }
 

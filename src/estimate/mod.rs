@@ -25,6 +25,7 @@
 //! | [`xcorr::subsample_lag`] | beyond the thesis | the lag between two sampled signals from their cross-correlation, to a fraction of a sample (for two streams' offset) |
 //! | [`statics::detect`] | beyond the thesis | static and moving intervals of a record (Tedaldi et al., 2014), thresholds from its own noise floor |
 //! | [`hand::ferraris`], [`hand::multi_position`] | beyond the thesis | calibration without known poses: six faces and three turns (Ferraris et al., 1995); unknown orientations (Tedaldi et al., 2014) |
+//! | [`rotating::estimate`] | beyond the thesis (its Ch. 4 future work) | per-axis scale and non-linearity beyond 1 g from a rotating arm, and the radius each axis measures, by least squares on the spin means |
 //! | [`dead_reckoning::dead_reckoning`] | beyond the thesis | gyroscope-only attitude integrated with quaternions over a static stretch: error angle, heading and tilt drift |
 //!
 //! Where the printed thesis has slips, the SPEC's corrections are used:
@@ -46,6 +47,7 @@ pub mod dead_reckoning;
 pub mod hand;
 pub mod horn;
 pub mod statics;
+pub mod rotating;
 pub mod stats;
 pub mod terms;
 pub mod tilt;

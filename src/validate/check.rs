@@ -72,6 +72,8 @@ pub enum Estimator {
     Ferraris,
     /// The hand-held multi-position calibration (`calibration.multi_position.`).
     MultiPosition,
+    /// The rotating-arm fit beyond 1 g (`rotating_arm.`).
+    RotatingArm,
 }
 
 /// The estimated quantity.
@@ -123,11 +125,15 @@ pub enum Quantity {
     EarthRate,
     /// `time_offset_ns`: between the streams.
     TimeOffsetNs,
+    /// `nonlinearity`: the scale factor's second-order term, % of full scale.
+    Nonlinearity,
+    /// `radius_m`: a rotating arm's radius as an axis measures it, metres.
+    RadiusM,
 }
 
 impl Quantity {
     /// Every quantity, in declaration order.
-    pub const ALL: [Quantity; 23] = [
+    pub const ALL: [Quantity; 25] = [
         Quantity::Misalignment,
         Quantity::Scale,
         Quantity::NonorthogonalityRad,
@@ -151,6 +157,8 @@ impl Quantity {
         Quantity::TemperatureScalePerK,
         Quantity::EarthRate,
         Quantity::TimeOffsetNs,
+        Quantity::Nonlinearity,
+        Quantity::RadiusM,
     ];
 
     fn name(self) -> &'static str {
@@ -178,6 +186,8 @@ impl Quantity {
             Quantity::TemperatureScalePerK => "temperature_scale_per_k",
             Quantity::EarthRate => "earth_rate",
             Quantity::TimeOffsetNs => "time_offset_ns",
+            Quantity::Nonlinearity => "nonlinearity",
+            Quantity::RadiusM => "radius_m",
         }
     }
 }
@@ -298,6 +308,7 @@ impl Estimator {
             Estimator::Terms => "terms.",
             Estimator::Ferraris => "calibration.ferraris.",
             Estimator::MultiPosition => "calibration.multi_position.",
+            Estimator::RotatingArm => "rotating_arm.",
         }
     }
 }
@@ -357,6 +368,7 @@ impl FromStr for CheckId {
         let (estimator, rest) = [
             Estimator::Ferraris,
             Estimator::MultiPosition,
+            Estimator::RotatingArm,
             Estimator::Calibration,
             Estimator::Allan,
             Estimator::DeadReckoning,

@@ -32,6 +32,7 @@ pub mod dead_reckoning;
 pub mod hand;
 pub mod orientation;
 pub mod quantized;
+pub mod rotating;
 pub mod terms;
 
 pub use check::{
