@@ -29,6 +29,7 @@ mod output_safety;
 mod physics;
 mod properties;
 mod reading_limits;
+mod rotating;
 mod score;
 mod selftest;
 mod spread;

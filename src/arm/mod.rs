@@ -108,7 +108,8 @@ pub fn commanded(seg: &Segment, tau_s: f64) -> ArmState {
             let length_s = seg.duration_ns as f64 * 1e-9;
             let (angle, rate) = rotation_profile(rate_dps, ramp_s, length_s, tau_s);
             let a = Vector3::from(axis_a);
-            let q = pose_rotation(&mount).q * UnitQuaternion::from_scaled_axis(a * angle.to_radians());
+            let q =
+                pose_rotation(&mount).q * UnitQuaternion::from_scaled_axis(a * angle.to_radians());
             ArmState {
                 r_wa: Rot::from_quat(q),
                 omega_a_dps: Vec3::from_raw(a * rate),

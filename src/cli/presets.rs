@@ -43,6 +43,10 @@ pub const PRESETS: &[(&str, &str)] = &[
         "multi-position",
         include_str!("../../scenarios/multi-position.toml"),
     ),
+    (
+        "rotating-arm",
+        include_str!("../../scenarios/rotating-arm.toml"),
+    ),
 ];
 
 /// A scenario argument resolved: an existing file, else a preset name.

@@ -678,33 +678,39 @@ fn validate_rotating_arm(raw: &mut RawArm, gravity: f64) -> Result<ArmSpec> {
             );
         }
     }
-    let hold_s = within_range(
-        "arm.hold_s",
-        *raw.hold_s.get_or_insert(5.0),
-        HAND_HOLD_S,
-    )?;
+    let hold_s = within_range("arm.hold_s", *raw.hold_s.get_or_insert(5.0), HAND_HOLD_S)?;
     let ramp_s = within(
         "arm.ramp_s",
         *raw.ramp_s.get_or_insert(2.0),
         ROTATING_ARM_RAMP_S.0,
         ROTATING_ARM_RAMP_S.1,
     )?;
-    let names = raw
-        .radial_axes
-        .get_or_insert_with(|| ["+x", "-x", "+y", "-y", "+z", "-z"].map(String::from).to_vec());
+    let names = raw.radial_axes.get_or_insert_with(|| {
+        ["+x", "-x", "+y", "-y", "+z", "-z"]
+            .map(String::from)
+            .to_vec()
+    });
     if names.is_empty() {
-        return fail("arm.radial_axes", "is empty: give at least one mounting, e.g. [\"+x\", \"-x\"]");
+        return fail(
+            "arm.radial_axes",
+            "is empty: give at least one mounting, e.g. [\"+x\", \"-x\"]",
+        );
     }
     let mut segments = Vec::new();
     for (m, n) in names.iter().enumerate() {
         let Some((mount, axis_a, radial)) = rotating_arm_mounting(n) else {
             return fail(
                 &format!("arm.radial_axes.{m}"),
-                format!("{n:?} is not a mounting: one of \"+x\", \"-x\", \"+y\", \"-y\", \"+z\", \"-z\""),
+                format!(
+                    "{n:?} is not a mounting: one of \"+x\", \"-x\", \"+y\", \"-y\", \"+z\", \"-z\""
+                ),
             );
         };
         if names[..m].contains(n) {
-            return fail(&format!("arm.radial_axes.{m}"), format!("{n:?} is listed twice"));
+            return fail(
+                &format!("arm.radial_axes.{m}"),
+                format!("{n:?} is listed twice"),
+            );
         }
         let radius_a_m = radial.map(|v| v * radius_m);
         let spin = |rate_dps: f64, ramp_s: f64| Motion::Spin {

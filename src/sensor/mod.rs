@@ -414,7 +414,10 @@ impl SensorModel {
                 (
                     nonorthogonality_matrix(t.nonorthogonality_rad),
                     d.diagonal(),
-                    Vector3::from(t.nonlinearity_pct_fs.map(|p| nonlinearity_coefficient(p, t.range))),
+                    Vector3::from(
+                        t.nonlinearity_pct_fs
+                            .map(|p| nonlinearity_coefficient(p, t.range)),
+                    ),
                 )
             }),
             bias: Vector3::from(t.bias),

@@ -204,7 +204,9 @@ impl LowpassState {
 /// (`None` for any other segment, or a zero offset).
 pub fn spin_radius_m(seg: &Segment) -> Option<Vector3<f64>> {
     match seg.motion {
-        crate::scenario::Motion::Spin { radius_a_m, .. } if radius_a_m.iter().any(|v| *v != 0.0) => {
+        crate::scenario::Motion::Spin { radius_a_m, .. }
+            if radius_a_m.iter().any(|v| *v != 0.0) =>
+        {
             Some(Vector3::from(radius_a_m))
         }
         _ => None,

@@ -78,9 +78,8 @@ pub fn rotating_checks(
     estimate: &RotatingArmEstimate,
 ) -> (Vec<Measurement>, Vec<Check>) {
     let kind = SensorKind::Accelerometer;
-    let id = |q: Quantity, j: usize| {
-        CheckId::new(kind, Estimator::RotatingArm, q, Part::Whole).axis(j)
-    };
+    let id =
+        |q: Quantity, j: usize| CheckId::new(kind, Estimator::RotatingArm, q, Part::Whole).axis(j);
     let quantities = [Quantity::Scale, Quantity::Nonlinearity, Quantity::RadiusM];
     let mut made = Vec::new();
     let mut not = Vec::new();
@@ -107,7 +106,10 @@ pub fn rotating_checks(
             Ok(f) => f,
             Err(why) => {
                 for q in quantities {
-                    not.push(Check::not_made(id(q, j), Status::NotApplicable(why.clone())));
+                    not.push(Check::not_made(
+                        id(q, j),
+                        Status::NotApplicable(why.clone()),
+                    ));
                 }
                 continue;
             }
@@ -124,7 +126,14 @@ pub fn rotating_checks(
             .segments
             .iter()
             .map(|s| {
-                predicted_mean(&stage, &model, scenario, &bounds, *s as usize, truth.rate_hz)[j]
+                predicted_mean(
+                    &stage,
+                    &model,
+                    scenario,
+                    &bounds,
+                    *s as usize,
+                    truth.rate_hz,
+                )[j]
             })
             .collect();
         let c = rotating::apply(&ops, &predicted);
