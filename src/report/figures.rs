@@ -37,6 +37,7 @@ pub struct Figure {
 }
 
 mod allan_fig;
+mod rotating_fig;
 
 type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 type Res = Result<(), Box<dyn std::error::Error>>;
@@ -73,6 +74,9 @@ pub fn figures(report: &Report, truth: Option<&BTreeMap<SensorKind, SensorTruth>
             out.extend(injected_vs_recovered(name, b, t));
         }
         out.extend(allan_fig::allan_deviation(name, k, b, truth_of(k)));
+    }
+    if let Some(Ok(r)) = &report.rotating_arm {
+        out.extend(rotating_fig::error_vs_applied(name, r));
     }
     if let Some(b) = &report.gyroscope {
         let k = SensorKind::Gyroscope;
@@ -1439,6 +1443,7 @@ mod tests {
             gyroscope: Some(empty_benchmark(SensorKind::Gyroscope)),
             not_applicable: Vec::new(),
             hand_calibration: None,
+            rotating_arm: None,
             validation: None,
         };
         assert!(figures(&report, None).is_empty());
