@@ -102,7 +102,8 @@ pub fn fit_operator(a: &[f64], w: &[f64]) -> Option<(Vec<[f64; 3]>, Matrix3<f64>
     let d = Matrix3::from_diagonal(&n.diagonal().map(|v| 1.0 / v.sqrt()));
     let scaled = d * n * d;
     let eig = scaled.symmetric_eigenvalues();
-    if !(eig.min() > 1e-10) {
+    // NaN (a non-finite weight or acceleration) is refused too.
+    if eig.min().is_nan() || eig.min() <= 1e-10 {
         return None;
     }
     let inv = d * scaled.try_inverse()? * d;
