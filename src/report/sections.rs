@@ -344,6 +344,78 @@ fn dead_reckoning(dr: &crate::estimate::dead_reckoning::DeadReckoning) -> Sectio
     }
 }
 
+/// The rotating arm's fit beyond 1 g (protocol `rotating_arm`): per axis scale,
+/// non-linearity and the radius it measures, with their sds (docs/rotating-arm.md).
+fn rotating_arm(fit: &Result<crate::estimate::rotating::RotatingArmEstimate, String>) -> Section {
+    let title = "Beyond 1 g: rotating arm (accelerometer)".to_string();
+    let e = match fit {
+        Ok(e) => e,
+        Err(why) => {
+            return Section {
+                title,
+                notes: vec![format!("not made: {why}")],
+                tables: Vec::new(),
+            };
+        }
+    };
+    let mut t = Table::new(
+        "rotating-arm",
+        "Per axis, least squares on [1, a, a^2] (standard deviation in brackets)",
+        vec![
+            Column::label("axis"),
+            Column::number("segments"),
+            Column::number_in("largest applied", "g"),
+            Column::number_in("offset", "milli-g"),
+            Column::number_in("scale (radius given)", "ppm"),
+            Column::number_in("non-linearity (radius given)", "% FS"),
+            Column::number_in("radius with scale 1", "mm"),
+        ],
+    );
+    for (j, axis) in e.axes.iter().enumerate() {
+        let name = ["x", "y", "z"][j];
+        match axis {
+            Ok(f) => t.rows.push(Row::computed([
+                name.to_string(),
+                f.segments.len().to_string(),
+                format!(
+                    "{:.2}",
+                    f.applied_g.iter().fold(0.0f64, |m, a| m.max(a.abs()))
+                ),
+                format!(
+                    "{:.3} ({:.3})",
+                    f.coefficients[0] * 1e3,
+                    f.coefficient_sd[0] * 1e3
+                ),
+                format!("{:.1} ({:.1})", f.scale * 1e6, f.scale_sd * 1e6),
+                format!(
+                    "{:.4} ({:.4})",
+                    f.nonlinearity_pct_fs, f.nonlinearity_pct_fs_sd
+                ),
+                format!("{:.4} ({:.4})", f.radius_m * 1e3, f.radius_m_sd * 1e3),
+            ])),
+            Err(why) => t.rows.push(Row::computed([
+                name.to_string(),
+                "0".to_string(),
+                "-".to_string(),
+                "-".to_string(),
+                "-".to_string(),
+                "-".to_string(),
+                why.clone(),
+            ])),
+        }
+    }
+    t.notes.push(format!(
+        "a = sigma omega^2 R / g, the commanded centripetal force on the radial axis (R = {} mm, full scale {} g). The scale factor and the radius are one product on a turntable: the scale is estimated with the radius given, the radius with the scale taken as 1, never both. The accelerometer's thesis tables below take the centripetal term for bias: on this protocol they are not validated.",
+        e.radius_m * 1e3,
+        e.range_g
+    ));
+    Section {
+        title,
+        notes: Vec::new(),
+        tables: vec![t],
+    }
+}
+
 /// The hand-held calibration (protocols `ferraris`, `multi_position`): each sensor's
 /// parameters with their standard deviations, the turns found, and what these data cannot
 /// determine; the same numbers as `imubench calibrate`'s page.
@@ -641,6 +713,7 @@ pub fn sections(report: &Report) -> Vec<Section> {
     let mut out = Vec::new();
     // On a hand-held protocol the calibration is what the session is for: first.
     out.extend(report.hand_calibration.as_ref().map(hand_calibration));
+    out.extend(report.rotating_arm.as_ref().map(rotating_arm));
     if let Some(b) = &report.accelerometer {
         out.push(sensor(
             "Accelerometer",
