@@ -30,6 +30,7 @@ mod physics;
 mod properties;
 mod reading_limits;
 mod reference;
+mod rotating;
 mod score;
 mod selftest;
 mod spread;

@@ -98,6 +98,23 @@ pub fn commanded(seg: &Segment, tau_s: f64) -> ArmState {
                 omega_a_dps: Vec3::from_raw(w * ds).scale(180.0 / std::f64::consts::PI),
             }
         }
+        Motion::Spin {
+            mount,
+            axis_a,
+            rate_dps,
+            ramp_s,
+            ..
+        } => {
+            let length_s = seg.duration_ns as f64 * 1e-9;
+            let (angle, rate) = rotation_profile(rate_dps, ramp_s, length_s, tau_s);
+            let a = Vector3::from(axis_a);
+            let q =
+                pose_rotation(&mount).q * UnitQuaternion::from_scaled_axis(a * angle.to_radians());
+            ArmState {
+                r_wa: Rot::from_quat(q),
+                omega_a_dps: Vec3::from_raw(a * rate),
+            }
+        }
         Motion::Turn {
             from,
             axis_a,
@@ -143,6 +160,11 @@ enum RateKind {
         angle_deg: f64,
         rate_variation: f64,
     },
+    Spin {
+        axis_a: Vector3<f64>,
+        rate_dps: f64,
+        ramp_s: f64,
+    },
 }
 
 impl RateCommand {
@@ -172,6 +194,16 @@ impl RateCommand {
                 axis_a: Vector3::from(axis_a),
                 angle_deg,
                 rate_variation,
+            },
+            Motion::Spin {
+                axis_a,
+                rate_dps,
+                ramp_s,
+                ..
+            } => RateKind::Spin {
+                axis_a: Vector3::from(axis_a),
+                rate_dps,
+                ramp_s,
             },
         };
         Self {
@@ -208,6 +240,14 @@ impl RateCommand {
             } => {
                 let (_, ds) = turn_profile(rate_variation, length_s, tau_s);
                 Vec3::from_raw(axis_a * (angle_deg * ds))
+            }
+            RateKind::Spin {
+                axis_a,
+                rate_dps,
+                ramp_s,
+            } => {
+                let (_, rate) = rotation_profile(rate_dps, ramp_s, length_s, tau_s);
+                Vec3::from_raw(axis_a * rate)
             }
         }
     }
@@ -504,6 +544,13 @@ mod tests {
                 axis_a: [0.0, 0.6, 0.8],
                 angle_deg: 90.0,
                 rate_variation: 0.3,
+            },
+            Motion::Spin {
+                mount: pose(0.0, 0.0, 0.0),
+                axis_a: [0.0, 0.0, 1.0],
+                radius_a_m: [0.25, 0.0, 0.0],
+                rate_dps: 720.0,
+                ramp_s: 2.0,
             },
         ];
         for motion in motions {

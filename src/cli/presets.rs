@@ -47,6 +47,10 @@ pub const PRESETS: &[(&str, &str)] = &[
         "reference-handheld",
         include_str!("../../scenarios/reference-handheld.toml"),
     ),
+    (
+        "rotating-arm",
+        include_str!("../../scenarios/rotating-arm.toml"),
+    ),
 ];
 
 /// A scenario argument resolved: an existing file, else a preset name.

@@ -26,6 +26,7 @@
 //! | [`statics::detect`] | beyond the thesis | static and moving intervals of a record (Tedaldi et al., 2014), thresholds from its own noise floor |
 //! | [`hand::ferraris`], [`hand::multi_position`] | beyond the thesis | calibration without known poses: six faces and three turns (Ferraris et al., 1995); unknown orientations (Tedaldi et al., 2014) |
 //! | [`reference::benchmark`] | Ch. 4 (future work) | the device against a reference IMU: the streams' offset (rate magnitudes' cross-correlation), the rotation between them (Horn on static means and on rates), bias per pose, its RMS, noise, orientation error |
+//! | [`rotating::estimate`] | beyond the thesis (its Ch. 4 future work) | per-axis scale and non-linearity beyond 1 g from a rotating arm, and the radius each axis measures, by least squares on the spin means |
 //! | [`dead_reckoning::dead_reckoning`] | beyond the thesis | gyroscope-only attitude integrated with quaternions over a static stretch: error angle, heading and tilt drift |
 //!
 //! Where the printed thesis has slips, the SPEC's corrections are used:
@@ -47,6 +48,7 @@ pub mod dead_reckoning;
 pub mod hand;
 pub mod horn;
 pub mod reference;
+pub mod rotating;
 pub mod statics;
 pub mod stats;
 pub mod terms;

@@ -203,6 +203,14 @@ pub struct RawArm {
     /// Hand tremor during the holds (ferraris, multi_position).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tremor: Option<RawTremor>,
+    /// Distance of the device's origin from the turntable's spin axis, millimetres
+    /// (rotating_arm).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius_mm: Option<f64>,
+    /// The mountings, each naming the device axis that points radially outward:
+    /// `"+x"`, `"-x"`, `"+y"`, `"-y"`, `"+z"`, `"-z"` (rotating_arm).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radial_axes: Option<Vec<String>>,
 }
 
 /// `arm.tremor`: a sinusoid per axis of `amplitude_deg` near `frequency_hz` during holds.
@@ -345,6 +353,8 @@ pub struct SensorParts<'a> {
     pub misalignment_deg: &'a Option<RawAxes>,
     /// Non-orthogonality, degrees.
     pub nonorthogonality_deg: &'a Option<RawAxes>,
+    /// Scale-factor non-linearity (second-order term), % of full scale.
+    pub nonlinearity_pct_fs: &'a Option<RawAxes>,
     /// Bias random walk.
     pub random_walk: Keyed<'a, Option<RawAxes>>,
     /// Gauss-Markov std (keyed inside `bias_instability`) and correlation time.
@@ -443,6 +453,10 @@ macro_rules! raw_sensor {
             /// Non-orthogonality angles `[a, b, c]`, degrees.
             #[serde(default, skip_serializing_if = "Option::is_none")]
             pub nonorthogonality_deg: Option<RawAxes>,
+            /// Scale-factor non-linearity per axis, % of full scale: the second-order
+            /// term's value at a full-scale input (see docs/rotating-arm.md).
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub nonlinearity_pct_fs: Option<RawAxes>,
             /// Orientation-dependent bias.
             #[serde(default, skip_serializing_if = "Option::is_none")]
             pub bias_field: Option<$bias_field>,
@@ -493,6 +507,7 @@ macro_rules! raw_sensor {
                     scale_ppm: &self.scale_ppm,
                     misalignment_deg: &self.misalignment_deg,
                     nonorthogonality_deg: &self.nonorthogonality_deg,
+                    nonlinearity_pct_fs: &self.nonlinearity_pct_fs,
                     random_walk: Keyed { key: $random_walk, value: &self.random_walk, unit: $random_walk_unit },
                     bias_instability: self.bias_instability.as_ref().map(|b| {
                         (Keyed { key: $bi_std, value: &b.std, unit: $bi_std_unit }, &b.correlation_time_s)

@@ -74,6 +74,8 @@ pub enum Estimator {
     MultiPosition,
     /// The device against a reference IMU (`reference.`).
     Reference,
+    /// The rotating-arm fit beyond 1 g (`rotating_arm.`).
+    RotatingArm,
 }
 
 /// The estimated quantity.
@@ -131,11 +133,15 @@ pub enum Quantity {
     SpectrumRandomWalk,
     /// `spectrum.gauss_markov`: the record's spectrum in the Gauss-Markov term's direction.
     SpectrumGaussMarkov,
+    /// `nonlinearity`: the scale factor's second-order term, % of full scale.
+    Nonlinearity,
+    /// `radius_m`: a rotating arm's radius as an axis measures it, metres.
+    RadiusM,
 }
 
 impl Quantity {
     /// Every quantity, in declaration order.
-    pub const ALL: [Quantity; 26] = [
+    pub const ALL: [Quantity; 28] = [
         Quantity::Misalignment,
         Quantity::Scale,
         Quantity::NonorthogonalityRad,
@@ -162,6 +168,8 @@ impl Quantity {
         Quantity::Rotation,
         Quantity::SpectrumRandomWalk,
         Quantity::SpectrumGaussMarkov,
+        Quantity::Nonlinearity,
+        Quantity::RadiusM,
     ];
 
     fn name(self) -> &'static str {
@@ -192,6 +200,8 @@ impl Quantity {
             Quantity::Rotation => "rotation",
             Quantity::SpectrumRandomWalk => "spectrum.random_walk",
             Quantity::SpectrumGaussMarkov => "spectrum.gauss_markov",
+            Quantity::Nonlinearity => "nonlinearity",
+            Quantity::RadiusM => "radius_m",
         }
     }
 }
@@ -313,6 +323,7 @@ impl Estimator {
             Estimator::Ferraris => "calibration.ferraris.",
             Estimator::MultiPosition => "calibration.multi_position.",
             Estimator::Reference => "reference.",
+            Estimator::RotatingArm => "rotating_arm.",
         }
     }
 }
@@ -372,6 +383,7 @@ impl FromStr for CheckId {
         let (estimator, rest) = [
             Estimator::Ferraris,
             Estimator::MultiPosition,
+            Estimator::RotatingArm,
             Estimator::Calibration,
             Estimator::Reference,
             Estimator::Allan,
