@@ -21,7 +21,7 @@ const PINNED: &[(&str, &str)] = &[
     ),
     (
         "report.json",
-        "a8ecec75762a612b5b4612ce00ad22366d3187005dbe080032698a241ccd87ae",
+        "faad2042aa1306ffffaabff84418f4080e37af06c06e9ba9777ca3eb1a8734ff",
     ),
 ];
 
