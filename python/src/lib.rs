@@ -151,6 +151,9 @@ impl NativeDataset {
                 } else {
                     Vec::new()
                 },
+                // The package reads the device's files only: a `[reference]` dataset's
+                // analysis from Python has no reference comparison (docs/reference.md).
+                reference: None,
             }
         })
     }
