@@ -283,4 +283,70 @@ fn bad_reference_keys_are_refused_by_name() {
         .expect_err("no sensor")
         .to_string();
     assert!(err.contains("reference"), "{err}");
+    // Each offset in range, their sum beyond the comparison's search: refused at load.
+    let sets: Vec<String> = [
+        "reference.time_offset_ns=1000000000",
+        "reference.gyroscope.time_offset_ms=1000",
+        "gyroscope.time_offset_ms=-1000",
+    ]
+    .map(String::from)
+    .to_vec();
+    let err = imubench::scenario::load_str(&text, Path::new("t.toml"), &sets)
+        .expect_err("3 s apart")
+        .to_string();
+    assert!(
+        err.contains("reference.time_offset_ns") && err.contains("3.000 s"),
+        "{err}"
+    );
+    // A reference sharing no sensor kind with the device: nothing to compare.
+    let gyro_only = text.replace("[reference.accelerometer]", "[unused_accelerometer]");
+    assert!(gyro_only.contains("[reference.gyroscope]"));
+    let no_gyro_device: String = {
+        // The device keeps its accelerometer only; the reference its gyroscope only.
+        let device_end = gyro_only.find("\n[reference]").unwrap();
+        let (device, reference) = gyro_only.split_at(device_end);
+        let device = device.split("\n[gyroscope]").next().unwrap();
+        let reference: String = reference
+            .split("\n[unused_accelerometer]")
+            .next()
+            .unwrap()
+            .to_string()
+            + "\n[reference.gyroscope]"
+            + reference.split("\n[reference.gyroscope]").nth(1).unwrap();
+        format!("{device}{reference}")
+    };
+    if let Err(e) = imubench::scenario::load_str(&no_gyro_device, Path::new("t.toml"), &[]) {
+        assert!(
+            e.to_string().contains("no sensor of a kind the device has"),
+            "{e}"
+        );
+    } else {
+        panic!("a reference with no sensor the device has was accepted");
+    }
+}
+
+#[test]
+fn force_replaces_a_reference_dataset_and_a_cut_reference_file_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("r");
+    let d = dir.to_str().unwrap();
+    for extra in [None, Some("--force")] {
+        let mut args = vec!["generate", "reference-handheld", "--quiet", "--out", d];
+        args.extend(extra);
+        let (code, _, stderr) = imubench(&args, tmp.path());
+        assert_eq!(code, 0, "{extra:?}: {stderr}");
+    }
+    // Cut at a line boundary: a shorter record, told apart by the manifest's count.
+    let path = dir.join("ref_accel.csv");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let cut: String = text.lines().take(1000).map(|l| format!("{l}\n")).collect();
+    std::fs::write(&path, cut).unwrap();
+    let (code, _, stderr) = imubench(&["analyze", d, "--quiet"], tmp.path());
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("ref_accel.csv")
+            && stderr.contains("999 rows")
+            && stderr.contains("reference.samples.accelerometer"),
+        "{stderr}"
+    );
 }

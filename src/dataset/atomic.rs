@@ -60,6 +60,10 @@ pub const DATASET_NAMES: &[&str] = &[
     "figures",
     "calibration.json",
     "calibration.md",
+    "ref_accel.csv",
+    "ref_gyro.csv",
+    "ref_accel.csv.zst",
+    "ref_gyro.csv.zst",
 ];
 
 /// The file that tells each kind of output imubench commits from the others, and the kind.

@@ -420,6 +420,9 @@ pub fn read_dataset_staged(dir: &Path) -> Result<Dataset, DatasetError> {
     for r in read {
         sensors.push(r?);
     }
+    for ((_, path), s) in files.iter().zip(&sensors) {
+        check_row_count(path, s, manifest.samples.get(&s.kind), "samples")?;
+    }
     if let Some(truth) = &manifest.truth {
         check_truth_columns(&mpath, &sensors)?;
         for (kind, t) in truth {
@@ -465,6 +468,28 @@ pub fn read_dataset_staged(dir: &Path) -> Result<Dataset, DatasetError> {
     })
 }
 
+/// A file cut at a line boundary reads as a shorter record, not as an error: the
+/// manifest's row count (`field`, where it states one) is what tells the two apart.
+fn check_row_count(
+    path: &Path,
+    sensor: &SensorData,
+    stated: Option<&u64>,
+    field: &str,
+) -> Result<(), DatasetError> {
+    match stated {
+        Some(&n) if n != sensor.rows => Err(err(
+            path,
+            None,
+            format!(
+                "{} rows where the manifest's {field}.{} says {n} (a truncated or replaced file?)",
+                sensor.rows,
+                sensor.kind.key()
+            ),
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// The reference IMU's files named by the manifest's `reference`, checked as the device's
 /// are (names inside the dataset, truth and pose in range).
 fn read_reference(dir: &Path, manifest: &Manifest) -> Result<Option<ReferenceData>, DatasetError> {
@@ -490,8 +515,9 @@ fn read_reference(dir: &Path, manifest: &Manifest) -> Result<Option<ReferenceDat
         let path = dir.join(name);
         let file = open_sensor_file(&path)?;
         let reader = std::io::BufReader::with_capacity(1 << 20, file);
-        data.sensors
-            .push(read_sensor_keeping(reader, &path, kind, None)?);
+        let sensor = read_sensor_keeping(reader, &path, kind, None)?;
+        check_row_count(&path, &sensor, r.samples.get(&kind), "reference.samples")?;
+        data.sensors.push(sensor);
         data.series.push(super::series::read_series(&path, kind)?);
     }
     if let Some(truth) = &r.truth {

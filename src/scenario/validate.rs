@@ -291,6 +291,8 @@ fn validate_hand_held(raw: &mut RawArm) -> Result<HandHeld> {
         ("arm.segments", raw.segments.is_some()),
         ("arm.repeatability_deg", raw.repeatability_deg.is_some()),
         ("arm.settling", raw.settling.is_some()),
+        ("arm.radius_mm", raw.radius_mm.is_some()),
+        ("arm.radial_axes", raw.radial_axes.is_some()),
     ] {
         unused(key, present, name)?;
     }
@@ -1195,6 +1197,9 @@ pub fn validate(raw: &mut RawScenario) -> Result<Scenario> {
         .as_mut()
         .map(|r| validate_reference(r, temperature.as_ref()))
         .transpose()?;
+    if let Some(r) = &reference {
+        reference_fits_device(r, accelerometer.as_ref(), gyroscope.as_ref())?;
+    }
     let euroc = raw.output.as_ref().and_then(|o| o.euroc).unwrap_or(false);
     Ok(Scenario {
         name,
@@ -1214,6 +1219,42 @@ pub fn validate(raw: &mut RawScenario) -> Result<Scenario> {
 /// The largest |`reference.time_offset_ns`|: one second, the bound of a sensor's own
 /// `time_offset_ms` (the two add up in the reference's stream, so at most 2 s together).
 pub const MAX_REFERENCE_OFFSET_NS: f64 = 1e9;
+
+/// What a reference must share with the device for its comparison to be made: a sensor
+/// of a kind the device has, and a gyroscope lag (the pose's offset plus the reference
+/// gyroscope's own minus the device's) within the comparison's search
+/// ([`crate::estimate::reference::MAX_SEARCHED_OFFSET_NS`]); each key is in range alone,
+/// their sum need not be.
+fn reference_fits_device(
+    r: &ReferenceSpec,
+    accelerometer: Option<&SensorSpec>,
+    gyroscope: Option<&SensorSpec>,
+) -> Result<()> {
+    let shared = (r.accelerometer.is_some() && accelerometer.is_some())
+        || (r.gyroscope.is_some() && gyroscope.is_some());
+    if !shared {
+        return fail(
+            "reference",
+            "has no sensor of a kind the device has: nothing to compare (give the reference an [reference.accelerometer] or [reference.gyroscope] the device also has)",
+        );
+    }
+    if let (Some(rg), Some(dg)) = (&r.gyroscope, gyroscope) {
+        let lag_ns = r.time_offset_ns as f64 + rg.physics.time_offset_ns as f64
+            - dg.physics.time_offset_ns as f64;
+        let max = crate::estimate::reference::MAX_SEARCHED_OFFSET_NS;
+        if lag_ns.abs() > max {
+            return fail(
+                "reference.time_offset_ns",
+                format!(
+                    "with reference.gyroscope.time_offset_ms and gyroscope.time_offset_ms puts the reference gyroscope {:.3} s from the device's, beyond the comparison's search of +-{:.0} s",
+                    lag_ns * 1e-9,
+                    max * 1e-9
+                ),
+            );
+        }
+    }
+    Ok(())
+}
 
 /// The largest |`reference.lever_arm_m`| per axis, metres: the bound of a sensor's own
 /// `lever_arm_mm` (5 m).
