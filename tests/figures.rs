@@ -610,3 +610,76 @@ fn validation_lists_the_injected_value_beside_the_converged_one() {
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("| expected (what a correct estimator converges to) | injected |"));
 }
+
+/// The colour maps over the arm's pose grid (thesis Figs. 3.2, 3.5, 3.6 and the
+/// injected-versus-recovered map): the arm presets above draw them.
+const POSE_GRID_MAPS: [&str; 5] = [
+    "accelerometer-bias-map.svg",
+    "accelerometer-injected-vs-recovered.svg",
+    "accelerometer-orientation-error.svg",
+    "accelerometer-residual-rotation.svg",
+    "gyroscope-bias-map.svg",
+];
+
+#[test]
+fn a_hand_held_page_leaves_out_the_pose_grid_maps_and_says_why() {
+    // The power side: an arm preset draws every one of them.
+    let tmp = tempfile::tempdir().unwrap();
+    let arm = tmp.path().join("arm");
+    let (code, _, stderr) = imubench(
+        &[
+            "run",
+            &preset_path("thesis-iphone4-accel"),
+            "--out",
+            arm.to_str().unwrap(),
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 0, "{stderr}");
+    let arm_names: Vec<String> = svgs(&arm).into_iter().map(|(n, _)| n).collect();
+    for m in &POSE_GRID_MAPS[..4] {
+        assert!(arm_names.iter().any(|n| n == m), "arm page lacks {m}");
+    }
+    let arm_html = std::fs::read_to_string(arm.join("report.html")).unwrap();
+    assert!(
+        !arm_html.contains("has no such grid"),
+        "arm page says it has no grid"
+    );
+    for preset in ["ferraris", "multi-position", "reference-handheld"] {
+        let out = tmp.path().join(preset);
+        let (code, _, stderr) = imubench(
+            &["run", &preset_path(preset), "--out", out.to_str().unwrap()],
+            tmp.path(),
+        );
+        assert_eq!(code, 0, "{preset}: {stderr}");
+        let figs = svgs(&out);
+        for (name, text) in &figs {
+            assert!(
+                !POSE_GRID_MAPS.contains(&name.as_str()),
+                "{preset}: pose-grid map {name} drawn on a hand-held page"
+            );
+            // Few holds, so fewer marks than check_svg asks of an arm grid: parse only.
+            roxmltree::Document::parse(text)
+                .unwrap_or_else(|e| panic!("{preset}: {name} is not well-formed XML: {e}"));
+        }
+        // The figures that do not need a grid are still there.
+        assert!(
+            figs.iter()
+                .any(|(n, _)| n == "accelerometer-bias-histograms.svg"),
+            "{preset}: {:?}",
+            figs.iter().map(|f| &f.0).collect::<Vec<_>>()
+        );
+        check_html(&out, figs.len(), preset);
+        let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+        assert_eq!(
+            html.matches("a hand-held protocol has no such grid")
+                .count(),
+            1,
+            "{preset}: the page does not say once why the maps are left out"
+        );
+        assert!(
+            !html.contains("No orientation figures (cf. thesis Figs. 3.5, 3.6): the benchmark"),
+            "{preset}: the arm's reason given on a hand-held page"
+        );
+    }
+}

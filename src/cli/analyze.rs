@@ -58,7 +58,10 @@ pub struct ValidateArgs {
 
 fn check_confidence(c: f64) -> anyhow::Result<()> {
     if !(c > 0.0 && c < 1.0) {
-        anyhow::bail!("--confidence {c}: must lie strictly between 0 and 1");
+        anyhow::bail!(
+            "--confidence {}: must lie strictly between 0 and 1",
+            crate::sweep::selftest::number(c)
+        );
     }
     Ok(())
 }
@@ -103,7 +106,8 @@ fn analyze_staged(dir: &Path, confidence: f64) -> anyhow::Result<Report> {
 fn write_reports(dir: &Path, ds: &read::Dataset, confidence: f64) -> anyhow::Result<Report> {
     let report = crate::analysis::analyze(ds, confidence)?;
     require_usable(dir, ds, &report)?;
-    let figs = figures::figures(&report, ds.manifest.truth.as_ref());
+    let rig = figures::Rig::of(&ds.scenario);
+    let figs = figures::figures(&report, ds.manifest.truth.as_ref(), rig);
     let mut set = atomic::FileSet::default();
     set.files
         .push(("report.json".into(), report::to_json(&report)));
@@ -113,7 +117,7 @@ fn write_reports(dir: &Path, ds: &read::Dataset, confidence: f64) -> anyhow::Res
     ));
     set.files.push((
         "report.html".into(),
-        html::to_html(&report, &figs).into_bytes(),
+        html::to_html(&report, &figs, rig).into_bytes(),
     ));
     if let Some(yaml) = report::imu_yaml(&report, ds.scenario.gravity_mps2) {
         set.files.push(("imu.yaml".into(), yaml.into_bytes()));

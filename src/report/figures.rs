@@ -55,23 +55,55 @@ const POINT_COLOUR: RGBColor = RGBColor(40, 90, 160);
 const MARK_COLOUR: RGBColor = RGBColor(200, 40, 40);
 const MISSING: RGBColor = RGBColor(225, 225, 225);
 
+/// What holds the phone: the arm's commanded pose grid, or a hand (protocols `ferraris`,
+/// `multi_position` with `arm.hand_held`), whose poses are wherever the hand put them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Rig {
+    /// The robot arm: poses on the commanded (theta or psi, phi) grid.
+    Arm,
+    /// Held by hand: no pose grid, so no map over one.
+    HandHeld,
+}
+
+impl Rig {
+    /// The rig of a scenario.
+    pub fn of(scenario: &crate::scenario::Scenario) -> Rig {
+        if scenario.arm.hand_held.is_some() {
+            Rig::HandHeld
+        } else {
+            Rig::Arm
+        }
+    }
+}
+
+/// Why a hand-held page has no map over the pose grid (one sentence, on the page).
+pub const HAND_HELD_NO_GRID: &str = "No bias maps, injected-versus-recovered maps or orientation figures (cf. thesis Figs. 3.2, 3.5, 3.6): they are colour maps over the arm's grid of commanded poses, and a hand-held protocol has no such grid (its poses are wherever the hand put them), so they would show scattered blocks, not a surface.";
+
 /// Every figure for a report: the accelerometer's and the gyroscope's, in page order.
 /// `truth` is the manifest's `truth` (sensor key -> injected parameters), if any: with it
-/// the accelerometer also gets the injected-versus-recovered bias figure.
-pub fn figures(report: &Report, truth: Option<&BTreeMap<SensorKind, SensorTruth>>) -> Vec<Figure> {
+/// the accelerometer also gets the injected-versus-recovered bias figure. On a hand-held
+/// `rig` the maps over the pose grid are left out ([`HAND_HELD_NO_GRID`]).
+pub fn figures(
+    report: &Report,
+    truth: Option<&BTreeMap<SensorKind, SensorTruth>>,
+    rig: Rig,
+) -> Vec<Figure> {
     let mut out = Vec::new();
     let name = report.scenario.as_str();
     let truth_of = |k: SensorKind| truth.and_then(|t| t.get(&k));
+    let grid = rig == Rig::Arm;
     if let Some(b) = &report.accelerometer {
         let k = SensorKind::Accelerometer;
         out.extend(bias_histograms(name, k, b));
-        out.extend(bias_maps(name, k, b));
+        out.extend(bias_maps(name, k, b).filter(|_| grid));
         out.extend(bias_vs_true(name, k, b));
         out.extend(bias_axis_pairs(name, k, b));
-        out.extend(orientation_error(name, b));
-        out.extend(residual_rotation(name, b));
-        if let Some(t) = truth_of(k) {
-            out.extend(injected_vs_recovered(name, b, t));
+        if grid {
+            out.extend(orientation_error(name, b));
+            out.extend(residual_rotation(name, b));
+            if let Some(t) = truth_of(k) {
+                out.extend(injected_vs_recovered(name, b, t));
+            }
         }
         out.extend(allan_fig::allan_deviation(name, k, b, truth_of(k)));
     }
@@ -82,7 +114,7 @@ pub fn figures(report: &Report, truth: Option<&BTreeMap<SensorKind, SensorTruth>
         let k = SensorKind::Gyroscope;
         out.extend(bias_histograms(name, k, b));
         out.extend(bias_vs_true(name, k, b));
-        out.extend(bias_maps(name, k, b));
+        out.extend(bias_maps(name, k, b).filter(|_| grid));
         out.extend(bias_axis_pairs(name, k, b));
         out.extend(allan_fig::allan_deviation(name, k, b, truth_of(k)));
         out.extend(allan_fig::dead_reckoning(name, b, truth_of(k)));
@@ -177,8 +209,14 @@ fn map_layout(kind: SensorKind, segs: &[SegmentBias]) -> Result<MapLayout<'_>, S
 }
 
 /// One line per figure that the data cannot show and is therefore not drawn, with why.
-pub fn left_out(report: &Report) -> Vec<String> {
+/// On a hand-held `rig` one line says why the pose-grid maps are left out, in place of
+/// the lines on those maps.
+pub fn left_out(report: &Report, rig: Rig) -> Vec<String> {
     let mut out = Vec::new();
+    let grid = rig == Rig::Arm;
+    if !grid && (report.accelerometer.is_some() || report.gyroscope.is_some()) {
+        out.push(HAND_HELD_NO_GRID.to_string());
+    }
     for (kind, b) in [
         (SensorKind::Accelerometer, report.accelerometer.as_ref()),
         (SensorKind::Gyroscope, report.gyroscope.as_ref()),
@@ -198,7 +236,7 @@ pub fn left_out(report: &Report) -> Vec<String> {
                 count(n, "segment")
             ));
         }
-        if let Some(why) = (n > 0)
+        if let Some(why) = (grid && n > 0)
             .then(|| map_layout(kind, &b.per_segment).err())
             .flatten()
         {
@@ -210,7 +248,7 @@ pub fn left_out(report: &Report) -> Vec<String> {
             out.push(format!("No {sensor} {maps}: {why}."));
         }
         let statics = b.per_segment.iter().filter(|s| s.rate_dps == 0.0).count();
-        if kind == SensorKind::Accelerometer && n > 0 && b.orientation.is_none() {
+        if grid && kind == SensorKind::Accelerometer && n > 0 && b.orientation.is_none() {
             let why = if statics == 0 {
                 format!("none of its {} is static", count(n, "steady segment"))
             } else {
@@ -1447,7 +1485,7 @@ mod tests {
             rotating_arm: None,
             validation: None,
         };
-        assert!(figures(&report, None).is_empty());
+        assert!(figures(&report, None, Rig::Arm).is_empty());
     }
 
     fn segment(i: u64, phi_deg: f64, theta_deg: f64) -> SegmentBias {

@@ -72,8 +72,9 @@ fn summary(out: &mut String, report: &Report) {
 
 /// `report.html` text: a summary of the checks, a table of contents, the report's
 /// tables, `figures` inline (with a line for each figure the data cannot show), then
-/// every check, its notes folded.
-pub fn to_html(report: &Report, figures: &[Figure]) -> String {
+/// every check, its notes folded. `rig` says why figures were left out
+/// ([`super::figures::left_out`]).
+pub fn to_html(report: &Report, figures: &[Figure], rig: super::figures::Rig) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -138,7 +139,7 @@ pub fn to_html(report: &Report, figures: &[Figure]) -> String {
         out.push_str(&table::to_html(std::slice::from_ref(sec)));
         let _ = writeln!(out, "</div>");
     }
-    let left_out = super::figures::left_out(report);
+    let left_out = super::figures::left_out(report, rig);
     if !figures.is_empty() || !left_out.is_empty() {
         let _ = writeln!(out, "<h2 id=\"figures\">Figures</h2>");
     }
