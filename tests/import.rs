@@ -1269,3 +1269,182 @@ fn a_blank_line_a_long_line_and_out_dash_are_refused_with_the_line() {
     assert_eq!(code, 2, "{err}");
     assert!(!tmp.path().join("-").exists());
 }
+
+/// `n` rows of a still phone at 100 Hz from `t0_s` (time in s, accelerometer in g).
+fn timed_table(t0_s: f64, n: usize, cols: &str, row: &str) -> String {
+    let mut t = format!("t,{cols}\n");
+    for k in 0..n {
+        t.push_str(&format!("{:.6},{row}\n", t0_s + k as f64 * 0.01));
+    }
+    t
+}
+
+#[test]
+fn a_gyro_file_whose_time_base_does_not_overlap_the_accelerometers_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let acc = tmp.path().join("acc.csv");
+    std::fs::write(&acc, timed_table(0.0, 50, "ax,ay,az", "0,0,1")).unwrap();
+    let run = |gyro_t0_s: f64, name: &str| {
+        let gyr = tmp.path().join(format!("gyr-{name}.csv"));
+        std::fs::write(&gyr, timed_table(gyro_t0_s, 50, "gx,gy,gz", "0.1,0.2,0.3")).unwrap();
+        let out = tmp.path().join(format!("out-{name}"));
+        let o = out.to_str().unwrap().to_string();
+        let g = gyr.to_str().unwrap().to_string();
+        let args = [
+            "csv",
+            "acc.csv",
+            "--out",
+            &o,
+            "--time",
+            "t",
+            "--time-unit",
+            "s",
+            "--accel",
+            "ax,ay,az",
+            "--accel-unit",
+            "g",
+            "--accel-convention",
+            "specific-force",
+            "--gyro",
+            "gx,gy,gz",
+            "--gyro-unit",
+            "deg/s",
+            "--gyro-file",
+            &g,
+        ];
+        (import(&args, tmp.path()), out)
+    };
+    // Size: records that share 0.29 s are one recording.
+    let ((code, _, err), out) = run(0.2, "overlap");
+    assert_eq!(code, 0, "{err}");
+    assert!(out.join("gyro.csv").exists());
+    // Power: 10 s apart, and just apart (the gyroscope starts 10 ms after the last
+    // accelerometer stamp).
+    for (t0, name, gyro_range) in [
+        (10.0, "far", "10.000000 s .. 10.490000 s"),
+        (0.5, "near", "0.500000 s .. 0.990000 s"),
+    ] {
+        let gyr = tmp.path().join(format!("gyr-{name}.csv"));
+        let ((code, _, err), out) = run(t0, name);
+        assert_eq!(code, 2, "{name}: {err}");
+        for needle in [
+            "acc.csv",
+            gyr.to_str().unwrap(),
+            "0.000000 s .. 0.490000 s",
+            gyro_range,
+            "do not overlap",
+        ] {
+            assert!(err.contains(needle), "{name}: expected {needle:?} in {err}");
+        }
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(!out.exists(), "{name}: partial output left");
+    }
+}
+
+#[test]
+fn euroc_refuses_a_gravity_convention_its_documentation_rules_out() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut t = String::from(
+        "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],\
+         a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n",
+    );
+    for k in 0..50u64 {
+        t.push_str(&format!(
+            "{},0.001,0.002,0.003,0,0,9.80665\n",
+            1_403_636_579_763_555_584 + k * 5_000_000
+        ));
+    }
+    std::fs::write(tmp.path().join("data.csv"), t).unwrap();
+    let out = tmp.path().join("g");
+    refused(
+        &[
+            "euroc",
+            "data.csv",
+            "--out",
+            s(&out),
+            "--accel-convention",
+            "gravity",
+        ],
+        &out,
+        &[
+            "data.csv",
+            "--accel-convention gravity",
+            "EuRoC's convention is fixed",
+        ],
+        tmp.path(),
+    );
+    // Size: the documented convention, given or not, imports.
+    for (name, extra) in [
+        ("none", &[][..]),
+        ("sf", &["--accel-convention", "specific-force"][..]),
+    ] {
+        let out = tmp.path().join(name);
+        let mut args = vec!["euroc", "data.csv", "--out", s(&out)];
+        args.extend_from_slice(extra);
+        let (code, _, err) = import(&args, tmp.path());
+        assert_eq!(code, 0, "{name}: {err}");
+        assert_eq!(meas_rows(&out.join("accel.csv"))[0].1, [-0.0, -0.0, -1.0]);
+    }
+}
+
+/// True if `text` holds a run of more than 20 digits (a number written out in full).
+fn has_long_digit_run(text: &str) -> bool {
+    text.split(|c: char| !c.is_ascii_digit())
+        .any(|run| run.len() > 20)
+}
+
+#[test]
+fn messages_echo_huge_and_tiny_numbers_in_short_form() {
+    let tmp = tempfile::tempdir().unwrap();
+    // The check itself can fail: a number written out in full has 301 digits.
+    assert!(has_long_digit_run(&format!("{}", 1e300)));
+    assert!(!has_long_digit_run("--confidence 1e300: must lie"));
+    let out = tmp.path().join("o");
+    let o = out.to_str().unwrap();
+    let preset = preset_path("thesis-iphone4-accel");
+    for (args, needle) in [
+        (
+            vec!["run", preset.as_str(), "--out", o, "--confidence", "1e300"],
+            "--confidence 1e300:",
+        ),
+        (
+            vec!["validate", preset.as_str(), "--confidence=-1e-300"],
+            "--confidence -1e-300:",
+        ),
+        (
+            vec![
+                "sweep",
+                preset.as_str(),
+                "--out",
+                o,
+                "--confidence",
+                "1e300",
+            ],
+            "--confidence 1e300:",
+        ),
+        (
+            vec!["selftest", preset.as_str(), "--confidence", "1e300"],
+            "--confidence 1e300:",
+        ),
+        (
+            vec![
+                "generate",
+                preset.as_str(),
+                "--out",
+                o,
+                "--set",
+                "accelerometer.time_jitter_ns=-1e300",
+            ],
+            "-1e300 is out of range: must be >= 0",
+        ),
+    ] {
+        let (code, stdout, stderr) = imubench(&args, tmp.path());
+        assert_eq!(code, 2, "{args:?}: {stdout}{stderr}");
+        assert!(
+            stderr.contains(needle),
+            "{args:?}: expected {needle:?} in {stderr}"
+        );
+        assert!(!has_long_digit_run(&stderr), "{args:?}: {stderr}");
+        assert!(!out.exists(), "{args:?}: partial output");
+    }
+}

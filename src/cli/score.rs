@@ -51,7 +51,7 @@ pub fn run(args: &ScoreArgs) -> CmdResult {
     if !(args.confidence > 0.0 && args.confidence < 1.0) {
         return Err(Failure::Input(anyhow::anyhow!(
             "--confidence {}: must lie strictly between 0 and 1",
-            args.confidence
+            crate::sweep::selftest::number(args.confidence)
         )));
     }
     let text = read::read_small_text(&args.estimate, read::MAX_JSON_BYTES)?;

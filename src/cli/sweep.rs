@@ -140,7 +140,7 @@ pub fn run(args: &SweepArgs) -> CmdResult {
     if !(args.confidence > 0.0 && args.confidence < 1.0) {
         return Err(anyhow::anyhow!(
             "--confidence {}: must lie strictly between 0 and 1",
-            args.confidence
+            crate::sweep::selftest::number(args.confidence)
         )
         .into());
     }

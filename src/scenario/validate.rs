@@ -23,6 +23,17 @@ pub(crate) fn fail<T>(field: &str, message: impl Into<String>) -> Result<T> {
     })
 }
 
+/// A number the user gave as a message echoes it: exact (Rust's shortest round-trip
+/// form), in exponent form when plain decimals would run long (`1e300`, `1e-300`, not
+/// 300 digits).
+pub fn number(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e6).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 pub(crate) fn finite(field: &str, v: f64) -> Result<f64> {
     if v.is_finite() {
         Ok(v)
@@ -36,7 +47,7 @@ pub(crate) fn positive(field: &str, v: f64) -> Result<f64> {
     if v > 0.0 {
         Ok(v)
     } else {
-        fail(field, format!("{v} is out of range: must be > 0"))
+        fail(field, format!("{} is out of range: must be > 0", number(v)))
     }
 }
 
@@ -45,7 +56,10 @@ pub(crate) fn non_negative(field: &str, v: f64) -> Result<f64> {
     if v >= 0.0 {
         Ok(v)
     } else {
-        fail(field, format!("{v} is out of range: must be >= 0"))
+        fail(
+            field,
+            format!("{} is out of range: must be >= 0", number(v)),
+        )
     }
 }
 
@@ -55,7 +69,15 @@ pub fn within(field: &str, v: f64, lo: f64, hi: f64) -> Result<f64> {
     if (lo..=hi).contains(&v) {
         Ok(v)
     } else {
-        fail(field, format!("{v} is out of range: allowed {lo}..={hi}"))
+        fail(
+            field,
+            format!(
+                "{} is out of range: allowed {}..={}",
+                number(v),
+                number(lo),
+                number(hi)
+            ),
+        )
     }
 }
 

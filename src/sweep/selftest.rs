@@ -568,16 +568,8 @@ pub fn percent(x: f64) -> String {
     }
 }
 
-/// A number the user gave (a confidence) as output echoes it: exact (Rust's shortest
-/// round-trip form), in exponent form when plain decimals would run long (`1e300`,
-/// `1e-300`, not 300 digits).
-pub fn number(x: f64) -> String {
-    if x == 0.0 || !x.is_finite() || (1e-4..1e6).contains(&x.abs()) {
-        format!("{x}")
-    } else {
-        format!("{x:e}")
-    }
-}
+/// A number the user gave (a confidence) as output echoes it, short.
+pub use crate::scenario::validate::number;
 
 fn power(x: f64) -> String {
     format!("{x:.3}")

@@ -488,6 +488,16 @@ fn euroc(
         name: "#timestamp [ns]".into(),
         unit: Some((TimeUnit::Ns, Decided::Format)),
     };
+    // EuRoC documents its accelerometer as specific force: a flag cannot change what the
+    // file holds, and flipping it would turn gravity upside down.
+    if let Some((AccelConvention::Gravity, _)) = convention {
+        return Err(refuse(
+            &file,
+            "--accel-convention gravity: EuRoC's convention is fixed by its documentation \
+             (a_RS_S is specific force, +9.81 m/s^2 on the up axis at rest); leave the flag \
+             out",
+        ));
+    }
     let axes = |prefix: &str, unit: &str| ["x", "y", "z"].map(|a| format!("{prefix}_{a} [{unit}]"));
     Ok(vec![
         SensorSource {

@@ -787,16 +787,51 @@ struct PassStats {
     max_abs: [f64; 3],
 }
 
-/// Streams one source into `out` (imubench's sensor CSV), returning what it found.
-/// Rows stamped outside `window` (source ns, both ends included) are checked but not
-/// written (`--trim-s`).
+/// Refuses two sensors whose written records share no instant: the accelerometer and the
+/// gyroscope (`--gyro-file`) must come from one recording, or no hold of one is a hold of
+/// the other. Names both files and their time ranges in the sources' shared time base.
+fn disjoint_time_bases(
+    written: &[(&SensorSource, [i64; 2])],
+    origin_ns: i64,
+) -> Result<(), DatasetError> {
+    let [(a, [a0, a1]), (b, [b0, b1])] = written else {
+        return Ok(());
+    };
+    if a1 < b0 || b1 < a0 {
+        // Seconds in the source's own base (origin added back), short form: an epoch stamp
+        // in ns keeps its digits to the microsecond.
+        let range = |t0: i64, t1: i64| {
+            let s = |t: i64| (t as i128 + origin_ns as i128) as f64 * 1e-9;
+            format!("{:.6} s .. {:.6} s", s(t0), s(t1))
+        };
+        return Err(input_err(
+            &b.file,
+            None,
+            format!(
+                "the {} file {} spans {} and the {} file {} spans {} (source time): the two \
+                 records do not overlap in time, so they are not one recording",
+                a.kind.key(),
+                a.file.display(),
+                range(*a0, *a1),
+                b.kind.key(),
+                b.file.display(),
+                range(*b0, *b1)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Streams one source into `out` (imubench's sensor CSV), returning what it found and its
+/// first and last written stamps (ns after the origin). Rows stamped outside `window`
+/// (source ns, both ends included) are checked but not written (`--trim-s`).
 fn import_sensor(
     plan: &SensorSource,
     origin_ns: i64,
     window: Option<(i64, i64)>,
     allow_gaps: bool,
     out: &Path,
-) -> Result<SensorImport, ImportError> {
+) -> Result<(SensorImport, [i64; 2]), ImportError> {
     let mut src = open_source(plan)?;
     let path = plan.file.clone();
     let (unit, unit_from) = src.unit;
@@ -1040,7 +1075,8 @@ fn import_sensor(
         )
         .into());
     }
-    Ok(SensorImport {
+    let written_ns = [st.t_first, st.t_last];
+    let import = SensorImport {
         file: plan.file.display().to_string(),
         columns: plan.columns.clone(),
         header: src.table.headers.clone(),
@@ -1073,7 +1109,8 @@ fn import_sensor(
         max_abs: st.max_abs,
         range_assumed: plan.range,
         notes: plan.notes.clone(),
-    })
+    };
+    Ok((import, written_ns))
 }
 
 fn unit_out(kind: SensorKind) -> &'static str {
@@ -1171,6 +1208,8 @@ pub fn import(plan: &ImportPlan, dest: &Path, force: bool) -> Result<Imported, I
     let origin_ns = spans.iter().map(|s| s.0).min().unwrap_or(0);
     let staged = StagedDir::new(dest)?;
     let mut sensors = BTreeMap::new();
+    // Each sensor's first and last written stamp, ns after the origin.
+    let mut written: Vec<(&SensorSource, [i64; 2])> = Vec::new();
     for (s, span) in plan.sensors.iter().zip(&spans) {
         let out = staged.path().join(s.kind.file_name());
         let window = (trim_ns > 0).then(|| {
@@ -1180,11 +1219,11 @@ pub fn import(plan: &ImportPlan, dest: &Path, force: bool) -> Result<Imported, I
                 span.1 + rate_origin - trim_ns,
             )
         });
-        sensors.insert(
-            s.kind,
-            import_sensor(s, origin_ns, window, plan.allow_gaps, &out)?,
-        );
+        let (import, written_ns) = import_sensor(s, origin_ns, window, plan.allow_gaps, &out)?;
+        sensors.insert(s.kind, import);
+        written.push((s, written_ns));
     }
+    disjoint_time_bases(&written, origin_ns)?;
     let mut notes = plan.notes.clone();
     notes.push(
         "The whole record is one segment (a hold) taken as at rest: `analyze` benchmarks it \
