@@ -544,13 +544,13 @@ fn score_judges_a_hand_held_calibration_with_the_hand_held_tolerances() {
 
 /// `calibrate --protocol known-poses` writes a linearised uncertainty from the data alone
 /// (the numerical Jacobian of the whole solve times each segment mean's own scatter): on
-/// the thesis presets it agrees with the sd behind the validation's tolerance, which is
-/// derived from the truth's noise and quantization (`tolerance / z(p)`, z at the check's
-/// Sidak confidence), within 25 % (the data's scatter of a few hundred samples per
-/// segment estimates the noise to a few %; the undithered rounding is modelled as its
-/// average over the input's offset, where the truth knows the offset). Measured on
-/// thesis-iphone4-accel, whose z axis is undithered (noise far below its LSB), the
-/// data's sd is 0.66x to 2x the truth's: that preset is left out.
+/// the thesis presets it agrees with the sd behind `score`'s tolerance for the same affine
+/// model, which is derived from the truth's noise and quantization (`tolerance / z(p)`, z
+/// at the family's per-check Sidak confidence), within 25 % (the data's scatter of a few
+/// hundred samples per segment estimates the noise to a few %; the undithered rounding is
+/// modelled as its average over the input's offset, where the truth knows the offset).
+/// Measured on thesis-iphone4-accel, whose z axis is undithered (noise far below its
+/// LSB), the data's sd is 0.66x to 2x the truth's: that preset is left out.
 #[test]
 fn known_poses_writes_a_linearised_uncertainty_that_matches_the_validation() {
     let tmp = tempfile::tempdir().unwrap();
@@ -562,25 +562,23 @@ fn known_poses_writes_a_linearised_uncertainty_that_matches_the_validation() {
         let d = dir.to_str().unwrap();
         let (code, _, err) = imubench(&["generate", preset, "--out", d], tmp.path());
         assert_eq!(code, 0, "{err}");
-        let (code, _, err) = imubench(&["analyze", d], tmp.path());
-        assert_eq!(code, 0, "{err}");
         let (code, _, err) = imubench(&["calibrate", d, "--protocol", "known-poses"], tmp.path());
         assert_eq!(code, 0, "{err}");
         let est: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(dir.join("calibration.json")).unwrap())
                 .unwrap();
-        let report: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap())
-                .unwrap();
-        let p = report["validation"]["per_check_confidence"]
-            .as_f64()
-            .unwrap();
-        let z = imubench::estimate::allan::chi2_quantile(p, 1.0).sqrt();
+        let path = dir.join("calibration.json");
+        let (code, out, err) = imubench(
+            &["score", d, path.to_str().unwrap(), "--format", "json"],
+            tmp.path(),
+        );
+        assert_eq!(code, 0, "{preset}: {out}{err}");
+        let card: serde_json::Value = serde_json::from_str(&out).unwrap();
         let unc = &est["uncertainty"][sensor];
         let mut compared = 0;
-        for check in report["validation"]["checks"].as_array().unwrap() {
+        for check in card["checks"].as_array().unwrap() {
             let name = check["check"].as_str().unwrap();
-            let Some(rest) = name.strip_prefix(&format!("{sensor}.calibration.")) else {
+            let Some(rest) = name.strip_prefix(&format!("{sensor}.")) else {
                 continue;
             };
             let parts: Vec<&str> = rest.split('.').collect();
@@ -591,6 +589,16 @@ fn known_poses_writes_a_linearised_uncertainty_that_matches_the_validation() {
                 }
                 _ => continue,
             };
+            let family = format!("{sensor}.{key}");
+            let p = card["families"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|f| f["family"] == family.as_str())
+                .unwrap()["per_check_confidence"]
+                .as_f64()
+                .unwrap();
+            let z = imubench::estimate::allan::chi2_quantile(p, 1.0).sqrt();
             let sd_truth = check["tolerance"].as_f64().unwrap() / z;
             let sd_data = unc[key][index].as_f64().unwrap();
             let ratio = sd_data / sd_truth;
@@ -605,12 +613,127 @@ fn known_poses_writes_a_linearised_uncertainty_that_matches_the_validation() {
             "{preset}: scale, non-orthogonality and bias per axis"
         );
         assert!(unc["misalignment_rad"].as_f64().unwrap() > 0.0);
-        // And score takes the file (its uncertainty read and checked; how it judges a
-        // known-poses estimate is score's own matter: 0 or 1, never 2).
-        let (code, out, err) = imubench(
-            &["score", d, dir.join("calibration.json").to_str().unwrap()],
-            tmp.path(),
+    }
+}
+
+/// `calibrate --protocol known-poses` then `score` on the same dataset: the file's
+/// `full_calibration` rotation, scale, non-orthogonality and bias are the affine
+/// least-squares calibration score judges (docs/score.md, "The affine calibration"), so on
+/// every thesis preset and every-term (seeds as the presets have them) each check made
+/// passes and `score` exits 0; a family the data do not determine is not applicable with
+/// its reason, and the families the file does not hold (noise, orientation, ...) are
+/// skipped with "not in the estimate". Power: each made check fails, and `score` exits 1,
+/// once its quantity alone is moved by 3 times its tolerance (the misalignment by turning
+/// the quaternion 3 tolerances about x: its angle from the truth is then at least
+/// 3 tol - |estimate| > tol). Before the fix calibrate wrote the affine part of the fit
+/// with the bias field (analyze's full calibration), which converges elsewhere: every check
+/// of thesis-n97-accel failed.
+#[test]
+fn known_poses_calibration_passes_score_and_a_moved_estimate_fails() {
+    use imubench::validate::{Part, Quantity, Status};
+    let tmp = tempfile::tempdir().unwrap();
+    for name in [
+        "thesis-iphone4-accel",
+        "thesis-iphone4-gyro",
+        "thesis-n97-accel",
+        "every-term",
+    ] {
+        let dir = tmp.path().join(name);
+        let d = dir.to_str().unwrap();
+        let (code, _, err) = imubench(&["generate", name, "--out", d], tmp.path());
+        assert_eq!(code, 0, "{err}");
+        let (code, _, err) = imubench(&["calibrate", d, "--protocol", "known-poses"], tmp.path());
+        assert_eq!(code, 0, "{err}");
+        let path = dir.join("calibration.json");
+        let (code, out, err) = imubench(&["score", d, path.to_str().unwrap()], tmp.path());
+        assert_eq!(code, 0, "{name}: {out}{err}");
+        let json = std::fs::read_to_string(&path).unwrap();
+        let est = imubench::score::parse_estimate(&json).unwrap();
+        let ds = imubench::dataset::read::read_dataset(&dir).unwrap();
+        let card = imubench::score::score(&ds, &est, 0.99).unwrap();
+        assert!(card.passed(), "{name}: {}", card.to_text());
+        let in_file = [
+            Quantity::Misalignment,
+            Quantity::Scale,
+            Quantity::NonorthogonalityRad,
+            Quantity::Bias,
+        ];
+        for c in &card.checks {
+            match &c.status {
+                Status::Pass => assert!(in_file.contains(&c.check.quantity), "{name}: {c:?}"),
+                Status::NotApplicable(why) => {
+                    assert!(in_file.contains(&c.check.quantity), "{name}: {c:?}");
+                    assert!(why.starts_with("not applicable"), "{name}: {c:?}");
+                }
+                Status::Skipped(why) => {
+                    assert!(!in_file.contains(&c.check.quantity), "{name}: {c:?}");
+                    assert!(why.contains("not in the estimate"), "{name}: {c:?}");
+                }
+                Status::Fail => unreachable!("card.passed() above"),
+            }
+        }
+        let made: Vec<_> = card
+            .checks
+            .iter()
+            .filter(|c| c.measured.is_some())
+            .collect();
+        // Each sensor of the dataset: a rotation, three scales, three angles, three biases.
+        assert_eq!(made.len(), 10 * ds.sensors.len(), "{}", card.to_text());
+        for c in &made {
+            let m = c.measured.unwrap();
+            let mut wrong = est.clone();
+            let sensor = match c.check.sensor {
+                imubench::scenario::SensorKind::Accelerometer => wrong.accelerometer.as_mut(),
+                imubench::scenario::SensorKind::Gyroscope => wrong.gyroscope.as_mut(),
+            }
+            .unwrap();
+            let step = 3.0 * m.tolerance;
+            match (c.check.quantity, c.check.part) {
+                (Quantity::Scale, Part::Axis(a)) => {
+                    sensor.scale.as_mut().unwrap()[a as usize] += step
+                }
+                (Quantity::Bias, Part::Axis(a)) => {
+                    sensor.bias.as_mut().unwrap()[a as usize] += step
+                }
+                (Quantity::NonorthogonalityRad, Part::Angle(a)) => {
+                    sensor.nonorthogonality_rad.as_mut().unwrap()[a as usize] += step
+                }
+                (Quantity::Misalignment, Part::Whole) => {
+                    let q = sensor.misalignment_quat.unwrap();
+                    let est_q = nalgebra::UnitQuaternion::from_quaternion(
+                        nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]),
+                    );
+                    let turned = nalgebra::UnitQuaternion::from_axis_angle(
+                        &nalgebra::Vector3::x_axis(),
+                        step.to_radians(),
+                    ) * est_q;
+                    sensor.misalignment_quat = Some([turned.w, turned.i, turned.j, turned.k]);
+                }
+                other => panic!("{name}: unexpected check {other:?}"),
+            }
+            let card = imubench::score::score(&ds, &wrong, 0.99).unwrap();
+            let again = card.checks.iter().find(|x| x.check == c.check).unwrap();
+            assert!(
+                again.failed(),
+                "{name}: {} moved by 3 tolerances passed",
+                c.check
+            );
+        }
+        // And the command's exit code says so: the first sensor's x bias moved in the file.
+        let bias = made
+            .iter()
+            .find(|c| c.check.quantity == Quantity::Bias)
+            .unwrap();
+        let mut moved: serde_json::Value = serde_json::from_str(&json).unwrap();
+        let x = &mut moved[bias.check.sensor.key()]["bias"][0];
+        *x = serde_json::json!(x.as_f64().unwrap() + 3.0 * bias.measured.unwrap().tolerance);
+        let moved_path = tmp.path().join(format!("{name}-moved.json"));
+        std::fs::write(&moved_path, moved.to_string()).unwrap();
+        let (code, out, err) = imubench(&["score", d, moved_path.to_str().unwrap()], tmp.path());
+        assert_eq!(code, 1, "{name}: {out}{err}");
+        assert!(
+            out.contains(&format!("FAIL {}", bias.check)),
+            "{name}: {out}"
         );
-        assert!(code == 0 || code == 1, "{preset}: {out}{err}");
     }
 }

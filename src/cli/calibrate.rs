@@ -130,9 +130,27 @@ fn derived_values(
     ]
 }
 
+/// The known-poses calibration: the affine least-squares fit `meas = D T R_SA true + b0`
+/// per axis on every steady segment's means, the model the estimate file's
+/// `full_calibration`, `scale`, `nonorthogonality_rad` and `bias` are defined in
+/// (docs/score.md, "The affine calibration"; docs/estimate.schema.json) and `score`
+/// judges. Not `analysis::full_calibration`: that one also fits the bias field (and a
+/// gyroscope's g-sensitivity) and leaves out an accelerometer's rotating segments, so its
+/// affine part converges elsewhere (on thesis-n97-accel a scale of -2e-5 where the affine
+/// fit gives -2.1e-3, the field's pull; `score` failed every check).
+fn known_poses_fit(
+    steady: &read::SensorData,
+) -> Result<crate::estimate::calibration::Calibration, crate::estimate::calibration::CalibrationError>
+{
+    let truths: Vec<nalgebra::Vector3<f64>> = steady.segments.iter().map(|s| s.mean_true).collect();
+    let means: Vec<nalgebra::Vector3<f64>> = steady.segments.iter().map(|s| s.mean_meas).collect();
+    // `static_directions = false`: no field degree; no accelerometer: no g-sensitivity.
+    crate::estimate::calibration::calibrate(&truths, &means, false, None, None)
+}
+
 /// The known-poses calibration's linearised covariance from the data alone: the numerical
-/// Jacobian of the whole solve (`analysis::full_calibration`, so the same model, bias
-/// field and g-sensitivity) with respect to each fitted segment mean, times the variance
+/// Jacobian of the whole solve ([`known_poses_fit`], the same model) with respect to each
+/// fitted segment mean, times the variance
 /// of that mean, `sigma^2 / count` per axis with `sigma^2 = m2 / (count - 1)` the
 /// segment's own scatter as white noise (segments independent), plus, where the
 /// converter's step `lsb` is known (a synthetic dataset; an import's range and bits are
@@ -143,7 +161,6 @@ fn derived_values(
 fn known_poses_sd(
     kind: SensorKind,
     steady: &read::SensorData,
-    riding: Option<&read::SensorData>,
     c: &crate::estimate::calibration::Calibration,
     lsb: Option<f64>,
 ) -> anyhow::Result<KnownPosesSd> {
@@ -168,7 +185,7 @@ fn known_poses_sd(
             let h = var.sqrt().max(1e-9);
             let mut f = |delta: f64| -> anyhow::Result<[f64; 12]> {
                 moved.segments[i].mean_meas[j] = seg.mean_meas[j] + delta;
-                let out = crate::analysis::full_calibration(kind, &moved, riding)
+                let out = known_poses_fit(&moved)
                     .map_err(|e| anyhow::anyhow!("known-poses: {}: uncertainty: {e}", kind.key()));
                 moved.segments[i].mean_meas[j] = seg.mean_meas[j];
                 Ok(derived_values(&out?, &r_ref))
@@ -205,14 +222,7 @@ pub fn calibrate_dir(dir: &Path, protocol: ProtocolArg) -> anyhow::Result<(Outco
         let mut out = Vec::new();
         for data in &ds.sensors {
             let (steady, _) = data.steady();
-            let riding = (data.kind == SensorKind::Gyroscope)
-                .then(|| {
-                    ds.sensors
-                        .iter()
-                        .find(|s| s.kind == SensorKind::Accelerometer)
-                })
-                .flatten();
-            let c = crate::analysis::full_calibration(data.kind, &steady, riding)
+            let c = known_poses_fit(&steady)
                 .map_err(|e| anyhow::anyhow!("known-poses: {}: {e}", data.kind.key()))?;
             let lsb = m
                 .import
@@ -224,7 +234,7 @@ pub fn calibrate_dir(dir: &Path, protocol: ProtocolArg) -> anyhow::Result<(Outco
                         .map(|s| s.lsb())
                 })
                 .flatten();
-            let sd = known_poses_sd(data.kind, &steady, riding, &c, lsb)?;
+            let sd = known_poses_sd(data.kind, &steady, &c, lsb)?;
             out.push((data.kind, c, sd));
         }
         let why = if protocol == ProtocolArg::Auto {
