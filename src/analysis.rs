@@ -148,10 +148,7 @@ pub fn analyze(dataset: &Dataset, confidence: f64) -> Result<Analysis, AnalysisE
         }
     }
     let hand = hand_calibration(dataset, None);
-    let windows = crate::estimate::reference::hold_windows(
-        &dataset.scenario.arm,
-        crate::estimate::reference::HOLD_MARGIN_NS,
-    );
+    let windows = reference_windows(dataset);
     let reference = reference_benchmark(dataset, &windows);
     let rotating = rotating_arm(dataset);
     let validation = m.truth.as_ref().map(|t| {
@@ -223,6 +220,32 @@ pub fn analyze(dataset: &Dataset, confidence: f64) -> Result<Analysis, AnalysisE
         rotating_arm: rotating,
         validation,
     })
+}
+
+/// The holds the device is compared with its reference on, device time, half a second
+/// off each end ([`crate::estimate::reference::HOLD_MARGIN_NS`]): the scenario's holds for
+/// a synthetic dataset, the static intervals the detector finds in the device's
+/// accelerometer (and gyroscope) for an imported recording, whose scenario is one
+/// placeholder hold. Empty when the detector finds none (the comparison then says so).
+pub fn reference_windows(dataset: &Dataset) -> Vec<[i64; 2]> {
+    use crate::estimate::reference::HOLD_MARGIN_NS;
+    if dataset.manifest.import.is_none() {
+        return crate::estimate::reference::hold_windows(&dataset.scenario.arm, HOLD_MARGIN_NS);
+    }
+    let dev = |k: SensorKind| dataset.series.iter().find(|s| s.kind == Some(k));
+    let Some(accel) = dev(SensorKind::Accelerometer) else {
+        return Vec::new();
+    };
+    let settings = crate::estimate::statics::Settings::default();
+    match crate::estimate::statics::detect(accel, dev(SensorKind::Gyroscope), &settings) {
+        Ok(seg) => seg
+            .statics
+            .iter()
+            .map(|i| [i.t_start_ns + HOLD_MARGIN_NS, i.t_end_ns - HOLD_MARGIN_NS])
+            .filter(|w| w[1] > w[0])
+            .collect(),
+        Err(_) => Vec::new(),
+    }
 }
 
 /// The device against its reference IMU on the holds `windows` (device time), if the

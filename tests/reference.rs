@@ -284,3 +284,262 @@ fn bad_reference_keys_are_refused_by_name() {
         .to_string();
     assert!(err.contains("reference"), "{err}");
 }
+
+/// Writes a dataset's pair of sensor files as one plain csv table `t_s,ax,ay,az,gx,gy,gz`
+/// (g in the gravity direction, deg/s; the stamps in seconds with all nine decimals, so
+/// exact), as a second logger would. The two files share their stamps (the preset has no
+/// stamp jitter), which one table needs.
+fn export_table(accel: &Path, gyro: &Path, out: &Path, shift_ns: i64, turn_z_deg: f64) {
+    use imubench::dataset::series::read_series;
+    use imubench::scenario::SensorKind;
+    use std::fmt::Write;
+    let a = read_series(accel, SensorKind::Accelerometer).unwrap();
+    let g = read_series(gyro, SensorKind::Gyroscope).unwrap();
+    assert_eq!(a.t_ns, g.t_ns, "one table needs shared stamps");
+    // A turn of the recorded axes about z: the power test's wrong rotation.
+    let (s, c) = turn_z_deg.to_radians().sin_cos();
+    let turn = |v: [f64; 3]| [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]];
+    let mut text = String::from("t_s,ax,ay,az,gx,gy,gz\n");
+    for ((t, am), gm) in a.t_ns.iter().zip(&a.meas).zip(&g.meas) {
+        let t = t + shift_ns + 1_000_000_000; // positive stamps whatever the shift
+        let (am, gm) = (turn(*am), turn(*gm));
+        writeln!(
+            text,
+            "{}.{:09},{:e},{:e},{:e},{:e},{:e},{:e}",
+            t / 1_000_000_000,
+            t % 1_000_000_000,
+            am[0],
+            am[1],
+            am[2],
+            gm[0],
+            gm[1],
+            gm[2]
+        )
+        .unwrap();
+    }
+    std::fs::write(out, text).unwrap();
+}
+
+/// `imubench import csv` of the two tables with `--reference`, quietly.
+fn import_pair(device: &Path, reference: &Path, out: &Path) -> (i32, String) {
+    let (code, _, err) = imubench(
+        &[
+            "import",
+            "csv",
+            device.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--accel",
+            "ax,ay,az",
+            "--accel-unit",
+            "g",
+            "--accel-convention",
+            "gravity",
+            "--gyro",
+            "gx,gy,gz",
+            "--gyro-unit",
+            "deg/s",
+            "--time",
+            "t_s",
+            "--time-unit",
+            "s",
+            "--accel-range-g",
+            "16",
+            "--gyro-range-dps",
+            "2000",
+            "--reference",
+            reference.to_str().unwrap(),
+            "--reference-accel",
+            "ax,ay,az",
+            "--reference-accel-unit",
+            "g",
+            "--reference-accel-convention",
+            "gravity",
+            "--reference-gyro",
+            "gx,gy,gz",
+            "--reference-gyro-unit",
+            "deg/s",
+            "--reference-time",
+            "t_s",
+            "--reference-time-unit",
+            "s",
+            "--quiet",
+        ],
+        out.parent().unwrap(),
+    );
+    (code, err)
+}
+
+/// Real data: a generated `reference-handheld` dataset exported to two plain tables (the
+/// device's, the reference's), imported with `--reference` and analysed with the holds
+/// the static detector finds, recovers the offset and both rotations.
+///
+/// The figures to meet are the synthetic dataset's own validated ones: its check's
+/// `truth` (what a correct estimator converges to on these sensors: the pose's rotation
+/// composed with the device's own misalignment, the pose's offset plus the parabola's
+/// sub-sample bias) and its `tolerance` (the random terms of both sensors propagated at
+/// 99 %, Sidak-corrected; docs/reference.md). The gyroscope's rotation and the offset use
+/// the whole record, not the holds, so on the same samples they must equal the synthetic
+/// analysis's to the arithmetic floor (1e-9 deg, 1e-3 ns: the stamps and readings round-trip
+/// exactly). Power: the reference's table shifted by 1 ms (a tenth of a sample) or turned
+/// by 0.5 deg about z is out of those tolerances (64 773 ns; about 0.05 deg).
+#[test]
+fn a_reference_recording_imported_from_two_tables_recovers_the_offset_and_rotations() {
+    let tmp = tempfile::tempdir().unwrap();
+    let gen_dir = tmp.path().join("gen");
+    let synthetic = dataset(&[], &gen_dir, false);
+    let rep = imubench::analysis::analyze(&synthetic, 0.99).unwrap();
+    let checks = rep.validation.as_ref().unwrap();
+    let expected = |name: &str| {
+        let c = checks
+            .checks
+            .iter()
+            .find(|c| c.check.to_string() == name)
+            .unwrap_or_else(|| panic!("{name} missing"));
+        assert!(c.passed(), "{name}: the synthetic analysis fails");
+        c.numbers()
+    };
+    let (dev_csv, ref_csv) = (tmp.path().join("phone.csv"), tmp.path().join("ref.csv"));
+    export_table(
+        &gen_dir.join("accel.csv"),
+        &gen_dir.join("gyro.csv"),
+        &dev_csv,
+        0,
+        0.0,
+    );
+    let analyse = |shift_ns: i64, turn_deg: f64, name: &str| {
+        export_table(
+            &gen_dir.join("ref_accel.csv"),
+            &gen_dir.join("ref_gyro.csv"),
+            &ref_csv,
+            shift_ns,
+            turn_deg,
+        );
+        let out = tmp.path().join(name);
+        let (code, err) = import_pair(&dev_csv, &ref_csv, &out);
+        assert_eq!(code, 0, "{err}");
+        let m = read_manifest(&out);
+        assert_eq!(m["reference"]["files"]["gyroscope"], "ref_gyro.csv");
+        assert_eq!(m["reference"]["samples"]["accelerometer"], 13_700);
+        assert!(m["reference"].get("truth").is_none() && m["reference"].get("pose").is_none());
+        assert!(m.get("truth").is_none());
+        let (code, _, err) = imubench(&["analyze", out.to_str().unwrap(), "-q"], tmp.path());
+        assert_eq!(code, 0, "{err}");
+        let ds = read::read_dataset(&out).unwrap();
+        let r = imubench::analysis::analyze(&ds, 0.99).unwrap();
+        assert!(r.validation.is_none(), "a recording has no truth");
+        r.reference.expect("the comparison is made")
+    };
+    let got = analyse(0, 0.0, "imported");
+    assert!(got.not_estimated.is_empty(), "{:?}", got.not_estimated);
+    let synth = rep.reference.as_ref().unwrap();
+    // The offset: the synthetic estimate to the floor, so within its validated tolerance.
+    let offset = got.time_offset.unwrap().offset_ns;
+    assert!((offset - synth.time_offset.unwrap().offset_ns).abs() < 1e-3);
+    let e = expected("gyroscope.reference.time_offset_ns");
+    assert!((offset - e.truth).abs() <= e.tolerance, "{offset} vs {e:?}");
+    assert!(
+        (offset + 3_700_000.0).abs() <= e.tolerance,
+        "{offset} vs injected"
+    );
+    let acc = got.accelerometer.as_ref().unwrap();
+    let gyr = got.gyroscope.as_ref().unwrap();
+    // The detector finds the 20 holds (the scenario's, of which the synthetic uses 20).
+    assert_eq!(
+        acc.poses.len(),
+        synth.accelerometer.as_ref().unwrap().poses.len()
+    );
+    for (i, axis) in ["x", "y", "z"].iter().enumerate() {
+        let e = expected(&format!("accelerometer.reference.rotation.{axis}"));
+        let a = acc.rotation_deg[i];
+        assert!(
+            (a - e.truth).abs() <= e.tolerance,
+            "accel {axis}: {a} vs {e:?}"
+        );
+        let e = expected(&format!("gyroscope.reference.rotation.{axis}"));
+        let g = gyr.rotation_deg[i];
+        let gs = synth.gyroscope.as_ref().unwrap().rotation_deg[i];
+        assert!((g - gs).abs() < 1e-9, "gyro {axis}: {g} vs synthetic {gs}");
+        assert!(
+            (g - e.truth).abs() <= e.tolerance,
+            "gyro {axis}: {g} vs {e:?}"
+        );
+    }
+    // Power: a wrong offset and a wrong rotation are seen.
+    let e = expected("gyroscope.reference.time_offset_ns");
+    let shifted = analyse(1_000_000, 0.0, "shifted");
+    let off = shifted.time_offset.unwrap().offset_ns;
+    assert!(
+        (off - e.truth).abs() > e.tolerance,
+        "1 ms shift unseen: {off}"
+    );
+    let turned = analyse(0, 0.5, "turned");
+    for kind in ["accelerometer", "gyroscope"] {
+        let e = expected(&format!("{kind}.reference.rotation.z"));
+        let side = if kind == "accelerometer" {
+            turned.accelerometer.as_ref().unwrap()
+        } else {
+            turned.gyroscope.as_ref().unwrap()
+        };
+        let z = side.rotation_deg[2];
+        assert!(
+            (z - e.truth).abs() > e.tolerance,
+            "{kind}: 0.5 deg turn unseen: {z}"
+        );
+    }
+}
+
+/// `--reference` takes the device's checks: a table without a sensor or a truncated one
+/// is refused naming the file, exit 2, and nothing is written.
+#[test]
+fn a_bad_reference_table_is_refused_by_name_and_writes_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dev = tmp.path().join("phone.csv");
+    let good = "t_s,ax,ay,az,gx,gy,gz\n0.00,0,0,1,0,0,0\n0.01,0,0,1,0,0,0\n0.02,0,0,1,0,0,0\n";
+    std::fs::write(&dev, good).unwrap();
+    let truncated = tmp.path().join("ref.csv");
+    std::fs::write(&truncated, &good[..good.len() - 8]).unwrap();
+    let out = tmp.path().join("out");
+    let base = [
+        "import",
+        "csv",
+        dev.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--accel",
+        "ax,ay,az",
+        "--accel-unit",
+        "g",
+        "--accel-convention",
+        "gravity",
+        "--time",
+        "t_s",
+        "--time-unit",
+        "s",
+        "--reference",
+        truncated.to_str().unwrap(),
+    ];
+    // No reference sensor named.
+    let (code, _, err) = imubench(&base, tmp.path());
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("ref.csv"), "{err}");
+    assert!(!out.exists());
+    // A truncated last line.
+    let mut args = base.to_vec();
+    args.extend([
+        "--reference-accel",
+        "ax,ay,az",
+        "--reference-accel-unit",
+        "g",
+        "--reference-accel-convention",
+        "gravity",
+        "--reference-time",
+        "t_s",
+        "--reference-time-unit",
+        "s",
+    ]);
+    let (code, _, err) = imubench(&args, tmp.path());
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("ref.csv:4"), "{err}");
+    assert!(!out.exists());
+}

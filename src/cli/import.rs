@@ -124,6 +124,33 @@ pub struct ImportArgs {
     /// refused; the stamps are kept as recorded.
     #[arg(long)]
     pub allow_gaps: bool,
+    /// A second recording, a csv table from a reference IMU rigidly attached to the
+    /// device (docs/reference.md): written as ref_accel.csv / ref_gyro.csv, compared by
+    /// `analyze` on the holds it detects. Its time column must share the device's time
+    /// base (within +-2 s).
+    #[arg(long, value_name = "FILE")]
+    pub reference: Option<PathBuf>,
+    /// --reference: the accelerometer's three columns, the reference's x,y,z.
+    #[arg(long, value_name = "X,Y,Z", requires = "reference")]
+    pub reference_accel: Option<String>,
+    /// --reference: the accelerometer's unit (where the header does not state it).
+    #[arg(long, value_enum, requires = "reference")]
+    pub reference_accel_unit: Option<AccelUnitArg>,
+    /// --reference: the accelerometer's sign (as --accel-convention).
+    #[arg(long, value_enum, requires = "reference")]
+    pub reference_accel_convention: Option<ConventionArg>,
+    /// --reference: the gyroscope's three columns, the reference's x,y,z.
+    #[arg(long, value_name = "X,Y,Z", requires = "reference")]
+    pub reference_gyro: Option<String>,
+    /// --reference: the gyroscope's unit (where the header does not state it).
+    #[arg(long, value_enum, requires = "reference")]
+    pub reference_gyro_unit: Option<GyroUnitArg>,
+    /// --reference: the time column.
+    #[arg(long, value_name = "COL", requires = "reference")]
+    pub reference_time: Option<String>,
+    /// --reference: the time column's unit (where the header does not state it).
+    #[arg(long, value_enum, requires = "reference")]
+    pub reference_time_unit: Option<TimeUnitArg>,
     /// Print nothing but errors (the assumptions are still in the manifest).
     #[arg(long, short)]
     pub quiet: bool,
@@ -149,37 +176,81 @@ fn options(a: &ImportArgs) -> anyhow::Result<ImportOptions> {
             .as_deref()
             .map(|t| columns("--accel", t))
             .transpose()?,
-        accel_unit: a.accel_unit.map(|u| match u {
-            AccelUnitArg::MetresPerSecondSquared => SourceUnit::MetresPerSecondSquared,
-            AccelUnitArg::StandardGravity => SourceUnit::StandardGravity,
-        }),
+        accel_unit: a.accel_unit.map(accel_unit),
         gyro: a
             .gyro
             .as_deref()
             .map(|t| columns("--gyro", t))
             .transpose()?,
-        gyro_unit: a.gyro_unit.map(|u| match u {
-            GyroUnitArg::DegreesPerSecond => SourceUnit::DegreesPerSecond,
-            GyroUnitArg::RadiansPerSecond => SourceUnit::RadiansPerSecond,
-        }),
+        gyro_unit: a.gyro_unit.map(gyro_unit),
         time: a.time.clone(),
-        time_unit: a.time_unit.map(|u| match u {
-            TimeUnitArg::S => TimeUnit::S,
-            TimeUnitArg::Ms => TimeUnit::Ms,
-            TimeUnitArg::Us => TimeUnit::Us,
-            TimeUnitArg::Ns => TimeUnit::Ns,
-        }),
+        time_unit: a.time_unit.map(time_unit),
         rate_hz: a.rate_hz,
-        accel_convention: a.accel_convention.map(|c| match c {
-            ConventionArg::SpecificForce => AccelConvention::SpecificForce,
-            ConventionArg::Gravity => AccelConvention::Gravity,
-        }),
+        accel_convention: a.accel_convention.map(convention),
         gyro_file: a.gyro_file.clone(),
         accel_range_g: a.accel_range_g,
         gyro_range_dps: a.gyro_range_dps,
         trim_s: a.trim_s,
         allow_gaps: a.allow_gaps,
     })
+}
+
+/// The `--reference-*` options, as the importer takes a csv table's (ranges, trim and
+/// gap policy the device's).
+fn reference_options(a: &ImportArgs) -> anyhow::Result<ImportOptions> {
+    Ok(ImportOptions {
+        accel: a
+            .reference_accel
+            .as_deref()
+            .map(|t| columns("--reference-accel", t))
+            .transpose()?,
+        accel_unit: a.reference_accel_unit.map(accel_unit),
+        gyro: a
+            .reference_gyro
+            .as_deref()
+            .map(|t| columns("--reference-gyro", t))
+            .transpose()?,
+        gyro_unit: a.reference_gyro_unit.map(gyro_unit),
+        time: a.reference_time.clone(),
+        time_unit: a.reference_time_unit.map(time_unit),
+        rate_hz: None,
+        accel_convention: a.reference_accel_convention.map(convention),
+        gyro_file: None,
+        accel_range_g: a.accel_range_g,
+        gyro_range_dps: a.gyro_range_dps,
+        trim_s: a.trim_s,
+        allow_gaps: a.allow_gaps,
+    })
+}
+
+fn accel_unit(u: AccelUnitArg) -> SourceUnit {
+    match u {
+        AccelUnitArg::MetresPerSecondSquared => SourceUnit::MetresPerSecondSquared,
+        AccelUnitArg::StandardGravity => SourceUnit::StandardGravity,
+    }
+}
+
+fn gyro_unit(u: GyroUnitArg) -> SourceUnit {
+    match u {
+        GyroUnitArg::DegreesPerSecond => SourceUnit::DegreesPerSecond,
+        GyroUnitArg::RadiansPerSecond => SourceUnit::RadiansPerSecond,
+    }
+}
+
+fn time_unit(u: TimeUnitArg) -> TimeUnit {
+    match u {
+        TimeUnitArg::S => TimeUnit::S,
+        TimeUnitArg::Ms => TimeUnit::Ms,
+        TimeUnitArg::Us => TimeUnit::Us,
+        TimeUnitArg::Ns => TimeUnit::Ns,
+    }
+}
+
+fn convention(c: ConventionArg) -> AccelConvention {
+    match c {
+        ConventionArg::SpecificForce => AccelConvention::SpecificForce,
+        ConventionArg::Gravity => AccelConvention::Gravity,
+    }
 }
 
 fn decided(d: Decided) -> &'static str {
@@ -194,7 +265,19 @@ fn decided(d: Decided) -> &'static str {
 /// short).
 pub fn assumptions(rec: &ImportRecord) -> String {
     let mut s = format!("import {}: {}\n", rec.format.key(), rec.input);
-    for (kind, i) in &rec.sensors {
+    let reference = rec.reference.iter().flat_map(|r| {
+        r.sensors
+            .iter()
+            .map(|(k, i)| (*k, crate::sensor::reference::file_name(*k), i))
+    });
+    if let Some(r) = &rec.reference {
+        s.push_str(&format!("  reference: {}\n", r.input));
+    }
+    let device = rec
+        .sensors
+        .iter()
+        .map(|(k, i)| (*k, k.file_name().to_string(), i));
+    for (kind, written, i) in device.chain(reference) {
         let time = match &i.time {
             TimeBase::Column { name, unit } => format!(
                 "time {name:?} in {} ({})",
@@ -206,7 +289,7 @@ pub fn assumptions(rec: &ImportRecord) -> String {
         s.push_str(&format!(
             "  {}: {} <- columns {} of {}\n",
             kind.key(),
-            kind.file_name(),
+            written,
             i.columns
                 .iter()
                 .map(|c| format!("{c:?}"))
@@ -278,7 +361,11 @@ pub fn run(args: &ImportArgs) -> CmdResult {
         FormatArg::Euroc => Format::Euroc,
     };
     let plan = formats::plan(format, &args.input, &opts)?;
-    let done = import::import(&plan, &args.out, args.force)?;
+    let reference = match &args.reference {
+        Some(file) => Some(formats::plan(Format::Csv, file, &reference_options(args)?)?),
+        None => None,
+    };
+    let done = import::import_with_reference(&plan, reference.as_ref(), &args.out, args.force)?;
     if !args.quiet
         && let Some(rec) = &done.manifest.import
     {

@@ -431,6 +431,20 @@ pub struct ImportRecord {
     pub trim_s: f64,
     /// What the dataset is and is not: one hold taken as at rest, no truth.
     pub notes: Vec<String>,
+    /// The reference IMU's recording (`--reference`), absent without one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference: Option<ReferenceImport>,
+}
+
+/// The manifest's `import.reference`: the reference IMU's recording as imported.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReferenceImport {
+    /// The reference's table as given on the command line.
+    pub input: String,
+    /// Per sensor: its source and what was assumed (written as `ref_accel.csv`,
+    /// `ref_gyro.csv`).
+    pub sensors: BTreeMap<SensorKind, SensorImport>,
 }
 
 /// One sensor's import, as the manifest records it.
@@ -1132,6 +1146,22 @@ pub struct Imported {
 /// Imports `plan` into the dataset directory `dest` (replaced only with `force`, and
 /// only if it holds nothing but imubench's own files), staged and committed whole.
 pub fn import(plan: &ImportPlan, dest: &Path, force: bool) -> Result<Imported, ImportError> {
+    import_with_reference(plan, None, dest, force)
+}
+
+/// [`import`], with a second recording `reference` (a reference IMU rigidly attached to
+/// the device, docs/reference.md) written as `ref_accel.csv` / `ref_gyro.csv` under the
+/// manifest's `reference` key (files and rows; no truth, no pose). Its sensors take the
+/// device's checks; its stamps share the device's time origin (the earliest first stamp
+/// of all four streams), so the two tables' time columns must count in one time base
+/// (`analyze` finds an offset between them within +-2 s). Trim and gap policy are the
+/// device plan's.
+pub fn import_with_reference(
+    plan: &ImportPlan,
+    reference: Option<&ImportPlan>,
+    dest: &Path,
+    force: bool,
+) -> Result<Imported, ImportError> {
     atomic::check_destination(dest, force, false)?;
     if plan.sensors.is_empty() {
         return Err(input_err(&plan.input, None, "no sensor to import").into());
@@ -1163,16 +1193,46 @@ pub fn import(plan: &ImportPlan, dest: &Path, force: bool) -> Result<Imported, I
         }
     }
     let trim_ns = crate::time::round_ties_away(plan.trim_s * 1e9);
+    let reference_sources: &[SensorSource] = reference.map_or(&[], |r| &r.sensors);
+    if let Some(r) = reference
+        && r.sensors.is_empty()
+    {
+        return Err(input_err(&r.input, None, "--reference: no sensor to import").into());
+    }
     let mut spans = Vec::new();
-    for s in &plan.sensors {
+    for s in plan.sensors.iter().chain(reference_sources) {
+        if let PlannedTime::Rate(r) = s.time
+            && !(r.is_finite() && (lo..=hi).contains(&r))
+        {
+            return Err(input_err(
+                &s.file,
+                None,
+                format!("rate {r:e} Hz: outside imubench's {lo:e}..={hi:e} Hz"),
+            )
+            .into());
+        }
         spans.push(stamp_span(s, trim_ns > 0)?);
     }
     // A constant-rate source starts at 0 in its own (and so the shared) time base.
     let origin_ns = spans.iter().map(|s| s.0).min().unwrap_or(0);
     let staged = StagedDir::new(dest)?;
     let mut sensors = BTreeMap::new();
-    for (s, span) in plan.sensors.iter().zip(&spans) {
-        let out = staged.path().join(s.kind.file_name());
+    let mut reference_sensors = BTreeMap::new();
+    let device_count = plan.sensors.len();
+    for (i, (s, span)) in plan
+        .sensors
+        .iter()
+        .chain(reference_sources)
+        .zip(&spans)
+        .enumerate()
+    {
+        let is_reference = i >= device_count;
+        let name = if is_reference {
+            crate::sensor::reference::file_name(s.kind)
+        } else {
+            s.kind.file_name().to_string()
+        };
+        let out = staged.path().join(name);
         let window = (trim_ns > 0).then(|| {
             let rate_origin = matches!(s.time, PlannedTime::Rate(_)) as i64 * origin_ns;
             (
@@ -1180,10 +1240,20 @@ pub fn import(plan: &ImportPlan, dest: &Path, force: bool) -> Result<Imported, I
                 span.1 + rate_origin - trim_ns,
             )
         });
-        sensors.insert(
-            s.kind,
-            import_sensor(s, origin_ns, window, plan.allow_gaps, &out)?,
-        );
+        let imported = import_sensor(s, origin_ns, window, plan.allow_gaps, &out)?;
+        let into = if is_reference {
+            &mut reference_sensors
+        } else {
+            &mut sensors
+        };
+        if into.insert(s.kind, imported).is_some() {
+            return Err(input_err(
+                &s.file,
+                None,
+                format!("the {} is given twice", s.kind.key()),
+            )
+            .into());
+        }
     }
     let mut notes = plan.notes.clone();
     notes.push(
@@ -1202,6 +1272,26 @@ pub fn import(plan: &ImportPlan, dest: &Path, force: bool) -> Result<Imported, I
          source does not record them."
             .into(),
     );
+    if reference.is_some() {
+        notes.push(
+            "A second recording, the reference IMU, is in ref_accel.csv / ref_gyro.csv: its \
+             stamps on the device's time origin, its axes its own; no truth and no pose (the \
+             rotation and offset between the two are what `analyze` estimates)."
+                .into(),
+        );
+    }
+    let reference_manifest = reference.map(|_| super::manifest::ReferenceManifest {
+        files: reference_sensors
+            .keys()
+            .map(|k| (*k, crate::sensor::reference::file_name(*k)))
+            .collect(),
+        samples: reference_sensors
+            .iter()
+            .map(|(k, s)| (*k, s.rows))
+            .collect(),
+        truth: None,
+        pose: None,
+    });
     let raw: crate::scenario::RawScenario = serde_json::from_value(scenario_of(plan, &sensors))
         .map_err(|e| input_err(&plan.input, None, format!("internal: scenario: {e}")))?;
     let mut manifest = Manifest {
@@ -1224,8 +1314,12 @@ pub fn import(plan: &ImportPlan, dest: &Path, force: bool) -> Result<Imported, I
             gravity_mps2: STANDARD_GRAVITY_MPS2,
             trim_s: plan.trim_s,
             notes,
+            reference: reference.map(|r| ReferenceImport {
+                input: r.input.display().to_string(),
+                sensors: reference_sensors,
+            }),
         }),
-        reference: None,
+        reference: reference_manifest,
     };
     // The scenario as the reader will validate it (its defaults written back).
     let mut resolved = manifest.scenario.clone();
