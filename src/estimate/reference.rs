@@ -331,7 +331,7 @@ pub fn hold_windows(arm: &crate::scenario::ArmSpec, margin_ns: i64) -> Vec<[i64;
 
 /// The largest offset searched: the scenario's bound on the pose's offset plus a
 /// sensor's own `time_offset_ms` bound (1 s each).
-pub const MAX_SEARCHED_OFFSET_NS: f64 = 2e9;
+pub const MAX_SEARCHED_OFFSET_NS: f64 = crate::scenario::validate::MAX_REFERENCE_LAG_NS;
 
 /// The whole comparison: the offset from the gyroscopes (zero without them), then each
 /// sensor present in both IMUs. `device` and `reference` hold `(accelerometer, gyroscope)`.

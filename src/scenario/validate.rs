@@ -1242,10 +1242,15 @@ pub fn validate(raw: &mut RawScenario) -> Result<Scenario> {
 /// `time_offset_ms` (the two add up in the reference's stream, so at most 2 s together).
 pub const MAX_REFERENCE_OFFSET_NS: f64 = 1e9;
 
+/// The largest lag between the reference's gyroscope stream and the device's that a
+/// scenario may set (pose offset plus the two sensors' own): the comparison searches
+/// this far (`estimate::reference::MAX_SEARCHED_OFFSET_NS`).
+pub const MAX_REFERENCE_LAG_NS: f64 = 2e9;
+
 /// What a reference must share with the device for its comparison to be made: a sensor
 /// of a kind the device has, and a gyroscope lag (the pose's offset plus the reference
 /// gyroscope's own minus the device's) within the comparison's search
-/// ([`crate::estimate::reference::MAX_SEARCHED_OFFSET_NS`]); each key is in range alone,
+/// ([`MAX_REFERENCE_LAG_NS`]); each key is in range alone,
 /// their sum need not be.
 fn reference_fits_device(
     r: &ReferenceSpec,
@@ -1263,7 +1268,7 @@ fn reference_fits_device(
     if let (Some(rg), Some(dg)) = (&r.gyroscope, gyroscope) {
         let lag_ns = r.time_offset_ns as f64 + rg.physics.time_offset_ns as f64
             - dg.physics.time_offset_ns as f64;
-        let max = crate::estimate::reference::MAX_SEARCHED_OFFSET_NS;
+        let max = MAX_REFERENCE_LAG_NS;
         if lag_ns.abs() > max {
             return fail(
                 "reference.time_offset_ns",
