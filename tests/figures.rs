@@ -683,3 +683,40 @@ fn a_hand_held_page_leaves_out_the_pose_grid_maps_and_says_why() {
         );
     }
 }
+
+#[test]
+fn a_turntable_page_leaves_out_the_accelerometer_orientation_figures_and_says_why() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("ra");
+    let (code, _, stderr) = imubench(
+        &[
+            "run",
+            &preset_path("rotating-arm"),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 0, "{stderr}");
+    let names: Vec<String> = svgs(&out).into_iter().map(|(n, _)| n).collect();
+    for left in [
+        "accelerometer-orientation-error.svg",
+        "accelerometer-residual-rotation.svg",
+    ] {
+        assert!(!names.iter().any(|n| n == left), "{left} drawn: {names:?}");
+    }
+    // The turntable's own figure and the gyroscope's stay.
+    for kept in [
+        "accelerometer-rotating-arm-error.svg",
+        "gyroscope-bias-histograms.svg",
+    ] {
+        assert!(names.iter().any(|n| n == kept), "{kept} missing: {names:?}");
+    }
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert_eq!(
+        html.matches("the tilt read from them is not the mounting")
+            .count(),
+        1,
+        "the page does not say once why"
+    );
+}

@@ -63,6 +63,9 @@ pub enum Rig {
     Arm,
     /// Held by hand: no pose grid, so no map over one.
     HandHeld,
+    /// A turntable (protocol `rotating_arm`): the accelerometer reads the centripetal
+    /// force with gravity, so no orientation figure is drawn from its means.
+    Turntable,
 }
 
 impl Rig {
@@ -70,6 +73,8 @@ impl Rig {
     pub fn of(scenario: &crate::scenario::Scenario) -> Rig {
         if scenario.arm.hand_held.is_some() {
             Rig::HandHeld
+        } else if scenario.arm.protocol == crate::scenario::Protocol::RotatingArm {
+            Rig::Turntable
         } else {
             Rig::Arm
         }
@@ -78,6 +83,9 @@ impl Rig {
 
 /// Why a hand-held page has no map over the pose grid (one sentence, on the page).
 pub const HAND_HELD_NO_GRID: &str = "No bias maps, injected-versus-recovered maps or orientation figures (cf. thesis Figs. 3.2, 3.5, 3.6): they are colour maps over the arm's grid of commanded poses, and a hand-held protocol has no such grid (its poses are wherever the hand put them), so they would show scattered blocks, not a surface.";
+
+/// Why a turntable's page has no accelerometer orientation figures (one sentence).
+pub const TURNTABLE_NO_ORIENTATION: &str = "No accelerometer orientation figures (cf. thesis Figs. 3.5, 3.6): on the turntable the accelerometer's means hold the centripetal force beside gravity, so the tilt read from them is not the mounting's; the fit beyond 1 g is the figure for these data.";
 
 /// Every figure for a report: the accelerometer's and the gyroscope's, in page order.
 /// `truth` is the manifest's `truth` (sensor key -> injected parameters), if any: with it
@@ -91,14 +99,15 @@ pub fn figures(
     let mut out = Vec::new();
     let name = report.scenario.as_str();
     let truth_of = |k: SensorKind| truth.and_then(|t| t.get(&k));
-    let grid = rig == Rig::Arm;
+    let grid = rig != Rig::HandHeld;
+    let orientation = rig == Rig::Arm;
     if let Some(b) = &report.accelerometer {
         let k = SensorKind::Accelerometer;
         out.extend(bias_histograms(name, k, b));
         out.extend(bias_maps(name, k, b).filter(|_| grid));
         out.extend(bias_vs_true(name, k, b));
         out.extend(bias_axis_pairs(name, k, b));
-        if grid {
+        if orientation {
             out.extend(orientation_error(name, b));
             out.extend(residual_rotation(name, b));
             if let Some(t) = truth_of(k) {
@@ -213,9 +222,12 @@ fn map_layout(kind: SensorKind, segs: &[SegmentBias]) -> Result<MapLayout<'_>, S
 /// the lines on those maps.
 pub fn left_out(report: &Report, rig: Rig) -> Vec<String> {
     let mut out = Vec::new();
-    let grid = rig == Rig::Arm;
+    let grid = rig != Rig::HandHeld;
     if !grid && (report.accelerometer.is_some() || report.gyroscope.is_some()) {
         out.push(HAND_HELD_NO_GRID.to_string());
+    }
+    if rig == Rig::Turntable && report.accelerometer.is_some() {
+        out.push(TURNTABLE_NO_ORIENTATION.to_string());
     }
     for (kind, b) in [
         (SensorKind::Accelerometer, report.accelerometer.as_ref()),
@@ -248,7 +260,8 @@ pub fn left_out(report: &Report, rig: Rig) -> Vec<String> {
             out.push(format!("No {sensor} {maps}: {why}."));
         }
         let statics = b.per_segment.iter().filter(|s| s.rate_dps == 0.0).count();
-        if grid && kind == SensorKind::Accelerometer && n > 0 && b.orientation.is_none() {
+        if rig == Rig::Arm && kind == SensorKind::Accelerometer && n > 0 && b.orientation.is_none()
+        {
             let why = if statics == 0 {
                 format!("none of its {} is static", count(n, "steady segment"))
             } else {
