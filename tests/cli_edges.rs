@@ -300,14 +300,14 @@ fn an_interrupt_removes_the_staging_directory_and_exits_128_plus_the_signal() {
     for (signal, code) in [("INT", 130), ("TERM", 143)] {
         let dir = tempfile::tempdir().unwrap();
         let dest = dir.path().join("big");
-        // Long enough that it is still writing when the signal comes.
+        // Long enough that it is still writing when the signal comes: the whole 6 h
+        // (8.64 M rows and the bag, several seconds; one hour took under 0.3 s once the
+        // generator was pipelined, and finished before the signal on an idle machine).
         let mut child = Command::new(env!("CARGO_BIN_EXE_imubench"))
             .args([
                 "generate",
                 "static-6h",
                 "--quiet",
-                "--set",
-                "arm.segments.0.duration_s=3600",
                 "--mcap",
                 "--out",
                 dest.to_str().unwrap(),
