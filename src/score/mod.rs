@@ -78,7 +78,7 @@ use crate::dataset::read::{Dataset, SensorData};
 use crate::frames::quat_from_wxyz;
 use crate::scenario::SensorKind;
 use crate::sensor::SensorTruth;
-use crate::validate::check::Sidak;
+use crate::validate::check::{Measurement, Sidak};
 use crate::validate::{Check, CheckId, Estimator, Item, Part, Prediction, Quantity, Status};
 use serde::Serialize;
 
@@ -377,11 +377,12 @@ pub fn score(
         }
         .into());
     }
-    let reference_families = reference::family_count(dataset, truth)
+    let comparison_families = reference::family_count(dataset, truth);
+    let reference_families = comparison_families
         + turntable
             .as_ref()
             .map_or(0, rotating::Turntable::family_count);
-    if estimate.reference.is_some() && reference::family_count(dataset, truth) == 0 {
+    if estimate.reference.is_some() && comparison_families == 0 {
         return Err(EstimateError {
             field: "reference".into(),
             message: "the dataset has no reference IMU (with truth) to score against".into(),
@@ -404,7 +405,7 @@ pub fn score(
     }
     if let Some(p) = hand::protocol_of(dataset) {
         let card = hand::score_hand(dataset, truth, estimate, p, confidence, reference_families)?;
-        return Ok(with_reference(card, dataset, truth, estimate));
+        return Ok(with_reference(card, dataset, truth, estimate, turntable));
     }
     if let Some(p) = hand::protocol_named(estimate) {
         return Err(EstimateError {
@@ -509,19 +510,22 @@ pub fn score(
         dataset,
         truth,
         estimate,
+        turntable,
     ))
 }
 
-/// `card` with the reference comparison's checks appended ([`reference`]), each family
-/// at the card's family confidence (its family count included them).
+/// `card` with the reference comparison's checks appended ([`reference`]), then the
+/// rotating arm's (`turntable`, the run's checks [`score`] already made), each family at
+/// the card's family confidence (its family count included them).
 fn with_reference(
     mut card: Scorecard,
     dataset: &Dataset,
     truth: &std::collections::BTreeMap<SensorKind, SensorTruth>,
     estimate: &Estimate,
+    turntable: Option<rotating::Turntable>,
 ) -> Scorecard {
     let (mut made, mut not) = reference::measurements(dataset, truth, estimate.reference.as_ref());
-    if let Some(t) = rotating::Turntable::of(dataset, truth) {
+    if let Some(t) = turntable {
         let (m, n) = t.measurements(estimate.rotating_arm.as_ref());
         made.extend(m);
         not.extend(n);
@@ -539,6 +543,30 @@ fn with_reference(
     card.checks.extend(checks);
     card.families.extend(families);
     card
+}
+
+/// The run's made checks `run_made` with the estimate's values (`given`; the run's
+/// tolerance kept), and those the estimate gives no value for, skipped: `(made, not made)`.
+fn with_estimated_values(
+    run_made: impl IntoIterator<Item = Measurement>,
+    given: impl Fn(&Measurement) -> Option<f64>,
+) -> (Vec<Measurement>, Vec<Check>) {
+    let mut made = Vec::new();
+    let mut not = Vec::new();
+    for mut m in run_made {
+        match given(&m) {
+            Some(v) => {
+                m.estimate = v;
+                m.note = format!("{} (the run's tolerance)", m.note);
+                made.push(m);
+            }
+            None => not.push(Check::not_made(
+                m.id,
+                Status::Skipped("not in the estimate".into()),
+            )),
+        }
+    }
+    (made, not)
 }
 
 /// Fraction of its truth above which a tolerance is too wide for a check to tell.

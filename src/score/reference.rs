@@ -16,7 +16,7 @@ use crate::dataset::read::Dataset;
 use crate::scenario::SensorKind;
 use crate::sensor::SensorTruth;
 use crate::validate::check::Measurement;
-use crate::validate::{Check, Quantity, Status};
+use crate::validate::{Check, Quantity};
 use std::collections::BTreeMap;
 
 /// The quantities scored, per check family.
@@ -120,27 +120,17 @@ pub fn measurements(
     );
     let empty = ReferenceEstimate::default();
     let est = estimate.unwrap_or(&empty);
-    let mut made = Vec::new();
     let mut not: Vec<Check> = run_not
         .into_iter()
         .filter(|c| SCORED.contains(&c.check.quantity))
         .collect();
-    for mut m in run_made
-        .into_iter()
-        .filter(|m| SCORED.contains(&m.id.quantity))
-    {
-        match given(est, &m) {
-            Some(v) => {
-                m.estimate = v;
-                m.note = format!("{} (the run's tolerance)", m.note);
-                made.push(m);
-            }
-            None => not.push(Check::not_made(
-                m.id,
-                Status::Skipped("not in the estimate".into()),
-            )),
-        }
-    }
+    let (made, skipped) = super::with_estimated_values(
+        run_made
+            .into_iter()
+            .filter(|m| SCORED.contains(&m.id.quantity)),
+        |m| given(est, m),
+    );
+    not.extend(skipped);
     (made, not)
 }
 

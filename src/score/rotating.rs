@@ -14,7 +14,7 @@ use crate::dataset::read::Dataset;
 use crate::scenario::{Protocol, SensorKind};
 use crate::sensor::SensorTruth;
 use crate::validate::check::Measurement;
-use crate::validate::{Check, Estimator, Part, Quantity, Status};
+use crate::validate::{Check, Estimator, Part, Quantity};
 use std::collections::BTreeMap;
 
 /// The run's rotating-arm checks of a dataset: made (unfinished) and not made.
@@ -71,21 +71,7 @@ impl Turntable {
         self,
         estimate: Option<&TurntableEstimate>,
     ) -> (Vec<Measurement>, Vec<Check>) {
-        let mut made = Vec::new();
-        let mut not = Vec::new();
-        for mut m in self.made {
-            match given(estimate, &m) {
-                Some(v) => {
-                    m.estimate = v;
-                    m.note = format!("{} (the run's tolerance)", m.note);
-                    made.push(m);
-                }
-                None => not.push(Check::not_made(
-                    m.id,
-                    Status::Skipped("not in the estimate".into()),
-                )),
-            }
-        }
+        let (made, mut not) = super::with_estimated_values(self.made, |m| given(estimate, m));
         not.extend(self.not);
         (made, not)
     }
