@@ -390,27 +390,13 @@ fn objects_where_objects_belong(v: &serde_json::Value) -> Result<(), EstimateErr
             "the estimate must be a JSON object with `accelerometer` and/or `gyroscope`",
         ));
     }
-    if let Some(r) = v.get("reference") {
-        need_object(r, "reference".into())?;
+    // The sections holding one object per sensor.
+    for section in ["reference", "rotating_arm", "uncertainty"] {
+        let Some(r) = v.get(section) else { continue };
+        need_object(r, section.into())?;
         for key in ["accelerometer", "gyroscope"] {
             if let Some(s) = r.get(key) {
-                need_object(s, format!("reference.{key}"))?;
-            }
-        }
-    }
-    if let Some(r) = v.get("rotating_arm") {
-        need_object(r, "rotating_arm".into())?;
-        for key in ["accelerometer", "gyroscope"] {
-            if let Some(s) = r.get(key) {
-                need_object(s, format!("rotating_arm.{key}"))?;
-            }
-        }
-    }
-    if let Some(u) = v.get("uncertainty") {
-        need_object(u, "uncertainty".into())?;
-        for key in ["accelerometer", "gyroscope"] {
-            if let Some(s) = u.get(key) {
-                need_object(s, format!("uncertainty.{key}"))?;
+                need_object(s, format!("{section}.{key}"))?;
             }
         }
     }
