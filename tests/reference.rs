@@ -17,6 +17,19 @@ fn dataset(sets: &[&str], dir: &Path, ideal: bool) -> read::Dataset {
     read::read_dataset(dir).unwrap()
 }
 
+/// The checks of `card` that failed.
+pub(crate) fn failed_checks(card: &imubench::score::Scorecard) -> Vec<&imubench::validate::Check> {
+    card.checks.iter().filter(|c| c.failed()).collect()
+}
+
+/// The names of the checks of `card` that failed.
+pub(crate) fn failed_names(card: &imubench::score::Scorecard) -> Vec<String> {
+    failed_checks(card)
+        .iter()
+        .map(|c| c.check.to_string())
+        .collect()
+}
+
 /// The reference comparison's checks of a dataset: (name, passed).
 fn reference_checks(ds: &read::Dataset) -> Vec<(String, bool)> {
     let rep = imubench::analysis::analyze(ds, 0.99).unwrap();
@@ -947,14 +960,7 @@ fn score_passes_the_runs_reference_estimates_and_fails_one_moved_by_three_tolera
         .collect();
     // The offset, 3 + 3 rotation axes, 3 + 3 bias axes.
     assert_eq!(made.len(), 13, "{made:?}");
-    assert!(
-        card.passed(),
-        "{:?}",
-        card.checks
-            .iter()
-            .filter(|c| c.failed())
-            .collect::<Vec<_>>()
-    );
+    assert!(card.passed(), "{:?}", failed_checks(&card));
     for c in &made {
         let m = c.measured.unwrap();
         let mut moved = own.clone();
@@ -992,13 +998,11 @@ fn score_passes_the_runs_reference_estimates_and_fails_one_moved_by_three_tolera
             ..Default::default()
         };
         let card = score(&ds, &est, 0.99).unwrap();
-        let failed: Vec<String> = card
-            .checks
-            .iter()
-            .filter(|c| c.failed())
-            .map(|c| c.check.to_string())
-            .collect();
-        assert_eq!(failed, vec![name.clone()], "moved {name} by {delta}");
+        assert_eq!(
+            failed_names(&card),
+            vec![name.clone()],
+            "moved {name} by {delta}"
+        );
     }
     // The schema: a reference key on a dataset without a reference is refused by field.
     let loaded = load(&preset("thesis-iphone4-accel"), &[]);

@@ -544,6 +544,7 @@ fn turntable_slot<'a>(
 /// `rotating_arm` key on another protocol, and a gyroscope's radius, are refused by field.
 #[test]
 fn score_passes_the_runs_rotating_arm_estimates_and_fails_one_moved_by_three_tolerances() {
+    use crate::reference::{failed_checks, failed_names};
     use imubench::score::{
         Estimate, TurntableEstimate, TurntableSensorEstimate, parse_estimate, score,
     };
@@ -581,26 +582,13 @@ fn score_passes_the_runs_rotating_arm_estimates_and_fails_one_moved_by_three_tol
     // Scale, non-linearity, radius and lever arm of the accelerometer on 3 axes; scale
     // and non-linearity of the gyroscope on x and z (y never turns).
     assert_eq!(made.len(), 16, "{made:?}");
-    assert!(
-        card.passed(),
-        "{:?}",
-        card.checks
-            .iter()
-            .filter(|c| c.failed())
-            .collect::<Vec<_>>()
-    );
+    assert!(card.passed(), "{:?}", failed_checks(&card));
     for c in &made {
         let name = c.check.to_string();
         let mut moved = own.clone();
         *turntable_slot(&mut moved, &name).unwrap() += 3.0 * c.measured.unwrap().tolerance;
         let card = score(&ds, &with(&moved), CONF).unwrap();
-        let failed: Vec<String> = card
-            .checks
-            .iter()
-            .filter(|c| c.failed())
-            .map(|c| c.check.to_string())
-            .collect();
-        assert_eq!(failed, vec![name.clone()], "moved {name}");
+        assert_eq!(failed_names(&card), vec![name.clone()], "moved {name}");
     }
     // Absent quantities are skipped, and the file format round-trips.
     let text = format!(
