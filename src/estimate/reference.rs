@@ -556,6 +556,8 @@ pub struct LeverArmInputs<'a> {
 pub const LEVER_ARM_UNKNOWNS: usize = 16;
 /// Where `r` starts among the unknowns.
 pub const LEVER_ARM_R: usize = 12;
+/// The residual offset's place among the unknowns.
+pub const LEVER_ARM_OFFSET: usize = 15;
 
 /// One row of the lever arm's least squares: device axis, regressors, observation.
 #[derive(Debug, Clone, Copy)]
@@ -568,9 +570,14 @@ pub struct LeverArmRow {
     pub x: [f64; LEVER_ARM_UNKNOWNS],
     /// The device's reading on `axis`.
     pub y: f64,
-    /// The reference's central difference on the row's axis after `P` (unit per s), for
-    /// the stamps' jitter.
-    pub slope: f64,
+}
+
+impl LeverArmRow {
+    /// The reference's central difference on the row's axis after `P` (unit per s, the
+    /// residual offset's regressor), for the stamps' jitter.
+    pub fn slope(&self) -> f64 {
+        self.x[LEVER_ARM_OFFSET]
+    }
 }
 
 impl LeverArmInputs<'_> {
@@ -635,13 +642,12 @@ impl LeverArmInputs<'_> {
                 for j in 0..3 {
                     x[LEVER_ARM_R + j] = lever[(i, j)];
                 }
-                x[15] = offset[i];
+                x[LEVER_ARM_OFFSET] = offset[i];
                 rows.push(LeverArmRow {
                     axis: i,
                     sample: k,
                     x,
                     y: m[i],
-                    slope: offset[i],
                 });
             }
         }
@@ -727,7 +733,7 @@ pub fn lever_arm(inputs: &LeverArmInputs<'_>) -> Result<LeverArm, String> {
             cov[(LEVER_ARM_R + j, LEVER_ARM_R + j)].max(0.0).sqrt()
         }),
         residual_rms: std::array::from_fn(|i| (ss[i] / n[i].max(1) as f64).sqrt()),
-        residual_offset_ns: theta[15] * 1e9,
+        residual_offset_ns: theta[LEVER_ARM_OFFSET] * 1e9,
         samples: rows.len() / 3,
     })
 }

@@ -310,11 +310,7 @@ pub fn reference_checks(
         } else {
             continue;
         };
-        not.extend(
-            not_made_ids(kind, quantities)
-                .into_iter()
-                .map(|id| Check::not_made(id, Status::NotApplicable(format!("reference: {why}")))),
-        );
+        not.extend(not_applicable(kind, quantities, why));
     }
     let spread = |k: SensorKind| {
         Some((
@@ -514,17 +510,21 @@ pub fn reference_checks(
     (made, not)
 }
 
+/// The checks of `quantities` of `kind` as not applicable, for `why`.
+fn not_applicable(kind: SensorKind, quantities: &[Quantity], why: &str) -> Vec<Check> {
+    not_made_ids(kind, quantities)
+        .into_iter()
+        .map(|id| Check::not_made(id, Status::NotApplicable(format!("reference: {why}"))))
+        .collect()
+}
+
 /// The lever arm's checks as not applicable, for `why`.
 fn lever_arm_not_made(why: &str) -> Vec<Check> {
-    not_made_ids(SensorKind::Accelerometer, &[Quantity::LeverArmM])
-        .into_iter()
-        .map(|id| {
-            Check::not_made(
-                id,
-                Status::NotApplicable(format!("reference: {}: {why}", est::LEVER_ARM)),
-            )
-        })
-        .collect()
+    not_applicable(
+        SensorKind::Accelerometer,
+        &[Quantity::LeverArmM],
+        &format!("{}: {why}", est::LEVER_ARM),
+    )
 }
 
 /// The random terms that reach the lever arm's fit.
@@ -694,7 +694,7 @@ fn lever_arm_checks(
                     + rounding(model.device)
                     + ref_white
                     + gyro_var
-                    + row.slope.powi(2) * jitter2
+                    + row.slope().powi(2) * jitter2
             })
             .collect();
         let gm = |t: &SensorTruth, j: usize| {
