@@ -7,8 +7,8 @@ use crate::common::*;
 use imubench::analysis::{Analysis, analyze};
 use imubench::dataset::read::Dataset;
 use imubench::pipeline::simulate_in_memory;
-use imubench::scenario::{Motion, SensorKind, Stroke};
-use imubench::sensor::SensorTruth;
+use imubench::scenario::{Loaded, Motion, SensorKind, Stroke};
+use imubench::sensor::{Row, SensorTruth};
 use imubench::validate::{Estimator, Quantity};
 
 const CONF: f64 = imubench::validate::DEFAULT_CONFIDENCE;
@@ -27,12 +27,11 @@ fn shake_checks(a: &Analysis) -> Vec<&imubench::validate::Check> {
         .collect()
 }
 
-#[test]
-fn a_noise_free_24_bit_stroke_reads_the_closed_form_kinematics_to_half_an_lsb() {
-    // No sensor error, 24 bits: the reading is gravity at the held orientation minus the
-    // stroke's acceleration X w^2 cos(w tau) / g along the shaken axis.
+/// The noise-free accelerometer rows of preset `name` at 24 bits, shaken along `+x`, `-y`
+/// and `+z`: the scenario, the truth the rows were made with, and the rows.
+fn noise_free_24_bit_rows(name: &str) -> (Loaded, SensorTruth, Vec<Row>) {
     let l = load(
-        &preset("shake"),
+        &preset(name),
         &[
             "accelerometer.bits=24",
             "arm.shake_axes=[\"+x\", \"-y\", \"+z\"]",
@@ -46,6 +45,14 @@ fn a_noise_free_24_bit_stroke_reads_the_closed_form_kinematics_to_half_an_lsb() 
         Ok(())
     })
     .unwrap();
+    (l, truth, rows)
+}
+
+#[test]
+fn a_noise_free_24_bit_stroke_reads_the_closed_form_kinematics_to_half_an_lsb() {
+    // No sensor error, 24 bits: the reading is gravity at the held orientation minus the
+    // stroke's acceleration X w^2 cos(w tau) / g along the shaken axis.
+    let (l, truth, rows) = noise_free_24_bit_rows("shake");
     let bounds = l.scenario.arm.boundaries_ns();
     let g = l.scenario.gravity_mps2;
     let mut peak = [0.0f64; 3];
@@ -120,17 +127,20 @@ fn truth(d: &mut Dataset) -> &mut SensorTruth {
         .unwrap()
 }
 
+/// Whether `ds` edited by `f` fails a shake check of quantity `q`.
+fn fails_a_check(ds: &Dataset, f: &dyn Fn(&mut Dataset), q: Quantity) -> bool {
+    let mut d = ds.clone();
+    f(&mut d);
+    let a = analyze(&d, CONF).unwrap();
+    shake_checks(&a)
+        .iter()
+        .any(|c| c.check.quantity == q && c.failed())
+}
+
 #[test]
 fn a_wrong_nonlinearity_or_scale_truth_fails_its_check() {
     let ds = shaken(&[]);
-    let fails = |f: &dyn Fn(&mut Dataset), q: Quantity| {
-        let mut d = ds.clone();
-        f(&mut d);
-        let a = analyze(&d, CONF).unwrap();
-        shake_checks(&a)
-            .iter()
-            .any(|c| c.check.quantity == q && c.failed())
-    };
+    let fails = |f: &dyn Fn(&mut Dataset), q: Quantity| fails_a_check(&ds, f, q);
     // The tolerance is about 0.02 % FS: 10 % of the 0.5 % injected fails, and none at all.
     assert!(fails(
         &|d| truth(d).nonlinearity_pct_fs[0] *= 0.9,
@@ -372,6 +382,18 @@ fn a_shake_run_gives_the_same_bytes_for_any_thread_count() {
     assert!(outputs[0] != outputs[2]);
 }
 
+/// How many of seeds 1..=400 of the datasets `make` simulates fail some check.
+fn seeds_failing_of_400(make: fn(&[&str]) -> Dataset) -> usize {
+    let failed = (1..=400)
+        .filter(|seed| {
+            let a = analyze(&make(&[&format!("scenario.seed={seed}")]), CONF).unwrap();
+            !a.validation.as_ref().unwrap().passed()
+        })
+        .count();
+    eprintln!("{failed} of 400 seeds fail some check");
+    failed
+}
+
 /// The size over many seeds (heavy: `cargo test --release --test main shake_size -- --ignored`):
 /// at run confidence 0.99 a correct estimator fails some check in about 1 % of seeds; in
 /// 400 seeds more than 11 such runs has probability 8.5e-4 (binomial, p = 0.01).
@@ -379,13 +401,7 @@ fn a_shake_run_gives_the_same_bytes_for_any_thread_count() {
 #[test]
 #[ignore]
 fn shake_size_over_400_seeds() {
-    let failed = (1..=400)
-        .filter(|seed| {
-            let a = analyze(&shaken(&[&format!("scenario.seed={seed}")]), CONF).unwrap();
-            !a.validation.as_ref().unwrap().passed()
-        })
-        .count();
-    eprintln!("{failed} of 400 seeds fail some check");
+    let failed = seeds_failing_of_400(shaken);
     assert!(failed <= 11, "{failed} of 400");
 }
 
@@ -400,21 +416,7 @@ fn a_noise_free_24_bit_random_stroke_reads_gravity_minus_its_analytic_accelerati
     // No sensor error, 24 bits: the reading is gravity at the held orientation minus the
     // stroke's closed-form acceleration (arm::shake::kinematics, whose acceleration the
     // unit tests match to the displacement's numerical second derivative) over g.
-    let l = load(
-        &preset("shake-random"),
-        &[
-            "accelerometer.bits=24",
-            "arm.shake_axes=[\"+x\", \"-y\", \"+z\"]",
-        ],
-    );
-    let spec = l.scenario.accelerometer.as_ref().unwrap().ideal();
-    let truth = SensorTruth::resolve(&spec, 1);
-    let mut rows = Vec::new();
-    imubench::generate::simulate::<()>(&l.scenario, SensorKind::Accelerometer, &truth, |r| {
-        rows.push(*r);
-        Ok(())
-    })
-    .unwrap();
+    let (l, truth, rows) = noise_free_24_bit_rows("shake-random");
     let arm = imubench::arm::realise(&l.scenario.arm, l.scenario.seed);
     let bounds = arm.boundaries_ns();
     let g = l.scenario.gravity_mps2;
@@ -525,14 +527,7 @@ fn the_random_shake_checks_pass_over_seeds_and_noise_free() {
 #[test]
 fn a_wrong_truth_or_drive_signal_fails_the_random_shake_checks() {
     let ds = random_shaken(&[]);
-    let fails = |f: &dyn Fn(&mut Dataset), q: Quantity| {
-        let mut d = ds.clone();
-        f(&mut d);
-        let a = analyze(&d, CONF).unwrap();
-        shake_checks(&a)
-            .iter()
-            .any(|c| c.check.quantity == q && c.failed())
-    };
+    let fails = |f: &dyn Fn(&mut Dataset), q: Quantity| fails_a_check(&ds, f, q);
     // Tolerances about 0.02 % FS and 70 ppm: 10 % of the 0.5 % FS, and 300 ppm, fail.
     assert!(fails(
         &|d| truth(d).nonlinearity_pct_fs[0] *= 0.9,
@@ -714,12 +709,6 @@ fn an_edited_shake_arm_in_the_manifest_is_refused_as_not_matching_the_data() {
 #[test]
 #[ignore]
 fn random_shake_size_over_400_seeds() {
-    let failed = (1..=400)
-        .filter(|seed| {
-            let a = analyze(&random_shaken(&[&format!("scenario.seed={seed}")]), CONF).unwrap();
-            !a.validation.as_ref().unwrap().passed()
-        })
-        .count();
-    eprintln!("{failed} of 400 seeds fail some check");
+    let failed = seeds_failing_of_400(random_shaken);
     assert!(failed <= 11, "{failed} of 400");
 }
