@@ -421,10 +421,13 @@ fn the_gyroscope_scale_and_nonlinearity_on_the_turntable_pass_and_a_wrong_truth_
     ));
 }
 
-#[test]
-fn a_manifest_whose_radial_axes_no_longer_match_the_data_is_refused_or_fails() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("ra");
+/// Preset `rotating-arm` generated into `dir`, and a function that writes its manifest as
+/// generated edited by `edit` and runs `imubench analyze --quiet` on it (exit code,
+/// stdout, stderr).
+fn rotating_arm_with_edited_manifest(
+    dir: &std::path::Path,
+) -> impl Fn(&dyn Fn(&mut serde_json::Value)) -> (i32, String, String) + '_ {
+    let out = dir.join("ra");
     let (code, _, stderr) = imubench(
         &[
             "generate",
@@ -433,16 +436,25 @@ fn a_manifest_whose_radial_axes_no_longer_match_the_data_is_refused_or_fails() {
             "--out",
             out.to_str().unwrap(),
         ],
-        dir.path(),
+        dir,
     );
     assert_eq!(code, 0, "{stderr}");
     let path = out.join("manifest.json");
     let original = std::fs::read_to_string(&path).unwrap();
-    let edit = |axes: serde_json::Value| {
+    move |edit| {
         let mut m: serde_json::Value = serde_json::from_str(&original).unwrap();
-        m["scenario"]["arm"]["radial_axes"] = axes;
+        edit(&mut m);
         std::fs::write(&path, serde_json::to_string_pretty(&m).unwrap()).unwrap();
-        imubench(&["analyze", out.to_str().unwrap(), "--quiet"], dir.path())
+        imubench(&["analyze", out.to_str().unwrap(), "--quiet"], dir)
+    }
+}
+
+#[test]
+fn a_manifest_whose_radial_axes_no_longer_match_the_data_is_refused_or_fails() {
+    let dir = tempfile::tempdir().unwrap();
+    let analyze_edited = rotating_arm_with_edited_manifest(dir.path());
+    let edit = |axes: serde_json::Value| {
+        analyze_edited(&|m| m["scenario"]["arm"]["radial_axes"] = axes.clone())
     };
     // Mountings dropped: the data hold segments the manifest does not: refused.
     let (code, _, stderr) = edit(serde_json::json!(["+x", "-x", "+y", "-y"]));
@@ -468,25 +480,9 @@ fn a_manifest_whose_radial_axes_no_longer_match_the_data_is_refused_or_fails() {
 #[test]
 fn a_manifest_lever_arm_beyond_the_scenario_bound_is_refused_by_field() {
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("ra");
-    let (code, _, stderr) = imubench(
-        &[
-            "generate",
-            "rotating-arm",
-            "--quiet",
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        dir.path(),
-    );
-    assert_eq!(code, 0, "{stderr}");
-    let path = out.join("manifest.json");
-    let original = std::fs::read_to_string(&path).unwrap();
+    let analyze_edited = rotating_arm_with_edited_manifest(dir.path());
     let edit = |arm: serde_json::Value| {
-        let mut m: serde_json::Value = serde_json::from_str(&original).unwrap();
-        m["truth"]["accelerometer"]["lever_arm_m"] = arm;
-        std::fs::write(&path, serde_json::to_string_pretty(&m).unwrap()).unwrap();
-        imubench(&["analyze", out.to_str().unwrap(), "--quiet"], dir.path())
+        analyze_edited(&|m| m["truth"]["accelerometer"]["lever_arm_m"] = arm.clone())
     };
     for bad in [
         serde_json::json!([1e300, 0.0, 0.0]),
