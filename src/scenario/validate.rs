@@ -861,18 +861,9 @@ fn validate_shake(raw: &mut RawArm, gravity: f64) -> Result<ArmSpec> {
         )
     };
     let foreign: &[(&str, bool)] = if random {
-        &[
-            ("arm.frequency_hz", raw.frequency_hz.is_some()),
-            ("arm.amplitude_mm", raw.amplitude_mm.is_some()),
-            ("arm.amplitude_g", raw.amplitude_g.is_some()),
-            ("arm.cycles", raw.cycles.is_some()),
-        ]
+        &given_keys!(raw, frequency_hz, amplitude_mm, amplitude_g, cycles)
     } else {
-        &[
-            ("arm.band_hz", raw.band_hz.is_some()),
-            ("arm.rms_g", raw.rms_g.is_some()),
-            ("arm.duration_s", raw.duration_s.is_some()),
-        ]
+        &given_keys!(raw, band_hz, rms_g, duration_s)
     };
     if let Some((key, _)) = foreign.iter().find(|(_, present)| *present) {
         return fail(
