@@ -421,12 +421,15 @@ fn the_gyroscope_scale_and_nonlinearity_on_the_turntable_pass_and_a_wrong_truth_
     ));
 }
 
+/// What `imubench` returns: exit code, stdout, stderr.
+type CliOutcome = (i32, String, String);
+
 /// Preset `rotating-arm` generated into `dir`, and a function that writes its manifest as
 /// generated edited by `edit` and runs `imubench analyze --quiet` on it (exit code,
 /// stdout, stderr).
 fn rotating_arm_with_edited_manifest(
     dir: &std::path::Path,
-) -> impl Fn(&dyn Fn(&mut serde_json::Value)) -> (i32, String, String) + '_ {
+) -> impl Fn(&dyn Fn(&mut serde_json::Value)) -> CliOutcome + '_ {
     let out = dir.join("ra");
     let (code, _, stderr) = imubench(
         &[
