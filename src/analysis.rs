@@ -144,26 +144,18 @@ pub fn analyze(dataset: &Dataset, confidence: f64) -> Result<Analysis, AnalysisE
     let one = |data: &SensorData| {
         let (steady, left_out) = data.steady();
         let result = analyze_sensor(dataset, data, &steady, left_out);
-        (steady, result)
+        (data.kind, steady, result)
     };
-    let results: Vec<_> = if sensors_side_by_side(&dataset.sensors) {
+    let analysed: Vec<_> = if sensors_side_by_side(&dataset.sensors) {
         use rayon::prelude::*;
         dataset.sensors.par_iter().map(one).collect()
     } else {
         dataset.sensors.iter().map(one).collect()
     };
-    let analysed = dataset
-        .sensors
-        .iter()
-        .zip(results)
-        .map(|(data, (steady, result))| (data, steady, result));
-    for (data, steady, result) in analysed {
+    for (sensor, steady, result) in analysed {
         match result {
             Ok(b) => benches.push((steady, b)),
-            Err(reason) => not_applicable.push(NotApplicable {
-                sensor: data.kind,
-                reason,
-            }),
+            Err(reason) => not_applicable.push(NotApplicable { sensor, reason }),
         }
     }
     let hand = hand_calibration(dataset, None);

@@ -195,8 +195,7 @@ fn a_ferraris_run_whose_calibration_cannot_be_made_lists_it_not_applicable_and_i
     let (code, stderr) = run("ferraris", &out, &["--set", "accelerometer.bits=8"]);
     assert_eq!(code, 0, "{stderr}");
     assert!(!stderr.contains(".tmp"), "{stderr}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let report = read_json(&out, "report.json");
     let na = report["validation"]["not_applicable"].to_string();
     assert!(
         na.contains("could not be made") && na.contains("ferraris"),

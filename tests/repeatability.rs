@@ -6,27 +6,12 @@
 //! 15 of 40 trials failed). Size: the family is calibrated over 40 trials; power: its truth
 //! moved by 3 tolerances fails in at least 99 % of them (`selftest`'s power).
 
-use crate::common::*;
+use crate::settling_window::selftest_with;
 
 fn after_mean_removal_family(repeatability_deg: &str) -> serde_json::Value {
-    let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("st");
     let set = format!("arm.repeatability_deg={repeatability_deg}");
-    let args = [
-        "selftest",
-        "thesis-iphone4-accel",
-        "--trials",
-        "40",
-        "--quiet",
-        "--set",
-        &set,
-        "--out",
-        out.to_str().unwrap(),
-    ];
-    let (code, stdout, stderr) = imubench(&args, tmp.path());
-    assert!(code == 0 || code == 1, "{stdout}{stderr}");
-    let json = std::fs::read_to_string(out.join("selftest.json")).unwrap();
-    let j: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let (code, j, log) = selftest_with(&[&set], "0.99", "40");
+    assert!(code == 0 || code == 1, "{log}");
     j["families"]
         .as_array()
         .unwrap()

@@ -9,8 +9,9 @@
 
 use crate::common::*;
 
-/// Runs `selftest thesis-iphone4-accel` with `sets`; its exit code and `selftest.json`.
-fn selftest_with(
+/// Runs `selftest thesis-iphone4-accel` with `sets`: its exit code, `selftest.json`
+/// (`null` when none was written) and its stdout and stderr.
+pub fn selftest_with(
     sets: &[&str],
     confidence: &str,
     trials: &str,
@@ -102,8 +103,7 @@ fn a_manifest_with_a_smaller_settling_is_caught() {
     );
     assert_eq!(code, 0, "the correct manifest: {stderr}");
     let path = out.join("manifest.json");
-    let mut m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let mut m = read_manifest(&out);
     let settling = &mut m["scenario"]["arm"]["settling"]["amplitude_deg"];
     assert_eq!(settling.as_f64(), Some(5.0), "{m}");
     *settling = serde_json::json!(1.0);

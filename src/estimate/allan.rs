@@ -583,7 +583,12 @@ pub fn overlapping_adev(
     factors: &[usize],
     confidence: f64,
 ) -> Vec<AllanPoint> {
-    let prepare = |valid: &[usize]| (noise_ids(y, valid), cumulative_sums(y.to_vec()));
+    let prepare = |valid: &[usize]| {
+        // One spare value: the cumulative sums are one longer than the samples.
+        let mut copy = Vec::with_capacity(y.len() + 1);
+        copy.extend_from_slice(y);
+        (noise_ids(y, valid), cumulative_sums(copy))
+    };
     overlapping_adev_of(y.len(), prepare, rate_hz, factors, confidence)
 }
 

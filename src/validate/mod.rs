@@ -135,23 +135,19 @@ impl<'a> ArmErrors<'a> {
         }
     }
 
-    /// Amplitudes of the settling angle (rad) and rate (deg/s) at the start of segment
-    /// `index`'s window: bounds of what is left of the oscillation inside the window.
-    fn settling_at(&self, index: u64) -> (f64, f64) {
+    /// Amplitude of the settling rate (deg/s) at the start of segment `index`'s window: a
+    /// bound of what is left of the oscillation's rate inside the window.
+    fn settling_rate_bound_dps(&self, index: u64) -> f64 {
         let Some(s) = self.settling else {
-            return (0.0, 0.0);
+            return 0.0;
         };
-        let start_s = self.window_start_s(index);
+        let start_s = self
+            .segments
+            .get(index as usize)
+            .map_or(0.0, |seg| seg.acquire_ns[0] as f64 / 1e9);
         let env = s.amplitude_rad * (-start_s / s.decay_s).exp();
         let w = 2.0 * std::f64::consts::PI * s.frequency_hz;
-        (env, (env * (w + 1.0 / s.decay_s)).to_degrees())
-    }
-
-    /// Start of segment `index`'s window after the segment's start, seconds.
-    fn window_start_s(&self, index: u64) -> f64 {
-        self.segments
-            .get(index as usize)
-            .map_or(0.0, |seg| seg.acquire_ns[0] as f64 / 1e9)
+        (env * (w + 1.0 / s.decay_s)).to_degrees()
     }
 
     /// The settling angle `a(t) = A e^(-t/tau) sin(2 pi f t)` averaged over the `count`
@@ -475,9 +471,9 @@ fn predict(
                 square_sum_factor,
                 det_var,
             };
-            let (_, settle_dps) = arm.settling_at(s.segment);
+            let settle_dps = arm.settling_rate_bound_dps(s.segment);
             // What the window's mean sees of the oscillation (exact sums over its samples;
-            // the amplitudes above bound the angle inside the window, not its mean).
+            // the amplitude above bounds the rate inside the window, not its mean).
             let sw = arm.settling_window(s.segment, n, truth.rate_hz);
             // A lever arm turns the settling oscillation into acceleration: at most
             // (alpha_s + omega_s^2 + 2 |omega| omega_s) |r| / g with the oscillation's rate
@@ -1320,6 +1316,43 @@ fn long_stretch_checks(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The closed-form sum equals the sum term by term, for the settling oscillation's
+    /// exponents (the angle's, twice it, the envelope's squared), a tiny exponent (the
+    /// `exp_m1` path) and zero (the count itself), from 1 to 5000 terms. Tolerance: each
+    /// of the `n` terms and the closed form carry a few ulp, so 1e-12 of the sum of the
+    /// terms' moduli. Power: the sum without its first term is far outside it.
+    #[test]
+    fn the_geometric_sum_equals_the_sum_of_its_terms() {
+        let (decay_s, w) = (0.2, 2.0 * std::f64::consts::PI * 2.5);
+        let c = Complex::new(-1.0 / decay_s, w);
+        for exponent in [
+            c,
+            c * 2.0,
+            Complex::new(-2.0 / decay_s, 0.0),
+            Complex::new(1e-9, -3e-9),
+            Complex::new(0.0, 0.0),
+        ] {
+            for (t0, dt) in [(0.1, 0.01), (0.0, 0.005), (0.35, 1.0 / 3.0)] {
+                for n in [1usize, 2, 7, 100, 5000] {
+                    let term = |k: usize| (exponent * (t0 + k as f64 * dt)).exp();
+                    let direct: Complex<f64> = (0..n).map(term).sum();
+                    let scale: f64 = (0..n).map(|k| term(k).norm()).sum();
+                    let got = geometric_sum(exponent, t0, dt, n as f64);
+                    let what = format!("{exponent} t0 {t0} dt {dt} n {n}");
+                    assert!(
+                        (got - direct).norm() <= 1e-12 * scale,
+                        "{what}: {got} vs {direct}"
+                    );
+                    let first_left_out = direct - term(0);
+                    assert!(
+                        (got - first_left_out).norm() > 1e-12 * scale,
+                        "{what}: power"
+                    );
+                }
+            }
+        }
+    }
 
     /// The bisection as first written, all 200 halvings.
     fn all_200(f: impl Fn(f64) -> f64, target: f64, mut lo: f64, mut hi: f64) -> f64 {
