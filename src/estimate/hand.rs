@@ -259,21 +259,24 @@ fn mean(v: &[[f64; 3]]) -> [f64; 3] {
 /// Each static interval's means. The gyroscope's are over [`hold_span`]: the interval
 /// with its ends moved out to where the neighbouring moves start.
 pub fn static_means(accel: &Series, gyro: Option<&Series>, seg: &Segmentation) -> Vec<StaticMean> {
+    // Each static's gyroscope samples as detected, `[i, j)`; empty without a gyroscope.
+    let spans: Vec<(usize, usize)> = match gyro {
+        Some(g) => seg
+            .statics
+            .iter()
+            .map(|iv| span(g, iv.t_start_ns, iv.t_end_ns))
+            .collect(),
+        None => Vec::new(),
+    };
     let mut statics: Vec<StaticMean> = seg
         .statics
         .iter()
-        .map(|iv| {
+        .enumerate()
+        .map(|(k, iv)| {
             let a = &accel.meas[iv.start..iv.end];
-            let (gyro_mean, gyro_count) = match gyro {
-                Some(g) => {
-                    let (i, j) = span(g, iv.t_start_ns, iv.t_end_ns);
-                    if j > i {
-                        (Some(mean(&g.meas[i..j])), j - i)
-                    } else {
-                        (None, 0)
-                    }
-                }
-                None => (None, 0),
+            let (gyro_mean, gyro_count) = match (gyro, spans.get(k)) {
+                (Some(g), Some(&(i, j))) if j > i => (Some(mean(&g.meas[i..j])), j - i),
+                _ => (None, 0),
             };
             let m = mean(a);
             let norm = Vector3::from(m).norm();
@@ -299,10 +302,6 @@ pub fn static_means(accel: &Series, gyro: Option<&Series>, seg: &Segmentation) -
         let (b0, n0) = gyro_bias(&statics);
         let sd = pooled_std(g, &statics, false);
         if n0 > 0 && sd.iter().all(|s| *s > 0.0 && s.is_finite()) {
-            let spans: Vec<(usize, usize)> = statics
-                .iter()
-                .map(|s| span(g, s.interval.t_start_ns, s.interval.t_end_ns))
-                .collect();
             for k in 0..statics.len() {
                 if statics[k].gyro.is_none() {
                     continue;
