@@ -505,12 +505,7 @@ pub fn run(args: &CalibrateArgs) -> CmdResult {
         .filter_map(|n| args.dir.join(n).canonicalize().ok())
         .collect();
     for p in [&out, &md] {
-        let canonical = p.canonicalize().ok().or_else(|| {
-            let parent = p.parent().filter(|d| !d.as_os_str().is_empty());
-            let parent = parent.unwrap_or(Path::new(".")).canonicalize().ok()?;
-            Some(parent.join(p.file_name()?))
-        });
-        if canonical.is_some_and(|c| named.contains(&c)) {
+        if crate::dataset::import::resolved(p).is_some_and(|c| named.contains(&c)) {
             return Err(Failure::Input(anyhow::anyhow!(
                 "--out {}: is a file the dataset's manifest names (an input of the \
                  calibration); nothing was written",

@@ -1260,8 +1260,9 @@ fn inputs_outside_destination(
 
 /// The path `p` will name once its missing directories are made: each existing prefix
 /// canonical (links resolved), a `..` after a missing one taken lexically (so
-/// `missing/../dir` is `dir`, which a plain canonicalize cannot resolve).
-fn resolved(p: &Path) -> Option<PathBuf> {
+/// `missing/../dir` is `dir`, which a plain canonicalize cannot resolve). Relative to the
+/// working directory; `None` only where that cannot be read.
+pub fn resolved(p: &Path) -> Option<PathBuf> {
     let mut at = std::env::current_dir().ok()?;
     for c in p.components() {
         match c {
