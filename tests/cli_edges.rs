@@ -28,6 +28,24 @@ fn run_into_full(args: &[&str], cwd: &Path, stdout_full: bool, stderr_full: bool
     )
 }
 
+/// Runs the binary in `cwd` with its stdout a pipe closed before it writes (`| head -0`);
+/// returns (exit code, stderr).
+fn run_into_closed_pipe(args: &[&str], cwd: &Path) -> (Option<i32>, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_imubench"))
+        .args(args)
+        .current_dir(cwd)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
 #[test]
 fn a_failed_write_to_stdout_or_stderr_is_exit_2_not_a_panic() {
     if !dev_full_present("a_failed_write_to_stdout_or_stderr_is_exit_2_not_a_panic") {
@@ -65,20 +83,8 @@ fn a_failed_write_to_stdout_or_stderr_is_exit_2_not_a_panic() {
     assert_eq!(code, 2);
     assert!(!out.exists(), "a failed stdout leaves no dataset");
     // A closed pipe still ends quietly with exit 0 (the reader asked for no more).
-    let mut child = Command::new(env!("CARGO_BIN_EXE_imubench"))
-        .arg("scenarios")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    drop(child.stdout.take());
-    let out = child.wait_with_output().unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let (code, err) = run_into_closed_pipe(&["scenarios"], dir.path());
+    assert_eq!(code, Some(0), "{err}");
 }
 
 /// Runs the binary in `cwd`; returns (exit code, stdout, stderr).
@@ -476,17 +482,8 @@ fn a_stdout_that_cannot_be_written_leaves_no_new_dataset_and_a_closed_pipe_keeps
         std::fs::remove_dir_all(dir.path().join(name)).unwrap();
         // A closed pipe (`| head -0`): the reader asked for no more; exit 0 and the whole
         // dataset, committed.
-        let mut child = Command::new(env!("CARGO_BIN_EXE_imubench"))
-            .args(&args)
-            .current_dir(dir.path())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        drop(child.stdout.take());
-        let out = child.wait_with_output().unwrap();
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(0), "{name}: {err}");
+        let (code, err) = run_into_closed_pipe(&args, dir.path());
+        assert_eq!(code, Some(0), "{name}: {err}");
         let d = dir.path().join(name);
         assert!(d.join("manifest.json").is_file(), "{name}: {err}");
         assert!(
@@ -560,17 +557,8 @@ fn analyze_sweep_and_selftest_print_before_they_commit() {
         }
         // A closed pipe: exit 0 and the output committed (so the absence above is the
         // failed write's doing).
-        let mut child = Command::new(env!("CARGO_BIN_EXE_imubench"))
-            .args(args)
-            .current_dir(dir.path())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        drop(child.stdout.take());
-        let out = child.wait_with_output().unwrap();
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(0), "{name}: {err}");
+        let (code, err) = run_into_closed_pipe(args, dir.path());
+        assert_eq!(code, Some(0), "{name}: {err}");
         assert!(dir.path().join(written).is_file(), "{name}: not committed");
     }
 }
