@@ -1534,32 +1534,11 @@ fn an_input_inside_out_is_refused_with_or_without_force() {
     std::fs::create_dir(tmp.path().join("u3")).unwrap();
     std::fs::write(tmp.path().join("imu.csv"), &table).unwrap();
     std::fs::write(tmp.path().join("u3/g.csv"), "gx,gy,gz\n0.1,0.2,0.3\n").unwrap();
-    let (code, _, err) = imubench(
-        &[
-            "import",
-            "csv",
-            "imu.csv",
-            "--out",
-            "u3",
-            "--force",
-            "--gyro-file",
-            "u3/g.csv",
-            "--accel",
-            "ax,ay,az",
-            "--accel-unit",
-            "g",
-            "--accel-convention",
-            "specific-force",
-            "--gyro",
-            "gx,gy,gz",
-            "--gyro-unit",
-            "deg/s",
-            "--rate-hz",
-            "200",
-        ],
-        tmp.path(),
+    check(
+        csv("imu.csv", "u3", &["--gyro-file", "u3/g.csv"], true),
+        "u3/g.csv",
+        "--gyro-file",
     );
-    check((code, String::new(), err), "u3/g.csv", "--gyro-file");
 
     std::fs::write(tmp.path().join("u3/ref.csv"), &table).unwrap();
     let reference = [
