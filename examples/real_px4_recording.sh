@@ -12,18 +12,8 @@
 # Usage: examples/real_px4_recording.sh [WORKDIR]   (default: a new temporary directory)
 set -euo pipefail
 
-here="$(cd "$(dirname "$0")/.." && pwd)"
-if [[ -z "${IMUBENCH:-}" ]]; then
-  if [[ -x "$here/target/release/imubench" ]]; then
-    IMUBENCH="$here/target/release/imubench"
-  else
-    IMUBENCH="imubench"
-  fi
-fi
-work="${1:-$(mktemp -d)}"
-mkdir -p "$work"
-cd "$work"
-echo "working in $work"
+# shellcheck source=recording_prologue.sh
+source "$(dirname "$0")/recording_prologue.sh"
 
 # 1. The crate's source, through cargo's own vendoring (the log is in its test_data).
 mkdir -p fetch/src
@@ -51,12 +41,6 @@ fi
 rm -rf csv
 venv/bin/ulog2csv -m sensor_accel,sensor_gyro -o csv "$log"
 t=csv/sample-small
-
-run() {
-  echo
-  echo "\$ imubench $*"
-  "$IMUBENCH" "$@"
-}
 
 # 3. IMU 0 the device, IMU 1 the reference.
 rm -rf px4

@@ -13,18 +13,8 @@
 # Usage: examples/real_recording.sh [WORKDIR]   (default: a new temporary directory)
 set -euo pipefail
 
-here="$(cd "$(dirname "$0")/.." && pwd)"
-if [[ -z "${IMUBENCH:-}" ]]; then
-  if [[ -x "$here/target/release/imubench" ]]; then
-    IMUBENCH="$here/target/release/imubench"
-  else
-    IMUBENCH="imubench"
-  fi
-fi
-work="${1:-$(mktemp -d)}"
-mkdir -p "$work"
-cd "$work"
-echo "working in $work"
+# shellcheck source=recording_prologue.sh
+source "$(dirname "$0")/recording_prologue.sh"
 
 # 1. Download and unpack (the sdist: the wheels carry no test data).
 sdist=scikit_kinematics-0.10.4.tar.gz
@@ -35,12 +25,6 @@ fi
 echo "$sha  $sdist" | sha256sum -c -
 tar xzf "$sdist"
 data=scikit_kinematics-0.10.4/tests/data
-
-run() {
-  echo
-  echo "\$ imubench $*"
-  "$IMUBENCH" "$@"
-}
 
 # 2. x-IMU3: Inertial.csv (gyroscope deg/s, accelerometer g, us stamps) and the
 #    high-g accelerometer's own table, same clock.
