@@ -722,8 +722,7 @@ fn calibrate_refuses_as_output_any_file_the_manifest_names() {
     assert_eq!(code, 0, "{err}");
     std::fs::rename(d.join("accel.csv"), d.join("rec.csv")).unwrap();
     let mpath = d.join("manifest.json");
-    let mut m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&mpath).unwrap()).unwrap();
+    let mut m = read_manifest(&d);
     m["files"]["accelerometer"] = "rec.csv".into();
     std::fs::write(&mpath, serde_json::to_string_pretty(&m).unwrap()).unwrap();
     std::os::unix::fs::symlink(&d, tmp.path().join("link")).unwrap();
