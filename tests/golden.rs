@@ -21,7 +21,7 @@ const PINNED: &[(&str, &str)] = &[
     ),
     (
         "report.json",
-        "22761b603cc0eaa45221f93ac2ab738ca800411fcba97859b985611ed2afc4cd",
+        "77c9f42d0abf709028e93bc085ae83d9a89bcbe53eabd763fd7c9b45c53de555",
     ),
 ];
 

@@ -25,6 +25,10 @@ pub struct Moments {
 /// (the prediction depends on the truth, not on the draws), and a remembered answer is
 /// the same bits as a fresh one.
 pub fn moments(adc: &Adc, y: f64, sigma: f64) -> Moments {
+    // A closed form costs less than a lookup.
+    if let Some(m) = closed_form_moments(adc, y, sigma) {
+        return m;
+    }
     let key = MemoKey {
         range: adc.range.to_bits(),
         lsb: adc.lsb.to_bits(),
@@ -92,28 +96,76 @@ thread_local! {
         const { std::cell::RefCell::new(Vec::new()) };
 }
 
-/// [`moments`] computed afresh.
-fn compute_moments(adc: &Adc, y: f64, sigma: f64) -> Moments {
-    if sigma <= 0.0 {
-        return Moments {
-            mean: adc.value(adc.count(y)),
-            var: 0.0,
-            m4: 0.0,
-        };
-    }
-    // Count c covers inputs [lo(c), lo(c) + lsb) with lo = (c - 0.5) lsb (nearest) or c lsb (truncate).
-    let offset = match adc.rounding {
+/// Where count c's inputs `[(c - offset) lsb, (c + 1 - offset) lsb)` start within it.
+fn level_offset(adc: &Adc) -> f64 {
+    match adc.rounding {
         Rounding::Nearest => 0.5,
         Rounding::Truncate => 0.0,
-    };
+    }
+}
+
+/// The counts of the levels within 8 sigma of `y` (the level sum's window), and of the
+/// two rails.
+fn window_and_rails(adc: &Adc, y: f64, sigma: f64) -> ([i64; 2], [i64; 2]) {
     let c_min = adc.count(-adc.range);
     let c_max = adc.count(adc.range);
     let lo_c = adc.count(y - 8.0 * sigma).max(c_min);
     let hi_c = adc.count(y + 8.0 * sigma).min(c_max);
+    ([lo_c, hi_c], [c_min, c_max])
+}
+
+/// [`moments`] where they need no sum: no noise, or noise of at least
+/// [`UNIFORM_ERROR_SIGMA_LSB`] with neither rail within the level sum's 8 sigma.
+fn closed_form_moments(adc: &Adc, y: f64, sigma: f64) -> Option<Moments> {
+    if sigma <= 0.0 {
+        return Some(Moments {
+            mean: adc.value(adc.count(y)),
+            var: 0.0,
+            m4: 0.0,
+        });
+    }
+    if sigma < UNIFORM_ERROR_SIGMA_LSB * adc.lsb {
+        return None;
+    }
+    let ([lo_c, hi_c], [c_min, c_max]) = window_and_rails(adc, y, sigma);
+    (lo_c > c_min && hi_c < c_max)
+        .then(|| uniform_error_moments(adc.lsb, y, sigma, level_offset(adc)))
+}
+
+/// [`moments`] computed afresh.
+fn compute_moments(adc: &Adc, y: f64, sigma: f64) -> Moments {
+    if let Some(m) = closed_form_moments(adc, y, sigma) {
+        return m;
+    }
+    let offset = level_offset(adc);
+    let ([lo_c, hi_c], _) = window_and_rails(adc, y, sigma);
     if hi_c - lo_c >= MAX_SUMMED_LEVELS {
         return wide_moments(adc, y, sigma, offset);
     }
     summed_moments(adc, y, sigma, offset, lo_c..=hi_c)
+}
+
+/// The noise (in LSB) from which [`moments`] away from the rails takes the output as the
+/// input plus a rounding error uniform over one LSB and independent of it. What that
+/// leaves out is the rounding error's dependence on where the input falls within a level:
+/// its Fourier terms, damped by `exp(-2 pi^2 k^2 (sigma / lsb)^2)`, at most 5.2e-20 of the
+/// LSB from 1.5 LSB on (k = 1), far below the level sum's own rounding (of order
+/// `levels * f64::EPSILON`). Below it the dependence is real (at 0.5 LSB the variance swings
+/// by +-2.4 % of `sigma^2 + lsb^2 / 12` across a level, at 1 LSB by +-1e-8) and the
+/// levels are summed.
+pub const UNIFORM_ERROR_SIGMA_LSB: f64 = 1.5;
+
+/// The moments of `y + n + e`, `n ~ N(0, sigma^2)`, `e` uniform over one LSB starting
+/// `(offset - 1) lsb` from the input (rounding to nearest: centred; truncation: below):
+/// mean `y + (offset - 1/2) lsb`, variance `sigma^2 + lsb^2 / 12` (Sheppard), fourth
+/// central moment `3 sigma^4 + sigma^2 lsb^2 / 2 + lsb^4 / 80`.
+fn uniform_error_moments(lsb: f64, y: f64, sigma: f64, offset: f64) -> Moments {
+    let (s2, l2) = (sigma * sigma, lsb * lsb);
+    Moments {
+        mean: y + (offset - 0.5) * lsb,
+        var: s2 + l2 / 12.0,
+        m4: 3.0 * s2 * s2 + 0.5 * s2 * l2 + l2 * l2 / 80.0,
+    }
 }
 
 /// The moments summed level by level over `levels` (those within 8 sigma of `y`).
@@ -280,10 +332,7 @@ mod tests {
     fn the_closed_form_matches_the_level_sum_where_both_apply() {
         for rounding in [Rounding::Nearest, Rounding::Truncate] {
             let adc = Adc::new(2.0, 18, rounding);
-            let offset = match rounding {
-                Rounding::Nearest => 0.5,
-                Rounding::Truncate => 0.0,
-            };
+            let offset = level_offset(&adc);
             let sigma = 300.0 * adc.lsb;
             // Mid-range, and close enough to the upper rail that it holds a share.
             for y in [0.123_456, 2.0 - 2.0 * sigma] {
@@ -347,6 +396,13 @@ mod tests {
         level_moments(&probs)
     }
 
+    /// The level sum over the levels within 8 sigma of `y`, and how many it sums.
+    fn summed_over_window(adc: &Adc, y: f64, sigma: f64) -> (Moments, f64) {
+        let ([lo_c, hi_c], _) = window_and_rails(adc, y, sigma);
+        let summed = summed_moments(adc, y, sigma, level_offset(adc), lo_c..=hi_c);
+        (summed, (hi_c - lo_c + 1) as f64)
+    }
+
     #[test]
     fn shared_edges_and_the_memo_give_the_bits_of_the_two_cdf_sum() {
         let bits_of = |m: Moments| [m.mean, m.var, m.m4].map(f64::to_bits);
@@ -361,10 +417,11 @@ mod tests {
                 for s in [0.1, 1.0, 7.3, 50.0] {
                     let sigma = s * adc.lsb;
                     let reference = bits_of(two_cdf_reference(&adc, y, sigma));
-                    assert_eq!(bits_of(compute_moments(&adc, y, sigma)), reference);
-                    // Twice: a fresh answer, then a remembered one.
-                    assert_eq!(bits_of(moments(&adc, y, sigma)), reference);
-                    assert_eq!(bits_of(moments(&adc, y, sigma)), reference);
+                    assert_eq!(bits_of(summed_over_window(&adc, y, sigma).0), reference);
+                    // What `moments` answers, twice: a fresh answer, then a remembered one.
+                    let fresh = bits_of(compute_moments(&adc, y, sigma));
+                    assert_eq!(bits_of(moments(&adc, y, sigma)), fresh);
+                    assert_eq!(bits_of(moments(&adc, y, sigma)), fresh);
                 }
             }
         }
@@ -376,6 +433,71 @@ mod tests {
         assert_ne!(bits_of(a), bits_of(b));
         let truncating = Adc::new(2.0, 12, Rounding::Truncate);
         assert_ne!(bits_of(moments(&truncating, 0.3, adc.lsb)), bits_of(a));
+    }
+
+    /// From [`UNIFORM_ERROR_SIGMA_LSB`] on, away from the rails, the closed form is the
+    /// level sum to the level sum's own arithmetic, on 12- and 16-bit converters, both
+    /// roundings, sigma from 1.5 to 200 LSB, inputs across a level and across the range.
+    /// Tolerances, from the level sum's arithmetic over its `n` levels (each value and
+    /// difference rounded to `eps (|y| + 9 sigma)`, each sum `n eps` relative) and its
+    /// cut at the levels holding `y +- 8 sigma` (normal mass beyond: `E[Z^2; |Z| > 8]`
+    /// 8.3e-14 of the variance, `E[Z^4; |Z| > 8]` 1.8e-12 of the fourth moment):
+    /// mean `4 n eps (|y| + 9 sigma)`; variance and fourth moment relative
+    /// `8 eps (|y| + 9 sigma) / sigma + 4 n eps` plus the cut's share. The Fourier terms
+    /// left out (5.2e-20 LSB at 1.5 LSB) are below all of these.
+    /// Power: at 0.5 LSB the closed form misses the level sum's variance far outside the
+    /// same tolerance, and a truncating converter's mean half an LSB above (the other
+    /// sign of the offset) fails.
+    #[test]
+    fn the_uniform_error_form_is_the_level_sum_from_its_threshold() {
+        let eps = f64::EPSILON;
+        let check = |adc: &Adc, y: f64, sigma: f64| -> (bool, bool, bool) {
+            let (summed, n) = summed_over_window(adc, y, sigma);
+            let closed = uniform_error_moments(adc.lsb, y, sigma, level_offset(adc));
+            let reach = y.abs() + 9.0 * sigma;
+            let rel = 8.0 * eps * reach / sigma + 4.0 * n * eps;
+            (
+                (summed.mean - closed.mean).abs() <= 4.0 * n * eps * reach,
+                (summed.var / closed.var - 1.0).abs() <= rel + 1e-13,
+                (summed.m4 / closed.m4 - 1.0).abs() <= 2.0 * rel + 2e-12,
+            )
+        };
+        let mut cases = 0;
+        for bits in [12, 16] {
+            for rounding in [Rounding::Nearest, Rounding::Truncate] {
+                let adc = Adc::new(2.0, bits, rounding);
+                for s in [1.5, 2.0, 3.7, 6.5536, 50.0, 200.0] {
+                    let sigma = s * adc.lsb;
+                    for centre in [0.0, 0.3, -1.2, 1.5] {
+                        for k in 0..7 {
+                            let y = centre + adc.lsb * f64::from(k) / 7.0;
+                            // The closed form is taken only with both rails out of reach.
+                            let ([lo_c, hi_c], [c_min, c_max]) = window_and_rails(&adc, y, sigma);
+                            if lo_c <= c_min || hi_c >= c_max {
+                                continue;
+                            }
+                            let got = check(&adc, y, sigma);
+                            assert_eq!(got, (true, true, true), "{bits} {rounding:?} {s} {y}");
+                            cases += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(cases >= 150, "{cases}");
+        // Power: below the threshold the input's place within a level shows.
+        let adc = Adc::new(2.0, 12, Rounding::Nearest);
+        let centred = check(&adc, adc.value(307), 0.5 * adc.lsb);
+        assert!(
+            !centred.1,
+            "at 0.5 LSB the variance on a level centre is not Sheppard's"
+        );
+        // Power: the truncating converter's half-LSB offset has its sign.
+        let truncating = Adc::new(2.0, 12, Rounding::Truncate);
+        let sigma = 6.5536 * truncating.lsb;
+        let (summed, _) = summed_over_window(&truncating, 0.3, sigma);
+        let wrong_sign = uniform_error_moments(truncating.lsb, 0.3, sigma, 1.0);
+        assert!((summed.mean - wrong_sign.mean).abs() > 0.9 * truncating.lsb);
     }
 
     #[test]
