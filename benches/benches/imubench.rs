@@ -140,6 +140,24 @@ fn thesis_statistics(c: &mut Criterion) {
         g.bench_function(name, |b| {
             b.iter(|| imubench::analysis::analyze(black_box(&ds), 0.99).unwrap())
         });
+        // A first analysis, as `imubench analyze` runs it: on a fresh pool of 2 threads,
+        // whose thread-local memo of quantized moments is empty (the pool's start is not
+        // timed).
+        g.bench_function(format!("{name}/first"), |b| {
+            b.iter_custom(|iters| {
+                let mut total = std::time::Duration::ZERO;
+                for _ in 0..iters {
+                    let pool = rayon::ThreadPoolBuilder::new()
+                        .num_threads(2)
+                        .build()
+                        .unwrap();
+                    let t0 = std::time::Instant::now();
+                    pool.install(|| black_box(imubench::analysis::analyze(&ds, 0.99).unwrap()));
+                    total += t0.elapsed();
+                }
+                total
+            })
+        });
     }
     g.finish();
 }
