@@ -1,6 +1,9 @@
 //! Exact moments of a quantized Gaussian: the output of the converter for input
 //! `y + n`, `n ~ N(0, sigma^2)`. Unlike Sheppard's `sigma^2 + LSB^2/12`, these hold for
 //! any sigma, including sigma far below the LSB where the output sticks to one level.
+//! From 1.5 LSB on, away from the rails, they are Sheppard's, in closed form (exact there
+//! to the rounding error's Fourier terms, at most 5.2e-20 LSB); elsewhere the output
+//! levels are summed.
 
 use crate::scenario::Rounding;
 use crate::sensor::adc::Adc;
