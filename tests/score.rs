@@ -756,6 +756,53 @@ fn reference_arrays_and_another_format_version_are_refused_by_field() {
     assert!(score::parse_estimate(r#"{"format_version": 1, "reference": null}"#).is_ok());
 }
 
+/// Values that cannot be what their key says are refused by field, as the schema's bounds
+/// say: a negative sd under `uncertainty` (`minimum: 0`), and a reference rotation vector
+/// longer than half a turn (the same rotation as a shorter one, which the run's
+/// principal-angle truth would never match component by component).
+#[test]
+fn negative_uncertainties_and_rotations_beyond_half_a_turn_are_refused_by_field() {
+    for (text, field) in [
+        (
+            r#"{"uncertainty": {"gyroscope": {"scale": [0.1, -1e-9, 0]}}}"#,
+            "uncertainty.gyroscope.scale[1]",
+        ),
+        (
+            r#"{"uncertainty": {"accelerometer": {"misalignment_rad": -5}}}"#,
+            "uncertainty.accelerometer.misalignment_rad",
+        ),
+        (
+            r#"{"uncertainty": {"accelerometer": {"bias": [-1e300, 0, 0]}}}"#,
+            "uncertainty.accelerometer.bias[0]",
+        ),
+        (
+            r#"{"uncertainty": {"gyroscope": {"nonorthogonality_rad": [0, 0, -0.1]}}}"#,
+            "uncertainty.gyroscope.nonorthogonality_rad[2]",
+        ),
+        (
+            r#"{"reference": {"gyroscope": {"rotation_deg": [360.98, 0, 0]}}}"#,
+            "reference.gyroscope.rotation_deg",
+        ),
+        (
+            r#"{"reference": {"accelerometer": {"rotation_deg": [1e300, 1e300, 1e300]}}}"#,
+            "reference.accelerometer.rotation_deg",
+        ),
+    ] {
+        let e = score::parse_estimate(text).unwrap_err();
+        assert_eq!(e.field, field, "{text}: {e}");
+        // A huge value is echoed short (1e300, not 301 digits).
+        assert!(e.message.len() < 200, "{e}");
+    }
+    // Zero and positive sds, and rotations up to half a turn (either sign) are read.
+    for text in [
+        r#"{"uncertainty": {"gyroscope": {"misalignment_rad": 0, "scale": [0, 1e-6, 1e300]}}}"#,
+        r#"{"reference": {"gyroscope": {"rotation_deg": [0, -180, 0]}}}"#,
+        r#"{"reference": {"accelerometer": {"rotation_deg": [103.9, 103.9, -103.9]}}}"#,
+    ] {
+        assert!(score::parse_estimate(text).is_ok(), "{text}");
+    }
+}
+
 #[test]
 fn tolerances_do_not_move_with_unrelated_checks() {
     let tmp = tempfile::tempdir().unwrap();

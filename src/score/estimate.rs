@@ -154,6 +154,66 @@ impl ReferenceEstimate {
     }
 }
 
+impl SensorUncertainty {
+    /// Checks that every sd under `field` (`uncertainty.<sensor>`) is one: not negative.
+    ///
+    /// # Errors
+    /// The first negative sd, by field.
+    pub fn check(&self, field: &str) -> Result<(), EstimateError> {
+        if let Some(sd) = self.misalignment_rad
+            && sd < 0.0
+        {
+            return Err(invalid(
+                format!("{field}.misalignment_rad"),
+                format!("{} is negative", crate::scenario::validate::number(sd)),
+            ));
+        }
+        for (key, v) in [
+            ("scale", &self.scale),
+            ("nonorthogonality_rad", &self.nonorthogonality_rad),
+            ("bias", &self.bias),
+        ] {
+            if let Some(v) = v {
+                check_nonnegative(format!("{field}.{key}"), v)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+impl ReferenceEstimate {
+    /// Checks that each rotation vector is at most half a turn long: a longer one is the
+    /// same rotation as a shorter one (its angle less a whole turn), which the run's
+    /// principal-angle truth would not match component by component.
+    ///
+    /// # Errors
+    /// The first rotation vector longer than 180 degrees, by field.
+    pub fn check(&self) -> Result<(), EstimateError> {
+        // The run's own vectors reach 180 degrees to their rounding: the angle's degrees
+        // conversion and the norm, a few ulps (16 covers them).
+        let longest_deg = 180.0 * (1.0 + 16.0 * f64::EPSILON);
+        for (key, s) in [
+            ("accelerometer", self.accelerometer.as_ref()),
+            ("gyroscope", self.gyroscope.as_ref()),
+        ] {
+            let Some(v) = s.and_then(|s| s.rotation_deg) else {
+                continue;
+            };
+            let norm_deg = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if !(norm_deg <= longest_deg) {
+                return Err(invalid(
+                    format!("reference.{key}.rotation_deg"),
+                    format!(
+                        "a rotation vector of {} degrees: give the rotation by its angle of at most 180 degrees (the principal rotation vector)",
+                        crate::scenario::validate::number(norm_deg)
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The rotating arm's estimates of one sensor, per sensor axis (docs/score.md).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -451,6 +511,19 @@ impl Estimate {
         for (key, s) in self.sensors() {
             s.check(key)?;
         }
+        if let Some(u) = &self.uncertainty {
+            for (key, s) in [
+                ("accelerometer", u.accelerometer.as_ref()),
+                ("gyroscope", u.gyroscope.as_ref()),
+            ] {
+                if let Some(s) = s {
+                    s.check(&format!("uncertainty.{key}"))?;
+                }
+            }
+        }
+        if let Some(r) = &self.reference {
+            r.check()?;
+        }
         Ok(())
     }
 
@@ -488,7 +561,7 @@ fn check_nonnegative(field: String, v: &[f64]) -> Result<(), EstimateError> {
     match v.iter().position(|x| *x < 0.0) {
         Some(i) => Err(invalid(
             format!("{field}[{i}]"),
-            format!("{} is negative", v[i]),
+            format!("{} is negative", crate::scenario::validate::number(v[i])),
         )),
         None => Ok(()),
     }
