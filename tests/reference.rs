@@ -1083,6 +1083,14 @@ fn score_says_why_the_time_offset_is_not_scored_without_a_reference_gyroscope() 
         "{:?}",
         offset[0]
     );
+    // The value the estimate gave is said to be unscored (it was ignored silently).
+    assert!(
+        offset[0]
+            .note
+            .contains("the estimate's -3.7e6 is not scored"),
+        "{:?}",
+        offset[0]
+    );
     let rotations: Vec<_> = card
         .checks
         .iter()

@@ -582,6 +582,26 @@ fn score_passes_the_runs_rotating_arm_estimates_and_fails_one_moved_by_three_tol
     // and non-linearity of the gyroscope on x and z (y never turns).
     assert_eq!(made.len(), 16, "{made:?}");
     assert!(card.passed(), "{:?}", failed_checks(&card));
+    // A value for an axis the run cannot check (the gyroscope's y) is said to be unscored
+    // with the run's reason; without one the reason stands alone.
+    let y_note = |card: &imubench::score::Scorecard| {
+        let c = card
+            .checks
+            .iter()
+            .find(|c| c.check.to_string() == "gyroscope.rotating_arm.scale.y")
+            .unwrap();
+        assert!(c.measured.is_none(), "{c:?}");
+        assert!(c.note.contains("never along the spin axis"), "{c:?}");
+        c.note.clone()
+    };
+    let mut huge = own.clone();
+    huge.gyroscope.as_mut().unwrap().scale.as_mut().unwrap()[1] = 1e30;
+    let note = y_note(&score(&ds, &with(&huge), CONF).unwrap());
+    assert!(note.contains("the estimate's 1e30 is not scored"), "{note}");
+    let mut no_gyro = own.clone();
+    no_gyro.gyroscope = None;
+    let note = y_note(&score(&ds, &with(&no_gyro), CONF).unwrap());
+    assert!(!note.contains("not scored"), "{note}");
     for c in &made {
         let name = c.check.to_string();
         let mut moved = own.clone();

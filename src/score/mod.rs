@@ -549,12 +549,12 @@ fn with_reference(
 /// tolerance kept), and those the estimate gives no value for, skipped: `(made, not made)`.
 fn with_estimated_values(
     run_made: impl IntoIterator<Item = Measurement>,
-    given: impl Fn(&Measurement) -> Option<f64>,
+    given: impl Fn(&CheckId) -> Option<f64>,
 ) -> (Vec<Measurement>, Vec<Check>) {
     let mut made = Vec::new();
     let mut not = Vec::new();
     for mut m in run_made {
-        match given(&m) {
+        match given(&m.id) {
             Some(v) => {
                 m.estimate = v;
                 m.note = format!("{} (the run's tolerance)", m.note);
@@ -567,6 +567,24 @@ fn with_estimated_values(
         }
     }
     (made, not)
+}
+
+/// The run's checks not made `not`, each saying so where the estimate gives it a value
+/// (`given`): the value is not scored, for the run's reason.
+fn noting_unscored_values(
+    mut not: Vec<Check>,
+    given: impl Fn(&CheckId) -> Option<f64>,
+) -> Vec<Check> {
+    for c in &mut not {
+        if let Some(v) = given(&c.check) {
+            c.note = format!(
+                "{} (the estimate's {} is not scored)",
+                c.note,
+                crate::scenario::validate::number(v)
+            );
+        }
+    }
+    not
 }
 
 /// Fraction of its truth above which a tolerance is too wide for a check to tell.

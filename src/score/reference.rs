@@ -16,7 +16,7 @@ use crate::dataset::read::Dataset;
 use crate::scenario::SensorKind;
 use crate::sensor::SensorTruth;
 use crate::validate::check::Measurement;
-use crate::validate::{Check, Quantity};
+use crate::validate::{Check, CheckId, Quantity};
 use std::collections::BTreeMap;
 
 /// The quantities scored, per check family.
@@ -63,17 +63,17 @@ pub fn unscorable_side(
     .map(|(k, _)| (format!("reference.{}", k.key()), k))
 }
 
-/// The estimate's value for the check of `m`, if the file gives it.
-fn given(est: &ReferenceEstimate, m: &Measurement) -> Option<f64> {
-    let axis = match m.id.part {
+/// The estimate's value for the check `id`, if the file gives it.
+fn given(est: &ReferenceEstimate, id: &CheckId) -> Option<f64> {
+    let axis = match id.part {
         crate::validate::Part::Axis(a) => Some(a as usize),
         _ => None,
     };
-    let side = match m.id.sensor {
+    let side = match id.sensor {
         SensorKind::Accelerometer => est.accelerometer.as_ref(),
         SensorKind::Gyroscope => est.gyroscope.as_ref(),
     };
-    match m.id.quantity {
+    match id.quantity {
         Quantity::TimeOffsetNs => est.time_offset_ns,
         Quantity::Rotation => Some(side?.rotation_deg?[axis?]),
         Quantity::Bias => Some(side?.bias?[axis?]),
@@ -120,15 +120,18 @@ pub fn measurements(
     );
     let empty = ReferenceEstimate::default();
     let est = estimate.unwrap_or(&empty);
-    let mut not: Vec<Check> = run_not
-        .into_iter()
-        .filter(|c| SCORED.contains(&c.check.quantity))
-        .collect();
+    let mut not = super::noting_unscored_values(
+        run_not
+            .into_iter()
+            .filter(|c| SCORED.contains(&c.check.quantity))
+            .collect(),
+        |id| given(est, id),
+    );
     let (made, skipped) = super::with_estimated_values(
         run_made
             .into_iter()
             .filter(|m| SCORED.contains(&m.id.quantity)),
-        |m| given(est, m),
+        |id| given(est, id),
     );
     not.extend(skipped);
     (made, not)

@@ -14,7 +14,7 @@ use crate::dataset::read::Dataset;
 use crate::scenario::{Protocol, SensorKind};
 use crate::sensor::SensorTruth;
 use crate::validate::check::Measurement;
-use crate::validate::{Check, Estimator, Part, Quantity};
+use crate::validate::{Check, CheckId, Estimator, Part, Quantity};
 use std::collections::BTreeMap;
 
 /// The run's rotating-arm checks of a dataset: made (unfinished) and not made.
@@ -71,8 +71,10 @@ impl Turntable {
         self,
         estimate: Option<&TurntableEstimate>,
     ) -> (Vec<Measurement>, Vec<Check>) {
-        let (made, mut not) = super::with_estimated_values(self.made, |m| given(estimate, m));
-        not.extend(self.not);
+        let (made, mut not) = super::with_estimated_values(self.made, |id| given(estimate, id));
+        not.extend(super::noting_unscored_values(self.not, |id| {
+            given(estimate, id)
+        }));
         (made, not)
     }
 }
@@ -90,17 +92,17 @@ pub fn unscorable_field(estimate: &TurntableEstimate) -> Option<&'static str> {
     }
 }
 
-/// The estimate's value for the check of `m`, if the file gives it.
-fn given(estimate: Option<&TurntableEstimate>, m: &Measurement) -> Option<f64> {
+/// The estimate's value for the check `id`, if the file gives it.
+fn given(estimate: Option<&TurntableEstimate>, id: &CheckId) -> Option<f64> {
     let estimate = estimate?;
-    let Part::Axis(axis) = m.id.part else {
+    let Part::Axis(axis) = id.part else {
         return None;
     };
-    let side: &TurntableSensorEstimate = match m.id.sensor {
+    let side: &TurntableSensorEstimate = match id.sensor {
         SensorKind::Accelerometer => estimate.accelerometer.as_ref()?,
         SensorKind::Gyroscope => estimate.gyroscope.as_ref()?,
     };
-    let values = match m.id.quantity {
+    let values = match id.quantity {
         Quantity::Scale => side.scale,
         Quantity::Nonlinearity => side.nonlinearity,
         Quantity::RadiusM => side.radius_m,
