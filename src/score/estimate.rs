@@ -200,7 +200,8 @@ impl ReferenceEstimate {
                 continue;
             };
             let norm_deg = v.iter().map(|x| x * x).sum::<f64>().sqrt();
-            if !(norm_deg <= longest_deg) {
+            // Finite components: the norm is finite or infinite, never NaN.
+            if norm_deg > longest_deg {
                 return Err(invalid(
                     format!("reference.{key}.rotation_deg"),
                     format!(
