@@ -144,20 +144,34 @@ pub fn stroke(arm: &ArmSpec) -> Option<Stroke> {
     })
 }
 
+/// The samples of `series` inside `arm`'s trajectory: `(index into the series, segment,
+/// nanoseconds into the segment)`, in order (the segment found from the previous one's).
+fn samples_in_segments<'a>(
+    arm: &'a ArmSpec,
+    series: &'a Series,
+) -> impl Iterator<Item = (usize, usize, i64)> + 'a {
+    let bounds = arm.boundaries_ns();
+    let end = *bounds.last().unwrap_or(&0);
+    let mut hint = 0;
+    series
+        .t_ns
+        .iter()
+        .enumerate()
+        .filter(move |&(_, &t)| (0..end).contains(&t))
+        .map(move |(i, &t)| {
+            hint = crate::sensor::physics::segment_at(&bounds, t, hint);
+            (i, hint, t - bounds[hint])
+        })
+}
+
 /// The largest |displacement| (m) of `arm`'s strokes at the series' sample instants.
 fn peak_displacement_m(arm: &ArmSpec, series: &Series) -> f64 {
-    let bounds = arm.boundaries_ns();
-    let mut hint = 0;
     let mut peak = 0.0f64;
-    for &t in &series.t_ns {
-        if t < 0 || t >= *bounds.last().unwrap_or(&0) {
-            continue;
-        }
-        hint = crate::sensor::physics::segment_at(&bounds, t, hint);
-        let seg = &arm.segments[hint];
+    for (_, s, tau_ns) in samples_in_segments(arm, series) {
+        let seg = &arm.segments[s];
         if let Motion::Shake { stroke, .. } = seg.motion {
-            let tau_s = (t - bounds[hint]) as f64 * 1e-9;
-            let x = crate::arm::shake::kinematics(&stroke, seg.duration_ns as f64 * 1e-9, tau_s)[0];
+            let length_s = seg.duration_ns as f64 * 1e-9;
+            let x = crate::arm::shake::kinematics(&stroke, length_s, tau_ns as f64 * 1e-9)[0];
             peak = peak.max(x.abs());
         }
     }
@@ -174,20 +188,12 @@ pub fn axis_samples(
     gravity_mps2: f64,
     range_g: f64,
 ) -> Vec<(usize, u64, f64)> {
-    let bounds = arm.boundaries_ns();
-    let mut hint = 0;
     let mut out = Vec::new();
-    for (i, &t) in series.t_ns.iter().enumerate() {
-        if t < 0 || t >= *bounds.last().unwrap_or(&0) {
-            continue;
-        }
-        let s = crate::sensor::physics::segment_at(&bounds, t, hint);
-        hint = s;
+    for (i, s, tau_ns) in samples_in_segments(arm, series) {
         let seg = &arm.segments[s];
         let Motion::Shake { axis_a, .. } = seg.motion else {
             continue;
         };
-        let tau_ns = t - bounds[s];
         if axis_a[j] == 0.0 || tau_ns < seg.acquire_ns[0] || tau_ns >= seg.acquire_ns[1] {
             continue;
         }

@@ -878,9 +878,9 @@ fn validate_shake(raw: &mut RawArm, gravity: f64) -> Result<ArmSpec> {
     } else {
         sine_stroke(raw, gravity)?
     };
+    let duration_ns = seconds_to_ns(stroke_s);
     let mut segments = Vec::new();
     for (mount, _, axis_a) in mountings("arm.shake_axes", &mut raw.shake_axes)? {
-        let duration_ns = seconds_to_ns(stroke_s);
         segments.push(Segment {
             motion: Motion::Shake {
                 mount,
