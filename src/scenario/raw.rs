@@ -129,13 +129,50 @@ pub enum RawGrid {
 }
 
 /// A per-axis quantity: one number for all three axes, or `[x, y, z]`.
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum RawAxes {
     /// The same value on x, y and z.
     All(f64),
     /// One value per axis.
     PerAxis(Vec<f64>),
+}
+
+/// By hand rather than `untagged`: the same two shapes (an integer read as its `f64`, as
+/// the untagged form read it; the list's length is the validator's to check), but a value
+/// of neither shape is refused with the shapes it may take, not with "data did not match
+/// any variant of untagged enum RawAxes".
+impl<'de> Deserialize<'de> for RawAxes {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct AxesVisitor;
+        impl<'de> serde::de::Visitor<'de> for AxesVisitor {
+            type Value = RawAxes;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("one number for all three axes or a list [x, y, z] of numbers")
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<RawAxes, E> {
+                Ok(RawAxes::All(v))
+            }
+            fn visit_i64<E>(self, v: i64) -> Result<RawAxes, E> {
+                Ok(RawAxes::All(v as f64))
+            }
+            fn visit_u64<E>(self, v: u64) -> Result<RawAxes, E> {
+                Ok(RawAxes::All(v as f64))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<RawAxes, A::Error> {
+                // The hint is the input's claim: capped, so a huge one allocates nothing.
+                let mut v = Vec::with_capacity(seq.size_hint().unwrap_or(0).min(3));
+                while let Some(x) = seq.next_element::<f64>()? {
+                    v.push(x);
+                }
+                Ok(RawAxes::PerAxis(v))
+            }
+        }
+        d.deserialize_any(AxesVisitor)
+    }
 }
 
 /// `[arm]`. Which keys apply depends on `protocol`; the validator rejects the others.
@@ -642,4 +679,57 @@ pub struct RawOutput {
     /// Also write `euroc/imu0/data.csv` (as `--euroc`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub euroc: Option<bool>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, Deserialize)]
+    struct One {
+        v: RawAxes,
+    }
+
+    fn toml_axes(value: &str) -> Result<RawAxes, String> {
+        toml::from_str::<One>(&format!("v = {value}"))
+            .map(|o| o.v)
+            .map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn per_axis_values_read_as_one_number_or_a_list_and_anything_else_is_refused_with_both_shapes()
+    {
+        assert_eq!(toml_axes("2"), Ok(RawAxes::All(2.0)));
+        assert_eq!(toml_axes("-2.5"), Ok(RawAxes::All(-2.5)));
+        assert_eq!(toml_axes("1e300"), Ok(RawAxes::All(1e300)));
+        assert_eq!(
+            toml_axes("[1, -2.5, 3e2]"),
+            Ok(RawAxes::PerAxis(vec![1.0, -2.5, 300.0]))
+        );
+        // The list's length is the validator's to refuse (by field, with the count).
+        assert_eq!(toml_axes("[]"), Ok(RawAxes::PerAxis(vec![])));
+        assert!(matches!(toml_axes("nan"), Ok(RawAxes::All(v)) if v.is_nan()));
+        for bad in ["\"x\"", "true", "{ x = 1 }", "1979-05-27"] {
+            let e = toml_axes(bad).unwrap_err();
+            assert!(
+                e.contains("one number for all three axes or a list [x, y, z] of numbers")
+                    && e.contains("line 1")
+                    && !e.contains("untagged"),
+                "{bad}: {e}"
+            );
+        }
+        let e = toml_axes("[1.0, \"y\", 3.0]").unwrap_err();
+        assert!(e.contains("expected f64"), "{e}");
+        // The manifest's JSON reads back as before.
+        for (json, axes) in [
+            ("2", RawAxes::All(2.0)),
+            ("0.04", RawAxes::All(0.04)),
+            ("[0.04, 0, -0.01]", RawAxes::PerAxis(vec![0.04, 0.0, -0.01])),
+        ] {
+            assert_eq!(serde_json::from_str::<RawAxes>(json).unwrap(), axes);
+            let back = serde_json::to_string(&axes).unwrap();
+            assert_eq!(serde_json::from_str::<RawAxes>(&back).unwrap(), axes);
+        }
+        assert!(serde_json::from_str::<RawAxes>("\"x\"").is_err());
+    }
 }
