@@ -288,27 +288,8 @@ fn turn_profile(variation: f64, length_s: f64, tau_s: f64) -> (f64, f64) {
 /// - shake: each band-limited random stroke's phase key drawn from the seed (stream
 ///   [`Term::ShakeRandom`], one per segment; [`shake::phase_key`]).
 pub fn realise(arm: &ArmSpec, seed: u64) -> std::borrow::Cow<'_, ArmSpec> {
-    let random_stroke = |s: &Segment| {
-        matches!(
-            s.motion,
-            Motion::Shake {
-                stroke: crate::scenario::Stroke::Random(_),
-                ..
-            }
-        )
-    };
-    if arm.segments.iter().any(random_stroke) {
-        let mut out = arm.clone();
-        for (i, s) in out.segments.iter_mut().enumerate() {
-            if let Motion::Shake {
-                stroke: crate::scenario::Stroke::Random(r),
-                ..
-            } = &mut s.motion
-            {
-                r.phase_key = shake::phase_key(seed, i);
-            }
-        }
-        return std::borrow::Cow::Owned(out);
+    if arm.protocol == Protocol::Shake {
+        return shake::with_phase_keys(arm, seed);
     }
     let Some(hh) = arm.hand_held else {
         return std::borrow::Cow::Borrowed(arm);

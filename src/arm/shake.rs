@@ -19,8 +19,9 @@
 //! from the scenario seed (stream `Term::ShakeRandom` of the segment).
 
 use crate::rng::{self, Source, Term};
-use crate::scenario::{RandomStroke, Stroke};
+use crate::scenario::{ArmSpec, Motion, RandomStroke, Segment, Stroke};
 use rand::SeedableRng;
+use std::borrow::Cow;
 
 /// The share of a random stroke's length each taper takes (at its start and its end).
 pub const TAPER_FRACTION: f64 = 0.1;
@@ -39,6 +40,35 @@ pub fn phase_key(seed: u64, index: usize) -> u64 {
         Term::ShakeRandom,
         index as u64,
     ))
+}
+
+/// `arm` with each band-limited random stroke's phase key drawn from `seed` ([`phase_key`]
+/// of its segment), as [`super::realise`] gives a shake trajectory; borrowed when no
+/// stroke is random (a sine has nothing to draw).
+pub fn with_phase_keys(arm: &ArmSpec, seed: u64) -> Cow<'_, ArmSpec> {
+    let random = |s: &Segment| {
+        matches!(
+            s.motion,
+            Motion::Shake {
+                stroke: Stroke::Random(_),
+                ..
+            }
+        )
+    };
+    if !arm.segments.iter().any(random) {
+        return Cow::Borrowed(arm);
+    }
+    let mut out = arm.clone();
+    for (i, s) in out.segments.iter_mut().enumerate() {
+        if let Motion::Shake {
+            stroke: Stroke::Random(r),
+            ..
+        } = &mut s.motion
+        {
+            r.phase_key = phase_key(seed, i);
+        }
+    }
+    Cow::Owned(out)
 }
 
 /// The taper `w` and its first two time derivatives at `tau_s` of a stroke of `length_s`.
