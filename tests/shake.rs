@@ -621,7 +621,10 @@ fn bad_random_shake_keys_are_refused_by_field() {
         let (code, stderr) = run("shake", &[set]);
         assert_eq!(code, 2, "{set}: {stderr}");
         assert!(
-            stderr.contains(set.split('=').next().unwrap()) && stderr.contains("random"),
+            stderr.contains(set.split('=').next().unwrap())
+                && stderr.contains("random")
+                // The preset names no waveform: the message says the sine is the default.
+                && stderr.contains("arm.waveform is \"sine\" (the default)"),
             "{set}: {stderr}"
         );
     }

@@ -866,10 +866,15 @@ fn validate_shake(raw: &mut RawArm, gravity: f64) -> Result<ArmSpec> {
         &given_keys!(raw, band_hz, rms_g, duration_s)
     };
     if let Some((key, _)) = foreign.iter().find(|(_, present)| *present) {
+        let default = if raw.waveform.is_none() {
+            " (the default)"
+        } else {
+            ""
+        };
         return fail(
             key,
             format!(
-                "is a key of a {other} stroke, and arm.waveform is \"{own}\" (set by {own_keys})"
+                "is a key of a {other} stroke, and arm.waveform is \"{own}\"{default} (a {own} stroke takes {own_keys})"
             ),
         );
     }
