@@ -874,7 +874,7 @@ fn validate_shake(raw: &mut RawArm, gravity: f64) -> Result<ArmSpec> {
         return fail(
             key,
             format!(
-                "is a key of a {other} stroke, and arm.waveform is \"{own}\"{default} (a {own} stroke takes {own_keys})"
+                "is a key of a {other} stroke, and arm.waveform is \"{own}\"{default}, whose stroke takes {own_keys}"
             ),
         );
     }
