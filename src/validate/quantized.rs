@@ -43,7 +43,8 @@ pub fn moments(adc: &Adc, y: f64, sigma: f64) -> Moments {
         if let Some(m) = memo.get(&key) {
             return *m;
         }
-        let m = compute_moments(adc, y, sigma);
+        // The closed form was tried above.
+        let m = level_sum_moments(adc, y, sigma);
         if memo.len() >= MEMO_ENTRIES {
             memo.clear();
         }
@@ -136,10 +137,13 @@ fn closed_form_moments(adc: &Adc, y: f64, sigma: f64) -> Option<Moments> {
 }
 
 /// [`moments`] computed afresh.
+#[cfg(test)]
 fn compute_moments(adc: &Adc, y: f64, sigma: f64) -> Moments {
-    if let Some(m) = closed_form_moments(adc, y, sigma) {
-        return m;
-    }
+    closed_form_moments(adc, y, sigma).unwrap_or_else(|| level_sum_moments(adc, y, sigma))
+}
+
+/// [`moments`] where [`closed_form_moments`] has none: the levels summed.
+fn level_sum_moments(adc: &Adc, y: f64, sigma: f64) -> Moments {
     let offset = level_offset(adc);
     let ([lo_c, hi_c], _) = window_and_rails(adc, y, sigma);
     if hi_c - lo_c >= MAX_SUMMED_LEVELS {
