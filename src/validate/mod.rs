@@ -169,11 +169,7 @@ impl<'a> ArmErrors<'a> {
         let (Some(seg), Some(&start_ns)) = (self.segments.get(i), self.bounds.get(i)) else {
             return SettlingWindow::default();
         };
-        let a0 = start_ns + seg.acquire_ns[0];
-        let mut k = ((a0 as f64 * rate_hz / 1e9).floor() as u64).saturating_sub(1);
-        while crate::time::sample_time_ns(k, rate_hz) < a0 {
-            k += 1;
-        }
+        let k = first_sample_at(start_ns + seg.acquire_ns[0], rate_hz);
         let t0 = (crate::time::sample_time_ns(k, rate_hz) - start_ns) as f64 * 1e-9;
         let dt = 1.0 / rate_hz;
         let w = 2.0 * std::f64::consts::PI * s.frequency_hz;
@@ -196,6 +192,16 @@ impl<'a> ArmErrors<'a> {
             mean_sq_rate_rad2_s2: mean_sq(c),
         }
     }
+}
+
+/// The index of the first sample at or after `t_ns` on the sample grid of `rate_hz`
+/// ([`crate::time::sample_time_ns`], as the generator times samples).
+fn first_sample_at(t_ns: i64, rate_hz: f64) -> u64 {
+    let mut k = ((t_ns as f64 * rate_hz / 1e9).floor() as u64).saturating_sub(1);
+    while crate::time::sample_time_ns(k, rate_hz) < t_ns {
+        k += 1;
+    }
+    k
 }
 
 /// `sum_(k < n) e^(c (t0 + k dt))`, in closed form (`n` may be millions).
@@ -323,10 +329,7 @@ impl<'a> PhysicsContext<'a> {
         let t0 = self.bounds[i];
         let (a0, a1) = (t0 + seg.acquire_ns[0], t0 + seg.acquire_ns[1]);
         let rate = model.rate_hz;
-        let mut k = ((a0 as f64 * rate / 1e9).floor() as u64).saturating_sub(1);
-        while crate::time::sample_time_ns(k, rate) < a0 {
-            k += 1;
-        }
+        let mut k = first_sample_at(a0, rate);
         let (mut n, mut mean, mut m2) = (0.0, Vector3::zeros(), Vector3::zeros());
         loop {
             let t = crate::time::sample_time_ns(k, rate);
