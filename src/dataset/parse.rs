@@ -408,7 +408,7 @@ fn memo_field<'a>(line: &'a [u8], p: &mut usize, memo: &mut (&'a [u8], f64)) -> 
 
 /// Slots per axis of [`ReadingCache`]: a quantized reading takes a few tens to a few
 /// hundred distinct texts per axis in a record at rest (the noise spans some LSB), so 256
-/// slots (8 kB an axis, in L1/L2) hold most of them.
+/// slots (of 40 bytes: 10 kB an axis, 30 kB in all, in L1/L2) hold most of them.
 const READING_SLOTS: usize = 256;
 
 /// Longest field the cache keys (three 8-byte words); longer ones are parsed each time.
@@ -422,6 +422,8 @@ struct ReadingSlot {
     len: u8,
     value: f64,
 }
+
+const _: () = assert!(std::mem::size_of::<ReadingSlot>() == 40, "READING_SLOTS' doc");
 
 /// The measured readings' values by their text, per axis: a sensor's reading is one of
 /// its 2^bits quantization levels, so the same texts come back row after row, and a text
@@ -576,7 +578,12 @@ fn parse_line<'a>(
         if v.is_finite() {
             Ok(v)
         } else {
-            Err(format!("column {}: {v} is not finite", names[i]))
+            // The text as written: `1e400` reads as inf, which the user did not write.
+            Err(format!(
+                "column {}: {:?} is not finite",
+                names[i],
+                as_str(fields[i])
+            ))
         }
     };
     row.t_ns = int(0, &fields).map_err(|m| fault(stage, &row, m))?;
@@ -723,6 +730,27 @@ mod tests {
             "1.7976931348623157e308",
         ] {
             same_f64(s);
+        }
+    }
+
+    /// A value too large for f64 is named as written, not as the inf it reads as (nor a
+    /// NaN as `NaN`); the column is named too. Power: the valid row parses.
+    #[test]
+    fn a_non_finite_reading_is_named_as_written() {
+        let row = |meas_x: &str| {
+            format!("0,0,-80.0,0.0,-170.0,0.0,0,-0.3,-0.03,0.94,{meas_x},-0.61,-0.09,-810,-625,-102\n")
+        };
+        let mut out = ParsedChunk::default();
+        parse_chunk(row("-0.791015625").as_bytes(), 1 << 10, &mut out);
+        assert!(out.fault.is_none() && out.rows.len() == 1);
+        for text in ["1e400", "-1E999", "nan", "+inf", "Infinity"] {
+            parse_chunk(row(text).as_bytes(), 1 << 10, &mut out);
+            let fault = out.fault.as_ref().expect(text);
+            assert_eq!(
+                fault.message,
+                format!("column meas_x: {text:?} is not finite"),
+                "{text}"
+            );
         }
     }
 

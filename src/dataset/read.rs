@@ -1281,7 +1281,7 @@ mod tests {
                     return Err(err(
                         path,
                         Some(lineno),
-                        format!("column {}: {x} is not finite", NAMES[i]),
+                        format!("column {}: {f:?} is not finite", NAMES[i]),
                     ));
                 }
                 Err(_) if f.is_empty() => {
@@ -1419,7 +1419,7 @@ mod tests {
                     Err(err(
                         path,
                         Some(lineno),
-                        format!("column {}: {v} is not finite", names[i]),
+                        format!("column {}: {:?} is not finite", names[i], fields[i]),
                     ))
                 }
             };
