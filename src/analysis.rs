@@ -264,6 +264,9 @@ pub fn analyze(dataset: &Dataset, confidence: f64) -> Result<Analysis, AnalysisE
     })
 }
 
+/// Checks made and checks not made (with their reasons), as the validate modules return them.
+pub type CheckLists = (Vec<Measurement>, Vec<Check>);
+
 /// Most rows of a sensor for the sensors to be analysed side by side: 2^21.
 ///
 /// A sensor's analysis is parallel inside (its Allan factors, its dead reckoning), but
@@ -419,10 +422,7 @@ pub fn rotating_arm_checks(
     truth: &std::collections::BTreeMap<SensorKind, crate::sensor::SensorTruth>,
     dataset: &Dataset,
     estimate: &Result<crate::estimate::rotating::RotatingArmEstimate, String>,
-) -> (
-    Vec<crate::validate::Measurement>,
-    Vec<crate::validate::check::Check>,
-) {
+) -> CheckLists {
     accelerometer_fit_checks(
         truth,
         estimate,
@@ -441,18 +441,9 @@ fn accelerometer_fit_checks<E>(
     estimate: &Result<E, String>,
     fit: crate::validate::check::Estimator,
     why_not_thesis: &str,
-    checks: impl FnOnce(
-        &crate::sensor::SensorTruth,
-        &E,
-    ) -> (
-        Vec<crate::validate::Measurement>,
-        Vec<crate::validate::check::Check>,
-    ),
-) -> (
-    Vec<crate::validate::Measurement>,
-    Vec<crate::validate::check::Check>,
-) {
-    use crate::validate::check::{Check, CheckId, Estimator, Part, Quantity, Status};
+    checks: impl FnOnce(&crate::sensor::SensorTruth, &E) -> CheckLists,
+) -> CheckLists {
+    use crate::validate::check::{CheckId, Estimator, Part, Quantity};
     let Some(t) = truth.get(&SensorKind::Accelerometer) else {
         return (Vec::new(), Vec::new());
     };
@@ -516,8 +507,8 @@ fn hand_not_made(
     dataset: &Dataset,
     truth: &std::collections::BTreeMap<SensorKind, crate::sensor::SensorTruth>,
     why: &str,
-) -> Vec<crate::validate::check::Check> {
-    use crate::validate::check::{Check, CheckId, Estimator, Part, Quantity, Status};
+) -> Vec<Check> {
+    use crate::validate::check::{CheckId, Estimator, Part, Quantity};
     let estimator = match dataset.scenario.arm.protocol {
         crate::scenario::Protocol::MultiPosition => Estimator::MultiPosition,
         _ => Estimator::Ferraris,
@@ -574,10 +565,7 @@ pub fn hand_calibration(
 /// and step) is the range, not the motion. An accelerometer at its rail anywhere in the
 /// record takes the gyroscope's checks too (its turns are judged against the
 /// accelerometer's statics); a gyroscope at its rail takes its own.
-fn saturated_hand_checks(
-    dataset: &Dataset,
-    (made, mut not): (Vec<Measurement>, Vec<Check>),
-) -> (Vec<Measurement>, Vec<Check>) {
+fn saturated_hand_checks(dataset: &Dataset, (made, mut not): CheckLists) -> CheckLists {
     let at_rail = |k: SensorKind| {
         let t = sensor_truth(dataset, k)?;
         let [lo, hi] = crate::estimate::reference::Rails::of(t.range, t.lsb);

@@ -423,7 +423,10 @@ struct ReadingSlot {
     value: f64,
 }
 
-const _: () = assert!(std::mem::size_of::<ReadingSlot>() == 40, "READING_SLOTS' doc");
+const _: () = assert!(
+    std::mem::size_of::<ReadingSlot>() == 40,
+    "READING_SLOTS' doc"
+);
 
 /// The measured readings' values by their text, per axis: a sensor's reading is one of
 /// its 2^bits quantization levels, so the same texts come back row after row, and a text
@@ -738,7 +741,9 @@ mod tests {
     #[test]
     fn a_non_finite_reading_is_named_as_written() {
         let row = |meas_x: &str| {
-            format!("0,0,-80.0,0.0,-170.0,0.0,0,-0.3,-0.03,0.94,{meas_x},-0.61,-0.09,-810,-625,-102\n")
+            format!(
+                "0,0,-80.0,0.0,-170.0,0.0,0,-0.3,-0.03,0.94,{meas_x},-0.61,-0.09,-810,-625,-102\n"
+            )
         };
         let mut out = ParsedChunk::default();
         parse_chunk(row("-0.791015625").as_bytes(), 1 << 10, &mut out);

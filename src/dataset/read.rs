@@ -1277,7 +1277,7 @@ mod tests {
         for (i, f) in cols.iter().enumerate() {
             v[i] = match f.parse::<f64>() {
                 Ok(x) if x.is_finite() => x,
-                Ok(x) => {
+                Ok(_) => {
                     return Err(err(
                         path,
                         Some(lineno),
