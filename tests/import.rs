@@ -1605,8 +1605,10 @@ fn an_input_inside_out_is_refused_with_or_without_force() {
 /// A mistake in the `--reference` table's flags is reported under the reference's flag
 /// names, not the device's (exit 2, nothing written): a gyroscope file or unit without
 /// `--reference-gyro`, a time column and a rate, a time unit without a time column, an
-/// accelerometer unit without `--reference-accel`. The same slips on the device's flags
-/// still name the device's (power: the message follows the flag, not a fixed text).
+/// accelerometer unit without `--reference-accel`, and, found only once the table's header
+/// is read, a gyroscope or time unit neither given nor stated there (before the fix these
+/// two said `--gyro-unit` and `--time-unit`). The same slips on the device's flags still
+/// name the device's (power: the message follows the flag, not a fixed text).
 #[test]
 fn reference_flag_mistakes_name_the_reference_flags() {
     let tmp = tempfile::tempdir().unwrap();
@@ -1634,7 +1636,7 @@ fn reference_flag_mistakes_name_the_reference_flags() {
         "--reference",
         "ref.csv",
     ];
-    let cases: [(&[&str], &str, &[&str]); 4] = [
+    let cases: [(&[&str], &str, &[&str]); 6] = [
         (
             &[
                 "--reference-gyro-file",
@@ -1695,6 +1697,25 @@ fn reference_flag_mistakes_name_the_reference_flags() {
             "--reference-accel-unit / --reference-accel-convention without --reference-accel COLS",
             &[" --accel-unit /"],
         ),
+        (
+            &["--reference-gyro", "gx,gy,gz", "--reference-rate-hz", "200"],
+            "ref.csv:1: the gyroscope unit is not given and the header does not state it \
+             (columns \"gx\", \"gy\", \"gz\"): pass --reference-gyro-unit",
+            &[" --gyro-unit"],
+        ),
+        (
+            &[
+                "--reference-gyro",
+                "gx,gy,gz",
+                "--reference-gyro-unit",
+                "deg/s",
+                "--reference-time",
+                "t",
+            ],
+            "ref.csv:1: the unit of time column \"t\" is not given and the header does not \
+             state it: pass --reference-time-unit s|ms|us|ns",
+            &[" --time-unit"],
+        ),
     ];
     for (i, (extra, want, not_wanted)) in cases.iter().enumerate() {
         let out = format!("out{i}");
@@ -1740,4 +1761,31 @@ fn reference_flag_mistakes_name_the_reference_flags() {
         err.contains("--time and --rate-hz: give one time base"),
         "{err}"
     );
+    // Power, for the header's: the device's table without its time unit names --time-unit.
+    let (code, _, err) = imubench(
+        &[
+            "import",
+            "csv",
+            "imu.csv",
+            "--out",
+            "dev",
+            "--accel",
+            "ax,ay,az",
+            "--accel-unit",
+            "g",
+            "--accel-convention",
+            "specific-force",
+            "--time",
+            "t",
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("imu.csv:1: the unit of time column \"t\" is not given")
+            && err.contains("pass --time-unit s|ms|us|ns")
+            && !err.contains("--reference"),
+        "{err}"
+    );
+    assert!(!tmp.path().join("dev").exists());
 }

@@ -321,6 +321,7 @@ pub fn plan(format: Format, input: &Path, o: &ImportOptions) -> Result<ImportPla
         notes,
         trim_s: o.trim_s,
         allow_gaps: o.allow_gaps,
+        flag_prefix: o.flag_prefix,
     })
 }
 

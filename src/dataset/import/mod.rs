@@ -410,6 +410,10 @@ pub struct ImportPlan {
     /// Keep a record whose stamps have gaps ([`GapCheck`]): each is listed in the
     /// manifest and on stderr instead of refused.
     pub allow_gaps: bool,
+    /// What the table's own flags are called after `--` (`""` for the device's,
+    /// `"reference-"` for the `--reference` table's), so that an error found in the file
+    /// names the flag the user would type.
+    pub flag_prefix: &'static str,
 }
 
 /// The manifest's `import` key: everything an import assumed.
@@ -607,7 +611,8 @@ struct OpenSource {
     unit: (SourceUnit, Decided),
 }
 
-fn open_source(plan: &SensorSource) -> Result<OpenSource, DatasetError> {
+/// `flags`: the prefix of the table's own flags ([`ImportPlan::flag_prefix`]).
+fn open_source(plan: &SensorSource, flags: &str) -> Result<OpenSource, DatasetError> {
     let table = table::Table::open(&plan.file)?;
     let path = plan.file.clone();
     // The header's own line: 1, or after an Xsens-style `//` preamble.
@@ -683,7 +688,7 @@ fn open_source(plan: &SensorSource) -> Result<OpenSource, DatasetError> {
         || {
             format!(
                 "the {} unit is not given and the header does not state it (columns {}): \
-                 pass --{}-unit",
+                 pass --{flags}{}-unit",
                 plan.kind.key(),
                 plan.columns
                     .iter()
@@ -718,8 +723,7 @@ fn open_source(plan: &SensorSource) -> Result<OpenSource, DatasetError> {
                 || {
                     format!(
                         "the unit of time column {name:?} is not given and the header does \
-                         not state it: pass --time-unit s|ms|us|ns (--reference-time-unit for the \
-                         --reference table)"
+                         not state it: pass --{flags}time-unit s|ms|us|ns"
                     )
                 },
             )
@@ -763,8 +767,8 @@ fn decided_text(d: Decided) -> &'static str {
 /// The first data row's stamp of a source in ns (0 for a constant rate), read before any
 /// row is written so that both sensors share one origin; with `to_end`, also the last
 /// row's (one more pass over the file, for `--trim-s`).
-fn stamp_span(plan: &SensorSource, to_end: bool) -> Result<(i64, i64), DatasetError> {
-    let mut src = open_source(plan)?;
+fn stamp_span(plan: &SensorSource, flags: &str, to_end: bool) -> Result<(i64, i64), DatasetError> {
+    let mut src = open_source(plan, flags)?;
     let path = plan.file.clone();
     let time = src
         .time
@@ -790,7 +794,7 @@ fn stamp_span(plan: &SensorSource, to_end: bool) -> Result<(i64, i64), DatasetEr
         }
     };
     if to_end {
-        let mut src2 = open_source(plan)?;
+        let mut src2 = open_source(plan, flags)?;
         src2.table.next_record()?;
         while let Some((line, rec)) = src2.table.next_record()? {
             last = stamp(rec, line, rows)?;
@@ -863,12 +867,13 @@ fn disjoint_time_bases(
 /// (source ns, both ends included) are checked but not written (`--trim-s`).
 fn import_sensor(
     plan: &SensorSource,
+    flags: &str,
     origin_ns: i64,
     window: Option<(i64, i64)>,
     allow_gaps: bool,
     out: &Path,
 ) -> Result<(SensorImport, [i64; 2]), ImportError> {
-    let mut src = open_source(plan)?;
+    let mut src = open_source(plan, flags)?;
     let path = plan.file.clone();
     let (unit, unit_from) = src.unit;
     let convention = plan.convention.map(|c| c.0);
@@ -1310,36 +1315,32 @@ pub fn stage_with_reference(
     // A constant rate is checked before any stamp is made from it: 1e300 Hz would make
     // every stamp 0 ("duplicate time"), 1e-300 Hz overflow the nanoseconds.
     let (lo, hi) = crate::scenario::validate::RATE_HZ;
-    let reference_rates = reference
-        .into_iter()
-        .flat_map(|r| r.sensors.iter().map(|s| (s, "--reference-rate-hz")));
-    for (s, flag) in plan
-        .sensors
-        .iter()
-        .map(|s| (s, "--rate-hz"))
-        .chain(reference_rates)
-    {
+    // Every source (the device's, then the reference's) with its table's flag prefix.
+    let sources: Vec<(&SensorSource, &str)> = std::iter::once(plan)
+        .chain(reference)
+        .flat_map(|p| p.sensors.iter().map(|s| (s, p.flag_prefix)))
+        .collect();
+    for (s, flags) in &sources {
         if let PlannedTime::Rate(r) = s.time
             && !(r.is_finite() && (lo..=hi).contains(&r))
         {
             return Err(input_err(
                 &s.file,
                 None,
-                format!("{flag} {r:e}: outside imubench's {lo:e}..={hi:e} Hz"),
+                format!("--{flags}rate-hz {r:e}: outside imubench's {lo:e}..={hi:e} Hz"),
             )
             .into());
         }
     }
     let trim_ns = crate::time::round_ties_away(plan.trim_s * 1e9);
-    let reference_sources: &[SensorSource] = reference.map_or(&[], |r| &r.sensors);
     if let Some(r) = reference
         && r.sensors.is_empty()
     {
         return Err(input_err(&r.input, None, "--reference: no sensor to import").into());
     }
     let mut spans = Vec::new();
-    for s in plan.sensors.iter().chain(reference_sources) {
-        spans.push(stamp_span(s, trim_ns > 0)?);
+    for (s, flags) in &sources {
+        spans.push(stamp_span(s, flags, trim_ns > 0)?);
     }
     // A constant-rate source starts at 0 in its own (and so the shared) time base.
     let origin_ns = spans.iter().map(|s| s.0).min().unwrap_or(0);
@@ -1350,13 +1351,7 @@ pub fn stage_with_reference(
     let mut written: Vec<(&SensorSource, [i64; 2], bool)> = Vec::new();
     let mut reference_sensors = BTreeMap::new();
     let device_count = plan.sensors.len();
-    for (i, (s, span)) in plan
-        .sensors
-        .iter()
-        .chain(reference_sources)
-        .zip(&spans)
-        .enumerate()
-    {
+    for (i, (&(s, flags), span)) in sources.iter().zip(&spans).enumerate() {
         let is_reference = i >= device_count;
         let name = if is_reference {
             crate::sensor::reference::file_name(s.kind)
@@ -1371,7 +1366,8 @@ pub fn stage_with_reference(
                 span.1 + rate_origin - trim_ns,
             )
         });
-        let (imported, written_ns) = import_sensor(s, origin_ns, window, plan.allow_gaps, &out)?;
+        let (imported, written_ns) =
+            import_sensor(s, flags, origin_ns, window, plan.allow_gaps, &out)?;
         written.push((s, written_ns, is_reference));
         let into = if is_reference {
             &mut reference_sensors
