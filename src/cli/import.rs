@@ -208,8 +208,9 @@ fn options(a: &ImportArgs) -> anyhow::Result<ImportOptions> {
 /// The `--reference-*` options, as the importer takes a csv table's (ranges, trim and
 /// gap policy the device's).
 fn reference_options(a: &ImportArgs) -> anyhow::Result<ImportOptions> {
-    // Checked here, under its own name: the importer's own check names the device's
-    // `--rate-hz` (1e300 Hz would make every stamp 0, 1e-300 Hz overflow them).
+    // Checked here, ahead of the plan's own `> 0` check, so that every rate out of range
+    // (0 and NaN as 1e300 Hz, which would make every stamp 0, and 1e-300 Hz, which would
+    // overflow them) is refused with the one message the import's own check also gives.
     let (lo, hi) = crate::scenario::validate::RATE_HZ;
     if let Some(r) = a.reference_rate_hz
         && !(r.is_finite() && (lo..=hi).contains(&r))
