@@ -1277,11 +1277,11 @@ mod tests {
         for (i, f) in cols.iter().enumerate() {
             v[i] = match f.parse::<f64>() {
                 Ok(x) if x.is_finite() => x,
-                Ok(x) => {
+                Ok(_) => {
                     return Err(err(
                         path,
                         Some(lineno),
-                        format!("column {}: {x} is not finite", NAMES[i]),
+                        format!("column {}: {f:?} is not finite", NAMES[i]),
                     ));
                 }
                 Err(_) if f.is_empty() => {
@@ -1419,7 +1419,7 @@ mod tests {
                     Err(err(
                         path,
                         Some(lineno),
-                        format!("column {}: {v} is not finite", names[i]),
+                        format!("column {}: {:?} is not finite", names[i], fields[i]),
                     ))
                 }
             };

@@ -866,10 +866,15 @@ fn validate_shake(raw: &mut RawArm, gravity: f64) -> Result<ArmSpec> {
         &given_keys!(raw, band_hz, rms_g, duration_s)
     };
     if let Some((key, _)) = foreign.iter().find(|(_, present)| *present) {
+        let default = if raw.waveform.is_none() {
+            " (the default)"
+        } else {
+            ""
+        };
         return fail(
             key,
             format!(
-                "is a key of a {other} stroke, and arm.waveform is \"{own}\" (set by {own_keys})"
+                "is a key of a {other} stroke, and arm.waveform is \"{own}\"{default}, whose stroke takes {own_keys}"
             ),
         );
     }
@@ -878,9 +883,9 @@ fn validate_shake(raw: &mut RawArm, gravity: f64) -> Result<ArmSpec> {
     } else {
         sine_stroke(raw, gravity)?
     };
+    let duration_ns = seconds_to_ns(stroke_s);
     let mut segments = Vec::new();
     for (mount, _, axis_a) in mountings("arm.shake_axes", &mut raw.shake_axes)? {
-        let duration_ns = seconds_to_ns(stroke_s);
         segments.push(Segment {
             motion: Motion::Shake {
                 mount,
